@@ -1,0 +1,77 @@
+#include "geometry/camera.h"
+
+#include <cmath>
+#include <sstream>
+
+#include <Eigen/LU>
+
+namespace slamdb {
+
+std::string Camera::ModelName() const {
+  if (!HasDistortion()) return "PINHOLE";
+  return k3 == 0 ? "OPENCV" : "FULL_OPENCV";
+}
+
+std::string Camera::Validate() const {
+  std::ostringstream s;
+  auto finite = [](double v) { return std::isfinite(v); };
+  if (width <= 0 || height <= 0) {
+    s << "image size must be positive (got " << width << "x" << height << ")";
+  } else if (!finite(fx) || fx <= 0) {
+    s << "fx must be positive (got " << fx << ")";
+  } else if (!finite(fy) || fy <= 0) {
+    s << "fy must be positive (got " << fy << ")";
+  } else if (!finite(cx) || !finite(cy)) {
+    s << "cx, cy must be finite";
+  } else if (!finite(k1) || !finite(k2) || !finite(p1) || !finite(p2) ||
+             !finite(k3)) {
+    s << "distortion coefficients must be finite";
+  }
+  return s.str();
+}
+
+Eigen::Vector2d Camera::Distort(const Eigen::Vector2d& n) const {
+  const double x = n.x(), y = n.y();
+  const double r2 = x * x + y * y;
+  const double radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
+  return {x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x),
+          y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y};
+}
+
+Eigen::Vector2d Camera::Undistort(const Eigen::Vector2d& d) const {
+  if (!HasDistortion()) return d;
+  // Newton iterations on f(u) = Distort(u) - d with a numeric Jacobian.
+  Eigen::Vector2d u = d;
+  for (int it = 0; it < 50; ++it) {
+    const Eigen::Vector2d f = Distort(u) - d;
+    if (f.squaredNorm() < 1e-24) break;
+    const double h = 1e-7;
+    Eigen::Matrix2d J;
+    J.col(0) = (Distort(u + Eigen::Vector2d(h, 0)) - Distort(u - Eigen::Vector2d(h, 0))) / (2 * h);
+    J.col(1) = (Distort(u + Eigen::Vector2d(0, h)) - Distort(u - Eigen::Vector2d(0, h))) / (2 * h);
+    const double det = J.determinant();
+    if (!std::isfinite(det) || std::abs(det) < 1e-12) break;
+    u -= J.inverse() * f;
+  }
+  return u;
+}
+
+Eigen::Vector2d Camera::ImageToNormalized(const Eigen::Vector2d& px) const {
+  return Undistort(UndistortedToNormalized(px));
+}
+
+Eigen::Vector2d Camera::NormalizedToImage(const Eigen::Vector2d& n) const {
+  return NormalizedToUndistorted(Distort(n));
+}
+
+Eigen::Vector2d Camera::ImageToUndistorted(const Eigen::Vector2d& px) const {
+  return NormalizedToUndistorted(ImageToNormalized(px));
+}
+
+Eigen::Matrix3d Camera::K() const {
+  Eigen::Matrix3d k;
+  k << fx, 0, cx, 0, fy, cy, 0, 0, 1;
+  return k;
+}
+
+}  // namespace slamdb

@@ -1,0 +1,45 @@
+// All-or-nothing output: a tool writes into a temporary sibling of the final
+// path and Commit()s it into place with rename(2) at the end. If the tool fails
+// first, the destructor deletes the temporary, so no half-written file or
+// folder is left behind.
+#pragma once
+
+#include <string>
+
+namespace slamdb {
+
+class ScopedOutput {
+ public:
+  enum class Kind { kFile, kDirectory };
+
+  // Throws InputError when the parent folder does not exist or is not
+  // writable, or when `final_path` exists and `overwrite` is false.
+  ScopedOutput(const std::string& final_path, Kind kind, bool overwrite);
+  ~ScopedOutput();
+  ScopedOutput(const ScopedOutput&) = delete;
+  ScopedOutput& operator=(const ScopedOutput&) = delete;
+
+  // Where to write now (a file path, or a created, empty folder).
+  const std::string& temp_path() const { return temp_path_; }
+  const std::string& final_path() const { return final_path_; }
+
+  // Moves the temporary into place (replacing an old output when allowed).
+  void Commit();
+
+ private:
+  std::string final_path_;
+  std::string temp_path_;
+  Kind kind_;
+  bool overwrite_;
+  bool committed_ = false;
+};
+
+bool PathExists(const std::string& path);
+bool IsDirectory(const std::string& path);
+bool IsRegularFile(const std::string& path);
+// Reads a whole file; throws InputError naming the file if unreadable.
+std::string ReadFileToString(const std::string& path);
+// `path` joined to `base` unless it is absolute.
+std::string JoinPath(const std::string& base, const std::string& path);
+
+}  // namespace slamdb

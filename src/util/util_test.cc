@@ -1,0 +1,107 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "util/check.h"
+#include "util/job_queue.h"
+#include "util/json.h"
+#include "util/output_path.h"
+#include "util/string_util.h"
+
+namespace slamdb {
+namespace {
+
+TEST(StringUtil, ParseFiniteDoubleIsStrict) {
+  EXPECT_EQ(ParseFiniteDouble(" 1.5 "), 1.5);
+  EXPECT_EQ(ParseFiniteDouble("-2e-3"), -2e-3);
+  EXPECT_FALSE(ParseFiniteDouble("nan"));
+  EXPECT_FALSE(ParseFiniteDouble("inf"));
+  EXPECT_FALSE(ParseFiniteDouble("1.0x"));
+  EXPECT_FALSE(ParseFiniteDouble(""));
+  EXPECT_FALSE(ParseFiniteDouble("1e999"));
+  EXPECT_EQ(ParseInt("42"), 42);
+  EXPECT_FALSE(ParseInt("4.2"));
+}
+
+TEST(StringUtil, SplitFieldsSkipsEmpty) {
+  const auto f = SplitFields("  a, b\t\tc ");
+  ASSERT_EQ(f.size(), 3u);
+  EXPECT_EQ(f[0], "a");
+  EXPECT_EQ(f[2], "c");
+}
+
+TEST(JobQueue, ProducerConsumerKeepsOrderAndBound) {
+  JobQueue<int> q(4);
+  std::vector<int> got;
+  std::thread consumer([&] {
+    while (auto v = q.Pop()) got.push_back(*v);
+  });
+  for (int i = 0; i < 1000; ++i) {
+    ASSERT_TRUE(q.Push(i));
+    EXPECT_LE(q.Size(), 4u);
+  }
+  q.WaitUntilEmpty();
+  q.Stop();
+  consumer.join();
+  ASSERT_EQ(got.size(), 1000u);
+  for (int i = 0; i < 1000; ++i) EXPECT_EQ(got[i], i);
+  EXPECT_FALSE(q.Push(1));
+}
+
+TEST(JobQueue, PopForTimesOut) {
+  JobQueue<int> q(1);
+  EXPECT_FALSE(q.PopFor(std::chrono::milliseconds(5)).has_value());
+}
+
+TEST(Check, ThrowsWithCondition) {
+  try {
+    THROW_CHECK_EQ(1 + 1, 3);
+    FAIL();
+  } catch (const CheckError& e) {
+    EXPECT_NE(std::string(e.what()).find("1 + 1 == 3"), std::string::npos);
+  }
+}
+
+TEST(JsonWriter, WritesNestedDocument) {
+  JsonWriter w(0);
+  w.BeginObject()
+      .Field("a", 1)
+      .Field("b", std::optional<double>())
+      .Field("c", std::nan(""))
+      .Field("s", "x\"y");
+  w.Key("list").BeginArray().Value(1.5).Value(true).EndArray();
+  w.EndObject();
+  EXPECT_EQ(w.str(),
+            "{\"a\":1,\"b\":null,\"c\":null,\"s\":\"x\\\"y\",\"list\":[1.5,true]}");
+}
+
+TEST(ScopedOutput, LeavesNothingBehindUnlessCommitted) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("slamdb_util_test_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string final_path = (dir / "out.txt").string();
+  {
+    ScopedOutput out(final_path, ScopedOutput::Kind::kFile, false);
+    std::ofstream(out.temp_path()) << "partial";
+  }
+  EXPECT_FALSE(PathExists(final_path));
+  EXPECT_TRUE(std::filesystem::is_empty(dir));
+  {
+    ScopedOutput out(final_path, ScopedOutput::Kind::kFile, false);
+    std::ofstream(out.temp_path()) << "done";
+    out.Commit();
+  }
+  EXPECT_EQ(ReadFileToString(final_path), "done");
+  EXPECT_THROW(ScopedOutput(final_path, ScopedOutput::Kind::kFile, false),
+               InputError);
+  EXPECT_THROW(ScopedOutput((dir / "missing" / "x").string(),
+                            ScopedOutput::Kind::kDirectory, false),
+               InputError);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace slamdb
