@@ -1,0 +1,160 @@
+// The slamdb database: one SQLite file per run, schema in schema/slamdb.sql.
+// The only code in slamdb that includes sqlite3.h lives in this folder.
+//
+// Contract:
+// - Opening checks PRAGMA user_version against kSchemaVersion and refuses any
+//   other version (and any file that is not a slamdb database) with an
+//   InputError naming the file: there is no silent migration.
+// - Connections use WAL with synchronous=NORMAL and foreign keys on.
+// - Every SQLite error becomes an InputError (user-caused: bad/locked file) or
+//   a CheckError (API misuse), whose message names the file and the statement.
+// - All values go through bound parameters.
+//
+// Thread safety: a Database is used by one thread at a time. Readers on other
+// threads open their own read-only connection to the same file (WAL lets them
+// read while the writer writes).
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "geometry/camera.h"
+#include "geometry/rigid3.h"
+#include "scene/frame_record.h"
+#include "scene/map_point.h"
+#include "scene/types.h"
+
+struct sqlite3;
+
+namespace slamdb {
+
+struct RunInfo {
+  int64_t run_id = 1;
+  std::string program_version;
+  std::string started_at;  // ISO 8601 UTC; filled by WriteRun when empty.
+  std::string dataset_path;
+  std::string command_line;
+  std::string config_yaml;
+};
+
+// A frames row without its feature payloads.
+struct FrameRow {
+  frame_t frame_id = kInvalidFrameId;
+  camera_t camera_id = 1;
+  double timestamp = 0;
+  std::string image_path;
+  FrameStatus status = FrameStatus::kLost;
+  FailureReason reason = FailureReason::kNone;  // kNone when it has a pose.
+  map_t map_id = kInvalidMapId;
+  std::optional<Rigid3d> rough_cam_from_world;
+  std::optional<Rigid3d> cam_from_world;
+  int num_keypoints = 0;
+  int num_matched_points = 0;
+  std::optional<double> track_ms;
+  std::optional<double> extract_ms;
+  std::optional<double> recover_ms;
+  bool is_keyframe = false;
+};
+
+struct Completeness {
+  int64_t frames = 0;
+  int64_t tracked = 0;
+  int64_t recovered = 0;
+  int64_t untracked = 0;
+  std::optional<double> online_tcr;   // tracked / frames
+  std::optional<double> overall_tcr;  // (tracked + recovered) / frames
+};
+
+class Database {
+ public:
+  static constexpr int kSchemaVersion = 1;
+
+  enum class Mode {
+    kReadOnly,   // Existing database, read only.
+    kReadWrite,  // Existing database.
+    kCreate,     // New database: the file must not exist; schema is created.
+  };
+
+  // Throws InputError: missing file (kReadOnly/kReadWrite), existing file
+  // (kCreate), not a slamdb database, other schema version, unwritable.
+  // ":memory:" with kCreate gives an in-memory database (tests).
+  Database(const std::string& path, Mode mode);
+  ~Database();
+  Database(const Database&) = delete;
+  Database& operator=(const Database&) = delete;
+
+  const std::string& path() const { return path_; }
+
+  // RAII transaction: BEGIN on construction, ROLLBACK in the destructor unless
+  // Commit() was called. Not nestable.
+  class Transaction {
+   public:
+    explicit Transaction(Database* db);
+    ~Transaction();
+    void Commit();
+
+   private:
+    Database* db_;
+    bool done_ = false;
+  };
+
+  // Writing. Each call is one statement group; wrap calls in a Transaction to
+  // make them atomic (the DatabaseWriter does).
+  void WriteRun(const RunInfo& run);
+  camera_t WriteCamera(const Camera& camera);  // Returns the new camera_id.
+  void WriteMap(const MapRecord& map, int64_t run_id = 1);
+  // The frames row, frame_features, frame_matches and frame_point_matches.
+  void WriteFrame(const FrameRecord& frame, int64_t run_id = 1);
+  // Marks a frame recovered (status, pose, recover_ms, keyframe flag, map).
+  void UpdateFrameRecovered(frame_t frame_id, map_t map_id,
+                            const Rigid3d& cam_from_world, double recover_ms,
+                            bool is_keyframe);
+  // Marks an untracked frame unrecoverable with a reason and recover_ms.
+  void UpdateFrameUnrecoverable(frame_t frame_id, FailureReason reason,
+                                double recover_ms);
+  // Final pose update of an already posed frame (after bundle adjustment).
+  void UpdateFramePose(frame_t frame_id, const Rigid3d& cam_from_world);
+  void UpdateKeyframeFlag(frame_t frame_id, bool is_keyframe);
+  // Insert or replace (positions change after bundle adjustment).
+  void WriteMapPoint(const MapPointRecord& point);
+  void WriteObservations(const std::vector<Observation>& observations);
+  void DeleteObservation(point3d_t point_id, frame_t frame_id);
+  void WriteEvent(const EventRecord& event, int64_t run_id = 1);
+
+  // Reading.
+  std::optional<RunInfo> ReadRun(int64_t run_id = 1) const;
+  std::vector<std::pair<camera_t, Camera>> ReadCameras() const;
+  std::vector<MapRecord> ReadMaps() const;
+  std::vector<FrameRow> ReadFrames() const;  // Ordered by frame_id.
+  std::optional<FrameRow> ReadFrameRow(frame_t frame_id) const;
+  // Frames with a status in `statuses`, ordered by frame_id.
+  std::vector<FrameRow> ReadFramesWithStatus(
+      const std::vector<FrameStatus>& statuses) const;
+  // The whole record including keypoints, descriptors and matches.
+  std::optional<FrameRecord> ReadFrameRecord(frame_t frame_id) const;
+  std::vector<MapPointRecord> ReadMapPoints(
+      std::optional<map_t> map_id = std::nullopt) const;
+  std::vector<Observation> ReadObservations() const;
+  std::vector<Observation> ReadObservationsOfFrame(frame_t frame_id) const;
+  std::vector<EventRecord> ReadEvents() const;
+  Completeness ReadCompleteness() const;
+
+  // Runs PRAGMA integrity_check; returns "ok" or SQLite's report.
+  std::string IntegrityCheck() const;
+
+  // The raw connection, for the db layer's own helpers only.
+  sqlite3* handle() const { return db_; }
+
+ private:
+  std::string path_;
+  sqlite3* db_ = nullptr;
+  struct Statements;
+  std::unique_ptr<Statements> stmts_;  // Prepared statements, reused.
+};
+
+// The schema SQL compiled into the binary from schema/slamdb.sql.
+const char* SchemaSql();
+
+}  // namespace slamdb

@@ -1,0 +1,35 @@
+// Reading camera calibrations. Supported files (auto-detected by content):
+// - slamdb / ../shared/data camera.yaml: fx fy cx cy k1 k2 p1 p2 k3 width
+//   height fps as top-level keys;
+// - ORB-SLAM3 settings (OpenCV YAML, "%YAML:1.0"): Camera.fx ... or the v1.0
+//   Camera1.fx ... keys, Camera.width/height (or Camera.w/h), Camera.fps;
+//   TUM1.yaml / EuRoC.yaml work unchanged;
+// - EuRoC sensor.yaml: intrinsics [fu fv cu cv], distortion_coefficients
+//   [k1 k2 p1 p2], resolution [w h], rate_hz;
+// - KITTI calib.txt: the P0 projection row (no distortion); the image size is
+//   not in the file and comes from the first image.
+//
+// Errors throw InputError with one line naming the file and the problem
+// (missing key, non-numeric or NaN value, non-positive focal length, ...).
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "geometry/camera.h"
+
+namespace slamdb {
+
+struct CameraFile {
+  Camera camera;               // width/height 0 when the file has no size.
+  std::optional<double> fps;   // When the file gives one.
+  std::string format;          // "slamdb", "orbslam3", "euroc", "kitti".
+};
+
+CameraFile LoadCameraFile(const std::string& path);
+
+// Writes the slamdb camera.yaml format (used by slamdb_synth/perturb).
+void WriteCameraYaml(const std::string& path, const Camera& camera,
+                     std::optional<double> fps, const std::string& comment);
+
+}  // namespace slamdb
