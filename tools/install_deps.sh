@@ -11,5 +11,5 @@ $SUDO apt-get install "${APT_OPTS[@]}" \
   build-essential cmake pkg-config git \
   libopencv-dev libeigen3-dev libceres-dev libsuitesparse-dev \
   libsqlite3-dev sqlite3 \
-  libgtest-dev libgmock-dev libbenchmark-dev \
+  libgtest-dev libgmock-dev \
   colmap

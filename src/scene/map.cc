@@ -1,0 +1,221 @@
+#include "scene/map.h"
+
+#include <algorithm>
+#include <bitset>
+#include <cstring>
+
+#include "util/check.h"
+
+namespace slamdb {
+
+int DescriptorDistance(const uint8_t* a, const uint8_t* b) {
+  int d = 0;
+  for (int i = 0; i < kDescriptorBytes; i += 8) {
+    uint64_t x, y;
+    std::memcpy(&x, a + i, 8);
+    std::memcpy(&y, b + i, 8);
+    d += __builtin_popcountll(x ^ y);
+  }
+  return d;
+}
+
+int Keyframe::NumTrackedPoints() const {
+  return static_cast<int>(std::count_if(
+      point_ids.begin(), point_ids.end(),
+      [](point3d_t p) { return p != kInvalidPoint3dId; }));
+}
+
+void Map::AddKeyframe(Keyframe keyframe) {
+  const frame_t id = keyframe.frame_id;
+  THROW_CHECK_NE(id, kInvalidFrameId);
+  THROW_CHECK_MSG(!HasKeyframe(id), "keyframe " << id << " already in map");
+  THROW_CHECK_EQ(keyframe.descriptors.size(),
+                 keyframe.keypoints.size() * kDescriptorBytes);
+  if (keyframe.point_ids.empty()) {
+    keyframe.point_ids.assign(keyframe.keypoints.size(), kInvalidPoint3dId);
+  }
+  THROW_CHECK_EQ(keyframe.point_ids.size(), keyframe.keypoints.size());
+  std::vector<point3d_t> point_ids = std::move(keyframe.point_ids);
+  keyframe.point_ids.assign(keyframe.keypoints.size(), kInvalidPoint3dId);
+  keyframes_.emplace(id, std::move(keyframe));
+  for (size_t i = 0; i < point_ids.size(); ++i) {
+    if (point_ids[i] != kInvalidPoint3dId) {
+      AddObservation(point_ids[i], id, static_cast<int32_t>(i));
+    }
+  }
+}
+
+void Map::AddPoint(MapPoint point) {
+  THROW_CHECK_NE(point.id, kInvalidPoint3dId);
+  THROW_CHECK_MSG(!HasPoint(point.id), "point " << point.id << " already in map");
+  THROW_CHECK(point.observations.empty());
+  points_.emplace(point.id, std::move(point));
+}
+
+void Map::AddObservation(point3d_t point_id, frame_t frame_id,
+                         int32_t keypoint_idx) {
+  MapPoint& p = point(point_id);
+  Keyframe& kf = keyframe(frame_id);
+  THROW_CHECK_GE(keypoint_idx, 0);
+  THROW_CHECK_LT(static_cast<size_t>(keypoint_idx), kf.keypoints.size());
+  // A keypoint observes one point and a point is seen once per keyframe.
+  const point3d_t old = kf.point_ids[keypoint_idx];
+  if (old == point_id) return;
+  if (old != kInvalidPoint3dId) EraseObservation(old, frame_id);
+  auto it = p.observations.find(frame_id);
+  if (it != p.observations.end()) kf.point_ids[it->second] = kInvalidPoint3dId;
+  p.observations[frame_id] = keypoint_idx;
+  kf.point_ids[keypoint_idx] = point_id;
+}
+
+void Map::EraseObservation(point3d_t point_id, frame_t frame_id) {
+  MapPoint& p = point(point_id);
+  auto it = p.observations.find(frame_id);
+  if (it == p.observations.end()) return;
+  Keyframe& kf = keyframe(frame_id);
+  if (kf.point_ids[it->second] == point_id) {
+    kf.point_ids[it->second] = kInvalidPoint3dId;
+  }
+  p.observations.erase(it);
+}
+
+void Map::ErasePoint(point3d_t point_id) {
+  MapPoint& p = point(point_id);
+  for (const auto& [frame_id, kp] : p.observations) {
+    Keyframe& kf = keyframe(frame_id);
+    if (kf.point_ids[kp] == point_id) kf.point_ids[kp] = kInvalidPoint3dId;
+  }
+  points_.erase(point_id);
+}
+
+std::vector<point3d_t> Map::EraseKeyframe(frame_t frame_id) {
+  std::vector<point3d_t> erased;
+  Keyframe& kf = keyframe(frame_id);
+  for (point3d_t pid : kf.point_ids) {
+    if (pid == kInvalidPoint3dId) continue;
+    MapPoint& p = point(pid);
+    p.observations.erase(frame_id);
+    if (p.observations.empty()) {
+      points_.erase(pid);
+      erased.push_back(pid);
+    }
+  }
+  keyframes_.erase(frame_id);
+  return erased;
+}
+
+void Map::MergePoints(point3d_t from, point3d_t into) {
+  if (from == into) return;
+  const std::map<frame_t, int32_t> obs = point(from).observations;
+  MapPoint& target = point(into);
+  for (const auto& [frame_id, kp] : obs) {
+    if (!target.observations.count(frame_id)) {
+      AddObservation(into, frame_id, kp);  // Replaces `from` at that keypoint.
+    }
+  }
+  MapPoint& source = point(from);
+  target.visible += source.visible;
+  target.found += source.found;
+  ErasePoint(from);
+}
+
+const Keyframe& Map::keyframe(frame_t id) const {
+  auto it = keyframes_.find(id);
+  THROW_CHECK_MSG(it != keyframes_.end(), "no keyframe " << id);
+  return it->second;
+}
+
+Keyframe& Map::keyframe(frame_t id) {
+  auto it = keyframes_.find(id);
+  THROW_CHECK_MSG(it != keyframes_.end(), "no keyframe " << id);
+  return it->second;
+}
+
+const MapPoint& Map::point(point3d_t id) const {
+  auto it = points_.find(id);
+  THROW_CHECK_MSG(it != points_.end(), "no point " << id);
+  return it->second;
+}
+
+MapPoint& Map::point(point3d_t id) {
+  auto it = points_.find(id);
+  THROW_CHECK_MSG(it != points_.end(), "no point " << id);
+  return it->second;
+}
+
+std::vector<frame_t> Map::KeyframeIds() const {
+  std::vector<frame_t> ids;
+  ids.reserve(keyframes_.size());
+  for (const auto& [id, kf] : keyframes_) ids.push_back(id);
+  std::sort(ids.begin(), ids.end());
+  return ids;
+}
+
+std::vector<std::pair<frame_t, int>> Map::Covisible(frame_t frame_id,
+                                                    int min_shared) const {
+  std::unordered_map<frame_t, int> counts;
+  for (point3d_t pid : keyframe(frame_id).point_ids) {
+    if (pid == kInvalidPoint3dId) continue;
+    for (const auto& [other, kp] : point(pid).observations) {
+      if (other != frame_id) ++counts[other];
+    }
+  }
+  std::vector<std::pair<frame_t, int>> out;
+  for (const auto& [id, n] : counts) {
+    if (n >= min_shared) out.emplace_back(id, n);
+  }
+  std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) {
+    return a.second != b.second ? a.second > b.second : a.first < b.first;
+  });
+  return out;
+}
+
+void Map::UpdateDescriptor(point3d_t point_id) {
+  MapPoint& p = point(point_id);
+  std::vector<const uint8_t*> descs;
+  for (const auto& [frame_id, kp] : p.observations) {
+    descs.push_back(keyframe(frame_id).DescriptorOf(kp));
+  }
+  if (descs.empty()) return;
+  const size_t n = descs.size();
+  std::vector<int> dist(n * n, 0);
+  for (size_t i = 0; i < n; ++i) {
+    for (size_t j = i + 1; j < n; ++j) {
+      dist[i * n + j] = dist[j * n + i] = DescriptorDistance(descs[i], descs[j]);
+    }
+  }
+  int best_median = 1 << 30;
+  size_t best = 0;
+  std::vector<int> row(n);
+  for (size_t i = 0; i < n; ++i) {
+    std::copy(dist.begin() + i * n, dist.begin() + (i + 1) * n, row.begin());
+    std::nth_element(row.begin(), row.begin() + (n - 1) / 2, row.end());
+    const int median = row[(n - 1) / 2];
+    if (median < best_median) {
+      best_median = median;
+      best = i;
+    }
+  }
+  std::memcpy(p.descriptor.data(), descs[best], kDescriptorBytes);
+}
+
+void Map::UpdateNormalAndDepth(point3d_t point_id,
+                               const std::vector<double>& scale_factors) {
+  MapPoint& p = point(point_id);
+  if (p.observations.empty() || scale_factors.empty()) return;
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+  for (const auto& [frame_id, kp] : p.observations) {
+    normal += (p.position - keyframe(frame_id).Center()).normalized();
+  }
+  p.normal = normal.normalized();
+  // The reference is the first keyframe that observes it (ORB-SLAM).
+  const auto& [ref_id, ref_kp] = *p.observations.begin();
+  const Keyframe& ref = keyframe(ref_id);
+  const double dist = (p.position - ref.Center()).norm();
+  const int level = std::clamp(ref.keypoints[ref_kp].octave, 0,
+                               static_cast<int>(scale_factors.size()) - 1);
+  p.max_distance = dist * scale_factors[level];
+  p.min_distance = p.max_distance / scale_factors.back();
+}
+
+}  // namespace slamdb

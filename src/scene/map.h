@@ -1,0 +1,135 @@
+// The SLAM map: keyframes and map points owned by value, keyed by id; they
+// refer to each other by id only (no pointer graph). Covisibility is derived
+// on demand from shared observations, so there is no second structure to
+// keep consistent.
+//
+// Thread safety: none. One owner mutates a Map (the mapping stage); other
+// stages read copies or snapshots handed out by that owner.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "features/keypoint.h"
+#include "geometry/rigid3.h"
+#include "scene/types.h"
+
+namespace slamdb {
+
+using Descriptor = std::array<uint8_t, kDescriptorBytes>;
+
+struct Keyframe {
+  frame_t frame_id = kInvalidFrameId;
+  double timestamp = 0;
+  Rigid3d cam_from_world;
+  std::vector<Keypoint> keypoints;
+  std::vector<uint8_t> descriptors;  // keypoints.size() * kDescriptorBytes
+  // Per keypoint: the map point it observes, or kInvalidPoint3dId.
+  std::vector<point3d_t> point_ids;
+  bool from_recovery = false;
+
+  Eigen::Vector3d Center() const {
+    return cam_from_world.Inverse().translation;
+  }
+  const uint8_t* DescriptorOf(int keypoint_idx) const {
+    return descriptors.data() + keypoint_idx * kDescriptorBytes;
+  }
+  int NumTrackedPoints() const;
+};
+
+struct MapPoint {
+  point3d_t id = kInvalidPoint3dId;
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  Descriptor descriptor{};
+  // Keyframe id -> keypoint index in that keyframe.
+  std::map<frame_t, int32_t> observations;
+  // Mean viewing direction (unit) and the distance range in which the
+  // point can be matched at some pyramid level (ORB-SLAM's scale invariance).
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+  double min_distance = 0;
+  double max_distance = 0;
+  // Tracking statistics for culling: frames in whose view the point was and
+  // frames that matched it.
+  int visible = 1;
+  int found = 1;
+  frame_t first_keyframe = kInvalidFrameId;
+  PointOrigin origin = PointOrigin::kTracking;
+
+  double FoundRatio() const {
+    return visible > 0 ? static_cast<double>(found) / visible : 0.0;
+  }
+};
+
+class Map {
+ public:
+  explicit Map(map_t id) : id_(id) {}
+
+  map_t id() const { return id_; }
+
+  // Adds a keyframe. Its point_ids must be empty or name existing points;
+  // observations listed there are registered in the points.
+  void AddKeyframe(Keyframe keyframe);
+  // Adds a point without observations; add them with AddObservation.
+  void AddPoint(MapPoint point);
+
+  // Links keypoint `keypoint_idx` of keyframe `frame_id` to `point_id`,
+  // replacing whatever that keypoint observed before.
+  void AddObservation(point3d_t point_id, frame_t frame_id,
+                      int32_t keypoint_idx);
+  void EraseObservation(point3d_t point_id, frame_t frame_id);
+  // Removes the point and every observation of it.
+  void ErasePoint(point3d_t point_id);
+  // Removes the keyframe and its observations; points left with no
+  // observation are erased too. Returns the erased point ids.
+  std::vector<point3d_t> EraseKeyframe(frame_t frame_id);
+  // Moves all observations of `from` to `into` (where the keyframe does not
+  // observe `into` already) and erases `from`.
+  void MergePoints(point3d_t from, point3d_t into);
+
+  bool HasKeyframe(frame_t id) const { return keyframes_.count(id) > 0; }
+  bool HasPoint(point3d_t id) const { return points_.count(id) > 0; }
+  const Keyframe& keyframe(frame_t id) const;
+  Keyframe& keyframe(frame_t id);
+  const MapPoint& point(point3d_t id) const;
+  MapPoint& point(point3d_t id);
+  const std::unordered_map<frame_t, Keyframe>& keyframes() const {
+    return keyframes_;
+  }
+  const std::unordered_map<point3d_t, MapPoint>& points() const {
+    return points_;
+  }
+  size_t NumKeyframes() const { return keyframes_.size(); }
+  size_t NumPoints() const { return points_.size(); }
+  // Keyframe ids in increasing order.
+  std::vector<frame_t> KeyframeIds() const;
+
+  // Keyframes sharing at least `min_shared` points with `frame_id`, sorted by
+  // the number shared (descending, ties by id). Excludes `frame_id` itself.
+  std::vector<std::pair<frame_t, int>> Covisible(frame_t frame_id,
+                                                 int min_shared = 1) const;
+
+  // Recomputes the representative descriptor (the observation descriptor
+  // with the least median Hamming distance to the others, as ORB-SLAM).
+  void UpdateDescriptor(point3d_t point_id);
+  // Recomputes the mean viewing direction and the scale-invariance distance
+  // range from the observations. `scale_factors[l]` = scale_factor^l.
+  void UpdateNormalAndDepth(point3d_t point_id,
+                            const std::vector<double>& scale_factors);
+
+ private:
+  map_t id_;
+  std::unordered_map<frame_t, Keyframe> keyframes_;
+  std::unordered_map<point3d_t, MapPoint> points_;
+};
+
+// Hamming distance of two 32-byte ORB descriptors.
+int DescriptorDistance(const uint8_t* a, const uint8_t* b);
+
+}  // namespace slamdb
