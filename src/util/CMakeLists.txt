@@ -2,10 +2,15 @@ add_library(slamdb_util
   json.cc
   output_path.cc
   string_util.cc
+  yaml.cc
 )
 target_include_directories(slamdb_util PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(slamdb_util PUBLIC Threads::Threads)
 
 slamdb_add_test(util_test
   SOURCES util_test.cc
+  LIBS slamdb_util)
+
+slamdb_add_test(yaml_test
+  SOURCES yaml_test.cc
   LIBS slamdb_util)

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 
 #include "util/check.h"
 
@@ -111,7 +112,12 @@ JsonWriter& JsonWriter::Value(double v) {
   if (!std::isfinite(v)) return Null();
   BeforeValue();
   char buf[32];
-  std::snprintf(buf, sizeof(buf), "%.10g", v);
+  // The fewest of 15..17 significant digits that read back exactly (epoch
+  // timestamps need more than 10).
+  for (int digits = 15; digits <= 17; ++digits) {
+    std::snprintf(buf, sizeof(buf), "%.*g", digits, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
   out_ << buf;
   return *this;
 }

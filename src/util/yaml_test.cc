@@ -1,0 +1,362 @@
+#include "util/yaml.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <random>
+#include <string>
+
+#include "util/check.h"
+
+namespace slamdb {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
+
+// The InputError message of parsing `text` as "f.yaml" ("" if it parses).
+std::string ParseError(const std::string& text) {
+  try {
+    ParseYaml(text, "f.yaml");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// The InputError message of `f(node)` on the parsed `text`.
+template <typename F>
+std::string AccessError(const std::string& text, F f) {
+  const YamlNode root = ParseYaml(text, "f.yaml");
+  try {
+    f(root);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Yaml, OpenCvStyleSettings) {
+  const std::string text =
+      "%YAML:1.0\n"
+      "---\n"
+      "#-----------\n"
+      "# Camera Parameters.\n"
+      "Camera.type: \"PinHole\"\n"
+      "Camera.fx: 517.306408   # focal length\n"
+      "Camera.k2: -9.53104e-01\n"
+      "Camera.width: 640\n"
+      "name: 'it''s # not a comment'\n"
+      "empty:\n"
+      "T_b_c1: !!opencv-matrix\n"
+      "   rows: 2\n"
+      "   cols: 3\n"
+      "   dt: f\n"
+      "   data: [1.0, 2.0, 3.0,\n"
+      "          # a comment inside the flow sequence\n"
+      "          4.0, 5.0, 6]\n"
+      "url: http://x.org/a#b\n";
+  const YamlNode root = ParseYaml(text, "f.yaml");
+  ASSERT_TRUE(root.IsMap());
+  EXPECT_EQ(root.keys().size(), 8u);
+  EXPECT_EQ(root.keys()[0], "Camera.type");
+  EXPECT_EQ(root.GetString("Camera.type"), "PinHole");
+  EXPECT_TRUE(root.Get("Camera.type").quoted());
+  EXPECT_DOUBLE_EQ(root.GetDouble("Camera.fx"), 517.306408);
+  EXPECT_DOUBLE_EQ(root.GetDouble("Camera.k2"), -0.953104);
+  EXPECT_EQ(root.GetInt("Camera.width"), 640);
+  EXPECT_EQ(root.Get("Camera.width").line(), 8);
+  EXPECT_EQ(root.GetString("name"), "it's # not a comment");
+  EXPECT_EQ(root.GetString("empty"), "");
+  EXPECT_EQ(root.GetString("url"), "http://x.org/a#b");
+  const YamlNode& m = root.Get("T_b_c1");
+  EXPECT_EQ(m.tag(), "!!opencv-matrix");
+  EXPECT_EQ(m.line(), 12);
+  EXPECT_EQ(m.GetString("dt"), "f");
+  const YamlMatrix matrix = m.AsMatrix();
+  EXPECT_EQ(matrix.rows, 2);
+  EXPECT_EQ(matrix.cols, 3);
+  EXPECT_EQ(matrix.data, (std::vector<double>{1, 2, 3, 4, 5, 6}));
+  EXPECT_EQ(m.Get("data")[5].line(), 17);
+  EXPECT_EQ(m.Get("data")[5].path(), "T_b_c1.data[5]");
+  EXPECT_FALSE(root.Has("Camera"));
+  EXPECT_EQ(root.Find("nope"), nullptr);
+}
+
+TEST(Yaml, NestedBlocksAndSequences) {
+  const std::string text =
+      "%YAML 1.2\n"
+      "outer:\n"
+      "  inner:\n"
+      "    value: 3\n"
+      "  list:\n"
+      "    - 1\n"
+      "    -   2   # two\n"
+      "    -\n"
+      "      deep: x\n"
+      "  same_indent:\n"
+      "  - a\n"
+      "  - b\n"
+      "  items:\n"
+      "    - name: first\n"
+      "      size: 1\n"
+      "    - name: second\n"
+      "    - - 7\n"
+      "      - 8\n"
+      "    - [9, 10]\n"
+      "    -\n"
+      "top: {a: 1, 'b c': [x, \"y\"], d: {e: f}, g: }\n"
+      "...\n"
+      "# only comments after the end\n";
+  const YamlNode root = ParseYaml(text, "f.yaml");
+  const YamlNode& outer = root.Get("outer");
+  EXPECT_EQ(outer.Get("inner").GetInt("value"), 3);
+  EXPECT_EQ(outer.Get("inner").Get("value").path(), "outer.inner.value");
+  const YamlNode& list = outer.Get("list");
+  ASSERT_TRUE(list.IsSequence());
+  ASSERT_EQ(list.size(), 3u);
+  EXPECT_EQ(list[1].AsString(), "2");
+  EXPECT_EQ(list[2].GetString("deep"), "x");
+  EXPECT_EQ(list[2].Get("deep").path(), "outer.list[2].deep");
+  const YamlNode& same = outer.Get("same_indent");
+  ASSERT_EQ(same.size(), 2u);
+  EXPECT_EQ(same[1].AsString(), "b");
+  const YamlNode& items = outer.Get("items");
+  ASSERT_EQ(items.size(), 5u);
+  EXPECT_EQ(items[0].GetString("name"), "first");
+  EXPECT_EQ(items[0].GetInt("size"), 1);
+  EXPECT_EQ(items[1].keys(), std::vector<std::string>{"name"});
+  ASSERT_TRUE(items[2].IsSequence());
+  EXPECT_EQ(items[2].AsDoubleVector(), (std::vector<double>{7, 8}));
+  EXPECT_EQ(items[3].AsDoubleVector(), (std::vector<double>{9, 10}));
+  EXPECT_EQ(items[4].AsString(), "");
+  const YamlNode& top = root.Get("top");
+  EXPECT_EQ(top.GetInt("a"), 1);
+  EXPECT_EQ(top.Get("b c")[1].AsString(), "y");
+  EXPECT_EQ(top.Get("d").GetString("e"), "f");
+  EXPECT_EQ(top.GetString("g"), "");
+}
+
+TEST(Yaml, QuotedScalars) {
+  const YamlNode root = ParseYaml(
+      "a: \"tab\\there \\\"q\\\" \\u00e9 \\x41\"\n"
+      "'quoted key': 'x'\n"
+      "b: \"# not a comment\"  # comment\n",
+      "f.yaml");
+  EXPECT_EQ(root.GetString("a"), "tab\there \"q\" \xc3\xa9 A");
+  EXPECT_EQ(root.GetString("quoted key"), "x");
+  EXPECT_EQ(root.GetString("b"), "# not a comment");
+}
+
+TEST(Yaml, EmptyDocumentIsAnEmptyMap) {
+  for (const char* text : {"", "# nothing\n\n", "%YAML:1.0\n---\n"}) {
+    const YamlNode root = ParseYaml(text, "f.yaml");
+    EXPECT_TRUE(root.IsMap());
+    EXPECT_EQ(root.size(), 0u);
+  }
+}
+
+TEST(Yaml, CrLfLineEnds) {
+  const YamlNode root = ParseYaml("a: 1\r\nb:\r\n  - x\r\n", "f.yaml");
+  EXPECT_EQ(root.GetInt("a"), 1);
+  EXPECT_EQ(root.Get("b")[0].AsString(), "x");
+}
+
+TEST(Yaml, TypedAccessorErrorsNameFileLineAndKey) {
+  const std::string text =
+      "Camera.fx: abc\n"
+      "Camera.fy: nan\n"
+      "Camera.cx: .inf\n"
+      "Camera.cy:\n"
+      "width: 640.5\n"
+      "flag: maybe\n"
+      "nested:\n"
+      "  data: [1, x]\n"
+      "big: 99999999999\n";
+  auto get_double = [](const char* key) {
+    return [key](const YamlNode& n) { n.GetDouble(key); };
+  };
+  EXPECT_EQ(AccessError(text, get_double("Camera.fx")),
+            "f.yaml:1: Camera.fx: expected a number, got 'abc'");
+  EXPECT_EQ(AccessError(text, get_double("Camera.fy")),
+            "f.yaml:2: Camera.fy: expected a number, got 'nan'");
+  EXPECT_EQ(AccessError(text, get_double("Camera.cx")),
+            "f.yaml:3: Camera.cx: expected a number, got '.inf'");
+  EXPECT_EQ(AccessError(text, get_double("Camera.cy")),
+            "f.yaml:4: Camera.cy: expected a number, got ''");
+  EXPECT_EQ(AccessError(text, get_double("Camera.k1")),
+            "f.yaml: missing key 'Camera.k1'");
+  EXPECT_EQ(AccessError(text, get_double("nested")),
+            "f.yaml:8: nested: expected a number, got a mapping");
+  EXPECT_EQ(AccessError(text, [](const YamlNode& n) { n.GetInt("width"); }),
+            "f.yaml:5: width: expected an integer, got '640.5'");
+  EXPECT_EQ(AccessError(text, [](const YamlNode& n) { n.GetInt("big"); }),
+            "f.yaml:9: big: integer out of range: '99999999999'");
+  EXPECT_EQ(AccessError(text, [](const YamlNode& n) { n.GetBool("flag"); }),
+            "f.yaml:6: flag: expected true or false, got 'maybe'");
+  EXPECT_EQ(AccessError(text,
+                        [](const YamlNode& n) {
+                          n.Get("nested").GetDoubleVector("data");
+                        }),
+            "f.yaml:8: nested.data[1]: expected a number, got 'x'");
+  EXPECT_EQ(
+      AccessError(text, [](const YamlNode& n) { n.Get("nested").Get("rows"); }),
+      "f.yaml:8: nested: missing key 'rows'");
+  EXPECT_EQ(
+      AccessError(text, [](const YamlNode& n) { n.Get("nested").AsMatrix(); }),
+      "f.yaml:8: nested: missing key 'rows'");
+  EXPECT_EQ(AccessError("m:\n  rows: 2\n  cols: 2\n  data: [1, 2, 3]\n",
+                        [](const YamlNode& n) { n.Get("m").AsMatrix(); }),
+            "f.yaml:2: m: matrix data has 3 numbers, rows x cols = 2x2 "
+            "needs 4");
+  EXPECT_EQ(AccessError("a: \"x\\u0001y\"\n",
+                        [](const YamlNode& n) { n.GetDouble("a"); }),
+            "f.yaml:1: a: expected a number, got 'x\\x01y'");
+}
+
+TEST(Yaml, ParseErrorsNameFileAndLine) {
+  EXPECT_EQ(ParseError("a: 1\n\tb: 2\n"),
+            "f.yaml:2: tab character in indentation (use spaces)");
+  EXPECT_EQ(ParseError("a:\n  b: 1\n   c: 2\n"),
+            "f.yaml:3: bad indentation (expected a key at column 3)");
+  EXPECT_EQ(ParseError("a: 1\n  b: 2\n"),
+            "f.yaml:2: bad indentation (expected a key at column 1)");
+  EXPECT_EQ(ParseError("a:\n    b: 1\n  c: 2\n"),
+            "f.yaml:3: bad indentation (expected a key at column 1)");
+  EXPECT_THAT(ParseError("  a: 1\nb: 2\n"),
+              StartsWith("f.yaml:2: bad indentation or unexpected content"));
+  EXPECT_EQ(ParseError("a: 1\nb: \"open\n"),
+            "f.yaml:2: unterminated double quote (quoted values must end on "
+            "their line)");
+  EXPECT_EQ(ParseError("a: 'open\n"),
+            "f.yaml:1: unterminated single quote (quoted values must end on "
+            "their line)");
+  EXPECT_EQ(ParseError("a: 1\nb: 2\na: 3\n"),
+            "f.yaml:3: duplicate key 'a' (first on line 1)");
+  EXPECT_EQ(ParseError("m: {x: 1,\n  x: 2}\n"),
+            "f.yaml:2: duplicate key 'x' (first on line 1)");
+  EXPECT_EQ(ParseError("a: 1\nd: [1, 2,\n  3\n"),
+            "f.yaml:2: unterminated flow collection (no closing ']' or '}')");
+  EXPECT_EQ(ParseError("d: [1 2 : 3]\n"),
+            "f.yaml:1: expected ',' or ']', got ':'");
+  EXPECT_EQ(ParseError("d: [1, , 3]\n"), "f.yaml:1: expected a value, got ','");
+  EXPECT_EQ(ParseError("d: [1] x\n"),
+            "f.yaml:1: unexpected text after the closing bracket");
+  EXPECT_EQ(ParseError("a: \"x\" y\n"),
+            "f.yaml:1: unexpected text after the closing quote");
+  EXPECT_THAT(ParseError("a: b: c\n"),
+              StartsWith("f.yaml:1: unexpected ': ' inside a value"));
+  EXPECT_EQ(ParseError("just text\nmore: 1\n"),
+            "f.yaml:2: bad indentation or unexpected content (does not "
+            "belong to the structure above)");
+  EXPECT_EQ(ParseError("a: 1\n- b\n"),
+            "f.yaml:2: expected 'key: value', got a '- ' item");
+  EXPECT_EQ(ParseError("a: 1\nplain\n"),
+            "f.yaml:2: expected 'key: value', got 'plain'");
+  EXPECT_THAT(ParseError("a: &anchor 1\n"), HasSubstr("anchors and aliases"));
+  EXPECT_THAT(ParseError("a: |\n  text\n"), HasSubstr("block scalars"));
+  EXPECT_EQ(ParseError("a: 1\n---\nb: 2\n"),
+            "f.yaml:2: several documents in one file are not supported");
+  EXPECT_EQ(ParseError("a: 1\n...\nb: 2\n"),
+            "f.yaml:3: content after the end of the document ('...')");
+  EXPECT_EQ(ParseError("a: \"\\q\"\n"),
+            "f.yaml:1: unknown escape '\\q' in a double-quoted value");
+  EXPECT_EQ(ParseError("a: \"\\uD800\"\n"),
+            "f.yaml:1: escape is not a valid Unicode code point");
+  EXPECT_EQ(ParseError("a: - b\n"),
+            "f.yaml:1: a '- ' item cannot start on the line of its key");
+}
+
+TEST(Yaml, DeepNestingIsAnErrorNotACrash) {
+  const int n = 10000;
+  EXPECT_THAT(ParseError(std::string(n, '[') + std::string(n, ']')),
+              HasSubstr("nesting deeper than 64 levels"));
+  std::string dashes;
+  for (int i = 0; i < n; ++i) dashes += "- ";
+  EXPECT_THAT(ParseError(dashes + "x\n"), HasSubstr("nesting deeper"));
+  std::string maps;
+  for (int i = 0; i < 200; ++i) maps += std::string(i, ' ') + "k:\n";
+  EXPECT_THAT(ParseError(maps), HasSubstr("nesting deeper"));
+  std::string tags;
+  for (int i = 0; i < n; ++i) tags += "!t ";
+  EXPECT_THAT(ParseError("a: " + tags + "1\n"), HasSubstr("nesting deeper"));
+  // Just within the limit parses.
+  const int ok = kMaxYamlDepth / 2;
+  EXPECT_EQ(ParseError(std::string(ok, '[') + std::string(ok, ']')), "");
+}
+
+TEST(Yaml, ManyKeysParse) {
+  std::string text;
+  const int n = 100000;
+  for (int i = 0; i < n; ++i)
+    text += "key" + std::to_string(i) + ": " + std::to_string(i) + "\n";
+  const YamlNode root = ParseYaml(text, "f.yaml");
+  ASSERT_EQ(root.size(), static_cast<size_t>(n));
+  EXPECT_EQ(root.GetInt("key99999"), 99999);
+}
+
+// Random bytes and random edits of a valid document either parse or throw
+// InputError; nothing else (no crash, no other exception, no hang).
+TEST(Yaml, ArbitraryBytesParseOrThrowInputError) {
+  const std::string seed =
+      "%YAML:1.0\n---\na: 1\nb: [1, 2,\n  3]\nc:\n  - x: 'q'\n    y: "
+      "\"\\u00e9\"\n"
+      "  - [a, {b: c}]\nm: !!opencv-matrix\n  rows: 1\n  cols: 1\n  data: "
+      "[1]\n";
+  const std::string alphabet = " \t\n\r:-[]{},#'\"!&*|>?%.\\abx01";
+  std::mt19937 rng(12345);
+  int parsed = 0, failed = 0;
+  for (int iter = 0; iter < 20000; ++iter) {
+    std::string text;
+    if (iter % 4 == 0) {
+      std::uniform_int_distribution<int> len(0, 200), byte(0, 255);
+      const int l = len(rng);
+      for (int i = 0; i < l; ++i) text += static_cast<char>(byte(rng));
+    } else {
+      text = seed;
+      std::uniform_int_distribution<int> edits(1, 6);
+      const int e = edits(rng);
+      for (int k = 0; k < e; ++k) {
+        std::uniform_int_distribution<size_t> pos(0, text.size());
+        std::uniform_int_distribution<size_t> ch(0, alphabet.size() - 1);
+        const size_t p = pos(rng);
+        switch (rng() % 3) {
+          case 0:
+            text.insert(p, 1, alphabet[ch(rng)]);
+            break;
+          case 1:
+            if (p < text.size()) text.erase(p, 1);
+            break;
+          default:
+            if (p < text.size()) text[p] = alphabet[ch(rng)];
+            break;
+        }
+      }
+    }
+    try {
+      const YamlNode root = ParseYaml(text, "fuzz");
+      ++parsed;
+      // Accessors on whatever came out must not crash either.
+      for (size_t i = 0; i < root.size(); ++i) {
+        try {
+          root[i].AsDouble();
+        } catch (const InputError&) {
+        }
+      }
+    } catch (const InputError&) {
+      ++failed;
+    }
+  }
+  EXPECT_GT(parsed, 0);
+  EXPECT_GT(failed, 0);
+}
+
+TEST(Yaml, QuoteForMessageIsOneShortLine) {
+  EXPECT_EQ(QuoteForMessage("a\nb"), "'a\\x0ab'");
+  const std::string q = QuoteForMessage(std::string(1000, 'x'));
+  EXPECT_LT(q.size(), 100u);
+  EXPECT_NE(q.find("..."), std::string::npos);
+}
+
+}  // namespace
+}  // namespace slamdb
