@@ -1,15 +1,22 @@
-// Image sequences. OpenDataset(dir) auto-detects the layout:
+// Image sequences. OpenDataset(dir) auto-detects the layout, in this order:
 // - "rgb_txt": DIR/rgb.txt ("timestamp path" lines, '#' comments), as TUM
-//   RGB-D and ../shared/data; camera from DIR/camera.yaml when present,
-//   ground truth DIR/groundtruth.txt when present;
-// - "euroc": DIR/mav0/cam0/data.csv (+ sensor.yaml), or DIR is mav0/ or cam0/;
-//   timestamps ns -> s; ground truth not converted;
-// - "kitti": DIR/image_0/ + DIR/times.txt (+ DIR/calib.txt);
-// - "folder": DIR holds images (.png .jpg .jpeg .pgm .ppm .bmp .tif .tiff)
-//   sorted by name, timestamps i / fps (fps from options, else camera.yaml).
+//   RGB-D and ../shared/data; camera from DIR/camera.yaml when present;
+// - "euroc": DIR/mav0/cam0/data.csv ("timestamp_ns,filename", images in
+//   cam0/data/, camera from cam0/sensor.yaml), or DIR is mav0/ or cam0/;
+//   timestamps ns -> s; EuRoC's own ground truth is not converted;
+// - "kitti": DIR/image_0/ + DIR/times.txt, images image_0/%06d.png, camera
+//   from DIR/calib.txt (P0) when present;
+// - "folder": DIR holds images (.png .jpg .jpeg .pgm .ppm .bmp .tif .tiff,
+//   any case) sorted by NaturalLess, timestamps i / fps (fps from options,
+//   else DIR/camera.yaml).
+// In every layout DIR/groundtruth.txt (TUM format) is the ground truth when
+// present. Timestamps must be finite and strictly increasing, and every
+// listed image must exist (they are not decoded). When the calibration has
+// no image size (KITTI), it is taken from the first image.
 //
-// Errors throw InputError naming the file: missing folder, no recognised
-// layout, malformed or non-monotonic timestamps, listed image missing, ...
+// Errors throw InputError naming the file (and line): missing folder, no
+// recognised layout, empty sequence, malformed or non-monotonic timestamps,
+// listed image missing, bad camera file, ...
 #pragma once
 
 #include <optional>
@@ -22,11 +29,14 @@ namespace slamdb {
 
 struct DatasetFrame {
   double timestamp = 0;
-  std::string image_path;  // Relative to Dataset::root (as listed).
+  std::string image_path;  // Relative to Dataset::root, e.g. "images/1.png".
 };
 
 struct DatasetOptions {
   std::optional<double> fps;  // Needed for "folder" without camera.yaml.
+
+  // fps, when set, is finite and positive.
+  bool Check() const;
 };
 
 struct Dataset {
@@ -40,6 +50,12 @@ struct Dataset {
   std::string ImagePath(size_t i) const;  // Absolute (root joined).
 };
 
+// Opens the sequence in `dir` (root becomes its absolute path). Requires
+// options.Check(). Thread-safe (no shared state).
 Dataset OpenDataset(const std::string& dir, const DatasetOptions& options = {});
+
+// File-name order with digit runs compared as numbers ("img_9" < "img_10");
+// a strict weak ordering.
+bool NaturalLess(const std::string& a, const std::string& b);
 
 }  // namespace slamdb

@@ -9,8 +9,11 @@
 
 namespace slamdb {
 
-// Reads `path` as 8-bit grey (colour converted). False with `error` set
-// (e.g. "cannot decode", "no such file") when it cannot.
+// Reads `path` as 8-bit grey: colour (BGR, BGRA) converted, 16-bit scaled
+// by 1/256. False with `error` set (e.g. "no such file", "empty file (0
+// bytes)", "cannot decode ...", "truncated JPEG ...") when it cannot; a
+// truncated JPEG, which the decoder would fill with grey rows, is detected
+// from its markers. Thread-safe.
 bool ReadGreyImage(const std::string& path, cv::Mat* grey, std::string* error);
 
 }  // namespace slamdb

@@ -14,11 +14,14 @@ struct StampedPose {
   Rigid3d world_from_cam;
 };
 
-// Throws InputError naming the file and line for malformed rows (wrong field
-// count, non-numeric/NaN values, zero quaternion).
+// Reads a TUM trajectory; quaternions are normalized. Throws InputError
+// naming the file and line for malformed rows (wrong field count,
+// non-numeric/NaN values, zero quaternion, timestamp not after the previous
+// row's).
 std::vector<StampedPose> ReadTumTrajectory(const std::string& path);
 
-// Writes with full precision (%.9f).
+// Writes with full precision (%.9f), each header_comment line as "# line",
+// atomically (no half-written file on failure). Poses must be finite.
 void WriteTumTrajectory(const std::string& path,
                         const std::vector<StampedPose>& poses,
                         const std::string& header_comment = "");
