@@ -8,7 +8,11 @@
 // - Connections use WAL with synchronous=NORMAL and foreign keys on.
 // - Every SQLite error becomes an InputError (user-caused: bad/locked file) or
 //   a CheckError (API misuse), whose message names the file and the statement.
-// - All values go through bound parameters.
+// - All values go through bound parameters; statements are prepared once per
+//   connection and reused.
+// - Poses are stored as quaternion (w, x, y, z) + translation columns, NULL
+//   when absent, and read back bit for bit. Blobs use the layouts documented in
+//   the schema (db/blob.h); a malformed blob read back is an InputError.
 //
 // Thread safety: a Database is used by one thread at a time. Readers on other
 // threads open their own read-only connection to the same file (WAL lets them
@@ -101,13 +105,20 @@ class Database {
   };
 
   // Writing. Each call is one statement group; wrap calls in a Transaction to
-  // make them atomic (the DatabaseWriter does).
+  // make them atomic (the DatabaseWriter does). Rows that violate the schema
+  // (e.g. a tracked frame without a pose, a duplicate id, a missing parent
+  // row) throw CheckError naming the file: they are bugs in the caller.
   void WriteRun(const RunInfo& run);
   camera_t WriteCamera(const Camera& camera);  // Returns the new camera_id.
   void WriteMap(const MapRecord& map, int64_t run_id = 1);
-  // The frames row, frame_features, frame_matches and frame_point_matches.
+  // The frames row, frame_features, frame_matches and frame_point_matches
+  // (the latter two rows are written even when empty). The reason column is
+  // NULL for tracked and recovered frames, whatever frame.reason holds; an
+  // untracked frame needs a reason other than kNone.
   void WriteFrame(const FrameRecord& frame, int64_t run_id = 1);
   // Marks a frame recovered (status, pose, recover_ms, keyframe flag, map).
+  // The Update* calls check their precondition (the frame exists and is
+  // untracked, resp. posed) and throw CheckError otherwise.
   void UpdateFrameRecovered(frame_t frame_id, map_t map_id,
                             const Rigid3d& cam_from_world, double recover_ms,
                             bool is_keyframe);
@@ -132,7 +143,11 @@ class Database {
   // Frames with a status in `statuses`, ordered by frame_id.
   std::vector<FrameRow> ReadFramesWithStatus(
       const std::vector<FrameStatus>& statuses) const;
-  // The whole record including keypoints, descriptors and matches.
+  // The whole record including keypoints, descriptors and matches (frame
+  // matches ordered by (other_frame_id, kind)); reason is kNone for posed
+  // frames and track_ms/extract_ms are 0 when NULL. It runs several queries:
+  // a reader that needs one snapshot while a writer writes wraps the calls in
+  // a Transaction (BEGIN on a read-only connection).
   std::optional<FrameRecord> ReadFrameRecord(frame_t frame_id) const;
   std::vector<MapPointRecord> ReadMapPoints(
       std::optional<map_t> map_id = std::nullopt) const;
@@ -148,6 +163,9 @@ class Database {
   sqlite3* handle() const { return db_; }
 
  private:
+  // Refuses files that are not slamdb databases of kSchemaVersion.
+  void CheckSchema();
+
   std::string path_;
   sqlite3* db_ = nullptr;
   struct Statements;

@@ -2,25 +2,30 @@
 // into a bounded queue; one writer thread applies them in order and commits
 // in small batches (every `batch_frames` frames or `batch_ms` milliseconds,
 // whichever comes first), so a frame's row, features and matches always land
-// in the same transaction and a reader never sees half a frame.
+// in the same transaction and a reader never sees half a frame. Producers
+// only wait when the queue is full (or in Flush/Close), never on disk.
 //
 // Sequential mode (threaded = false) applies each job on the caller's thread
-// with the same batching, deterministically.
+// with the same batching by frames; the age limit is not used, so commit
+// boundaries (and commits()) are deterministic.
 //
-// Errors: a job that throws stops the writer; the exception is rethrown to
-// the producer on its next Push(), Flush() or Close().
+// Errors: a job that throws stops the writer. Its own changes are rolled back
+// (each job runs in a savepoint), every job before it is committed, the jobs
+// after it are dropped. The exception is rethrown to the producer on its next
+// PushFrame(), Push(), Flush() or Close() (sequential mode: at once), and on
+// every call after that.
 //
-// Thread safety: Push/Flush/Close may be called from any thread.
+// Jobs must not open a Database::Transaction: they run inside the batch's.
+//
+// Thread safety: PushFrame/Push/Flush/Close and the counters may be called
+// from any thread.
 #pragma once
 
-#include <exception>
+#include <cstdint>
 #include <functional>
 #include <memory>
-#include <mutex>
-#include <thread>
 
 #include "db/database.h"
-#include "util/job_queue.h"
 
 namespace slamdb {
 
@@ -37,12 +42,15 @@ class DatabaseWriter {
  public:
   using Job = std::function<void(Database&)>;
 
-  // `db` must outlive the writer and not be used by others meanwhile.
+  // `db` must be writable, outlive the writer and not be used by others
+  // meanwhile (the writer thread owns it until Close()).
   DatabaseWriter(Database* db, const DatabaseWriterOptions& options,
                  bool threaded);
   // Commits what is pending and joins the thread (errors are swallowed here;
   // call Close() to see them).
   ~DatabaseWriter();
+  DatabaseWriter(const DatabaseWriter&) = delete;
+  DatabaseWriter& operator=(const DatabaseWriter&) = delete;
 
   // A frame job counts toward batch_frames; other jobs (map points, events)
   // ride in the current batch.
@@ -50,15 +58,16 @@ class DatabaseWriter {
   void Push(Job job);
   // Blocks until every job pushed so far is committed.
   void Flush();
-  // Flush, then stop the thread. Further pushes are errors.
+  // Flush, then stop the thread. Further pushes are errors (CheckError).
   void Close();
 
-  // Counters for benchmarks.
+  // Counters for benchmarks: frames committed, transactions committed, and the
+  // time the writer spent applying jobs and committing (milliseconds).
   int64_t frames_written() const;
   int64_t commits() const;
+  double busy_ms() const;
 
  private:
-  // ... implementation-defined members (thread, queue, batch state, error).
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -1,0 +1,27 @@
+# The database layer: the only code that includes sqlite3.h.
+
+# schema/slamdb.sql is the single source of truth; it is compiled in as
+# SchemaSql() and regenerated whenever the .sql file changes.
+set(SLAMDB_SCHEMA_SQL ${PROJECT_SOURCE_DIR}/schema/slamdb.sql)
+set(SLAMDB_SCHEMA_CC ${CMAKE_CURRENT_BINARY_DIR}/schema_sql.cc)
+add_custom_command(
+  OUTPUT ${SLAMDB_SCHEMA_CC}
+  COMMAND ${CMAKE_COMMAND} -DINPUT=${SLAMDB_SCHEMA_SQL} -DOUTPUT=${SLAMDB_SCHEMA_CC}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_schema.cmake
+  DEPENDS ${SLAMDB_SCHEMA_SQL} ${CMAKE_CURRENT_SOURCE_DIR}/embed_schema.cmake
+  COMMENT "Embedding schema/slamdb.sql"
+  VERBATIM)
+
+add_library(slamdb_db
+  blob.cc
+  database.cc
+  database_writer.cc
+  sqlite_util.cc
+  ${SLAMDB_SCHEMA_CC}
+)
+target_include_directories(slamdb_db PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(slamdb_db PUBLIC slamdb_scene SQLite::SQLite3 Threads::Threads)
+
+slamdb_add_test(db_test
+  SOURCES blob_test.cc database_test.cc database_writer_test.cc
+  LIBS slamdb_db)

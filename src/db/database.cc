@@ -1,0 +1,902 @@
+#include "db/database.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <ctime>
+#include <set>
+
+#include "db/blob.h"
+#include "db/sqlite_util.h"
+#include "util/check.h"
+#include "util/output_path.h"
+
+namespace slamdb {
+
+using db_internal::CheckSqlite;
+using db_internal::ExecuteSql;
+using db_internal::ScopedReset;
+using db_internal::Statement;
+
+namespace {
+
+constexpr int kBusyTimeoutMs = 5000;
+
+// Every table and view of schema v1; an existing file must have all of them.
+constexpr const char* kSchemaObjects[] = {
+    "frame_statuses", "failure_reasons", "event_types", "runs", "cameras",
+    "maps", "frames", "frame_features", "frame_matches", "frame_point_matches",
+    "map_points", "observations", "events", "lost_frames", "recovered_frames",
+    "frame_status_counts", "completeness"};
+
+// The frames columns every frame read selects, in this order.
+#define SLAMDB_FRAME_COLUMNS                                                 \
+  "frame_id, camera_id, timestamp, image_path, status, reason, map_id, "     \
+  "rough_qw, rough_qx, rough_qy, rough_qz, rough_tx, rough_ty, rough_tz, "   \
+  "qw, qx, qy, qz, tx, ty, tz, num_keypoints, num_matched_points, track_ms, " \
+  "extract_ms, recover_ms, is_keyframe"
+
+std::string UtcNowIso8601() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buffer[32];
+  std::strftime(buffer, sizeof(buffer), "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buffer;
+}
+
+bool HasPose(FrameStatus status) {
+  return status == FrameStatus::kTracked || status == FrameStatus::kRecovered;
+}
+
+void BindOptionalId(Statement* s, int i, int64_t id, int64_t invalid) {
+  if (id == invalid) {
+    s->BindNull(i);
+  } else {
+    s->BindInt64(i, id);
+  }
+}
+
+void BindOptionalText(Statement* s, int i, const std::string& text) {
+  if (text.empty()) {
+    s->BindNull(i);
+  } else {
+    s->BindText(i, text);
+  }
+}
+
+// Binds qw, qx, qy, qz, tx, ty, tz to parameters first .. first + 6.
+void BindPose(Statement* s, int first, const std::optional<Rigid3d>& pose) {
+  if (!pose) {
+    for (int i = 0; i < 7; ++i) s->BindNull(first + i);
+    return;
+  }
+  const Eigen::Quaterniond& q = pose->rotation;
+  const double values[7] = {q.w(), q.x(), q.y(), q.z(), pose->translation.x(),
+                            pose->translation.y(), pose->translation.z()};
+  for (int i = 0; i < 7; ++i) s->BindDouble(first + i, values[i]);
+}
+
+std::optional<double> OptionalDouble(const Statement& s, int col) {
+  if (s.IsNull(col)) return std::nullopt;
+  return s.ColumnDouble(col);
+}
+
+int64_t OptionalId(const Statement& s, int col, int64_t invalid) {
+  return s.IsNull(col) ? invalid : s.ColumnInt64(col);
+}
+
+}  // namespace
+
+// All statements of a connection, prepared once when it is opened.
+struct Database::Statements {
+  Statements(sqlite3* db, const std::string& path)
+      : begin(db, path, "BEGIN"),
+        begin_immediate(db, path, "BEGIN IMMEDIATE"),
+        commit(db, path, "COMMIT"),
+        rollback(db, path, "ROLLBACK"),
+        insert_run(db, path,
+                   "INSERT INTO runs (run_id, program_version, started_at, "
+                   "dataset_path, command_line, config_yaml) "
+                   "VALUES (?1, ?2, ?3, ?4, ?5, ?6)"),
+        insert_camera(db, path,
+                      "INSERT INTO cameras (model, width, height, fx, fy, cx, "
+                      "cy, k1, k2, p1, p2, k3) VALUES (?1, ?2, ?3, ?4, ?5, ?6, "
+                      "?7, ?8, ?9, ?10, ?11, ?12)"),
+        insert_map(db, path,
+                   "INSERT INTO maps (map_id, run_id, created_frame_id, "
+                   "reason) VALUES (?1, ?2, ?3, ?4)"),
+        insert_frame(
+            db, path,
+            "INSERT INTO frames (" SLAMDB_FRAME_COLUMNS ", run_id) VALUES "
+            "(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, "
+            "?15, ?16, ?17, ?18, ?19, ?20, ?21, ?22, ?23, ?24, ?25, ?26, ?27, "
+            "?28)"),
+        insert_features(db, path,
+                        "INSERT INTO frame_features (frame_id, num_keypoints, "
+                        "keypoints, descriptors) VALUES (?1, ?2, ?3, ?4)"),
+        insert_matches(db, path,
+                       "INSERT INTO frame_matches (frame_id, other_frame_id, "
+                       "kind, num_pairs, pairs) VALUES (?1, ?2, ?3, ?4, ?5)"),
+        insert_point_matches(db, path,
+                             "INSERT INTO frame_point_matches (frame_id, "
+                             "num_pairs, pairs) VALUES (?1, ?2, ?3)"),
+        update_recovered(
+            db, path,
+            "UPDATE frames SET status = 'recovered', reason = NULL, map_id = "
+            "?2, qw = ?3, qx = ?4, qy = ?5, qz = ?6, tx = ?7, ty = ?8, tz = "
+            "?9, recover_ms = ?10, is_keyframe = ?11 WHERE frame_id = ?1 AND "
+            "status IN ('lost', 'unrecoverable')"),
+        update_unrecoverable(
+            db, path,
+            "UPDATE frames SET status = 'unrecoverable', reason = ?2, "
+            "recover_ms = ?3 WHERE frame_id = ?1 AND status IN ('lost', "
+            "'unrecoverable')"),
+        update_pose(db, path,
+                    "UPDATE frames SET qw = ?2, qx = ?3, qy = ?4, qz = ?5, tx "
+                    "= ?6, ty = ?7, tz = ?8 WHERE frame_id = ?1 AND status IN "
+                    "('tracked', 'recovered')"),
+        update_keyframe(db, path,
+                        "UPDATE frames SET is_keyframe = ?2 WHERE frame_id = "
+                        "?1"),
+        upsert_point(
+            db, path,
+            "INSERT INTO map_points (point_id, map_id, x, y, z, origin, "
+            "created_frame_id, descriptor, culled) VALUES (?1, ?2, ?3, ?4, "
+            "?5, ?6, ?7, ?8, ?9) ON CONFLICT (point_id) DO UPDATE SET map_id "
+            "= excluded.map_id, x = excluded.x, y = excluded.y, z = "
+            "excluded.z, origin = excluded.origin, created_frame_id = "
+            "excluded.created_frame_id, descriptor = excluded.descriptor, "
+            "culled = excluded.culled"),
+        insert_observation(db, path,
+                           "INSERT OR REPLACE INTO observations (point_id, "
+                           "frame_id, keypoint_idx) VALUES (?1, ?2, ?3)"),
+        delete_observation(db, path,
+                           "DELETE FROM observations WHERE point_id = ?1 AND "
+                           "frame_id = ?2"),
+        insert_event(db, path,
+                     "INSERT INTO events (run_id, type, frame_id, map_id, "
+                     "detail) VALUES (?1, ?2, ?3, ?4, ?5)"),
+        select_run(db, path,
+                   "SELECT run_id, program_version, started_at, dataset_path, "
+                   "command_line, config_yaml FROM runs WHERE run_id = ?1"),
+        select_cameras(db, path,
+                       "SELECT camera_id, width, height, fx, fy, cx, cy, k1, "
+                       "k2, p1, p2, k3 FROM cameras ORDER BY camera_id"),
+        select_maps(db, path,
+                    "SELECT map_id, created_frame_id, reason FROM maps ORDER "
+                    "BY map_id"),
+        select_frames(db, path,
+                      "SELECT " SLAMDB_FRAME_COLUMNS
+                      " FROM frames ORDER BY frame_id"),
+        select_frame(db, path,
+                     "SELECT " SLAMDB_FRAME_COLUMNS
+                     " FROM frames WHERE frame_id = ?1"),
+        select_frames_with_status(db, path,
+                                  "SELECT " SLAMDB_FRAME_COLUMNS
+                                  " FROM frames WHERE status IN (?1, ?2, ?3, "
+                                  "?4) ORDER BY frame_id"),
+        select_features(db, path,
+                        "SELECT num_keypoints, keypoints, descriptors FROM "
+                        "frame_features WHERE frame_id = ?1"),
+        select_matches(db, path,
+                       "SELECT other_frame_id, kind, num_pairs, pairs FROM "
+                       "frame_matches WHERE frame_id = ?1 ORDER BY "
+                       "other_frame_id, kind"),
+        select_point_matches(db, path,
+                             "SELECT num_pairs, pairs FROM frame_point_matches "
+                             "WHERE frame_id = ?1"),
+        select_points(db, path,
+                      "SELECT point_id, map_id, x, y, z, origin, "
+                      "created_frame_id, descriptor, culled FROM map_points "
+                      "WHERE ?1 IS NULL OR map_id = ?1 ORDER BY point_id"),
+        select_observations(db, path,
+                            "SELECT point_id, frame_id, keypoint_idx FROM "
+                            "observations ORDER BY point_id, frame_id"),
+        select_observations_of_frame(db, path,
+                                     "SELECT point_id, frame_id, keypoint_idx "
+                                     "FROM observations WHERE frame_id = ?1 "
+                                     "ORDER BY point_id"),
+        select_events(db, path,
+                      "SELECT type, frame_id, map_id, detail FROM events "
+                      "ORDER BY event_id"),
+        select_completeness(db, path,
+                            "SELECT frames, tracked, recovered, untracked, "
+                            "online_tcr, overall_tcr FROM completeness"),
+        integrity_check(db, path, "PRAGMA integrity_check") {}
+
+  Statement begin;
+  Statement begin_immediate;
+  Statement commit;
+  Statement rollback;
+  Statement insert_run;
+  Statement insert_camera;
+  Statement insert_map;
+  Statement insert_frame;
+  Statement insert_features;
+  Statement insert_matches;
+  Statement insert_point_matches;
+  Statement update_recovered;
+  Statement update_unrecoverable;
+  Statement update_pose;
+  Statement update_keyframe;
+  Statement upsert_point;
+  Statement insert_observation;
+  Statement delete_observation;
+  Statement insert_event;
+  Statement select_run;
+  Statement select_cameras;
+  Statement select_maps;
+  Statement select_frames;
+  Statement select_frame;
+  Statement select_frames_with_status;
+  Statement select_features;
+  Statement select_matches;
+  Statement select_point_matches;
+  Statement select_points;
+  Statement select_observations;
+  Statement select_observations_of_frame;
+  Statement select_events;
+  Statement select_completeness;
+  Statement integrity_check;
+};
+
+namespace {
+
+// Reads the SLAMDB_FRAME_COLUMNS of the current row.
+FrameRow ReadFrameColumns(const Statement& s, const std::string& path) {
+  FrameRow row;
+  row.frame_id = s.ColumnInt64(0);
+  const std::string what = path + ": frame " + std::to_string(row.frame_id);
+  row.camera_id = s.ColumnInt64(1);
+  row.timestamp = s.ColumnDouble(2);
+  row.image_path = s.ColumnText(3);
+  const std::string status = s.ColumnText(4);
+  const std::optional<FrameStatus> parsed_status = FrameStatusFromString(status);
+  if (!parsed_status) throw InputError(what + ": unknown status '" + status + "'");
+  row.status = *parsed_status;
+  if (!s.IsNull(5)) {
+    const std::string reason = s.ColumnText(5);
+    const std::optional<FailureReason> parsed = FailureReasonFromString(reason);
+    if (!parsed || *parsed == FailureReason::kNone) {
+      throw InputError(what + ": unknown reason '" + reason + "'");
+    }
+    row.reason = *parsed;
+  }
+  row.map_id = OptionalId(s, 6, kInvalidMapId);
+  auto read_pose = [&](int first, const char* name) -> std::optional<Rigid3d> {
+    int nulls = 0;
+    for (int i = 0; i < 7; ++i) nulls += s.IsNull(first + i);
+    if (nulls == 7) return std::nullopt;
+    if (nulls != 0) throw InputError(what + ": " + name + " pose is partly NULL");
+    // Assigned, not normalized, so a pose reads back bit for bit.
+    Rigid3d pose;
+    pose.rotation = Eigen::Quaterniond(s.ColumnDouble(first), s.ColumnDouble(first + 1),
+                                       s.ColumnDouble(first + 2), s.ColumnDouble(first + 3));
+    pose.translation = Eigen::Vector3d(s.ColumnDouble(first + 4), s.ColumnDouble(first + 5),
+                                       s.ColumnDouble(first + 6));
+    if (!(pose.rotation.norm() > 0)) {
+      throw InputError(what + ": " + name + " pose has a zero quaternion");
+    }
+    return pose;
+  };
+  row.rough_cam_from_world = read_pose(7, "rough");
+  row.cam_from_world = read_pose(14, "final");
+  row.num_keypoints = static_cast<int>(s.ColumnInt64(21));
+  row.num_matched_points = static_cast<int>(s.ColumnInt64(22));
+  row.track_ms = OptionalDouble(s, 23);
+  row.extract_ms = OptionalDouble(s, 24);
+  row.recover_ms = OptionalDouble(s, 25);
+  row.is_keyframe = s.ColumnInt64(26) != 0;
+  return row;
+}
+
+std::vector<FrameRow> ReadFrameRows(Statement* s, const std::string& path) {
+  std::vector<FrameRow> rows;
+  while (s->Step()) rows.push_back(ReadFrameColumns(*s, path));
+  return rows;
+}
+
+void RemoveDatabaseFiles(const std::string& path) {
+  for (const char* suffix : {"", "-wal", "-shm", "-journal"}) {
+    std::remove((path + suffix).c_str());
+  }
+}
+
+}  // namespace
+
+Database::Database(const std::string& path, Mode mode) : path_(path) {
+  const bool in_memory = path == ":memory:";
+  THROW_CHECK_MSG(!in_memory || mode == Mode::kCreate,
+                  "\":memory:\" databases can only be created");
+  if (mode == Mode::kCreate) {
+    if (!in_memory && PathExists(path)) {
+      throw InputError(path + ": already exists (slamdb creates a new database "
+                              "and never overwrites one)");
+    }
+  } else if (!PathExists(path)) {
+    throw InputError(path + ": no such file");
+  }
+
+  int flags = mode == Mode::kReadOnly ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE;
+  if (mode == Mode::kCreate) flags |= SQLITE_OPEN_CREATE;
+  const int rc = sqlite3_open_v2(path.c_str(), &db_, flags, nullptr);
+  if (rc != SQLITE_OK) {
+    const std::string message = db_ != nullptr ? sqlite3_errmsg(db_) : sqlite3_errstr(rc);
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw InputError(path + ": cannot open database: " + message);
+  }
+
+  try {
+    CheckSqlite(sqlite3_busy_timeout(db_, kBusyTimeoutMs), db_, path_, "busy_timeout");
+    if (mode == Mode::kCreate) {
+      // WAL must be chosen outside a transaction, before the schema exists.
+      ExecuteSql(db_, path_, "PRAGMA journal_mode = WAL");
+      ExecuteSql(db_, path_, "PRAGMA synchronous = NORMAL");
+      ExecuteSql(db_, path_, "BEGIN");
+      ExecuteSql(db_, path_, SchemaSql());
+      ExecuteSql(db_, path_, "COMMIT");
+    } else {
+      CheckSchema();
+      if (mode == Mode::kReadWrite) {
+        ExecuteSql(db_, path_, "PRAGMA journal_mode = WAL");
+        ExecuteSql(db_, path_, "PRAGMA synchronous = NORMAL");
+      }
+    }
+    ExecuteSql(db_, path_, "PRAGMA foreign_keys = ON");
+    stmts_ = std::make_unique<Statements>(db_, path_);
+  } catch (...) {
+    stmts_.reset();
+    sqlite3_close(db_);
+    db_ = nullptr;
+    // A database that could not be created completely is not left behind.
+    if (mode == Mode::kCreate && !in_memory) RemoveDatabaseFiles(path);
+    throw;
+  }
+}
+
+Database::~Database() {
+  stmts_.reset();  // Statements are finalized before the connection closes.
+  sqlite3_close(db_);
+}
+
+void Database::CheckSchema() {
+  // The first read of the file: anything that is not SQLite fails here.
+  const int rc = sqlite3_exec(db_, "SELECT count(*) FROM sqlite_master", nullptr,
+                              nullptr, nullptr);
+  if (rc == SQLITE_NOTADB) throw InputError(path_ + ": file is not a database");
+  CheckSqlite(rc, db_, path_, "reading the schema");
+
+  std::set<std::string> objects;
+  {
+    Statement s(db_, path_,
+                "SELECT name FROM sqlite_master WHERE type IN ('table', 'view')");
+    while (s.Step()) objects.insert(s.ColumnText(0));
+  }
+  if (!objects.count("frames") || !objects.count("frame_statuses")) {
+    throw InputError(path_ + ": not a slamdb database (no frames table)");
+  }
+  int64_t version = 0;
+  {
+    Statement s(db_, path_, "PRAGMA user_version");
+    if (s.Step()) version = s.ColumnInt64(0);
+  }
+  if (version != kSchemaVersion) {
+    throw InputError(path_ + ": schema version " + std::to_string(version) +
+                     ", this slamdb reads version " + std::to_string(kSchemaVersion));
+  }
+  for (const char* name : kSchemaObjects) {
+    if (!objects.count(name)) {
+      throw InputError(path_ + ": not a complete slamdb database (no " + name + ")");
+    }
+  }
+}
+
+Database::Transaction::Transaction(Database* db) : db_(db) {
+  THROW_CHECK(db_ != nullptr);
+  THROW_CHECK_MSG(sqlite3_get_autocommit(db_->db_) != 0,
+                  "transactions do not nest");
+  // Writers take the write lock up front so a commit never fails on an
+  // upgrade; read-only connections open a consistent read snapshot.
+  Statement& begin = sqlite3_db_readonly(db_->db_, "main") == 1
+                         ? db_->stmts_->begin
+                         : db_->stmts_->begin_immediate;
+  ScopedReset reset(&begin);
+  begin.Run();
+}
+
+Database::Transaction::~Transaction() {
+  if (done_ || sqlite3_get_autocommit(db_->db_) != 0) return;
+  try {
+    ScopedReset reset(&db_->stmts_->rollback);
+    db_->stmts_->rollback.Run();
+  } catch (...) {
+    // Nothing to report from a destructor; SQLite rolls back on close anyway.
+  }
+}
+
+void Database::Transaction::Commit() {
+  THROW_CHECK_MSG(!done_, "transaction already committed");
+  ScopedReset reset(&db_->stmts_->commit);
+  db_->stmts_->commit.Run();
+  done_ = true;
+}
+
+void Database::WriteRun(const RunInfo& run) {
+  Statement& s = stmts_->insert_run;
+  ScopedReset reset(&s);
+  s.BindInt64(1, run.run_id);
+  s.BindText(2, run.program_version);
+  s.BindText(3, run.started_at.empty() ? UtcNowIso8601() : run.started_at);
+  BindOptionalText(&s, 4, run.dataset_path);
+  BindOptionalText(&s, 5, run.command_line);
+  s.BindText(6, run.config_yaml);
+  s.Run();
+}
+
+camera_t Database::WriteCamera(const Camera& camera) {
+  const std::string problem = camera.Validate();
+  THROW_CHECK_MSG(problem.empty(), problem);
+  Statement& s = stmts_->insert_camera;
+  ScopedReset reset(&s);
+  s.BindText(1, camera.ModelName());
+  s.BindInt64(2, camera.width);
+  s.BindInt64(3, camera.height);
+  const double values[] = {camera.fx, camera.fy, camera.cx, camera.cy, camera.k1,
+                           camera.k2, camera.p1, camera.p2, camera.k3};
+  for (int i = 0; i < 9; ++i) s.BindDouble(4 + i, values[i]);
+  s.Run();
+  return sqlite3_last_insert_rowid(db_);
+}
+
+void Database::WriteMap(const MapRecord& map, int64_t run_id) {
+  Statement& s = stmts_->insert_map;
+  ScopedReset reset(&s);
+  s.BindInt64(1, map.map_id);
+  s.BindInt64(2, run_id);
+  s.BindInt64(3, map.created_frame_id);
+  s.BindText(4, ToString(map.reason));
+  s.Run();
+}
+
+void Database::WriteFrame(const FrameRecord& frame, int64_t run_id) {
+  const size_t num_keypoints = frame.keypoints.size();
+  THROW_CHECK_EQ(frame.descriptors.size(), num_keypoints * kDescriptorBytes);
+  const bool has_pose = HasPose(frame.status);
+  THROW_CHECK_MSG(has_pose || frame.reason != FailureReason::kNone,
+                  "frame " << frame.frame_id << " has no pose and no failure reason");
+  {
+    Statement& s = stmts_->insert_frame;
+    ScopedReset reset(&s);
+    s.BindInt64(1, frame.frame_id);
+    s.BindInt64(2, frame.camera_id);
+    s.BindDouble(3, frame.timestamp);
+    s.BindText(4, frame.image_path);
+    s.BindText(5, ToString(frame.status));
+    if (has_pose) {
+      s.BindNull(6);
+    } else {
+      s.BindText(6, ToString(frame.reason));
+    }
+    BindOptionalId(&s, 7, frame.map_id, kInvalidMapId);
+    BindPose(&s, 8, frame.rough_cam_from_world);
+    BindPose(&s, 15, frame.cam_from_world);
+    s.BindInt64(22, static_cast<int64_t>(num_keypoints));
+    s.BindInt64(23, frame.num_matched_points);
+    s.BindDouble(24, frame.track_ms);
+    s.BindDouble(25, frame.extract_ms);
+    s.BindNull(26);  // recover_ms: set when the frame is recovered.
+    s.BindInt64(27, frame.is_keyframe ? 1 : 0);
+    s.BindInt64(28, run_id);
+    s.Run();
+  }
+  {
+    Statement& s = stmts_->insert_features;
+    ScopedReset reset(&s);
+    const std::vector<uint8_t> keypoints = EncodeKeypoints(frame.keypoints);
+    s.BindInt64(1, frame.frame_id);
+    s.BindInt64(2, static_cast<int64_t>(num_keypoints));
+    s.BindBlob(3, keypoints.data(), keypoints.size());
+    s.BindBlob(4, frame.descriptors.data(), frame.descriptors.size());
+    s.Run();
+  }
+  for (const FrameMatches& matches : frame.frame_matches) {
+    for (const auto& pair : matches.pairs) {
+      THROW_CHECK_MSG(pair.first >= 0 && static_cast<size_t>(pair.first) < num_keypoints,
+                      "frame " << frame.frame_id << " match to keypoint " << pair.first);
+    }
+    Statement& s = stmts_->insert_matches;
+    ScopedReset reset(&s);
+    const std::vector<uint8_t> pairs = EncodeFramePairs(matches.pairs);
+    s.BindInt64(1, frame.frame_id);
+    s.BindInt64(2, matches.other_frame_id);
+    s.BindText(3, matches.kind);
+    s.BindInt64(4, static_cast<int64_t>(matches.pairs.size()));
+    s.BindBlob(5, pairs.data(), pairs.size());
+    s.Run();
+  }
+  {
+    for (const PointMatch& m : frame.point_matches) {
+      THROW_CHECK_MSG(m.keypoint_idx >= 0 &&
+                          static_cast<size_t>(m.keypoint_idx) < num_keypoints,
+                      "frame " << frame.frame_id << " point match of keypoint "
+                               << m.keypoint_idx);
+    }
+    Statement& s = stmts_->insert_point_matches;
+    ScopedReset reset(&s);
+    const std::vector<uint8_t> pairs = EncodePointMatches(frame.point_matches);
+    s.BindInt64(1, frame.frame_id);
+    s.BindInt64(2, static_cast<int64_t>(frame.point_matches.size()));
+    s.BindBlob(3, pairs.data(), pairs.size());
+    s.Run();
+  }
+}
+
+void Database::UpdateFrameRecovered(frame_t frame_id, map_t map_id,
+                                    const Rigid3d& cam_from_world,
+                                    double recover_ms, bool is_keyframe) {
+  Statement& s = stmts_->update_recovered;
+  ScopedReset reset(&s);
+  s.BindInt64(1, frame_id);
+  BindOptionalId(&s, 2, map_id, kInvalidMapId);
+  BindPose(&s, 3, cam_from_world);
+  s.BindDouble(10, recover_ms);
+  s.BindInt64(11, is_keyframe ? 1 : 0);
+  s.Run();
+  THROW_CHECK_MSG(sqlite3_changes(db_) == 1,
+                  "frame " << frame_id << " is not an untracked frame of " << path_);
+}
+
+void Database::UpdateFrameUnrecoverable(frame_t frame_id, FailureReason reason,
+                                        double recover_ms) {
+  THROW_CHECK(reason != FailureReason::kNone);
+  Statement& s = stmts_->update_unrecoverable;
+  ScopedReset reset(&s);
+  s.BindInt64(1, frame_id);
+  s.BindText(2, ToString(reason));
+  s.BindDouble(3, recover_ms);
+  s.Run();
+  THROW_CHECK_MSG(sqlite3_changes(db_) == 1,
+                  "frame " << frame_id << " is not an untracked frame of " << path_);
+}
+
+void Database::UpdateFramePose(frame_t frame_id, const Rigid3d& cam_from_world) {
+  Statement& s = stmts_->update_pose;
+  ScopedReset reset(&s);
+  s.BindInt64(1, frame_id);
+  BindPose(&s, 2, cam_from_world);
+  s.Run();
+  THROW_CHECK_MSG(sqlite3_changes(db_) == 1,
+                  "frame " << frame_id << " is not a posed frame of " << path_);
+}
+
+void Database::UpdateKeyframeFlag(frame_t frame_id, bool is_keyframe) {
+  Statement& s = stmts_->update_keyframe;
+  ScopedReset reset(&s);
+  s.BindInt64(1, frame_id);
+  s.BindInt64(2, is_keyframe ? 1 : 0);
+  s.Run();
+  THROW_CHECK_MSG(sqlite3_changes(db_) == 1,
+                  "frame " << frame_id << " is not in " << path_);
+}
+
+void Database::WriteMapPoint(const MapPointRecord& point) {
+  Statement& s = stmts_->upsert_point;
+  ScopedReset reset(&s);
+  s.BindInt64(1, point.point_id);
+  s.BindInt64(2, point.map_id);
+  s.BindDouble(3, point.position.x());
+  s.BindDouble(4, point.position.y());
+  s.BindDouble(5, point.position.z());
+  s.BindText(6, ToString(point.origin));
+  s.BindInt64(7, point.created_frame_id);
+  s.BindBlob(8, point.descriptor.data(), point.descriptor.size());
+  s.BindInt64(9, point.culled ? 1 : 0);
+  s.Run();
+}
+
+void Database::WriteObservations(const std::vector<Observation>& observations) {
+  Statement& s = stmts_->insert_observation;
+  for (const Observation& o : observations) {
+    ScopedReset reset(&s);
+    s.BindInt64(1, o.point_id);
+    s.BindInt64(2, o.frame_id);
+    s.BindInt64(3, o.keypoint_idx);
+    s.Run();
+  }
+}
+
+void Database::DeleteObservation(point3d_t point_id, frame_t frame_id) {
+  Statement& s = stmts_->delete_observation;
+  ScopedReset reset(&s);
+  s.BindInt64(1, point_id);
+  s.BindInt64(2, frame_id);
+  s.Run();
+}
+
+void Database::WriteEvent(const EventRecord& event, int64_t run_id) {
+  Statement& s = stmts_->insert_event;
+  ScopedReset reset(&s);
+  s.BindInt64(1, run_id);
+  s.BindText(2, ToString(event.type));
+  BindOptionalId(&s, 3, event.frame_id, kInvalidFrameId);
+  BindOptionalId(&s, 4, event.map_id, kInvalidMapId);
+  BindOptionalText(&s, 5, event.detail);
+  s.Run();
+}
+
+std::optional<RunInfo> Database::ReadRun(int64_t run_id) const {
+  Statement& s = stmts_->select_run;
+  ScopedReset reset(&s);
+  s.BindInt64(1, run_id);
+  if (!s.Step()) return std::nullopt;
+  RunInfo run;
+  run.run_id = s.ColumnInt64(0);
+  run.program_version = s.ColumnText(1);
+  run.started_at = s.ColumnText(2);
+  run.dataset_path = s.ColumnText(3);
+  run.command_line = s.ColumnText(4);
+  run.config_yaml = s.ColumnText(5);
+  return run;
+}
+
+std::vector<std::pair<camera_t, Camera>> Database::ReadCameras() const {
+  Statement& s = stmts_->select_cameras;
+  ScopedReset reset(&s);
+  std::vector<std::pair<camera_t, Camera>> cameras;
+  while (s.Step()) {
+    Camera c;
+    const camera_t id = s.ColumnInt64(0);
+    c.width = static_cast<int>(s.ColumnInt64(1));
+    c.height = static_cast<int>(s.ColumnInt64(2));
+    double* values[] = {&c.fx, &c.fy, &c.cx, &c.cy, &c.k1,
+                        &c.k2, &c.p1, &c.p2, &c.k3};
+    for (int i = 0; i < 9; ++i) *values[i] = s.ColumnDouble(3 + i);
+    const std::string problem = c.Validate();
+    if (!problem.empty()) {
+      throw InputError(path_ + ": camera " + std::to_string(id) + ": " + problem);
+    }
+    cameras.emplace_back(id, c);
+  }
+  return cameras;
+}
+
+std::vector<MapRecord> Database::ReadMaps() const {
+  Statement& s = stmts_->select_maps;
+  ScopedReset reset(&s);
+  std::vector<MapRecord> maps;
+  while (s.Step()) {
+    MapRecord m;
+    m.map_id = s.ColumnInt64(0);
+    m.created_frame_id = s.ColumnInt64(1);
+    const std::string reason = s.ColumnText(2);
+    const std::optional<MapReason> parsed = MapReasonFromString(reason);
+    if (!parsed) {
+      throw InputError(path_ + ": map " + std::to_string(m.map_id) +
+                       ": unknown reason '" + reason + "'");
+    }
+    m.reason = *parsed;
+    maps.push_back(m);
+  }
+  return maps;
+}
+
+std::vector<FrameRow> Database::ReadFrames() const {
+  Statement& s = stmts_->select_frames;
+  ScopedReset reset(&s);
+  return ReadFrameRows(&s, path_);
+}
+
+std::optional<FrameRow> Database::ReadFrameRow(frame_t frame_id) const {
+  Statement& s = stmts_->select_frame;
+  ScopedReset reset(&s);
+  s.BindInt64(1, frame_id);
+  if (!s.Step()) return std::nullopt;
+  return ReadFrameColumns(s, path_);
+}
+
+std::vector<FrameRow> Database::ReadFramesWithStatus(
+    const std::vector<FrameStatus>& statuses) const {
+  if (statuses.empty()) return {};
+  THROW_CHECK_LE(statuses.size(), 4u);
+  Statement& s = stmts_->select_frames_with_status;
+  ScopedReset reset(&s);
+  // Four placeholders; repeating the last status fills the unused ones.
+  for (int i = 0; i < 4; ++i) {
+    s.BindText(i + 1, ToString(statuses[std::min<size_t>(i, statuses.size() - 1)]));
+  }
+  return ReadFrameRows(&s, path_);
+}
+
+std::optional<FrameRecord> Database::ReadFrameRecord(frame_t frame_id) const {
+  const std::optional<FrameRow> row = ReadFrameRow(frame_id);
+  if (!row) return std::nullopt;
+  const std::string what = path_ + ": frame " + std::to_string(frame_id);
+  FrameRecord record;
+  record.frame_id = row->frame_id;
+  record.camera_id = row->camera_id;
+  record.timestamp = row->timestamp;
+  record.image_path = row->image_path;
+  record.status = row->status;
+  record.reason = row->reason;
+  record.map_id = row->map_id;
+  record.rough_cam_from_world = row->rough_cam_from_world;
+  record.cam_from_world = row->cam_from_world;
+  record.num_matched_points = row->num_matched_points;
+  record.track_ms = row->track_ms.value_or(0);
+  record.extract_ms = row->extract_ms.value_or(0);
+  record.is_keyframe = row->is_keyframe;
+  {
+    Statement& s = stmts_->select_features;
+    ScopedReset reset(&s);
+    s.BindInt64(1, frame_id);
+    if (s.Step()) {
+      const int64_t count = s.ColumnInt64(0);
+      size_t size = 0;
+      const uint8_t* data = s.ColumnBlob(1, &size);
+      record.keypoints = DecodeKeypoints(data, size, what + " keypoints");
+      if (static_cast<int64_t>(record.keypoints.size()) != count ||
+          count != row->num_keypoints) {
+        throw InputError(what + ": keypoint count " + std::to_string(count) +
+                         " does not match its blob or the frames row");
+      }
+      data = s.ColumnBlob(2, &size);
+      record.descriptors = DecodeDescriptors(data, size, record.keypoints.size(),
+                                             what + " descriptors");
+    }
+  }
+  const size_t num_keypoints = record.keypoints.size();
+  {
+    Statement& s = stmts_->select_matches;
+    ScopedReset reset(&s);
+    s.BindInt64(1, frame_id);
+    while (s.Step()) {
+      FrameMatches m;
+      m.other_frame_id = s.ColumnInt64(0);
+      m.kind = s.ColumnText(1);
+      size_t size = 0;
+      const uint8_t* data = s.ColumnBlob(3, &size);
+      const std::string blob = what + " matches to frame " + std::to_string(m.other_frame_id);
+      m.pairs = DecodeFramePairs(data, size, blob);
+      if (static_cast<int64_t>(m.pairs.size()) != s.ColumnInt64(2)) {
+        throw InputError(blob + ": pair count does not match the blob");
+      }
+      for (const auto& pair : m.pairs) {
+        if (static_cast<size_t>(pair.first) >= num_keypoints) {
+          throw InputError(blob + ": keypoint index " + std::to_string(pair.first) +
+                           " out of range");
+        }
+      }
+      record.frame_matches.push_back(std::move(m));
+    }
+  }
+  {
+    Statement& s = stmts_->select_point_matches;
+    ScopedReset reset(&s);
+    s.BindInt64(1, frame_id);
+    if (s.Step()) {
+      size_t size = 0;
+      const uint8_t* data = s.ColumnBlob(1, &size);
+      const std::string blob = what + " point matches";
+      record.point_matches = DecodePointMatches(data, size, blob);
+      if (static_cast<int64_t>(record.point_matches.size()) != s.ColumnInt64(0)) {
+        throw InputError(blob + ": pair count does not match the blob");
+      }
+      for (const PointMatch& m : record.point_matches) {
+        if (static_cast<size_t>(m.keypoint_idx) >= num_keypoints) {
+          throw InputError(blob + ": keypoint index " +
+                           std::to_string(m.keypoint_idx) + " out of range");
+        }
+      }
+    }
+  }
+  return record;
+}
+
+std::vector<MapPointRecord> Database::ReadMapPoints(std::optional<map_t> map_id) const {
+  Statement& s = stmts_->select_points;
+  ScopedReset reset(&s);
+  if (map_id) {
+    s.BindInt64(1, *map_id);
+  } else {
+    s.BindNull(1);
+  }
+  std::vector<MapPointRecord> points;
+  while (s.Step()) {
+    MapPointRecord p;
+    p.point_id = s.ColumnInt64(0);
+    const std::string what = path_ + ": map point " + std::to_string(p.point_id);
+    p.map_id = s.ColumnInt64(1);
+    p.position = Eigen::Vector3d(s.ColumnDouble(2), s.ColumnDouble(3), s.ColumnDouble(4));
+    const std::string origin = s.ColumnText(5);
+    const std::optional<PointOrigin> parsed = PointOriginFromString(origin);
+    if (!parsed) throw InputError(what + ": unknown origin '" + origin + "'");
+    p.origin = *parsed;
+    p.created_frame_id = s.ColumnInt64(6);
+    if (!s.IsNull(7)) {
+      size_t size = 0;
+      const uint8_t* data = s.ColumnBlob(7, &size);
+      p.descriptor = DecodePointDescriptor(data, size, what + " descriptor");
+    }
+    p.culled = s.ColumnInt64(8) != 0;
+    points.push_back(p);
+  }
+  return points;
+}
+
+namespace {
+
+std::vector<Observation> ReadObservationRows(Statement* s) {
+  std::vector<Observation> observations;
+  while (s->Step()) {
+    Observation o;
+    o.point_id = s->ColumnInt64(0);
+    o.frame_id = s->ColumnInt64(1);
+    o.keypoint_idx = static_cast<int32_t>(s->ColumnInt64(2));
+    observations.push_back(o);
+  }
+  return observations;
+}
+
+}  // namespace
+
+std::vector<Observation> Database::ReadObservations() const {
+  Statement& s = stmts_->select_observations;
+  ScopedReset reset(&s);
+  return ReadObservationRows(&s);
+}
+
+std::vector<Observation> Database::ReadObservationsOfFrame(frame_t frame_id) const {
+  Statement& s = stmts_->select_observations_of_frame;
+  ScopedReset reset(&s);
+  s.BindInt64(1, frame_id);
+  return ReadObservationRows(&s);
+}
+
+std::vector<EventRecord> Database::ReadEvents() const {
+  Statement& s = stmts_->select_events;
+  ScopedReset reset(&s);
+  std::vector<EventRecord> events;
+  while (s.Step()) {
+    EventRecord e;
+    const std::string type = s.ColumnText(0);
+    const std::optional<EventType> parsed = EventTypeFromString(type);
+    if (!parsed) throw InputError(path_ + ": unknown event type '" + type + "'");
+    e.type = *parsed;
+    e.frame_id = OptionalId(s, 1, kInvalidFrameId);
+    e.map_id = OptionalId(s, 2, kInvalidMapId);
+    e.detail = s.ColumnText(3);
+    events.push_back(e);
+  }
+  return events;
+}
+
+Completeness Database::ReadCompleteness() const {
+  Statement& s = stmts_->select_completeness;
+  ScopedReset reset(&s);
+  Completeness c;
+  if (!s.Step()) return c;
+  // sum() over no rows is NULL; ColumnInt64 reads NULL as 0.
+  c.frames = s.ColumnInt64(0);
+  c.tracked = s.ColumnInt64(1);
+  c.recovered = s.ColumnInt64(2);
+  c.untracked = s.ColumnInt64(3);
+  c.online_tcr = OptionalDouble(s, 4);
+  c.overall_tcr = OptionalDouble(s, 5);
+  return c;
+}
+
+std::string Database::IntegrityCheck() const {
+  Statement& s = stmts_->integrity_check;
+  ScopedReset reset(&s);
+  std::string report;
+  while (s.Step()) {
+    if (!report.empty()) report += '\n';
+    report += s.ColumnText(0);
+  }
+  return report;
+}
+
+}  // namespace slamdb
+
+#undef SLAMDB_FRAME_COLUMNS

@@ -1,0 +1,279 @@
+#include "db/database_writer.h"
+
+#include <atomic>
+#include <chrono>
+#include <exception>
+#include <future>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "db/sqlite_util.h"
+#include "util/check.h"
+#include "util/job_queue.h"
+#include "util/timer.h"
+
+namespace slamdb {
+
+using db_internal::ScopedReset;
+using db_internal::Statement;
+
+struct DatabaseWriter::Impl {
+  // A queued job, or a flush marker (flushed set, job empty).
+  struct Item {
+    Job job;
+    bool is_frame = false;
+    std::shared_ptr<std::promise<void>> flushed;
+  };
+
+  Impl(Database* database, const DatabaseWriterOptions& writer_options,
+       bool is_threaded)
+      : db(database),
+        options(writer_options),
+        threaded(is_threaded),
+        queue(static_cast<size_t>(writer_options.max_queue_jobs)),
+        savepoint(db->handle(), db->path(), "SAVEPOINT slamdb_writer_job"),
+        release(db->handle(), db->path(), "RELEASE slamdb_writer_job"),
+        rollback_to(db->handle(), db->path(), "ROLLBACK TO slamdb_writer_job") {}
+
+  // The writer thread: applies jobs in order, commits full or old batches.
+  void Run() {
+    while (true) {
+      std::optional<Item> item;
+      if (batch && !failed) {
+        const double remaining_ms = options.batch_ms - batch_age.ElapsedMs();
+        if (remaining_ms <= 0) {
+          TimedCommit();
+          continue;
+        }
+        item = queue.PopFor(std::chrono::duration<double, std::milli>(remaining_ms));
+        if (!item) {  // The batch is old enough (or the queue was stopped).
+          TimedCommit();
+          continue;
+        }
+      } else {
+        item = queue.Pop();
+        if (!item) break;  // Stopped and drained.
+      }
+      Apply(&*item);
+    }
+    if (batch) TimedCommit();
+  }
+
+  // Applies one item on the applying thread (the writer thread, or the
+  // caller under apply_mutex in sequential mode). Never throws: errors are
+  // recorded by Fail().
+  void Apply(Item* item) {
+    if (failed) {  // Draining after an error: only release flush waiters.
+      if (item->flushed) item->flushed->set_value();
+      return;
+    }
+    Timer timer;
+    try {
+      if (item->flushed) {
+        CommitBatch();
+      } else {
+        if (!batch) {
+          batch.emplace(db);
+          batch_frames = 0;
+          batch_age.Restart();
+        }
+        RunJob(item->job);
+        if (item->is_frame) ++batch_frames;
+        if (batch_frames >= options.batch_frames) CommitBatch();
+      }
+    } catch (...) {
+      Fail(std::current_exception());
+    }
+    AddBusy(timer.ElapsedMs());
+    if (item->flushed) item->flushed->set_value();
+  }
+
+  // Runs a job in a savepoint, so a failing job leaves nothing behind while
+  // the jobs before it in the batch are still committed.
+  void RunJob(const Job& job) {
+    {
+      ScopedReset reset(&savepoint);
+      savepoint.Run();
+    }
+    try {
+      job(*db);
+    } catch (...) {
+      try {
+        {
+          ScopedReset reset(&rollback_to);
+          rollback_to.Run();
+        }
+        {
+          ScopedReset reset(&release);
+          release.Run();
+        }
+        CommitBatch();
+      } catch (...) {
+        // The job's error is the one to report; Fail() rolls back the batch.
+      }
+      throw;
+    }
+    ScopedReset reset(&release);
+    release.Run();
+  }
+
+  void CommitBatch() {
+    if (!batch) return;
+    batch->Commit();
+    batch.reset();
+    commits.fetch_add(1);
+    frames_written.fetch_add(batch_frames);
+    batch_frames = 0;
+  }
+
+  void TimedCommit() {
+    Timer timer;
+    try {
+      CommitBatch();
+    } catch (...) {
+      Fail(std::current_exception());
+    }
+    AddBusy(timer.ElapsedMs());
+  }
+
+  void Fail(std::exception_ptr e) {
+    batch.reset();  // Rolls back whatever is still open.
+    {
+      std::lock_guard<std::mutex> lock(error_mutex);
+      if (!error) error = e;
+    }
+    failed = true;
+    queue.Stop();  // Wakes blocked producers; what is queued gets drained.
+  }
+
+  void AddBusy(double ms) {
+    // Only the applying thread writes; readers may load at any time.
+    busy_ms.store(busy_ms.load() + ms);
+  }
+
+  void ThrowIfFailed() const {
+    if (!failed) return;
+    std::lock_guard<std::mutex> lock(error_mutex);
+    std::rethrow_exception(error);
+  }
+
+  void Enqueue(Item item) {
+    THROW_CHECK_MSG(!closed, "DatabaseWriter used after Close()");
+    ThrowIfFailed();
+    if (threaded) {
+      if (!queue.Push(std::move(item))) {
+        ThrowIfFailed();
+        THROW_CHECK_MSG(false, "DatabaseWriter used after Close()");
+      }
+    } else {
+      std::lock_guard<std::mutex> lock(apply_mutex);
+      Apply(&item);
+      ThrowIfFailed();
+    }
+  }
+
+  void Flush() {
+    ThrowIfFailed();
+    Item marker;
+    marker.flushed = std::make_shared<std::promise<void>>();
+    std::future<void> done = marker.flushed->get_future();
+    if (threaded) {
+      if (queue.Push(std::move(marker))) done.wait();
+    } else {
+      std::lock_guard<std::mutex> lock(apply_mutex);
+      Apply(&marker);
+    }
+    ThrowIfFailed();
+  }
+
+  void Close() {
+    if (closed.exchange(true)) {
+      ThrowIfFailed();
+      return;
+    }
+    std::exception_ptr flush_error;
+    try {
+      Flush();
+    } catch (...) {
+      flush_error = std::current_exception();
+    }
+    if (threaded) {
+      queue.Stop();
+      if (thread.joinable()) thread.join();
+    }
+    if (flush_error) std::rethrow_exception(flush_error);
+    ThrowIfFailed();
+  }
+
+  Database* const db;
+  const DatabaseWriterOptions options;
+  const bool threaded;
+  JobQueue<Item> queue;
+  std::thread thread;
+
+  // Used only by the applying thread.
+  Statement savepoint;
+  Statement release;
+  Statement rollback_to;
+  std::optional<Database::Transaction> batch;  // The open batch, if any.
+  int batch_frames = 0;                         // Frame jobs in it.
+  Timer batch_age;                              // Since it was opened.
+
+  // Serializes callers in sequential mode.
+  std::mutex apply_mutex;
+
+  // The first error; set once, before `failed`.
+  mutable std::mutex error_mutex;
+  std::exception_ptr error;  // GUARDED_BY(error_mutex)
+  std::atomic<bool> failed{false};
+  std::atomic<bool> closed{false};
+
+  std::atomic<int64_t> frames_written{0};
+  std::atomic<int64_t> commits{0};
+  std::atomic<double> busy_ms{0};
+};
+
+DatabaseWriter::DatabaseWriter(Database* db, const DatabaseWriterOptions& options,
+                               bool threaded) {
+  THROW_CHECK(db != nullptr);
+  THROW_CHECK(options.Check());
+  THROW_CHECK_MSG(sqlite3_db_readonly(db->handle(), "main") == 0,
+                  db->path() << " is read-only");
+  impl_ = std::make_unique<Impl>(db, options, threaded);
+  if (threaded) impl_->thread = std::thread([this] { impl_->Run(); });
+}
+
+DatabaseWriter::~DatabaseWriter() {
+  try {
+    impl_->Close();
+  } catch (...) {
+    // Documented: errors surface through Close() only.
+  }
+}
+
+void DatabaseWriter::PushFrame(FrameRecord record) {
+  Impl::Item item;
+  item.is_frame = true;
+  item.job = [record = std::move(record)](Database& db) { db.WriteFrame(record); };
+  impl_->Enqueue(std::move(item));
+}
+
+void DatabaseWriter::Push(Job job) {
+  THROW_CHECK(job != nullptr);
+  Impl::Item item;
+  item.job = std::move(job);
+  impl_->Enqueue(std::move(item));
+}
+
+void DatabaseWriter::Flush() { impl_->Flush(); }
+
+void DatabaseWriter::Close() { impl_->Close(); }
+
+int64_t DatabaseWriter::frames_written() const { return impl_->frames_written.load(); }
+
+int64_t DatabaseWriter::commits() const { return impl_->commits.load(); }
+
+double DatabaseWriter::busy_ms() const { return impl_->busy_ms.load(); }
+
+}  // namespace slamdb
