@@ -1,7 +1,10 @@
-# Thin main()s; the work is in src/app.
+# Thin main()s; the work is in src/app. A layer library may own the plain name
+# (slamdb_eval, slamdb_synth), so the executable target is <name>_tool and the
+# binary it builds is build/tools/<name>.
 function(slamdb_tool name)
-  add_executable(${name} ${name}.cc)
-  target_link_libraries(${name} PRIVATE slamdb_app)
+  add_executable(${name}_tool ${name}.cc)
+  set_target_properties(${name}_tool PROPERTIES OUTPUT_NAME ${name})
+  target_link_libraries(${name}_tool PRIVATE slamdb_app)
 endfunction()
 
 foreach(tool slamdb_eval slamdb_synth slamdb_perturb slamdb_db_bench)

@@ -1,0 +1,278 @@
+// slamdb_eval. The --json object holds:
+//   input ("db" | "trajectory"), estimate, ground_truth (paths), alignment
+//   ("sim3" | "se3"), max_diff_s, rpe_delta_s,
+//   frames (database frame rows, or poses in the trajectory file), poses,
+//   gt_poses, matched,
+//   ate_rmse_m, ate_mean_m, ate_median_m, ate_max_m, ate_recovered_rmse_m,
+//   rpe_trans_rmse_m, rpe_rot_rmse_deg, rpe_pairs, scale,
+//   tracked, recovered, online_tcr, overall_tcr (null for a trajectory file),
+//   maps: [{map_id, poses, matched, aligned, ate_rmse_m, rpe_trans_rmse_m,
+//           rpe_rot_rmse_deg, scale}].
+// Figures that cannot be computed (no alignment, no RPE pair, no recovered
+// frame) are null. "scale" is the alignment scale of the aligned map with the
+// most matched poses (see eval/trajectory_eval.h).
+#include "app/eval_tool.h"
+
+#include <cstdio>
+#include <iostream>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "app/cli.h"
+#include "db/database.h"
+#include "eval/trajectory_eval.h"
+#include "io/trajectory.h"
+#include "util/check.h"
+#include "util/json.h"
+#include "util/output_path.h"
+
+namespace slamdb {
+namespace {
+
+constexpr char kProgram[] = "slamdb_eval";
+
+// The estimated trajectory with what the input says about its frames.
+struct Estimate {
+  std::string kind;  // "db" or "trajectory".
+  std::string path;
+  int64_t frames = 0;
+  std::vector<EvalPose> poses;
+  std::optional<TcrStats> tcr;  // Only a database knows the unposed frames.
+};
+
+void RequireFile(const std::string& path) {
+  if (!PathExists(path)) throw InputError(path + ": no such file");
+}
+
+Estimate ReadDatabaseEstimate(const std::string& path) {
+  RequireFile(path);
+  const Database db(path, Database::Mode::kReadOnly);
+  Estimate est;
+  est.kind = "db";
+  est.path = path;
+  std::vector<FrameStatus> statuses;
+  for (const FrameRow& row : db.ReadFrames()) {
+    statuses.push_back(row.status);
+    if (!row.cam_from_world) continue;
+    EvalPose pose;
+    pose.timestamp = row.timestamp;
+    pose.world_from_cam = row.cam_from_world->Inverse();
+    pose.map_id = row.map_id;
+    pose.status = row.status;
+    est.poses.push_back(pose);
+  }
+  est.frames = static_cast<int64_t>(statuses.size());
+  est.tcr = ComputeTcr(statuses);
+  return est;
+}
+
+Estimate ReadTrajectoryEstimate(const std::string& path) {
+  RequireFile(path);
+  Estimate est;
+  est.kind = "trajectory";
+  est.path = path;
+  for (const StampedPose& p : ReadTumTrajectory(path)) {
+    EvalPose pose;
+    pose.timestamp = p.timestamp;
+    pose.world_from_cam = p.world_from_cam;
+    est.poses.push_back(pose);  // One map (0), all tracked.
+  }
+  est.frames = static_cast<int64_t>(est.poses.size());
+  return est;
+}
+
+std::vector<GroundTruthPose> ReadGroundTruth(const std::string& path) {
+  RequireFile(path);
+  std::vector<GroundTruthPose> gt;
+  for (const StampedPose& p : ReadTumTrajectory(path)) {
+    gt.push_back({p.timestamp, p.world_from_cam});
+  }
+  if (gt.empty()) throw InputError(path + ": no poses in the ground truth");
+  return gt;
+}
+
+template <typename T, typename F>
+auto Apply(const std::optional<T>& v, F f) -> std::optional<decltype(f(*v))> {
+  if (!v) return std::nullopt;
+  return f(*v);
+}
+
+std::string JsonReport(const Estimate& est, const std::string& gt_path,
+                       size_t gt_poses, const TrajectoryEvalOptions& options,
+                       const TrajectoryEval& r) {
+  JsonWriter w;
+  w.BeginObject();
+  w.Field("input", est.kind);
+  w.Field("estimate", est.path);
+  w.Field("ground_truth", gt_path);
+  w.Field("alignment",
+          options.alignment == AlignmentType::kSim3 ? "sim3" : "se3");
+  w.Field("max_diff_s", options.max_time_difference);
+  w.Field("rpe_delta_s", options.rpe_delta);
+  w.Field("frames", est.frames);
+  w.Field("poses", r.poses);
+  w.Field("gt_poses", gt_poses);
+  w.Field("matched", r.matched);
+  w.Field("ate_rmse_m",
+          Apply(r.ate, [](const ErrorStats& s) { return s.rmse; }));
+  w.Field("ate_mean_m",
+          Apply(r.ate, [](const ErrorStats& s) { return s.mean; }));
+  w.Field("ate_median_m",
+          Apply(r.ate, [](const ErrorStats& s) { return s.median; }));
+  w.Field("ate_max_m", Apply(r.ate, [](const ErrorStats& s) { return s.max; }));
+  w.Field("ate_recovered_rmse_m",
+          Apply(r.ate_recovered, [](const ErrorStats& s) { return s.rmse; }));
+  w.Field("rpe_trans_rmse_m",
+          Apply(r.rpe, [](const RpeStats& s) { return s.trans_rmse; }));
+  w.Field("rpe_rot_rmse_deg",
+          Apply(r.rpe, [](const RpeStats& s) { return s.rot_rmse_deg; }));
+  w.Field("rpe_pairs", r.rpe ? r.rpe->pairs : size_t{0});
+  w.Field("scale", r.scale);
+  w.Field("tracked",
+          Apply(est.tcr, [](const TcrStats& t) { return t.tracked; }));
+  w.Field("recovered",
+          Apply(est.tcr, [](const TcrStats& t) { return t.recovered; }));
+  w.Field("online_tcr", est.tcr ? est.tcr->online_tcr : std::nullopt);
+  w.Field("overall_tcr", est.tcr ? est.tcr->overall_tcr : std::nullopt);
+  w.Key("maps").BeginArray();
+  for (const MapEval& m : r.maps) {
+    w.BeginObject();
+    w.Field("map_id", m.map_id);
+    w.Field("poses", m.poses);
+    w.Field("matched", m.matched);
+    w.Field("aligned", m.gt_from_estimate.has_value());
+    w.Field("ate_rmse_m",
+            Apply(m.ate, [](const ErrorStats& s) { return s.rmse; }));
+    w.Field("rpe_trans_rmse_m",
+            Apply(m.rpe, [](const RpeStats& s) { return s.trans_rmse; }));
+    w.Field("rpe_rot_rmse_deg",
+            Apply(m.rpe, [](const RpeStats& s) { return s.rot_rmse_deg; }));
+    w.Field("scale",
+            Apply(m.gt_from_estimate, [](const Sim3d& s) { return s.scale; }));
+    w.EndObject();
+  }
+  w.EndArray();
+  w.EndObject();
+  return w.str() + "\n";
+}
+
+// printf-style formatting of one value, "n/a" when absent.
+std::string Fmt(const char* format, std::optional<double> v) {
+  if (!v) return "n/a";
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), format, *v);
+  return buf;
+}
+
+std::string TableReport(const Estimate& est, const std::string& gt_path,
+                        size_t gt_poses, const TrajectoryEvalOptions& options,
+                        const TrajectoryEval& r) {
+  std::ostringstream s;
+  const auto row = [&s](const char* label, const std::string& text) {
+    char buf[32];
+    std::snprintf(buf, sizeof(buf), "%-15s", label);
+    s << buf << text << "\n";
+  };
+  const auto stats = [](const std::optional<ErrorStats>& e) {
+    if (!e) return std::string("n/a (no aligned map)");
+    return "rmse " + Fmt("%.6f", e->rmse) + "  mean " + Fmt("%.6f", e->mean) +
+           "  median " + Fmt("%.6f", e->median) + "  max " +
+           Fmt("%.6f", e->max) + "  (" + std::to_string(e->count) + " poses)";
+  };
+  row("ground truth", gt_path + " (" + std::to_string(gt_poses) + " poses)");
+  row("estimate", est.path + " (" + est.kind + ": " +
+                      std::to_string(est.frames) + " frames, " +
+                      std::to_string(r.poses) + " poses)");
+  row("alignment",
+      std::string(options.alignment == AlignmentType::kSim3 ? "sim3" : "se3") +
+          " per map, max diff " + Fmt("%.3f", options.max_time_difference) +
+          " s, RPE delta " + Fmt("%.3f", options.rpe_delta) + " s");
+  row("matched", std::to_string(r.matched));
+  row("ATE [m]", stats(r.ate));
+  if (est.kind == "db") row("ATE recovered", stats(r.ate_recovered));
+  row("RPE", r.rpe ? "trans rmse " + Fmt("%.6f", r.rpe->trans_rmse) +
+                         " m  rot rmse " + Fmt("%.4f", r.rpe->rot_rmse_deg) +
+                         " deg  (" + std::to_string(r.rpe->pairs) + " pairs)"
+                   : std::string("n/a (no pair)"));
+  row("scale", Fmt("%.6f", r.scale));
+  if (est.tcr) {
+    row("TCR", "online " + Fmt("%.4f", est.tcr->online_tcr) + "  overall " +
+                   Fmt("%.4f", est.tcr->overall_tcr) + "  (tracked " +
+                   std::to_string(est.tcr->tracked) + ", recovered " +
+                   std::to_string(est.tcr->recovered) + " of " +
+                   std::to_string(est.tcr->frames) + " frames)");
+  }
+  s << "\n";
+  char buf[160];
+  std::snprintf(buf, sizeof(buf), "%8s %8s %8s %8s %12s %12s %12s\n", "map_id",
+                "poses", "matched", "aligned", "scale", "ate_rmse_m",
+                "rpe_trans_m");
+  s << buf;
+  for (const MapEval& m : r.maps) {
+    const std::string scale =
+        Fmt("%.6f",
+            Apply(m.gt_from_estimate, [](const Sim3d& x) { return x.scale; }));
+    const std::string ate =
+        Fmt("%.6f", Apply(m.ate, [](const ErrorStats& e) { return e.rmse; }));
+    const std::string rpe = Fmt(
+        "%.6f", Apply(m.rpe, [](const RpeStats& e) { return e.trans_rmse; }));
+    std::snprintf(buf, sizeof(buf), "%8lld %8zu %8zu %8s %12s %12s %12s\n",
+                  static_cast<long long>(m.map_id), m.poses, m.matched,
+                  m.gt_from_estimate ? "yes" : "no", scale.c_str(), ate.c_str(),
+                  rpe.c_str());
+    s << buf;
+  }
+  return s.str();
+}
+
+}  // namespace
+
+int RunSlamdbEval(int argc, char** argv) {
+  return RunTool(kProgram, [&]() {
+    ArgParser args(kProgram,
+                   "--gt GT.txt (--db RUN.db | --trajectory EST.txt) [--json] "
+                   "[--se3] [--max-diff S] [--rpe-delta S]");
+    args.AddOption("gt", "ground truth, TUM format (camera-to-world)");
+    args.AddOption("db", "slamdb database of the run");
+    args.AddOption("trajectory",
+                   "estimated trajectory, TUM format (camera-to-world)");
+    args.AddFlag("json", "print one JSON object instead of a table");
+    args.AddFlag("se3",
+                 "align with SE(3) (scale fixed to 1) instead of Sim(3)");
+    args.AddOption("max-diff",
+                   "largest timestamp difference of a matched pair, s (0.02)");
+    args.AddOption("rpe-delta",
+                   "time between the two poses of an RPE pair, s (1.0)");
+    args.Parse(argc, argv);
+    if (args.Has("help")) {
+      std::cout << args.Usage();
+      return 0;
+    }
+    if (args.Has("db") == args.Has("trajectory")) {
+      throw UsageError("give exactly one of --db and --trajectory");
+    }
+    TrajectoryEvalOptions options;
+    options.alignment =
+        args.Has("se3") ? AlignmentType::kSE3 : AlignmentType::kSim3;
+    options.max_time_difference =
+        args.GetDouble("max-diff", options.max_time_difference);
+    options.rpe_delta = args.GetDouble("rpe-delta", options.rpe_delta);
+    if (!options.Check())
+      throw UsageError("--max-diff and --rpe-delta must be > 0");
+
+    const std::string gt_path = args.Get("gt");
+    const std::vector<GroundTruthPose> gt = ReadGroundTruth(gt_path);
+    const Estimate est = args.Has("db")
+                             ? ReadDatabaseEstimate(args.Get("db"))
+                             : ReadTrajectoryEstimate(args.Get("trajectory"));
+    const TrajectoryEval result = EvaluateTrajectory(est.poses, gt, options);
+    std::cout << (args.Has("json")
+                      ? JsonReport(est, gt_path, gt.size(), options, result)
+                      : TableReport(est, gt_path, gt.size(), options, result));
+    return 0;
+  });
+}
+
+}  // namespace slamdb
