@@ -1,5 +1,15 @@
 add_library(slamdb_features
+  keypoint_grid.cc
+  matcher.cc
   orb_extractor.cc
+  orb_pattern.cc
 )
 target_include_directories(slamdb_features PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(slamdb_features PUBLIC slamdb_geometry opencv_core opencv_features2d)
+target_link_libraries(slamdb_features
+  PUBLIC slamdb_geometry opencv_core
+  PRIVATE slamdb_util opencv_imgproc opencv_features2d)
+
+slamdb_add_test(features_test
+  SOURCES keypoint_grid_test.cc matcher_test.cc orb_extractor_test.cc
+  LIBS slamdb_features slamdb_util opencv_imgproc opencv_imgcodecs
+       opencv_features2d)

@@ -1,39 +1,124 @@
-// ORB features on an image pyramid, with keypoints undistorted through the
-// camera model. The only layer that touches OpenCV's feature APIs.
+// ORB features on an image pyramid, as ORB-SLAM's ORBextractor does them:
+// FAST corners found cell by cell on every pyramid level, spread evenly by a
+// quadtree, oriented by intensity centroid and described by rBRIEF on the
+// Gaussian-smoothed level. Keypoints are reported at level-0 pixels and
+// undistorted through the camera model. The only layer that touches OpenCV's
+// feature APIs.
 #pragma once
 
-#include <opencv2/core.hpp>
-#include <opencv2/features2d.hpp>
-
-#include "geometry/camera.h"
+#include <cstdint>
 #include <vector>
 
+#include <opencv2/core.hpp>
+
 #include "features/keypoint.h"
+#include "geometry/camera.h"
 
 namespace slamdb {
 
 struct OrbOptions {
+  // Features wanted over the whole pyramid. Split between levels as
+  // ORB-SLAM does: level l gets a share proportional to 1/scale_factor^l (a
+  // geometric series), the last level takes the remainder. Extract never
+  // returns more; it returns fewer where the image lacks texture.
   int num_features = 1500;
+  // Pyramid levels; level l is the input scaled down by scale_factor^l.
   int num_levels = 8;
   double scale_factor = 1.2;
+  // FAST threshold tried first in every cell ...
   int fast_threshold = 20;
+  // ... and the one tried again in a cell that yielded no corner.
+  int min_fast_threshold = 7;
+  // No keypoint closer than this to a level's border (level pixels). At
+  // least kMinEdgeThreshold, so that the orientation patch and the
+  // descriptor pattern fit inside the level image.
   int edge_threshold = 19;
+  // FAST runs in cells of about this size (level pixels).
+  int cell_size = 30;
+
   bool Check() const;
 };
 
+// Smallest OrbOptions::edge_threshold: the rotated rBRIEF pattern reaches 18
+// pixels from the keypoint.
+constexpr int kMinEdgeThreshold = 19;
+
+// Radius in level pixels of the circular patch used for the orientation.
+constexpr int kOrientationPatchRadius = 15;
+
+// Scale of each pyramid level, scale_factor^l for l = 0 .. num_levels-1.
+std::vector<double> PyramidScaleFactors(int num_levels, double scale_factor);
+
+// Thread safety: an OrbExtractor is immutable after construction; Extract is
+// const, keeps its working memory local and may be called from several
+// threads at once. Output is a deterministic function of the image and the
+// options.
 class OrbExtractor {
  public:
+  // Throws CheckError unless options.Check().
   explicit OrbExtractor(const OrbOptions& options);
 
-  // Detects and describes features in a grey (CV_8UC1) image. Fills
-  // keypoints (raw and undistorted positions) and descriptors.
+  // Detects and describes features in a grey (CV_8UC1) image, which should
+  // have the camera's size. Fills keypoints (raw_u/raw_v: the detection
+  // mapped to level-0 pixels with cv::resize's pixel-centre convention,
+  // integers at octave 0; u/v: camera.ImageToUndistorted of it; angle_deg in
+  // [0, 360); octave = pyramid level) and descriptors
+  // (keypoints->size() * kDescriptorBytes bytes, row-major, rBRIEF bit i of
+  // byte j is test 8 j + i). Keypoints come level by level, octave 0 first,
+  // row-major within a level. Throws CheckError for a non-grey image or a
+  // camera without intrinsics.
   void Extract(const cv::Mat& grey, const Camera& camera,
                std::vector<Keypoint>* keypoints,
                std::vector<uint8_t>* descriptors) const;
 
+  const OrbOptions& Options() const { return options_; }
+
+  // Per level l: scale_factor^l, its inverse, its square (the variance
+  // factor ORB-SLAM calls sigma^2, used to weight reprojection errors of an
+  // octave-l observation) and the inverse square.
+  const std::vector<double>& ScaleFactors() const { return scale_factors_; }
+  const std::vector<double>& InvScaleFactors() const {
+    return inv_scale_factors_;
+  }
+  const std::vector<double>& LevelSigma2() const { return level_sigma2_; }
+  const std::vector<double>& InvLevelSigma2() const {
+    return inv_level_sigma2_;
+  }
+  // The keypoint quota of each level; sums to num_features.
+  const std::vector<int>& FeaturesPerLevel() const {
+    return features_per_level_;
+  }
+
  private:
   OrbOptions options_;
-  cv::Ptr<cv::Feature2D> orb_;
+  std::vector<double> scale_factors_;
+  std::vector<double> inv_scale_factors_;
+  std::vector<double> level_sigma2_;
+  std::vector<double> inv_level_sigma2_;
+  std::vector<int> features_per_level_;
+  // umax_[v]: half width of the circular orientation patch at row offset v.
+  std::vector<int> umax_;
 };
+
+// Lower-level steps of Extract, exposed for tests and tools.
+
+// Orientation by intensity centroid: the direction in degrees, [0, 360), of
+// the vector from (x, y) to the intensity centroid of the circular patch of
+// radius kOrientationPatchRadius around it; angles grow from +x towards +y
+// (image rows go down). (x, y) must lie at least the radius inside `level`
+// (CV_8UC1). `umax` as built by CircularPatchHalfWidths.
+float IntensityCentroidAngle(const cv::Mat& level, int x, int y,
+                             const std::vector<int>& umax);
+
+// Half width of each row of the circular patch of the given radius, rows
+// 0 .. radius, symmetric under swapping rows and columns.
+std::vector<int> CircularPatchHalfWidths(int radius);
+
+// rBRIEF descriptor (kDescriptorBytes bytes to `descriptor`) of the keypoint
+// at integer level position (x, y) with orientation angle_deg, on a level
+// image already smoothed (ORB: 7x7 Gaussian, sigma 2). (x, y) must lie at
+// least kMinEdgeThreshold - 1 pixels inside `smoothed` (CV_8UC1).
+void ComputeOrbDescriptor(const cv::Mat& smoothed, int x, int y,
+                          float angle_deg, uint8_t* descriptor);
 
 }  // namespace slamdb

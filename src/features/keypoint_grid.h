@@ -1,0 +1,49 @@
+// A uniform grid over the undistorted positions of one frame's keypoints,
+// for "which keypoints lie within r pixels of (u, v)" queries.
+#pragma once
+
+#include <vector>
+
+#include "features/keypoint.h"
+
+namespace slamdb {
+
+// Thread safety: immutable after construction; concurrent queries are safe.
+// The grid copies what it needs (positions and octaves), so it does not
+// refer to the keypoint vector after construction. Indices it returns are
+// positions in that vector.
+class KeypointGrid {
+ public:
+  // Default cell side: ORB-SLAM's 64 x 48 cells over a 640 x 480 image.
+  static constexpr double kDefaultCellSize = 10.0;
+
+  KeypointGrid() = default;
+  // Bins keypoints by (u, v); the grid spans their bounding box, so
+  // undistorted positions outside the image are fine. cell_size > 0.
+  explicit KeypointGrid(const std::vector<Keypoint>& keypoints,
+                        double cell_size = kDefaultCellSize);
+
+  // Indices, ascending, of the keypoints whose (u, v) lies within `radius`
+  // (Euclidean, inclusive) of (u, v) and whose octave is in
+  // [min_octave, max_octave]; a negative bound means no bound on that side.
+  std::vector<int> FeaturesInArea(double u, double v, double radius,
+                                  int min_octave = -1,
+                                  int max_octave = -1) const;
+
+  int NumKeypoints() const { return static_cast<int>(u_.size()); }
+
+ private:
+  // Cell coordinate of a position, clamped to the grid.
+  int CellX(double u) const;
+  int CellY(double v) const;
+
+  double cell_size_ = kDefaultCellSize;
+  double min_u_ = 0, min_v_ = 0;
+  int num_cols_ = 0, num_rows_ = 0;
+  // Keypoint indices per cell, row-major, each list ascending.
+  std::vector<std::vector<int>> cells_;
+  std::vector<float> u_, v_;
+  std::vector<int> octave_;
+};
+
+}  // namespace slamdb
