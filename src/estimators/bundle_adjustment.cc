@@ -1,0 +1,441 @@
+#include "estimators/bundle_adjustment.h"
+
+#include <algorithm>
+#include <array>
+#include <limits>
+#include <memory>
+
+#include <ceres/ceres.h>
+
+#include "estimators/cost_functions.h"
+#include "util/check.h"
+
+namespace slamdb {
+namespace {
+
+// A pose as Ceres parameter blocks: rotation (w, x, y, z) and translation.
+struct PoseParams {
+  std::array<double, 4> rotation;
+  std::array<double, 3> translation;
+
+  static PoseParams FromRigid(const Rigid3d& rigid) {
+    const Eigen::Quaterniond q = rigid.rotation.normalized();
+    return {
+        {q.w(), q.x(), q.y(), q.z()},
+        {rigid.translation.x(), rigid.translation.y(), rigid.translation.z()}};
+  }
+  Rigid3d ToRigid() const {
+    return Rigid3d(
+        Eigen::Quaterniond(rotation[0], rotation[1], rotation[2], rotation[3]),
+        Eigen::Vector3d(translation[0], translation[1], translation[2]));
+  }
+};
+
+void SetCommonSolverOptions(ceres::Solver::Options* options) {
+  options->minimizer_type = ceres::TRUST_REGION;
+  options->trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  options->num_threads = 1;
+  options->logging_type = ceres::SILENT;
+  options->minimizer_progress_to_stdout = false;
+}
+
+// Index of `id` in the sorted, unique vector `ids` (which must contain it).
+template <typename Id>
+size_t IndexOf(const std::vector<Id>& ids, Id id) {
+  const auto it = std::lower_bound(ids.begin(), ids.end(), id);
+  return static_cast<size_t>(it - ids.begin());
+}
+
+}  // namespace
+
+Eigen::Vector2d ProjectToPixel(const Eigen::Matrix3d& K,
+                               const Rigid3d& cam_from_world,
+                               const Eigen::Vector3d& point3d, double* depth) {
+  const Eigen::Vector3d p_cam = cam_from_world * point3d;
+  *depth = p_cam.z();
+  const double inv_z = 1.0 / p_cam.z();
+  return {K(0, 0) * p_cam.x() * inv_z + K(0, 2),
+          K(1, 1) * p_cam.y() * inv_z + K(1, 2)};
+}
+
+double ReprojectionChi2(const Eigen::Matrix3d& K, const Rigid3d& cam_from_world,
+                        const Eigen::Vector3d& point3d,
+                        const Eigen::Vector2d& observed_uv, int octave,
+                        double scale_factor) {
+  double depth = 0;
+  const Eigen::Vector2d uv = ProjectToPixel(K, cam_from_world, point3d, &depth);
+  if (!(depth > kMinDepth)) return std::numeric_limits<double>::infinity();
+  return (uv - observed_uv).squaredNorm() *
+         OctaveInformation(octave, scale_factor);
+}
+
+////////////////////////////////////////////////////////////////////////////////
+// Motion-only BA.
+////////////////////////////////////////////////////////////////////////////////
+
+bool PoseOptimizationOptions::Check() const {
+  return scale_factor >= 1.0 && chi2_threshold > 0 && huber_delta > 0 &&
+         num_rounds >= 1 && iterations_per_round >= 1 &&
+         num_robust_rounds >= 0 && num_robust_rounds <= num_rounds &&
+         min_inliers >= 3;
+}
+
+const char* ToString(PoseOptimizationFailure reason) {
+  switch (reason) {
+    case PoseOptimizationFailure::kNone:
+      return "none";
+    case PoseOptimizationFailure::kTooFewObservations:
+      return "too_few_observations";
+    case PoseOptimizationFailure::kTooFewInliers:
+      return "too_few_inliers";
+    case PoseOptimizationFailure::kSolverFailed:
+      return "solver_failed";
+  }
+  return "unknown";
+}
+
+PoseOptimizationResult OptimizePoseMotionOnly(
+    const std::vector<PoseObservation>& observations, const Eigen::Matrix3d& K,
+    const Rigid3d& initial_cam_from_world,
+    const PoseOptimizationOptions& options) {
+  THROW_CHECK(options.Check());
+  const PinholeIntrinsics intrinsics = PinholeIntrinsics::FromK(K);
+  THROW_CHECK(intrinsics.fx > 0 && intrinsics.fy > 0);
+
+  const size_t n = observations.size();
+  PoseOptimizationResult result;
+  result.cam_from_world = initial_cam_from_world;
+  result.inlier_mask.assign(n, 0);
+  if (n < static_cast<size_t>(options.min_inliers)) {
+    result.reason = PoseOptimizationFailure::kTooFewObservations;
+    return result;
+  }
+
+  std::vector<double> sqrt_information(n);
+  for (size_t i = 0; i < n; ++i) {
+    sqrt_information[i] = std::sqrt(
+        OctaveInformation(observations[i].octave, options.scale_factor));
+  }
+
+  // ORB-SLAM starts with every correspondence an inlier.
+  std::vector<char> inlier(n, 1);
+  PoseParams params = PoseParams::FromRigid(initial_cam_from_world);
+  ceres::HuberLoss huber(options.huber_delta);
+  ceres::QuaternionManifold quaternion_manifold;
+
+  for (int round = 0; round < options.num_rounds; ++round) {
+    const Rigid3d pose = params.ToRigid();
+    ceres::Problem::Options problem_options;
+    problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(problem_options);
+    ceres::LossFunction* loss =
+        round < options.num_robust_rounds ? &huber : nullptr;
+    int num_residuals = 0;
+    for (size_t i = 0; i < n; ++i) {
+      if (!inlier[i]) continue;
+      // A point behind the current pose cannot be evaluated; it sits this
+      // round out and is reclassified after it.
+      if (!((pose * observations[i].point3d).z() > kMinDepth)) continue;
+      problem.AddResidualBlock(PoseOnlyReprojectionErrorCostFunctor::Create(
+                                   observations[i].uv, observations[i].point3d,
+                                   intrinsics, sqrt_information[i]),
+                               loss, params.rotation.data(),
+                               params.translation.data());
+      ++num_residuals;
+    }
+    if (num_residuals < options.min_inliers) {
+      result.reason = PoseOptimizationFailure::kTooFewInliers;
+      result.cam_from_world = pose;
+      return result;
+    }
+    problem.SetManifold(params.rotation.data(), &quaternion_manifold);
+
+    ceres::Solver::Options solver_options;
+    SetCommonSolverOptions(&solver_options);
+    solver_options.linear_solver_type = ceres::DENSE_QR;
+    solver_options.max_num_iterations = options.iterations_per_round;
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver_options, &problem, &summary);
+    if (!summary.IsSolutionUsable()) {
+      result.reason = PoseOptimizationFailure::kSolverFailed;
+      result.cam_from_world = pose;
+      return result;
+    }
+
+    // Reclassify every correspondence under the new pose: outliers may come
+    // back, inliers may leave.
+    const Rigid3d refined = params.ToRigid();
+    for (size_t i = 0; i < n; ++i) {
+      const double chi2 = ReprojectionChi2(
+          K, refined, observations[i].point3d, observations[i].uv,
+          observations[i].octave, options.scale_factor);
+      inlier[i] = chi2 <= options.chi2_threshold ? 1 : 0;
+    }
+  }
+
+  result.cam_from_world = params.ToRigid();
+  result.inlier_mask = inlier;
+  result.num_inliers =
+      static_cast<int>(std::count(inlier.begin(), inlier.end(), 1));
+  if (result.num_inliers < options.min_inliers) {
+    result.reason = PoseOptimizationFailure::kTooFewInliers;
+    return result;
+  }
+  result.success = true;
+  return result;
+}
+
+////////////////////////////////////////////////////////////////////////////////
+// Bundle adjustment.
+////////////////////////////////////////////////////////////////////////////////
+
+bool BundleAdjustmentOptions::Check() const {
+  return scale_factor >= 1.0 && chi2_threshold > 0 && huber_delta > 0 &&
+         max_iterations >= 1 && second_pass_iterations >= 1 &&
+         max_free_poses_for_dense >= 0 && function_tolerance >= 0 &&
+         gradient_tolerance >= 0 && parameter_tolerance >= 0;
+}
+
+const char* ToString(BundleAdjustmentFailure reason) {
+  switch (reason) {
+    case BundleAdjustmentFailure::kNone:
+      return "none";
+    case BundleAdjustmentFailure::kNothingToOptimize:
+      return "nothing_to_optimize";
+    case BundleAdjustmentFailure::kSolverFailed:
+      return "solver_failed";
+  }
+  return "unknown";
+}
+
+BundleAdjustmentResult BundleAdjust(const BundleAdjustmentProblem& problem,
+                                    const Eigen::Matrix3d& K,
+                                    const BundleAdjustmentOptions& options) {
+  THROW_CHECK(options.Check());
+  const PinholeIntrinsics intrinsics = PinholeIntrinsics::FromK(K);
+  THROW_CHECK(intrinsics.fx > 0 && intrinsics.fy > 0);
+
+  BundleAdjustmentResult result;
+  result.poses = problem.poses;
+  result.points = problem.points;
+
+  // Observed ids, sorted, so that the Ceres problem (and thus every floating
+  // point operation) does not depend on the hash maps' iteration order.
+  std::vector<frame_t> pose_ids;
+  std::vector<point3d_t> point_ids;
+  for (const BundleAdjustmentObservation& obs : problem.observations) {
+    THROW_CHECK_MSG(problem.poses.count(obs.pose_id) > 0,
+                    "observation of unknown pose " << obs.pose_id);
+    THROW_CHECK_MSG(problem.points.count(obs.point_id) > 0,
+                    "observation of unknown point " << obs.point_id);
+    pose_ids.push_back(obs.pose_id);
+    point_ids.push_back(obs.point_id);
+  }
+  std::sort(pose_ids.begin(), pose_ids.end());
+  pose_ids.erase(std::unique(pose_ids.begin(), pose_ids.end()), pose_ids.end());
+  std::sort(point_ids.begin(), point_ids.end());
+  point_ids.erase(std::unique(point_ids.begin(), point_ids.end()),
+                  point_ids.end());
+
+  std::vector<char> pose_fixed(pose_ids.size());
+  std::vector<char> point_fixed(point_ids.size());
+  int num_fixed_poses = 0;
+  int num_fixed_points = 0;
+  for (size_t i = 0; i < pose_ids.size(); ++i) {
+    pose_fixed[i] = problem.fixed_pose_ids.count(pose_ids[i]) > 0;
+    num_fixed_poses += pose_fixed[i];
+  }
+  for (size_t i = 0; i < point_ids.size(); ++i) {
+    point_fixed[i] = problem.fixed_point_ids.count(point_ids[i]) > 0;
+    num_fixed_points += point_fixed[i];
+  }
+  const int num_free_poses =
+      static_cast<int>(pose_ids.size()) - num_fixed_poses;
+  const int num_free_points =
+      static_cast<int>(point_ids.size()) - num_fixed_points;
+  if (num_free_poses == 0 && num_free_points == 0) {
+    result.reason = BundleAdjustmentFailure::kNothingToOptimize;
+    return result;
+  }
+  THROW_CHECK_MSG(num_fixed_poses >= 1 || num_fixed_points >= 3,
+                  "bundle adjustment needs a fixed observed pose (or three "
+                  "fixed points) to hold the gauge");
+
+  std::vector<PoseParams> pose_params(pose_ids.size());
+  for (size_t i = 0; i < pose_ids.size(); ++i) {
+    pose_params[i] = PoseParams::FromRigid(problem.poses.at(pose_ids[i]));
+  }
+  std::vector<std::array<double, 3>> point_params(point_ids.size());
+  for (size_t i = 0; i < point_ids.size(); ++i) {
+    const Eigen::Vector3d& x = problem.points.at(point_ids[i]);
+    point_params[i] = {x.x(), x.y(), x.z()};
+  }
+
+  // Which observations take part: those whose point starts in front of the
+  // camera. The rest cannot be evaluated and are outliers from the start.
+  const size_t num_obs = problem.observations.size();
+  std::vector<size_t> obs_pose(num_obs);
+  std::vector<size_t> obs_point(num_obs);
+  std::vector<char> active(num_obs, 0);
+  for (size_t k = 0; k < num_obs; ++k) {
+    const BundleAdjustmentObservation& obs = problem.observations[k];
+    obs_pose[k] = IndexOf(pose_ids, obs.pose_id);
+    obs_point[k] = IndexOf(point_ids, obs.point_id);
+    const Eigen::Vector3d& x = problem.points.at(obs.point_id);
+    active[k] = (problem.poses.at(obs.pose_id) * x).z() > kMinDepth;
+  }
+
+  ceres::HuberLoss huber(options.huber_delta);
+  ceres::QuaternionManifold quaternion_manifold;
+
+  // Builds and solves the problem over the active observations. Returns
+  // false if Ceres failed.
+  auto solve = [&](bool robust, int max_iterations,
+                   ceres::Solver::Summary* summary) {
+    ceres::Problem::Options problem_options;
+    problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem ceres_problem(problem_options);
+    std::vector<char> pose_used(pose_ids.size(), 0);
+    std::vector<char> point_used(point_ids.size(), 0);
+    for (size_t k = 0; k < num_obs; ++k) {
+      if (!active[k]) continue;
+      const BundleAdjustmentObservation& obs = problem.observations[k];
+      PoseParams& pose = pose_params[obs_pose[k]];
+      ceres_problem.AddResidualBlock(
+          ReprojectionErrorCostFunctor::Create(
+              obs.uv, intrinsics,
+              std::sqrt(OctaveInformation(obs.octave, options.scale_factor))),
+          robust ? &huber : nullptr, pose.rotation.data(),
+          pose.translation.data(), point_params[obs_point[k]].data());
+      pose_used[obs_pose[k]] = 1;
+      point_used[obs_point[k]] = 1;
+    }
+
+    // Points first in the elimination order (Schur complement on poses).
+    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+    int num_free_pose_blocks = 0;
+    int num_free_point_blocks = 0;
+    for (size_t i = 0; i < pose_ids.size(); ++i) {
+      if (!pose_used[i]) continue;
+      PoseParams& pose = pose_params[i];
+      ceres_problem.SetManifold(pose.rotation.data(), &quaternion_manifold);
+      if (pose_fixed[i]) {
+        ceres_problem.SetParameterBlockConstant(pose.rotation.data());
+        ceres_problem.SetParameterBlockConstant(pose.translation.data());
+      } else {
+        ++num_free_pose_blocks;
+      }
+      ordering->AddElementToGroup(pose.rotation.data(), 1);
+      ordering->AddElementToGroup(pose.translation.data(), 1);
+    }
+    for (size_t i = 0; i < point_ids.size(); ++i) {
+      if (!point_used[i]) continue;
+      if (point_fixed[i]) {
+        ceres_problem.SetParameterBlockConstant(point_params[i].data());
+      } else {
+        ++num_free_point_blocks;
+      }
+      ordering->AddElementToGroup(point_params[i].data(), 0);
+    }
+    if (num_free_pose_blocks == 0 && num_free_point_blocks == 0) {
+      *summary = ceres::Solver::Summary();
+      return true;
+    }
+
+    ceres::Solver::Options solver_options;
+    SetCommonSolverOptions(&solver_options);
+    solver_options.max_num_iterations = max_iterations;
+    solver_options.function_tolerance = options.function_tolerance;
+    solver_options.gradient_tolerance = options.gradient_tolerance;
+    solver_options.parameter_tolerance = options.parameter_tolerance;
+    if (num_free_pose_blocks > 0 && num_free_point_blocks > 0) {
+      // The Schur complement needs both groups non-empty.
+      solver_options.linear_solver_ordering = ordering;
+      solver_options.linear_solver_type = ceres::DENSE_SCHUR;
+      if (num_free_pose_blocks > options.max_free_poses_for_dense) {
+        if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(
+                ceres::SUITE_SPARSE)) {
+          solver_options.linear_solver_type = ceres::SPARSE_SCHUR;
+          solver_options.sparse_linear_algebra_library_type =
+              ceres::SUITE_SPARSE;
+        } else if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(
+                       ceres::EIGEN_SPARSE)) {
+          solver_options.linear_solver_type = ceres::SPARSE_SCHUR;
+          solver_options.sparse_linear_algebra_library_type =
+              ceres::EIGEN_SPARSE;
+        }
+      }
+    } else if (num_free_point_blocks > 0 &&
+               ceres::IsSparseLinearAlgebraLibraryTypeAvailable(
+                   ceres::SUITE_SPARSE)) {
+      // Points only: a block-diagonal system.
+      solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+      solver_options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+    } else {
+      solver_options.linear_solver_type = ceres::DENSE_QR;
+    }
+    ceres::Solve(solver_options, &ceres_problem, summary);
+    return summary->IsSolutionUsable();
+  };
+
+  ceres::Solver::Summary summary;
+  bool ok = solve(/*robust=*/true, options.max_iterations, &summary);
+  result.initial_cost = summary.initial_cost;
+  result.final_cost = summary.final_cost;
+  result.num_iterations = static_cast<int>(summary.iterations.size());
+  result.linear_solver_used =
+      ceres::LinearSolverTypeToString(summary.linear_solver_type_used);
+
+  // The final test for every observation under the current parameters.
+  auto classify = [&](std::vector<char>* outlier) {
+    outlier->assign(num_obs, 0);
+    for (size_t k = 0; k < num_obs; ++k) {
+      const BundleAdjustmentObservation& obs = problem.observations[k];
+      const std::array<double, 3>& x = point_params[obs_point[k]];
+      const double chi2 =
+          ReprojectionChi2(K, pose_params[obs_pose[k]].ToRigid(),
+                           Eigen::Vector3d(x[0], x[1], x[2]), obs.uv,
+                           obs.octave, options.scale_factor);
+      (*outlier)[k] = !(chi2 <= options.chi2_threshold);
+    }
+  };
+
+  std::vector<char> outlier;
+  if (ok && options.second_pass_without_outliers) {
+    classify(&outlier);
+    for (size_t k = 0; k < num_obs; ++k) {
+      if (outlier[k]) active[k] = 0;
+    }
+    ceres::Solver::Summary second;
+    ok = solve(/*robust=*/false, options.second_pass_iterations, &second);
+    result.final_cost = second.final_cost;
+    result.num_iterations += static_cast<int>(second.iterations.size());
+    result.linear_solver_used =
+        ceres::LinearSolverTypeToString(second.linear_solver_type_used);
+  }
+  if (!ok) {
+    // result.poses and result.points still hold the input values.
+    result.reason = BundleAdjustmentFailure::kSolverFailed;
+    return result;
+  }
+
+  classify(&outlier);
+  for (size_t k = 0; k < num_obs; ++k) {
+    if (outlier[k]) result.outlier_observations.push_back(k);
+  }
+  for (size_t i = 0; i < pose_ids.size(); ++i) {
+    if (!pose_fixed[i]) result.poses[pose_ids[i]] = pose_params[i].ToRigid();
+  }
+  for (size_t i = 0; i < point_ids.size(); ++i) {
+    if (!point_fixed[i]) {
+      const std::array<double, 3>& x = point_params[i];
+      result.points[point_ids[i]] = Eigen::Vector3d(x[0], x[1], x[2]);
+    }
+  }
+  result.success = true;
+  return result;
+}
+
+}  // namespace slamdb
