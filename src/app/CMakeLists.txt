@@ -2,6 +2,7 @@
 # (tools/<name>.cc only calls Run<Name>(argc, argv) from here).
 add_library(slamdb_app
   cli.cc
+  config.cc
 )
 foreach(src eval_tool synth_tool perturb_tool db_bench_tool)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${src}.cc)
@@ -15,3 +16,7 @@ foreach(layer slamdb_db slamdb_io slamdb_eval slamdb_synth)
     target_link_libraries(slamdb_app PUBLIC ${layer})
   endif()
 endforeach()
+
+slamdb_add_test(app_test
+  SOURCES config_test.cc
+  LIBS slamdb_app)

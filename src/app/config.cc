@@ -1,0 +1,143 @@
+#include "app/config.h"
+
+#include <cstdio>
+#include <sstream>
+#include <variant>
+#include <vector>
+
+#include "util/check.h"
+#include "util/output_path.h"
+#include "util/yaml.h"
+
+namespace slamdb {
+
+namespace {
+
+struct Binding {
+  const char* section;
+  const char* key;
+  std::variant<int*, double*, bool*> target;
+};
+
+// Every configurable value, by section and key. One table drives reading,
+// writing and the check that config/slamdb.yaml lists them all.
+std::vector<Binding> Bindings(SlamdbConfig* c) {
+  return {
+      {"features", "num_features", &c->features.num_features},
+      {"features", "num_levels", &c->features.num_levels},
+      {"features", "scale_factor", &c->features.scale_factor},
+      {"features", "fast_threshold", &c->features.fast_threshold},
+      {"features", "min_fast_threshold", &c->features.min_fast_threshold},
+      {"features", "edge_threshold", &c->features.edge_threshold},
+      {"features", "cell_size", &c->features.cell_size},
+      {"database", "max_queue_jobs", &c->database.max_queue_jobs},
+      {"database", "batch_frames", &c->database.batch_frames},
+      {"database", "batch_ms", &c->database.batch_ms},
+  };
+}
+
+std::string FormatDouble(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.17g", v);
+  // Shortest text that reads back exactly.
+  for (int precision = 1; precision <= 17; ++precision) {
+    char shorter[32];
+    std::snprintf(shorter, sizeof(shorter), "%.*g", precision, v);
+    if (std::stod(shorter) == v) {
+      std::string s = shorter;
+      if (s.find_first_of(".eE") == std::string::npos) s += ".0";
+      return s;
+    }
+  }
+  return buf;
+}
+
+}  // namespace
+
+void ApplyConfigYaml(const std::string& text, const std::string& source,
+                     SlamdbConfig* config) {
+  const YamlNode root = ParseYaml(text, source);
+  if (!root.IsMap()) root.Fail("expected a mapping of sections");
+  std::vector<Binding> bindings = Bindings(config);
+  for (size_t i = 0; i < root.size(); ++i) {
+    const std::string& section = root.keys()[i];
+    const YamlNode& node = root[i];
+    bool known_section = false;
+    for (const Binding& b : bindings) known_section |= section == b.section;
+    if (!known_section) {
+      node.Fail("unknown section '" + section +
+                "' (see config/slamdb.yaml for the keys)");
+    }
+    if (!node.IsMap()) node.Fail("expected a mapping of keys");
+    for (size_t j = 0; j < node.size(); ++j) {
+      const std::string& key = node.keys()[j];
+      const YamlNode& value = node[j];
+      const Binding* binding = nullptr;
+      for (const Binding& b : bindings) {
+        if (section == b.section && key == b.key) binding = &b;
+      }
+      if (!binding) {
+        value.Fail("unknown key '" + key + "' in section '" + section +
+                   "' (see config/slamdb.yaml)");
+      }
+      std::visit(
+          [&](auto* target) {
+            using T = std::remove_pointer_t<decltype(target)>;
+            if constexpr (std::is_same_v<T, int>) {
+              *target = value.AsInt();
+            } else if constexpr (std::is_same_v<T, double>) {
+              *target = value.AsDouble();
+            } else {
+              *target = value.AsBool();
+            }
+          },
+          binding->target);
+    }
+  }
+  if (!config->features.Check()) {
+    throw InputError(source +
+                     ": features: invalid values (need num_features > 0, "
+                     "num_levels >= 1, scale_factor > 1, 0 < min_fast_threshold "
+                     "<= fast_threshold, edge_threshold >= 19, cell_size >= 8)");
+  }
+  if (!config->database.Check()) {
+    throw InputError(source +
+                     ": database: invalid values (max_queue_jobs, batch_frames "
+                     "and batch_ms must be positive)");
+  }
+}
+
+SlamdbConfig LoadConfig(const std::string& path) {
+  SlamdbConfig config;
+  ApplyConfigYaml(ReadFileToString(path), path, &config);
+  return config;
+}
+
+std::string ConfigToYaml(const SlamdbConfig& config) {
+  SlamdbConfig copy = config;
+  std::ostringstream out;
+  std::string section;
+  for (const Binding& b : Bindings(&copy)) {
+    if (section != b.section) {
+      section = b.section;
+      out << section << ":\n";
+    }
+    out << "  " << b.key << ": ";
+    std::visit(
+        [&](auto* target) {
+          using T = std::remove_pointer_t<decltype(target)>;
+          if constexpr (std::is_same_v<T, double>) {
+            out << FormatDouble(*target);
+          } else if constexpr (std::is_same_v<T, bool>) {
+            out << (*target ? "true" : "false");
+          } else {
+            out << *target;
+          }
+        },
+        b.target);
+    out << "\n";
+  }
+  return out.str();
+}
+
+}  // namespace slamdb

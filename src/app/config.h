@@ -1,0 +1,30 @@
+// slamdb's parameters: every component's Options, read from YAML
+// (config/slamdb.yaml documents every key and holds the defaults).
+// Only app/ reads config files into Options structs.
+#pragma once
+
+#include <string>
+
+#include "db/database_writer.h"
+#include "features/orb_extractor.h"
+
+namespace slamdb {
+
+struct SlamdbConfig {
+  OrbOptions features;
+  DatabaseWriterOptions database;
+};
+
+// The defaults, overridden by the keys in `path`. Throws InputError naming
+// the file (and line) for unreadable files, unknown keys, bad values and
+// values that fail the Options' Check().
+SlamdbConfig LoadConfig(const std::string& path);
+
+// Applies the keys of a parsed YAML text onto `config` (same errors).
+void ApplyConfigYaml(const std::string& text, const std::string& source,
+                     SlamdbConfig* config);
+
+// The effective configuration as YAML, loadable by LoadConfig.
+std::string ConfigToYaml(const SlamdbConfig& config);
+
+}  // namespace slamdb
