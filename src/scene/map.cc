@@ -1,23 +1,12 @@
 #include "scene/map.h"
 
 #include <algorithm>
-#include <bitset>
 #include <cstring>
 
+#include "features/matcher.h"
 #include "util/check.h"
 
 namespace slamdb {
-
-int DescriptorDistance(const uint8_t* a, const uint8_t* b) {
-  int d = 0;
-  for (int i = 0; i < kDescriptorBytes; i += 8) {
-    uint64_t x, y;
-    std::memcpy(&x, a + i, 8);
-    std::memcpy(&y, b + i, 8);
-    d += __builtin_popcountll(x ^ y);
-  }
-  return d;
-}
 
 int Keyframe::NumTrackedPoints() const {
   return static_cast<int>(std::count_if(
@@ -29,14 +18,13 @@ void Map::AddKeyframe(Keyframe keyframe) {
   const frame_t id = keyframe.frame_id;
   THROW_CHECK_NE(id, kInvalidFrameId);
   THROW_CHECK_MSG(!HasKeyframe(id), "keyframe " << id << " already in map");
-  THROW_CHECK_EQ(keyframe.descriptors.size(),
-                 keyframe.keypoints.size() * kDescriptorBytes);
-  if (keyframe.point_ids.empty()) {
-    keyframe.point_ids.assign(keyframe.keypoints.size(), kInvalidPoint3dId);
-  }
-  THROW_CHECK_EQ(keyframe.point_ids.size(), keyframe.keypoints.size());
+  THROW_CHECK(keyframe.features != nullptr);
+  const size_t n = keyframe.features->size();
+  THROW_CHECK_EQ(keyframe.features->descriptors.size(), n * kDescriptorBytes);
+  if (keyframe.point_ids.empty()) keyframe.point_ids.assign(n, kInvalidPoint3dId);
+  THROW_CHECK_EQ(keyframe.point_ids.size(), n);
   std::vector<point3d_t> point_ids = std::move(keyframe.point_ids);
-  keyframe.point_ids.assign(keyframe.keypoints.size(), kInvalidPoint3dId);
+  keyframe.point_ids.assign(n, kInvalidPoint3dId);
   keyframes_.emplace(id, std::move(keyframe));
   for (size_t i = 0; i < point_ids.size(); ++i) {
     if (point_ids[i] != kInvalidPoint3dId) {
@@ -57,7 +45,7 @@ void Map::AddObservation(point3d_t point_id, frame_t frame_id,
   MapPoint& p = point(point_id);
   Keyframe& kf = keyframe(frame_id);
   THROW_CHECK_GE(keypoint_idx, 0);
-  THROW_CHECK_LT(static_cast<size_t>(keypoint_idx), kf.keypoints.size());
+  THROW_CHECK_LT(static_cast<size_t>(keypoint_idx), kf.features->size());
   // A keypoint observes one point and a point is seen once per keyframe.
   const point3d_t old = kf.point_ids[keypoint_idx];
   if (old == point_id) return;
@@ -172,31 +160,16 @@ std::vector<std::pair<frame_t, int>> Map::Covisible(frame_t frame_id,
 
 void Map::UpdateDescriptor(point3d_t point_id) {
   MapPoint& p = point(point_id);
-  std::vector<const uint8_t*> descs;
+  if (p.observations.empty()) return;
+  std::vector<uint8_t> descriptors;
+  descriptors.reserve(p.observations.size() * kDescriptorBytes);
   for (const auto& [frame_id, kp] : p.observations) {
-    descs.push_back(keyframe(frame_id).DescriptorOf(kp));
+    const uint8_t* d = keyframe(frame_id).DescriptorOf(kp);
+    descriptors.insert(descriptors.end(), d, d + kDescriptorBytes);
   }
-  if (descs.empty()) return;
-  const size_t n = descs.size();
-  std::vector<int> dist(n * n, 0);
-  for (size_t i = 0; i < n; ++i) {
-    for (size_t j = i + 1; j < n; ++j) {
-      dist[i * n + j] = dist[j * n + i] = DescriptorDistance(descs[i], descs[j]);
-    }
-  }
-  int best_median = 1 << 30;
-  size_t best = 0;
-  std::vector<int> row(n);
-  for (size_t i = 0; i < n; ++i) {
-    std::copy(dist.begin() + i * n, dist.begin() + (i + 1) * n, row.begin());
-    std::nth_element(row.begin(), row.begin() + (n - 1) / 2, row.end());
-    const int median = row[(n - 1) / 2];
-    if (median < best_median) {
-      best_median = median;
-      best = i;
-    }
-  }
-  std::memcpy(p.descriptor.data(), descs[best], kDescriptorBytes);
+  const int best = MedianDescriptorIndex(descriptors);
+  std::memcpy(p.descriptor.data(), DescriptorAt(descriptors, best),
+              kDescriptorBytes);
 }
 
 void Map::UpdateNormalAndDepth(point3d_t point_id,
@@ -212,7 +185,7 @@ void Map::UpdateNormalAndDepth(point3d_t point_id,
   const auto& [ref_id, ref_kp] = *p.observations.begin();
   const Keyframe& ref = keyframe(ref_id);
   const double dist = (p.position - ref.Center()).norm();
-  const int level = std::clamp(ref.keypoints[ref_kp].octave, 0,
+  const int level = std::clamp(ref.keypoints()[ref_kp].octave, 0,
                                static_cast<int>(scale_factors.size()) - 1);
   p.max_distance = dist * scale_factors[level];
   p.min_distance = p.max_distance / scale_factors.back();

@@ -10,6 +10,7 @@
 #include <array>
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <optional>
 #include <unordered_map>
 #include <utility>
@@ -25,12 +26,23 @@ namespace slamdb {
 
 using Descriptor = std::array<uint8_t, kDescriptorBytes>;
 
+// A frame's features: immutable once extracted, so a frame and the keyframe
+// made from it (and every map snapshot holding that keyframe) share one copy.
+struct FrameFeatures {
+  std::vector<Keypoint> keypoints;
+  std::vector<uint8_t> descriptors;  // keypoints.size() * kDescriptorBytes
+
+  size_t size() const { return keypoints.size(); }
+  const uint8_t* DescriptorOf(int keypoint_idx) const {
+    return descriptors.data() + keypoint_idx * kDescriptorBytes;
+  }
+};
+
 struct Keyframe {
   frame_t frame_id = kInvalidFrameId;
   double timestamp = 0;
   Rigid3d cam_from_world;
-  std::vector<Keypoint> keypoints;
-  std::vector<uint8_t> descriptors;  // keypoints.size() * kDescriptorBytes
+  std::shared_ptr<const FrameFeatures> features;
   // Per keypoint: the map point it observes, or kInvalidPoint3dId.
   std::vector<point3d_t> point_ids;
   bool from_recovery = false;
@@ -38,8 +50,9 @@ struct Keyframe {
   Eigen::Vector3d Center() const {
     return cam_from_world.Inverse().translation;
   }
+  const std::vector<Keypoint>& keypoints() const { return features->keypoints; }
   const uint8_t* DescriptorOf(int keypoint_idx) const {
-    return descriptors.data() + keypoint_idx * kDescriptorBytes;
+    return features->DescriptorOf(keypoint_idx);
   }
   int NumTrackedPoints() const;
 };
@@ -128,8 +141,5 @@ class Map {
   std::unordered_map<frame_t, Keyframe> keyframes_;
   std::unordered_map<point3d_t, MapPoint> points_;
 };
-
-// Hamming distance of two 32-byte ORB descriptors.
-int DescriptorDistance(const uint8_t* a, const uint8_t* b);
 
 }  // namespace slamdb

@@ -11,11 +11,13 @@ Keyframe MakeKeyframe(frame_t id, int num_keypoints, double x) {
   Keyframe kf;
   kf.frame_id = id;
   kf.cam_from_world.translation = Eigen::Vector3d(-x, 0, 0);
-  kf.keypoints.resize(num_keypoints);
-  kf.descriptors.assign(num_keypoints * kDescriptorBytes, 0);
+  auto features = std::make_shared<FrameFeatures>();
+  features->keypoints.resize(num_keypoints);
+  features->descriptors.assign(num_keypoints * kDescriptorBytes, 0);
   for (int i = 0; i < num_keypoints; ++i) {
-    kf.descriptors[i * kDescriptorBytes] = static_cast<uint8_t>(i);
+    features->descriptors[i * kDescriptorBytes] = static_cast<uint8_t>(i);
   }
+  kf.features = features;
   return kf;
 }
 
@@ -99,10 +101,12 @@ TEST(Map, DescriptorIsTheMedoid) {
   for (frame_t id : {0, 1, 2, 3}) map.AddKeyframe(MakeKeyframe(id, 1, id));
   // Two observations look alike (0x0F); the others are far from them and
   // from each other, so 0x0F has the least median distance.
-  map.keyframe(0).descriptors.assign(kDescriptorBytes, 0x00);
-  map.keyframe(1).descriptors.assign(kDescriptorBytes, 0x0F);
-  map.keyframe(2).descriptors.assign(kDescriptorBytes, 0xFF);
-  map.keyframe(3).descriptors.assign(kDescriptorBytes, 0x0F);
+  const uint8_t values[] = {0x00, 0x0F, 0xFF, 0x0F};
+  for (frame_t id : {0, 1, 2, 3}) {
+    auto features = std::make_shared<FrameFeatures>(*map.keyframe(id).features);
+    features->descriptors.assign(kDescriptorBytes, values[id]);
+    map.keyframe(id).features = features;
+  }
   map.AddPoint(MakePoint(7));
   for (frame_t id : {0, 1, 2, 3}) map.AddObservation(7, id, 0);
   map.UpdateDescriptor(7);
@@ -111,8 +115,11 @@ TEST(Map, DescriptorIsTheMedoid) {
 
 TEST(Map, NormalAndDepthRange) {
   Map map(0);
-  map.AddKeyframe(MakeKeyframe(0, 1, 0));
-  map.keyframe(0).keypoints[0].octave = 1;
+  Keyframe kf = MakeKeyframe(0, 1, 0);
+  auto features = std::make_shared<FrameFeatures>(*kf.features);
+  features->keypoints[0].octave = 1;
+  kf.features = features;
+  map.AddKeyframe(kf);
   map.AddPoint(MakePoint(3));
   map.AddObservation(3, 0, 0);
   const std::vector<double> scales = {1.0, 1.2, 1.44, 1.728};
@@ -120,14 +127,6 @@ TEST(Map, NormalAndDepthRange) {
   EXPECT_NEAR(map.point(3).max_distance, 5 * 1.2, 1e-9);
   EXPECT_NEAR(map.point(3).min_distance, 5 * 1.2 / 1.728, 1e-9);
   EXPECT_NEAR(map.point(3).normal.z(), 1.0, 1e-12);
-}
-
-TEST(DescriptorDistance, CountsBits) {
-  uint8_t a[kDescriptorBytes] = {};
-  uint8_t b[kDescriptorBytes] = {};
-  b[0] = 0xFF;
-  b[31] = 0x01;
-  EXPECT_EQ(DescriptorDistance(a, b), 9);
 }
 
 }  // namespace
