@@ -9,3 +9,11 @@ if(TARGET slamdb_synth AND TARGET slamdb_synth_tool AND TARGET slamdb_perturb_to
     add_dependencies(synth_tools_test slamdb_synth_tool slamdb_perturb_tool)
   endif()
 endif()
+
+# The shipped demo sequence equals a fresh render.
+if(TARGET slamdb_synth_tool)
+  slamdb_add_test(data_sample_test
+    SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/data_sample_test.cc
+    LIBS slamdb_util)
+  add_dependencies(data_sample_test slamdb_synth_tool)
+endif()
