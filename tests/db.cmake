@@ -4,15 +4,11 @@ find_program(SLAMDB_SQLITE3_CLI sqlite3)
 slamdb_add_test(db_sqlite_cli_test
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/db_sqlite_cli_test.cc
   LIBS slamdb_db)
-if(TARGET db_sqlite_cli_test)
-  target_compile_definitions(db_sqlite_cli_test PRIVATE
-      SLAMDB_SQLITE3_CLI="${SLAMDB_SQLITE3_CLI}")
-endif()
+target_compile_definitions(db_sqlite_cli_test PRIVATE
+    SLAMDB_SQLITE3_CLI="${SLAMDB_SQLITE3_CLI}")
 
 # slamdb_db_bench on a real sequence (skipped without ../shared/data).
 slamdb_add_test(db_bench_tool_test
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/db_bench_tool_test.cc
   LIBS slamdb_util)
-if(TARGET db_bench_tool_test AND TARGET slamdb_db_bench_tool)
-  add_dependencies(db_bench_tool_test slamdb_db_bench_tool)
-endif()
+add_dependencies(db_bench_tool_test slamdb_db_bench_tool)

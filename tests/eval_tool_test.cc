@@ -18,9 +18,7 @@
 
 #include "geometry/rigid3.h"
 
-#ifdef SLAMDB_EVAL_TEST_WITH_DB
 #include "db/database.h"
-#endif
 
 namespace slamdb {
 namespace {
@@ -276,7 +274,6 @@ TEST_F(EvalToolTest, BadInputGivesOneLineNamingTheFile) {
   expect_one_line_naming(bad_delta, "--rpe-delta");
 }
 
-#ifdef SLAMDB_EVAL_TEST_WITH_DB
 TEST_F(EvalToolTest, DatabaseRunGivesTcrAndPerMapAte) {
   // 200 frames at 20 Hz on a synthetic path. Frames 0-9 lost before any map;
   // 10-99 tracked in map 1 (est = a * gt); 100-109 lost, then 100-104
@@ -379,7 +376,6 @@ TEST_F(EvalToolTest, DatabaseRunGivesTcrAndPerMapAte) {
               1e-9);
   EXPECT_LT(JsonNumber(run.out, "ate_rmse_m", map2).value_or(1), 1e-9);
 }
-#endif
 
 }  // namespace
 }  // namespace slamdb

@@ -1,19 +1,13 @@
 # slamdb_synth and slamdb_perturb end to end: the built tools on their own
 # synthetic sequences and on a real one (SLAMDB_SHARED_DATA_DIR, skipped when
 # absent).
-if(TARGET slamdb_synth AND TARGET slamdb_synth_tool AND TARGET slamdb_perturb_tool)
-  slamdb_add_test(synth_tools_test
-    SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/synth_tools_test.cc
-    LIBS slamdb_synth)
-  if(TARGET synth_tools_test)
-    add_dependencies(synth_tools_test slamdb_synth_tool slamdb_perturb_tool)
-  endif()
-endif()
+slamdb_add_test(synth_tools_test
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/synth_tools_test.cc
+  LIBS slamdb_synth)
+add_dependencies(synth_tools_test slamdb_synth_tool slamdb_perturb_tool)
 
 # The shipped demo sequence equals a fresh render.
-if(TARGET slamdb_synth_tool)
-  slamdb_add_test(data_sample_test
-    SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/data_sample_test.cc
-    LIBS slamdb_util)
-  add_dependencies(data_sample_test slamdb_synth_tool)
-endif()
+slamdb_add_test(data_sample_test
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/data_sample_test.cc
+  LIBS slamdb_util)
+add_dependencies(data_sample_test slamdb_synth_tool)

@@ -1,20 +1,13 @@
 # Pure estimation functions: two-view initialization, PnP + RANSAC, Ceres cost
 # functions and bundle adjustment. No threads, no database.
-set(SLAMDB_ESTIMATOR_SOURCES)
-foreach(src two_view pnp bundle_adjustment ransac)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${src}.cc)
-    list(APPEND SLAMDB_ESTIMATOR_SOURCES ${src}.cc)
-  endif()
-endforeach()
-if(NOT SLAMDB_ESTIMATOR_SOURCES)
-  return()
-endif()
-add_library(slamdb_estimators ${SLAMDB_ESTIMATOR_SOURCES})
+add_library(slamdb_estimators
+  bundle_adjustment.cc
+  pnp.cc
+  two_view.cc
+)
 target_include_directories(slamdb_estimators PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(slamdb_estimators PUBLIC slamdb_scene Ceres::ceres opencv_core opencv_calib3d)
 
-foreach(t two_view_test pnp_test bundle_adjustment_test)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}.cc)
-    slamdb_add_test(${t} SOURCES ${t}.cc LIBS slamdb_estimators)
-  endif()
+foreach(t bundle_adjustment_test pnp_test two_view_test)
+  slamdb_add_test(${t} SOURCES ${t}.cc LIBS slamdb_estimators)
 endforeach()
