@@ -4,6 +4,7 @@ add_library(slamdb_app
   cli.cc
   config.cc
   db_bench_tool.cc
+  estimate_io.cc
   eval_tool.cc
   perturb_tool.cc
   synth_tool.cc

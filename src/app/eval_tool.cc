@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "app/cli.h"
+#include "app/estimate_io.h"
 #include "db/database.h"
 #include "eval/trajectory_eval.h"
 #include "io/trajectory.h"
@@ -32,66 +33,6 @@ namespace slamdb {
 namespace {
 
 constexpr char kProgram[] = "slamdb_eval";
-
-// The estimated trajectory with what the input says about its frames.
-struct Estimate {
-  std::string kind;  // "db" or "trajectory".
-  std::string path;
-  int64_t frames = 0;
-  std::vector<EvalPose> poses;
-  std::optional<TcrStats> tcr;  // Only a database knows the unposed frames.
-};
-
-void RequireFile(const std::string& path) {
-  if (!PathExists(path)) throw InputError(path + ": no such file");
-}
-
-Estimate ReadDatabaseEstimate(const std::string& path) {
-  RequireFile(path);
-  const Database db(path, Database::Mode::kReadOnly);
-  Estimate est;
-  est.kind = "db";
-  est.path = path;
-  std::vector<FrameStatus> statuses;
-  for (const FrameRow& row : db.ReadFrames()) {
-    statuses.push_back(row.status);
-    if (!row.cam_from_world) continue;
-    EvalPose pose;
-    pose.timestamp = row.timestamp;
-    pose.world_from_cam = row.cam_from_world->Inverse();
-    pose.map_id = row.map_id;
-    pose.status = row.status;
-    est.poses.push_back(pose);
-  }
-  est.frames = static_cast<int64_t>(statuses.size());
-  est.tcr = ComputeTcr(statuses);
-  return est;
-}
-
-Estimate ReadTrajectoryEstimate(const std::string& path) {
-  RequireFile(path);
-  Estimate est;
-  est.kind = "trajectory";
-  est.path = path;
-  for (const StampedPose& p : ReadTumTrajectory(path)) {
-    EvalPose pose;
-    pose.timestamp = p.timestamp;
-    pose.world_from_cam = p.world_from_cam;
-    est.poses.push_back(pose);  // One map (0), all tracked.
-  }
-  est.frames = static_cast<int64_t>(est.poses.size());
-  return est;
-}
-
-std::vector<GroundTruthPose> ReadGroundTruth(const std::string& path) {
-  RequireFile(path);
-  std::vector<GroundTruthPose> gt;
-  for (const StampedPose& p : ReadTumTrajectory(path)) {
-    gt.push_back({p.timestamp, p.world_from_cam});
-  }
-  if (gt.empty()) throw InputError(path + ": no poses in the ground truth");
-  return gt;
-}
 
 template <typename T, typename F>
 auto Apply(const std::optional<T>& v, F f) -> std::optional<decltype(f(*v))> {
