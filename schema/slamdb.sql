@@ -121,6 +121,9 @@ CREATE TABLE frames (
   extract_ms   REAL,                     -- feature extraction part of track_ms
   recover_ms   REAL,                     -- time the recovery worker spent on it
   is_keyframe  INTEGER NOT NULL DEFAULT 0 CHECK (is_keyframe IN (0, 1)),
+  -- The keyframe the tracker related this frame to (NULL when none); a
+  -- non-keyframe's final pose follows that keyframe's after bundle adjustment.
+  reference_keyframe_id INTEGER,
   CHECK ((qw IS NULL) = (status IN ('lost', 'unrecoverable'))),
   CHECK ((reason IS NULL) = (status IN ('tracked', 'recovered')))
 );

@@ -33,7 +33,7 @@ constexpr const char* kSchemaObjects[] = {
   "frame_id, camera_id, timestamp, image_path, status, reason, map_id, "     \
   "rough_qw, rough_qx, rough_qy, rough_qz, rough_tx, rough_ty, rough_tz, "   \
   "qw, qx, qy, qz, tx, ty, tz, num_keypoints, num_matched_points, track_ms, " \
-  "extract_ms, recover_ms, is_keyframe"
+  "extract_ms, recover_ms, is_keyframe, reference_keyframe_id"
 
 std::string UtcNowIso8601() {
   const std::time_t now = std::time(nullptr);
@@ -110,7 +110,7 @@ struct Database::Statements {
             "INSERT INTO frames (" SLAMDB_FRAME_COLUMNS ", run_id) VALUES "
             "(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, "
             "?15, ?16, ?17, ?18, ?19, ?20, ?21, ?22, ?23, ?24, ?25, ?26, ?27, "
-            "?28)"),
+            "?28, ?29)"),
         insert_features(db, path,
                         "INSERT INTO frame_features (frame_id, num_keypoints, "
                         "keypoints, descriptors) VALUES (?1, ?2, ?3, ?4)"),
@@ -126,6 +126,13 @@ struct Database::Statements {
             "?2, qw = ?3, qx = ?4, qy = ?5, qz = ?6, tx = ?7, ty = ?8, tz = "
             "?9, recover_ms = ?10, is_keyframe = ?11 WHERE frame_id = ?1 AND "
             "status IN ('lost', 'unrecoverable')"),
+        update_tracked(
+            db, path,
+            "UPDATE frames SET status = 'tracked', reason = NULL, map_id = "
+            "?2, qw = ?3, qx = ?4, qy = ?5, qz = ?6, tx = ?7, ty = ?8, tz = "
+            "?9, is_keyframe = ?10 WHERE frame_id = ?1 AND status = 'lost'"),
+        mark_point_culled(db, path,
+                          "UPDATE map_points SET culled = 1 WHERE point_id = ?1"),
         update_unrecoverable(
             db, path,
             "UPDATE frames SET status = 'unrecoverable', reason = ?2, "
@@ -216,6 +223,8 @@ struct Database::Statements {
   Statement insert_matches;
   Statement insert_point_matches;
   Statement update_recovered;
+  Statement update_tracked;
+  Statement mark_point_culled;
   Statement update_unrecoverable;
   Statement update_pose;
   Statement update_keyframe;
@@ -287,6 +296,7 @@ FrameRow ReadFrameColumns(const Statement& s, const std::string& path) {
   row.extract_ms = OptionalDouble(s, 24);
   row.recover_ms = OptionalDouble(s, 25);
   row.is_keyframe = s.ColumnInt64(26) != 0;
+  row.reference_keyframe_id = OptionalId(s, 27, kInvalidFrameId);
   return row;
 }
 
@@ -487,7 +497,8 @@ void Database::WriteFrame(const FrameRecord& frame, int64_t run_id) {
     s.BindDouble(25, frame.extract_ms);
     s.BindNull(26);  // recover_ms: set when the frame is recovered.
     s.BindInt64(27, frame.is_keyframe ? 1 : 0);
-    s.BindInt64(28, run_id);
+    BindOptionalId(&s, 28, frame.reference_keyframe_id, kInvalidFrameId);
+    s.BindInt64(29, run_id);
     s.Run();
   }
   {
@@ -545,6 +556,29 @@ void Database::UpdateFrameRecovered(frame_t frame_id, map_t map_id,
   s.Run();
   THROW_CHECK_MSG(sqlite3_changes(db_) == 1,
                   "frame " << frame_id << " is not an untracked frame of " << path_);
+}
+
+void Database::UpdateFrameTracked(frame_t frame_id, map_t map_id,
+                                  const Rigid3d& cam_from_world,
+                                  bool is_keyframe) {
+  Statement& s = stmts_->update_tracked;
+  ScopedReset reset(&s);
+  s.BindInt64(1, frame_id);
+  BindOptionalId(&s, 2, map_id, kInvalidMapId);
+  BindPose(&s, 3, cam_from_world);
+  s.BindInt64(10, is_keyframe ? 1 : 0);
+  s.Run();
+  THROW_CHECK_MSG(sqlite3_changes(db_) == 1,
+                  "frame " << frame_id << " is not a lost frame of " << path_);
+}
+
+void Database::MarkPointCulled(point3d_t point_id) {
+  Statement& s = stmts_->mark_point_culled;
+  ScopedReset reset(&s);
+  s.BindInt64(1, point_id);
+  s.Run();
+  THROW_CHECK_MSG(sqlite3_changes(db_) == 1,
+                  "point " << point_id << " is not in " << path_);
 }
 
 void Database::UpdateFrameUnrecoverable(frame_t frame_id, FailureReason reason,
@@ -726,6 +760,7 @@ std::optional<FrameRecord> Database::ReadFrameRecord(frame_t frame_id) const {
   record.track_ms = row->track_ms.value_or(0);
   record.extract_ms = row->extract_ms.value_or(0);
   record.is_keyframe = row->is_keyframe;
+  record.reference_keyframe_id = row->reference_keyframe_id;
   {
     Statement& s = stmts_->select_features;
     ScopedReset reset(&s);

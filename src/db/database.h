@@ -60,6 +60,7 @@ struct FrameRow {
   std::optional<double> extract_ms;
   std::optional<double> recover_ms;
   bool is_keyframe = false;
+  frame_t reference_keyframe_id = kInvalidFrameId;
 };
 
 struct Completeness {
@@ -122,6 +123,10 @@ class Database {
   void UpdateFrameRecovered(frame_t frame_id, map_t map_id,
                             const Rigid3d& cam_from_world, double recover_ms,
                             bool is_keyframe);
+  // Gives a frame written as untracked its online pose after all (the
+  // initializer's reference frame becomes tracked when the map is made).
+  void UpdateFrameTracked(frame_t frame_id, map_t map_id,
+                          const Rigid3d& cam_from_world, bool is_keyframe);
   // Marks an untracked frame unrecoverable with a reason and recover_ms.
   void UpdateFrameUnrecoverable(frame_t frame_id, FailureReason reason,
                                 double recover_ms);
@@ -130,6 +135,8 @@ class Database {
   void UpdateKeyframeFlag(frame_t frame_id, bool is_keyframe);
   // Insert or replace (positions change after bundle adjustment).
   void WriteMapPoint(const MapPointRecord& point);
+  // Marks a point removed from the map (its row and observations stay).
+  void MarkPointCulled(point3d_t point_id);
   void WriteObservations(const std::vector<Observation>& observations);
   void DeleteObservation(point3d_t point_id, frame_t frame_id);
   void WriteEvent(const EventRecord& event, int64_t run_id = 1);

@@ -65,6 +65,7 @@ void ExpectSameRecord(const FrameRecord& a, const FrameRecord& b) {
   EXPECT_EQ(a.track_ms, b.track_ms);
   EXPECT_EQ(a.extract_ms, b.extract_ms);
   EXPECT_EQ(a.is_keyframe, b.is_keyframe);
+  EXPECT_EQ(a.reference_keyframe_id, b.reference_keyframe_id);
   ASSERT_EQ(a.keypoints.size(), b.keypoints.size());
   for (size_t i = 0; i < a.keypoints.size(); ++i) {
     EXPECT_EQ(a.keypoints[i].u, b.keypoints[i].u);
@@ -276,6 +277,16 @@ TEST(Database, UpdatesOfTheLedger) {
   EXPECT_THROW(db.UpdateFrameRecovered(0, 0, recovered_pose, 1, false), CheckError);
   EXPECT_THROW(db.UpdateFramePose(3, refined), CheckError);
   EXPECT_THROW(db.UpdateKeyframeFlag(99, true), CheckError);
+  // The initializer's reference frame, written lost, becomes tracked.
+  db.WriteFrame(MakeFrameRecord(4, FrameStatus::kLost));
+  db.UpdateFrameTracked(4, 1, refined, true);
+  const std::optional<FrameRow> r4 = db.ReadFrameRow(4);
+  EXPECT_EQ(r4->status, FrameStatus::kTracked);
+  EXPECT_EQ(r4->reason, FailureReason::kNone);
+  EXPECT_EQ(r4->map_id, 1);
+  EXPECT_TRUE(r4->is_keyframe);
+  ExpectSamePose(r4->cam_from_world, refined);
+  EXPECT_THROW(db.UpdateFrameTracked(4, 1, refined, true), CheckError);
   // Recovering an unrecoverable frame later (relaxed thresholds) is allowed.
   db.UpdateFrameRecovered(3, 0, recovered_pose, 9, false);
   EXPECT_EQ(db.ReadFrameRow(3)->status, FrameStatus::kRecovered);
@@ -316,6 +327,10 @@ TEST(Database, MapPointsObservationsEvents) {
   const auto map1 = db.ReadMapPoints(1);
   ASSERT_EQ(map1.size(), 1u);
   EXPECT_EQ(map1[0].point_id, 11);
+  EXPECT_FALSE(map1[0].culled);
+  db.MarkPointCulled(11);
+  EXPECT_TRUE(db.ReadMapPoints(1)[0].culled);
+  EXPECT_THROW(db.MarkPointCulled(99), CheckError);
 
   EXPECT_EQ(db.ReadObservations().size(), 3u);
   db.DeleteObservation(10, 1);

@@ -77,6 +77,7 @@ inline FrameRecord MakeFrameRecord(frame_t frame_id, FrameStatus status,
   r.track_ms = 12.5 + static_cast<double>(frame_id % 7);
   r.extract_ms = 6.25;
   r.is_keyframe = frame_id % 5 == 0;
+  r.reference_keyframe_id = frame_id - frame_id % 5;
   for (int i = 0; i < num_keypoints; ++i) {
     Keypoint k;
     k.raw_u = px(rng);

@@ -47,6 +47,8 @@ struct FrameRecord {
   double track_ms = 0;  // Total time spent on this frame by the tracker.
   double extract_ms = 0;  // Feature extraction part of track_ms.
   bool is_keyframe = false;
+  // The keyframe the tracker related this frame to (kInvalidFrameId: none).
+  frame_t reference_keyframe_id = kInvalidFrameId;
 
   std::vector<Keypoint> keypoints;
   std::vector<uint8_t> descriptors;  // keypoints.size() * kDescriptorBytes.
