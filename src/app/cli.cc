@@ -53,6 +53,13 @@ void ArgParser::Parse(int argc, char** argv) {
   }
 }
 
+bool ArgParser::ParseOrPrintHelp(int argc, char** argv) {
+  Parse(argc, argv);
+  if (!Has("help")) return true;
+  std::cout << Usage();
+  return false;
+}
+
 bool ArgParser::Has(const std::string& name) const {
   THROW_CHECK_MSG(decl_.count(name), "undeclared option " << name);
   return values_.count(name) > 0;

@@ -29,6 +29,9 @@ class ArgParser {
   void AddOption(const std::string& name, const std::string& help);   // value
 
   void Parse(int argc, char** argv);
+  // Parse(), then print Usage() to stdout when --help was given; returns
+  // false in that case (the tool then exits 0).
+  bool ParseOrPrintHelp(int argc, char** argv);
 
   bool Has(const std::string& name) const;
   std::string Get(const std::string& name) const;  // Throws if missing.

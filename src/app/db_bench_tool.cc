@@ -246,11 +246,7 @@ int Run(int argc, char** argv) {
   args.AddOption("frames", "frames to use from the start (default 100)");
   args.AddOption("features", "comma-separated ORB feature counts (default 1000,2000)");
   args.AddOption("db-dir", "folder for the temporary databases (default: system temp)");
-  args.Parse(argc, argv);
-  if (args.Has("help")) {
-    std::printf("%s", args.Usage().c_str());
-    return 0;
-  }
+  if (!args.ParseOrPrintHelp(argc, argv)) return 0;
   BenchOptions options;
   options.dataset = args.Get("dataset");
   options.frames = args.GetInt("frames", options.frames);

@@ -186,11 +186,7 @@ int RunSlamdbEval(int argc, char** argv) {
                    "largest timestamp difference of a matched pair, s (0.02)");
     args.AddOption("rpe-delta",
                    "time between the two poses of an RPE pair, s (1.0)");
-    args.Parse(argc, argv);
-    if (args.Has("help")) {
-      std::cout << args.Usage();
-      return 0;
-    }
+    if (!args.ParseOrPrintHelp(argc, argv)) return 0;
     if (args.Has("db") == args.Has("trajectory")) {
       throw UsageError("give exactly one of --db and --trajectory");
     }

@@ -31,11 +31,7 @@ int RunSlamdbPerturb(int argc, char** argv) {
     args.AddOption("frames", "keep only the first N input frames (all)");
     args.AddOption("seed", "random seed, a non-negative integer (0)");
     args.AddFlag("overwrite", "replace an existing output folder");
-    args.Parse(argc, argv);
-    if (args.Has("help")) {
-      std::cout << args.Usage();
-      return 0;
-    }
+    if (!args.ParseOrPrintHelp(argc, argv)) return 0;
     PerturbOptions options;
     options.input_dir = args.Get("in");
     options.output_dir = args.Get("out");

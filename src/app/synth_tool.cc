@@ -37,11 +37,7 @@ int RunSlamdbSynth(int argc, char** argv) {
     args.AddOption("seed", "texture seed, a non-negative integer (0)");
     args.AddFlag("distortion", "render through radtan lens distortion");
     args.AddFlag("overwrite", "replace an existing output folder");
-    args.Parse(argc, argv);
-    if (args.Has("help")) {
-      std::cout << args.Usage();
-      return 0;
-    }
+    if (!args.ParseOrPrintHelp(argc, argv)) return 0;
     SynthSequenceOptions options;
     options.frames = args.GetInt("frames", options.frames);
     options.width = args.GetInt("width", options.width);

@@ -2,7 +2,6 @@
 
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <sstream>
 
 #include "util/check.h"
@@ -271,14 +270,7 @@ void WriteCameraYaml(const std::string& path, const Camera& camera,
     << "k3: " << FormatDouble(camera.k3) << "\n";
   if (fps) s << "fps: " << FormatDouble(*fps) << "\n";
 
-  ScopedOutput out(path, ScopedOutput::Kind::kFile, /*overwrite=*/true);
-  {
-    std::ofstream f(out.temp_path(), std::ios::binary);
-    f << s.str();
-    f.close();
-    if (!f) throw InputError(path + ": write failed");
-  }
-  out.Commit();
+  WriteFileAtomically(path, s.str());
 }
 
 }  // namespace slamdb

@@ -1,7 +1,6 @@
 #include "io/trajectory.h"
 
 #include <cmath>
-#include <fstream>
 #include <iomanip>
 #include <sstream>
 
@@ -79,14 +78,7 @@ void WriteTumTrajectory(const std::string& path,
     s << pose.timestamp << " " << t.x() << " " << t.y() << " " << t.z() << " "
       << q.x() << " " << q.y() << " " << q.z() << " " << q.w() << "\n";
   }
-  ScopedOutput out(path, ScopedOutput::Kind::kFile, /*overwrite=*/true);
-  {
-    std::ofstream f(out.temp_path(), std::ios::binary);
-    f << s.str();
-    f.close();
-    if (!f) throw InputError(path + ": write failed");
-  }
-  out.Commit();
+  WriteFileAtomically(path, s.str());
 }
 
 }  // namespace slamdb

@@ -95,6 +95,17 @@ bool IsRegularFile(const std::string& path) {
   return fs::is_regular_file(path, ec);
 }
 
+void WriteFileAtomically(const std::string& path, const std::string& text) {
+  ScopedOutput out(path, ScopedOutput::Kind::kFile, /*overwrite=*/true);
+  {
+    std::ofstream f(out.temp_path(), std::ios::binary);
+    f << text;
+    f.close();
+    if (!f) throw InputError(path + ": write failed");
+  }
+  out.Commit();
+}
+
 std::string ReadFileToString(const std::string& path) {
   if (IsDirectory(path)) throw InputError(path + ": is a folder, not a file");
   std::ifstream in(path, std::ios::binary);

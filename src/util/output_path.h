@@ -37,6 +37,9 @@ class ScopedOutput {
 bool PathExists(const std::string& path);
 bool IsDirectory(const std::string& path);
 bool IsRegularFile(const std::string& path);
+// Writes `text` to `path` all at once: into a temporary sibling, renamed into
+// place (replacing an existing file). Throws InputError naming the file.
+void WriteFileAtomically(const std::string& path, const std::string& text);
 // Reads a whole file; throws InputError naming the file if unreadable.
 std::string ReadFileToString(const std::string& path);
 // `path` joined to `base` unless it is absolute.
