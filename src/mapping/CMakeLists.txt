@@ -1,0 +1,29 @@
+# Local mapping, the map owner: the atlas of maps, point triangulation,
+# fusion, culling and local bundle adjustment for each new keyframe.
+add_library(slamdb_mapping
+  atlas.cc
+  culling.cc
+  fusion.cc
+  local_ba.cc
+  local_mapper.cc
+  map_editor.cc
+  mapping_context.cc
+  point_creation.cc
+  triangulation_search.cc
+)
+target_include_directories(slamdb_mapping PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(slamdb_mapping
+  PUBLIC slamdb_estimators slamdb_scene slamdb_features
+  PRIVATE slamdb_util)
+
+slamdb_add_test(mapping_test
+  SOURCES atlas_test.cc culling_test.cc fusion_test.cc local_ba_test.cc
+          local_mapper_test.cc point_creation_test.cc
+          triangulation_search_test.cc
+  LIBS slamdb_mapping)
+
+# Local mapping on real ORB features with ground-truth poses (skipped
+# without ../shared/data).
+slamdb_add_test(mapping_real_test
+  SOURCES real_sequence_test.cc
+  LIBS slamdb_mapping opencv_imgcodecs opencv_imgproc)

@@ -1,0 +1,134 @@
+#include "mapping/local_ba.h"
+
+#include <unordered_set>
+
+#include "util/check.h"
+
+namespace slamdb {
+
+bool LocalBundleAdjustmentOptions::Check() const {
+  return ba.Check() && max_local_keyframes >= 0;
+}
+
+LocalWindow GatherLocalWindow(const Map& map, frame_t keyframe_id,
+                              const MappingContext& context,
+                              int max_local_keyframes) {
+  LocalWindow w;
+  w.local_keyframes.push_back(keyframe_id);
+  if (max_local_keyframes != 1) {
+    const int max_neighbors =
+        max_local_keyframes > 1 ? max_local_keyframes - 1 : 0;
+    for (frame_t id :
+         CovisibleKeyframes(map, keyframe_id, max_neighbors, context)) {
+      w.local_keyframes.push_back(id);
+    }
+  }
+  const std::unordered_set<frame_t> local(w.local_keyframes.begin(),
+                                          w.local_keyframes.end());
+  std::unordered_set<point3d_t> seen_points;
+  for (frame_t id : w.local_keyframes) {
+    for (point3d_t pid : map.keyframe(id).point_ids) {
+      if (pid != kInvalidPoint3dId && seen_points.insert(pid).second) {
+        w.points.push_back(pid);
+      }
+    }
+  }
+  std::unordered_set<frame_t> seen_fixed;
+  for (point3d_t pid : w.points) {
+    for (const auto& [frame_id, kp] : map.point(pid).observations) {
+      if (!local.count(frame_id) && seen_fixed.insert(frame_id).second) {
+        w.fixed_keyframes.push_back(frame_id);
+      }
+    }
+  }
+  return w;
+}
+
+BundleAdjustmentProblem BuildLocalProblem(const Map& map,
+                                          const LocalWindow& window,
+                                          frame_t gauge_keyframe) {
+  BundleAdjustmentProblem problem;
+  for (frame_t id : window.local_keyframes) {
+    problem.poses[id] = map.keyframe(id).cam_from_world;
+    if (id == gauge_keyframe) problem.fixed_pose_ids.insert(id);
+  }
+  for (frame_t id : window.fixed_keyframes) {
+    problem.poses[id] = map.keyframe(id).cam_from_world;
+    problem.fixed_pose_ids.insert(id);
+  }
+  for (point3d_t pid : window.points) {
+    const MapPoint& p = map.point(pid);
+    problem.points[pid] = p.position;
+    for (const auto& [frame_id, kp_idx] : p.observations) {
+      const Keypoint& kp = map.keyframe(frame_id).keypoints()[kp_idx];
+      BundleAdjustmentObservation o;
+      o.pose_id = frame_id;
+      o.point_id = pid;
+      o.uv = Eigen::Vector2d(kp.u, kp.v);
+      o.octave = kp.octave;
+      problem.observations.push_back(o);
+    }
+  }
+  return problem;
+}
+
+LocalBundleAdjustmentSummary LocalBundleAdjust(
+    frame_t keyframe_id, frame_t gauge_keyframe, const MappingContext& context,
+    const LocalBundleAdjustmentOptions& options,
+    int min_observations_after_erase, MapEditor* editor) {
+  THROW_CHECK(options.Check());
+  const Map& map = editor->map();
+  LocalBundleAdjustmentSummary s;
+  const LocalWindow window = GatherLocalWindow(map, keyframe_id, context,
+                                               options.max_local_keyframes);
+  const BundleAdjustmentProblem problem =
+      BuildLocalProblem(map, window, gauge_keyframe);
+  s.num_fixed_keyframes = static_cast<int>(problem.fixed_pose_ids.size());
+  s.num_free_keyframes =
+      static_cast<int>(problem.poses.size()) - s.num_fixed_keyframes;
+  s.num_points = static_cast<int>(problem.points.size());
+  s.num_observations = static_cast<int>(problem.observations.size());
+  if (problem.fixed_pose_ids.empty()) {
+    s.skipped_reason = "no fixed keyframe";
+    return s;
+  }
+  if (problem.observations.empty()) {
+    s.skipped_reason = "no observations";
+    return s;
+  }
+
+  BundleAdjustmentOptions ba = options.ba;
+  ba.scale_factor = context.scale_factor;
+  const BundleAdjustmentResult result = BundleAdjust(problem, context.K, ba);
+  s.initial_cost = result.initial_cost;
+  s.final_cost = result.final_cost;
+  if (!result.success) {
+    s.skipped_reason = ToString(result.reason);
+    return s;
+  }
+  s.ran = true;
+
+  for (frame_t id : window.local_keyframes) {
+    if (!problem.fixed_pose_ids.count(id)) {
+      editor->SetKeyframePose(id, result.poses.at(id));
+    }
+  }
+  for (point3d_t pid : window.points) {
+    editor->SetPointPosition(pid, result.points.at(pid));
+  }
+  for (size_t k : result.outlier_observations) {
+    const BundleAdjustmentObservation& o = problem.observations[k];
+    if (!map.HasPoint(o.point_id)) continue;  // Culled by an earlier outlier.
+    ++s.num_outliers;
+    if (editor->EraseObservation(o.point_id, o.pose_id,
+                                 min_observations_after_erase)) {
+      ++s.num_culled_points;
+    }
+  }
+  for (point3d_t pid : window.points) {
+    if (map.HasPoint(pid)) editor->UpdateNormalAndDepth(pid);
+  }
+  return s;
+}
+
+}  // namespace slamdb

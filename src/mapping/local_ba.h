@@ -1,0 +1,91 @@
+// Local bundle adjustment (ORB-SLAM's Optimizer::LocalBundleAdjustment):
+// gathers the window around a new keyframe, hands it to the estimators'
+// BundleAdjust and applies the result to the map.
+//
+// Window: the keyframe and its covisible keyframes are free ("local"); the
+// points they observe are optimized; keyframes that observe those points
+// without being local are fixed. The map's first keyframe is fixed when it
+// is in the window (the gauge). With no fixed keyframe at all the
+// adjustment is skipped (ORB-SLAM3 does the same).
+//
+// Thread safety: none (mutates the map through the editor).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "estimators/bundle_adjustment.h"
+#include "mapping/map_editor.h"
+#include "mapping/mapping_context.h"
+
+namespace slamdb {
+
+struct LocalBundleAdjustmentOptions {
+  // ORB-SLAM2's schedule: 5 robust (Huber) iterations, then 10 without the
+  // robust loss and without the outliers of the first pass. ORB-SLAM3's
+  // single pass (max_iterations = 10, second_pass_without_outliers = false)
+  // is ~20% faster with the same result on kitti00_200, but a point with
+  // one gross outlier can then lose its good observations too.
+  // ba.scale_factor is overwritten with the pyramid's.
+  BundleAdjustmentOptions ba = [] {
+    BundleAdjustmentOptions o;
+    o.max_iterations = 5;
+    o.second_pass_without_outliers = true;
+    o.second_pass_iterations = 10;
+    return o;
+  }();
+  // Most local (free) keyframes, the new one included; 0: every covisible
+  // keyframe (ORB-SLAM).
+  int max_local_keyframes = 0;
+
+  bool Check() const;
+};
+
+struct LocalWindow {
+  // The new keyframe first, then its covisible keyframes (most shared first).
+  std::vector<frame_t> local_keyframes;
+  // Non-local keyframes observing local points, in order of discovery.
+  std::vector<frame_t> fixed_keyframes;
+  // Points observed by local keyframes, in order of discovery.
+  std::vector<point3d_t> points;
+};
+
+// The window of keyframe `keyframe_id` (deterministic order).
+LocalWindow GatherLocalWindow(const Map& map, frame_t keyframe_id,
+                              const MappingContext& context,
+                              int max_local_keyframes);
+
+// The BundleAdjust problem of a window: poses of all window keyframes (the
+// fixed ones, plus `gauge_keyframe` if local, held constant), the window's
+// points, and every observation of those points, point by point in window
+// order, keyframes ascending.
+BundleAdjustmentProblem BuildLocalProblem(const Map& map,
+                                          const LocalWindow& window,
+                                          frame_t gauge_keyframe);
+
+struct LocalBundleAdjustmentSummary {
+  bool ran = false;
+  // Why it did not run or failed ("" when it succeeded).
+  std::string skipped_reason;
+  int num_free_keyframes = 0;
+  int num_fixed_keyframes = 0;
+  int num_points = 0;
+  int num_observations = 0;
+  int num_outliers = 0;    // Observations erased.
+  int num_culled_points = 0;  // Points erased because too few remained.
+  double initial_cost = 0;
+  double final_cost = 0;
+};
+
+// Runs local BA around `keyframe_id` and applies it: free poses and point
+// positions are updated, outlier observations (chi2 above the threshold or
+// behind the camera) are erased, and points left with fewer than
+// `min_observations_after_erase` observations are erased; the normal and
+// depth range of the surviving points are refreshed.
+// Throws CheckError if !options.Check().
+LocalBundleAdjustmentSummary LocalBundleAdjust(
+    frame_t keyframe_id, frame_t gauge_keyframe, const MappingContext& context,
+    const LocalBundleAdjustmentOptions& options,
+    int min_observations_after_erase, MapEditor* editor);
+
+}  // namespace slamdb

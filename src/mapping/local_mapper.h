@@ -1,0 +1,118 @@
+// The map owner: applies every proposal to the atlas of maps (the initial map,
+// new keyframes from the tracker, point statistics) and does ORB-SLAM's local
+// mapping for each new keyframe: point culling, new points by triangulation
+// with covisible keyframes, duplicate fusion, local bundle adjustment
+// (Ceres), redundant keyframe culling. Publishes an immutable snapshot of the
+// active map after each change and reports each change as a MapDelta for the
+// database.
+//
+// Per KeyframeProposal, in ORB-SLAM's order:
+//   1. insert the keyframe: its point_ids become observations (ids of points
+//      merged since the proposer's snapshot are followed to the survivor;
+//      culled ones are dropped), then refresh those points' descriptor,
+//      normal and depth range;
+//   2. MapPointCulling of the recently triangulated points;
+//   3. CreateNewMapPoints with the best covisible keyframes;
+//   4. SearchInNeighbors (fusion of duplicates);
+//   5. LocalBundleAdjustment (when the map has min_keyframes_for_local_ba);
+//   6. KeyFrameCulling.
+// A proposal for a map other than the active one (e.g. from recovery) is
+// applied to that map the same way; only the active map is published.
+//
+// Thread safety: Process() from one thread (the owner); Snapshot() from any.
+// Deterministic for a fixed sequence of proposals.
+#pragma once
+
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "geometry/camera.h"
+#include "mapping/culling.h"
+#include "mapping/fusion.h"
+#include "mapping/local_ba.h"
+#include "mapping/point_creation.h"
+#include "scene/map_proposal.h"
+
+namespace slamdb {
+
+struct LocalMapperOptions {
+  // Covisibility graph edges: keyframes sharing at least this many points
+  // (ORB-SLAM: 15).
+  int min_covisibility_weight = 15;
+  // A point losing an observation (local BA outlier, culled keyframe) is
+  // erased when fewer than this many remain (ORB-SLAM: <= 2 -> culled).
+  int min_observations_after_erase = 3;
+  // Local BA runs once the map has at least this many keyframes (ORB-SLAM:
+  // more than 2).
+  int min_keyframes_for_local_ba = 3;
+  PointCullingOptions point_culling;
+  PointCreationOptions point_creation;
+  FusionOptions fusion;
+  LocalBundleAdjustmentOptions local_ba;
+  KeyframeCullingOptions keyframe_culling;
+  // Switches for the steps of a keyframe (all on in ORB-SLAM).
+  bool cull_points = true;
+  bool create_points = true;
+  bool fuse_points = true;
+  bool run_local_ba = true;
+  bool cull_keyframes = true;
+  // Publish a new snapshot after a PointStatsProposal too. Off by default:
+  // visible/found only matter to the mapper's own culling, and copying the
+  // map after every tracked frame would cost time growing with the map; the
+  // counters reach the snapshot with the next keyframe.
+  bool publish_after_point_stats = false;
+
+  bool Check() const;
+};
+
+// What the last Process() did, for logs and benchmarks.
+struct LocalMappingReport {
+  map_t map_id = kInvalidMapId;
+  frame_t keyframe_id = kInvalidFrameId;  // kInvalidFrameId: not a keyframe.
+  int num_keyframe_observations = 0;  // Point ids of the proposal applied.
+  int num_dropped_point_ids = 0;      // Culled since the proposer's snapshot.
+  int num_culled_recent_points = 0;
+  int num_created_points = 0;
+  int num_fusions = 0;
+  LocalBundleAdjustmentSummary local_ba;
+  int num_culled_keyframes = 0;
+  double insert_ms = 0, point_culling_ms = 0, creation_ms = 0, fusion_ms = 0,
+         local_ba_ms = 0, keyframe_culling_ms = 0, snapshot_ms = 0, total_ms = 0;
+};
+
+class LocalMapper {
+ public:
+  // `camera` gives K and the image bounds (keypoints are undistorted);
+  // `scale_factors` are the ORB pyramid's (scale_factor^l); `ids` must
+  // outlive the mapper. Throws CheckError if !options.Check().
+  LocalMapper(const LocalMapperOptions& options, const Camera& camera,
+              const std::vector<double>& scale_factors, IdSource* ids);
+  ~LocalMapper();
+
+  // Applies one proposal and returns what changed. An InitialMapProposal's
+  // map (id not in the atlas yet) becomes the active map and its delta lists
+  // all its points, observations, keyframes and poses. A KeyframeProposal or
+  // PointStatsProposal must name a map in the atlas (CheckError otherwise).
+  MapDelta Process(MapProposal proposal);
+
+  // The active map as of the last Process() (null before the first map):
+  // an immutable copy whose keyframes share their features with the live
+  // map. See LocalMapperOptions::publish_after_point_stats.
+  MapSnapshot Snapshot() const;
+
+  // The owner thread's view (not thread-safe): the report of the last
+  // Process(), the maps in the atlas (ascending) and the active map id.
+  const LocalMappingReport& LastReport() const;
+  std::vector<map_t> MapIds() const;
+  map_t ActiveMapId() const;
+  // A map of the atlas (owner thread only; CheckError for unknown ids).
+  const Map& map(map_t map_id) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace slamdb

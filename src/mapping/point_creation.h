@@ -1,0 +1,60 @@
+// ORB-SLAM's LocalMapping::CreateNewMapPoints (monocular): new map points
+// triangulated between a new keyframe and its best covisible keyframes from
+// keypoint pairs found by SearchForTriangulation.
+//
+// Thread safety: none (mutates the map through the editor).
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "mapping/map_editor.h"
+#include "mapping/mapping_context.h"
+#include "mapping/triangulation_search.h"
+#include "scene/map_proposal.h"
+
+namespace slamdb {
+
+struct PointCreationOptions {
+  // Covisible keyframes paired with the new one (ORB-SLAM monocular: 20).
+  int num_neighbors = 20;
+  // Pairs whose baseline / median scene depth of the neighbour is below this
+  // are skipped (too little parallax to triangulate).
+  double min_baseline_depth_ratio = 0.01;
+  // Rays whose parallax cosine is not below this are not triangulated
+  // (ORB-SLAM: 0.9998, about 1.15 degrees).
+  double max_parallax_cos = 0.9998;
+  // Reprojection test in both views: squared pixel error below
+  // reprojection_chi2 * sigma^2 of the keypoint's octave (2 DOF, 95%).
+  double reprojection_chi2 = 5.991;
+  // Scale consistency: the ratio of the distances to the two centers must
+  // agree with the ratio of the octave scales within a factor of
+  // scale_consistency_factor * scale_factor (ORB-SLAM's ratioFactor 1.5).
+  double scale_consistency_factor = 1.5;
+  TriangulationSearchOptions search;
+
+  bool Check() const;
+};
+
+// Triangulates keypoint idx1 of kf1 with idx2 of kf2 (DLT) and applies
+// ORB-SLAM's tests: parallax, positive depth in both, reprojection in both,
+// scale consistency. Returns the world point, or nullopt when a test fails.
+std::optional<Eigen::Vector3d> TriangulateKeypointPair(
+    const Keyframe& kf1, int idx1, const Keyframe& kf2, int idx2,
+    const MappingContext& context, const PointCreationOptions& options);
+
+// Creates the new points of keyframe `keyframe_id`: for each of its best
+// covisible keyframes (in order), SearchForTriangulation, then
+// TriangulateKeypointPair for each pair. A new point gets an id from `ids`,
+// observations in both keyframes, origin kRecovery if the new keyframe comes
+// from recovery (else kTracking), first_keyframe = keyframe_id, and its
+// descriptor, normal and depth range. Returns the new point ids in creation
+// order. Throws CheckError if !options.Check().
+std::vector<point3d_t> CreateNewMapPoints(frame_t keyframe_id,
+                                          const MappingContext& context,
+                                          const PointCreationOptions& options,
+                                          IdSource* ids, MapEditor* editor);
+
+}  // namespace slamdb

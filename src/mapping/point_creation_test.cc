@@ -1,0 +1,156 @@
+#include "mapping/point_creation.h"
+
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "mapping/mapping_test_util.h"
+
+namespace slamdb {
+namespace {
+
+class PointCreationTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    world_ = test::MakeWorld();
+    context_ = MappingContext::Create(world_.camera, world_.scale_factors);
+    for (int i = 0; i < 3; ++i) {
+      kfs_.push_back(test::MakeKeyframe(world_, 10 + i, test::PathPose(i)));
+      truth_.Add(kfs_.back());
+    }
+  }
+
+  test::SyntheticWorld world_;
+  MappingContext context_;
+  std::vector<test::SyntheticKeyframe> kfs_;
+  test::Truth truth_;
+};
+
+TEST_F(PointCreationTest, TriangulatesATruePairNearTheTruth) {
+  const Keyframe& a = kfs_[0].keyframe;
+  const Keyframe& b = kfs_[2].keyframe;
+  int tested = 0;
+  for (size_t i = 0; i < kfs_[0].truth.size() && tested < 50; ++i) {
+    const int t = kfs_[0].truth[i];
+    if (t < 0) continue;
+    const auto it = std::find(kfs_[2].truth.begin(), kfs_[2].truth.end(), t);
+    if (it == kfs_[2].truth.end()) continue;
+    const int j = static_cast<int>(it - kfs_[2].truth.begin());
+    const auto x = TriangulateKeypointPair(a, static_cast<int>(i), b, j,
+                                           context_, PointCreationOptions());
+    ASSERT_TRUE(x.has_value()) << "point " << t;
+    const double depth = (a.cam_from_world * world_.points[t]).z();
+    EXPECT_LT((*x - world_.points[t]).norm(), 0.1 * depth);
+    ++tested;
+  }
+  EXPECT_EQ(tested, 50);
+}
+
+TEST_F(PointCreationTest, RejectsLowParallaxAndInconsistentScale) {
+  const Keyframe& a = kfs_[0].keyframe;
+  int i = 0;
+  while (kfs_[0].truth[i] < 0) ++i;
+  const int t = kfs_[0].truth[i];
+  const int j = static_cast<int>(
+      std::find(kfs_[2].truth.begin(), kfs_[2].truth.end(), t) -
+      kfs_[2].truth.begin());
+  ASSERT_LT(j, static_cast<int>(kfs_[2].truth.size()));
+  // The same keypoint in the same pose: no parallax.
+  EXPECT_FALSE(
+      TriangulateKeypointPair(a, i, a, i, context_, PointCreationOptions()));
+  // The match claims octave 7 in one view and its own octave in the other
+  // at about the same distance: scale inconsistent.
+  Keyframe b = kfs_[2].keyframe;
+  auto features = std::make_shared<FrameFeatures>(*b.features);
+  features->keypoints[j].octave = a.keypoints()[i].octave + 5;
+  b.features = features;
+  PointCreationOptions loose;
+  loose.reprojection_chi2 = 1e9;  // Only the scale test can reject.
+  EXPECT_TRUE(TriangulateKeypointPair(a, i, kfs_[2].keyframe, j, context_, loose));
+  EXPECT_FALSE(TriangulateKeypointPair(a, i, b, j, context_, loose));
+}
+
+TEST_F(PointCreationTest, CreatesCorrectPointsFromNeighbours) {
+  IdSource ids(1000);
+  const std::vector<const test::SyntheticKeyframe*> kfs = {&kfs_[0], &kfs_[1],
+                                                           &kfs_[2]};
+  // Plant a fifth of the common points so that the keyframes are covisible.
+  std::vector<int> planted;
+  const std::vector<int> common = test::CommonLabels(kfs);
+  for (size_t k = 0; k < common.size(); k += 5) planted.push_back(common[k]);
+  Map map = test::MakeMapWithPoints(0, kfs, world_, planted, &ids);
+  const size_t num_planted = map.NumPoints();
+  MapEditor editor(&map, world_.scale_factors);
+  const std::vector<point3d_t> created =
+      CreateNewMapPoints(12, context_, PointCreationOptions(), &ids, &editor);
+
+  EXPECT_EQ(map.NumPoints(), num_planted + created.size());
+  // Most common points that were not planted come back.
+  EXPECT_GT(created.size(), 0.7 * (common.size() - planted.size()));
+  std::set<int> labels;
+  std::vector<double> rel_errors;
+  for (point3d_t pid : created) {
+    EXPECT_GE(pid, 1000);
+    const MapPoint& p = map.point(pid);
+    EXPECT_EQ(p.first_keyframe, 12);
+    EXPECT_EQ(p.origin, PointOrigin::kTracking);
+    EXPECT_EQ(p.observations.size(), 2u);
+    EXPECT_TRUE(p.observations.count(12));
+    const int label = truth_.LabelOf(p);
+    ASSERT_GE(label, 0) << "point " << pid << " from a wrong match";
+    EXPECT_TRUE(labels.insert(label).second) << "label " << label << " twice";
+    const double depth = (map.keyframe(12).cam_from_world * p.position).z();
+    rel_errors.push_back((p.position - world_.points[label]).norm() / depth);
+  }
+  std::sort(rel_errors.begin(), rel_errors.end());
+  EXPECT_LT(rel_errors[rel_errors.size() / 2], 0.02);
+  EXPECT_LT(rel_errors.back(), 0.15);
+  // Distractor and decoy keypoints observe nothing.
+  for (const auto& [fid, kf] : map.keyframes()) {
+    for (size_t i = 0; i < kf.point_ids.size(); ++i) {
+      if (truth_.LabelOf(fid, static_cast<int>(i)) < 0) {
+        EXPECT_EQ(kf.point_ids[i], kInvalidPoint3dId);
+      }
+    }
+  }
+  // The delta reports them.
+  const MapDelta delta = editor.Finish();
+  EXPECT_EQ(delta.upserted_points.size(), created.size());
+  EXPECT_EQ(delta.added_observations.size(), 2 * created.size());
+}
+
+TEST_F(PointCreationTest, RecoveredKeyframesMakeRecoveryPoints) {
+  IdSource ids;
+  kfs_[2].keyframe.from_recovery = true;
+  const std::vector<const test::SyntheticKeyframe*> kfs = {&kfs_[0], &kfs_[2]};
+  const std::vector<int> common = test::CommonLabels(kfs);
+  std::vector<int> planted(common.begin(), common.begin() + 40);
+  Map map = test::MakeMapWithPoints(0, kfs, world_, planted, &ids);
+  MapEditor editor(&map, world_.scale_factors);
+  const std::vector<point3d_t> created =
+      CreateNewMapPoints(12, context_, PointCreationOptions(), &ids, &editor);
+  ASSERT_FALSE(created.empty());
+  for (point3d_t pid : created) {
+    EXPECT_EQ(map.point(pid).origin, PointOrigin::kRecovery);
+  }
+}
+
+TEST_F(PointCreationTest, ShortBaselineIsSkipped) {
+  IdSource ids;
+  // A keyframe 1 mm from another: baseline / depth far below 0.01.
+  test::SyntheticKeyframe near =
+      test::MakeKeyframe(world_, 20, test::PathPose(0, 0.0));
+  near.keyframe.cam_from_world.translation += Eigen::Vector3d(0.001, 0, 0);
+  truth_.Add(near);
+  const std::vector<const test::SyntheticKeyframe*> kfs = {&kfs_[0], &near};
+  const std::vector<int> common = test::CommonLabels(kfs);
+  std::vector<int> planted(common.begin(), common.begin() + 40);
+  Map map = test::MakeMapWithPoints(0, kfs, world_, planted, &ids);
+  MapEditor editor(&map, world_.scale_factors);
+  EXPECT_TRUE(
+      CreateNewMapPoints(20, context_, PointCreationOptions(), &ids, &editor)
+          .empty());
+}
+
+}  // namespace
+}  // namespace slamdb
