@@ -1,0 +1,41 @@
+#include "tracking/keyframe_decision.h"
+
+#include "util/check.h"
+
+namespace slamdb {
+
+bool KeyframeDecisionOptions::Check() const {
+  return max_frames >= 0 && min_frames >= 0 && ref_ratio > 0 &&
+         min_inliers >= 0 && min_observations >= 1;
+}
+
+bool NeedNewKeyframe(const KeyframeDecisionInput& input,
+                     const KeyframeDecisionOptions& options) {
+  THROW_CHECK(options.Check());
+  if (input.last_relocalization_id != kInvalidFrameId &&
+      input.frame_id < input.last_relocalization_id + options.max_frames &&
+      input.num_keyframes_in_map > options.max_frames) {
+    return false;
+  }
+  const frame_t since_last = input.frame_id - input.last_keyframe_id;
+  const bool due = since_last >= options.max_frames;
+  const bool idle_due = input.mapping_idle && since_last >= options.min_frames;
+  const bool weak = input.num_inliers <
+                        options.ref_ratio * input.reference_tracked_points &&
+                    input.num_inliers > options.min_inliers;
+  return (due || idle_due) && weak;
+}
+
+int CountTrackedPoints(const Map& map, const Keyframe& keyframe,
+                       int min_observations, int extra_observations) {
+  int n = 0;
+  for (point3d_t id : keyframe.point_ids) {
+    if (id == kInvalidPoint3dId || !map.HasPoint(id)) continue;
+    const int obs = static_cast<int>(map.point(id).observations.size()) +
+                    extra_observations;
+    n += obs >= min_observations;
+  }
+  return n;
+}
+
+}  // namespace slamdb

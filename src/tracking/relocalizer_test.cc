@@ -1,0 +1,80 @@
+#include "tracking/relocalizer.h"
+
+#include <gtest/gtest.h>
+
+#include "tracking/tracking_test_util.h"
+
+namespace slamdb {
+namespace {
+
+class RelocalizerTest : public ::testing::Test {
+ protected:
+  RelocalizerTest()
+      : world_(test::MakeWorld(2500)),
+        camera_(test::TestCamera(), test::TestScaleFactors()) {
+    std::vector<test::SyntheticFrame> keyframes;
+    for (int k = 0; k < 4; ++k) {
+      keyframes.push_back(test::RenderFrame(
+          world_, test::LookingForward({0.3 * k, 0, 0.1 * k}, -3.0 * k), 10 * k, k));
+    }
+    map_ = std::make_shared<const Map>(test::GroundTruthMap(world_, keyframes));
+  }
+
+  test::SyntheticWorld world_;
+  TrackingCamera camera_;
+  MapSnapshot map_;
+};
+
+TEST_F(RelocalizerTest, RelocalizesAKnownView) {
+  Relocalizer relocalizer{RelocalizerOptions()};
+  const Rigid3d truth = test::LookingForward({0.5, 0.1, 0.1}, -4.0);
+  const test::SyntheticFrame f = test::RenderFrame(world_, truth, 99, 9.9);
+  TrackedFrame frame = TrackedFrame::FromFrame(f.frame);
+  // A prior far away must not matter.
+  const RelocalizationResult result = relocalizer.Relocalize(
+      map_, camera_, LocalMapOptions(), PoseOptimizationOptions(),
+      test::LookingForward({5, 0, 0}), &frame);
+  ASSERT_TRUE(result.success);
+  EXPECT_GE(result.num_matches, 100);
+  EXPECT_GE(result.num_inliers, 400);
+  ASSERT_TRUE(result.pnp_cam_from_world.has_value());
+  EXPECT_LT((frame.cam_from_world.Inverse().translation -
+             truth.Inverse().translation).norm(), 0.005);
+  EXPECT_LT(RotationAngleDeg(frame.cam_from_world.rotation, truth.rotation), 0.05);
+  EXPECT_EQ(frame.NumMatches(), result.num_inliers);
+  EXPECT_NE(result.local_map.best_keyframe, kInvalidFrameId);
+}
+
+TEST_F(RelocalizerTest, GarbageFails) {
+  Relocalizer relocalizer{RelocalizerOptions()};
+  for (frame_t id = 100; id < 103; ++id) {
+    TrackedFrame frame = TrackedFrame::FromFrame(test::GarbageFrame(id, 0).frame);
+    const RelocalizationResult result = relocalizer.Relocalize(
+        map_, camera_, LocalMapOptions(), PoseOptimizationOptions(), std::nullopt,
+        &frame);
+    EXPECT_FALSE(result.success);
+    EXPECT_EQ(frame.NumMatches(), 0);
+  }
+}
+
+TEST_F(RelocalizerTest, CacheFollowsTheSnapshot) {
+  Relocalizer relocalizer{RelocalizerOptions()};
+  const test::SyntheticFrame f =
+      test::RenderFrame(world_, test::LookingForward({0.3, 0, 0.1}, -3.0), 99, 9.9);
+  TrackedFrame frame = TrackedFrame::FromFrame(f.frame);
+  ASSERT_TRUE(relocalizer
+                  .Relocalize(map_, camera_, LocalMapOptions(),
+                              PoseOptimizationOptions(), std::nullopt, &frame)
+                  .success);
+  // A new snapshot without points: nothing to relocalize against.
+  auto empty = std::make_shared<const Map>(map_->id());
+  frame = TrackedFrame::FromFrame(f.frame);
+  const RelocalizationResult result = relocalizer.Relocalize(
+      empty, camera_, LocalMapOptions(), PoseOptimizationOptions(), std::nullopt,
+      &frame);
+  EXPECT_FALSE(result.success);
+  EXPECT_EQ(result.num_matches, 0);
+}
+
+}  // namespace
+}  // namespace slamdb

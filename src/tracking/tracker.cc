@@ -1,0 +1,409 @@
+#include "tracking/tracker.h"
+
+#include <algorithm>
+#include <sstream>
+#include <string>
+#include <utility>
+
+#include "tracking/tracked_frame.h"
+#include "util/check.h"
+#include "util/timer.h"
+
+namespace slamdb {
+namespace {
+
+enum class Mode { kInitializing, kTracking, kLost };
+
+FrameRecord StartRecord(const Frame& frame) {
+  FrameRecord record;
+  record.frame_id = frame.id;
+  record.timestamp = frame.timestamp;
+  record.image_path = frame.image_path;
+  record.extract_ms = frame.extract_ms;
+  record.status = FrameStatus::kLost;
+  if (frame.features == nullptr) {
+    record.reason = FailureReason::kUnreadableImage;
+  } else {
+    record.keypoints = frame.features->keypoints;
+    record.descriptors = frame.features->descriptors;
+  }
+  return record;
+}
+
+void MarkLost(FailureReason reason, FrameRecord* record) {
+  record->status = FrameStatus::kLost;
+  record->reason = reason;
+  record->map_id = kInvalidMapId;
+  record->cam_from_world.reset();
+}
+
+std::vector<point3d_t> SortedUnique(std::vector<point3d_t> ids) {
+  std::sort(ids.begin(), ids.end());
+  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  return ids;
+}
+
+}  // namespace
+
+bool TrackerOptions::Check() const {
+  return initializer.Check() && motion_model.Check() &&
+         reference_keyframe.Check() && local_map.Check() &&
+         relocalized_radius_factor > 0 && min_inliers >= 0 &&
+         min_inliers_after_relocalization >= 0 &&
+         recent_relocalization_s >= 0 && pose_optimization.Check() &&
+         keyframes.Check() && relocalization.Check() &&
+         min_keyframes_to_keep_map >= 0 && reinit_after_frames >= 0;
+}
+
+struct Tracker::Impl {
+  Impl(const TrackerOptions& options, const Camera& camera,
+       const std::vector<double>& scale_factors, IdSource* ids)
+      : options(options),
+        camera(camera, scale_factors),
+        ids(ids),
+        initializer(options.initializer, &this->camera),
+        relocalizer(options.relocalization) {
+    THROW_CHECK(options.Check());
+    THROW_CHECK(ids != nullptr);
+  }
+
+  TrackOutput Track(const Frame& frame, const MapSnapshot& active_map,
+                    bool mapping_idle);
+
+  // One frame in each mode.
+  void Initialize(const Frame& frame, TrackOutput* out);
+  void TrackFrame(const Frame& frame, bool mapping_idle, TrackOutput* out);
+  void Relocalize(const Frame& frame, bool mapping_idle, TrackOutput* out);
+
+  // The end of a successful track or relocalization: record, velocity,
+  // reference keyframe, point statistics, keyframe decision; `frame`
+  // becomes the last frame.
+  void AcceptFrame(TrackedFrame frame, frame_t best_keyframe,
+                   std::vector<point3d_t> visible, bool mapping_idle,
+                   bool update_velocity, TrackOutput* out);
+  // Tracking failed on `frame`: lost, and either relocalization from the
+  // next frame on or (for a young map) a new initialization.
+  void LoseTracking(const Frame& frame, const TrackedFrame& tracked,
+                    FailureReason reason, TrackOutput* out);
+  // Gives up the active map: `frame` is the new initialization reference.
+  void StartNewInitialization(const Frame& frame);
+  // The reference keyframe as of the current map: the snapshot's copy once
+  // the owner applied it.
+  void RefreshReferenceKeyframe();
+
+  const Map& map() const { return *map_; }
+
+  const TrackerOptions options;
+  const TrackingCamera camera;
+  IdSource* const ids;
+  MonocularInitializer initializer;
+  Relocalizer relocalizer;
+
+  frame_t last_input_id = kInvalidFrameId;
+  Mode mode = Mode::kInitializing;
+  bool had_map = false;  // A later map is a re-initialization.
+
+  // The active map: its id and the latest snapshot of it (at first the
+  // initial map as proposed, until the owner's snapshot shows it).
+  map_t map_id = kInvalidMapId;
+  MapSnapshot map_;
+  TrackedFrame last_frame;
+  // Pose increment per frame (cam_from_world of frame k+1 times the inverse
+  // of frame k's); none right after initialization gaps or relocalization.
+  std::optional<Rigid3d> velocity;
+  // The reference keyframe; `reference_pending` while it is a keyframe this
+  // tracker proposed that the snapshot does not show yet.
+  Keyframe reference_keyframe;
+  bool reference_pending = false;
+  frame_t last_keyframe_id = kInvalidFrameId;
+  int keyframes_in_map = 0;
+  frame_t last_relocalization_id = kInvalidFrameId;
+  double last_relocalization_time = 0;
+  int failed_relocalizations = 0;
+};
+
+TrackOutput Tracker::Impl::Track(const Frame& frame,
+                                 const MapSnapshot& active_map,
+                                 bool mapping_idle) {
+  const Timer timer;
+  THROW_CHECK_GT(frame.id, last_input_id);
+  last_input_id = frame.id;
+  TrackOutput out;
+  out.record = StartRecord(frame);
+  if (frame.features != nullptr) {
+    if (mode != Mode::kInitializing && active_map != nullptr &&
+        active_map->id() == map_id) {
+      map_ = active_map;
+    }
+    switch (mode) {
+      case Mode::kInitializing:
+        Initialize(frame, &out);
+        break;
+      case Mode::kTracking:
+        TrackFrame(frame, mapping_idle, &out);
+        break;
+      case Mode::kLost:
+        Relocalize(frame, mapping_idle, &out);
+        break;
+    }
+  }
+  out.record.track_ms = frame.extract_ms + timer.ElapsedMs();
+  return out;
+}
+
+void Tracker::Impl::Initialize(const Frame& frame, TrackOutput* out) {
+  FrameRecord& record = out->record;
+  InitializationAttempt attempt = initializer.Process(frame, ids);
+  if (attempt.reference_matches.other_frame_id != kInvalidFrameId) {
+    record.frame_matches.push_back(attempt.reference_matches);
+  }
+  if (!attempt.success) {
+    MarkLost(attempt.reason, &record);
+    return;
+  }
+  const MapReason reason = had_map ? MapReason::kReinit : MapReason::kInit;
+  map_id = attempt.map->id();
+  map_ = std::make_shared<const Map>(*attempt.map);
+  const int num_points = static_cast<int>(map_->NumPoints());
+  out->proposals.push_back(InitialMapProposal{std::move(*attempt.map), reason});
+
+  std::ostringstream detail;
+  detail << TwoViewModelName(attempt.two_view->model) << ", " << num_points
+         << " points, reference frame " << attempt.reference_frame_id;
+  out->events.push_back({had_map ? EventType::kReinit : EventType::kInit,
+                         frame.id, map_id, detail.str()});
+  out->row_updates.push_back(
+      {attempt.reference_frame_id, map_id, Rigid3d(), /*is_keyframe=*/true});
+
+  TrackedFrame tracked = TrackedFrame::FromFrame(frame);
+  tracked.cam_from_world = attempt.cam_from_world;
+  tracked.point_ids = attempt.point_ids;
+  record.status = FrameStatus::kTracked;
+  record.reason = FailureReason::kNone;
+  record.map_id = map_id;
+  record.cam_from_world = tracked.cam_from_world;
+  record.is_keyframe = true;
+  record.point_matches = PointMatchesOf(tracked);
+  record.num_matched_points = static_cast<int>(record.point_matches.size());
+
+  // The two views' motion spread over the frames between them predicts
+  // the next frame (the reference keyframe fallback covers a bad guess).
+  const frame_t gap = frame.id - attempt.reference_frame_id;
+  velocity = ScaleMotion(tracked.cam_from_world, 1.0 / std::max<frame_t>(gap, 1));
+  reference_keyframe = map_->keyframe(frame.id);
+  reference_pending = false;
+  last_keyframe_id = frame.id;
+  keyframes_in_map = 2;
+  last_relocalization_id = kInvalidFrameId;
+  failed_relocalizations = 0;
+  had_map = true;
+  mode = Mode::kTracking;
+  last_frame = std::move(tracked);
+}
+
+void Tracker::Impl::RefreshReferenceKeyframe() {
+  if (map().HasKeyframe(reference_keyframe.frame_id)) {
+    reference_keyframe = map().keyframe(reference_keyframe.frame_id);
+    reference_pending = false;
+  }
+}
+
+void Tracker::Impl::TrackFrame(const Frame& frame, bool mapping_idle,
+                               TrackOutput* out) {
+  TrackedFrame tracked = TrackedFrame::FromFrame(frame);
+  const frame_t gap = std::max<frame_t>(1, frame.id - last_frame.id);
+  const Rigid3d predicted =
+      velocity ? ScaleMotion(*velocity, static_cast<double>(gap)) *
+                     last_frame.cam_from_world
+               : last_frame.cam_from_world;
+  out->record.rough_cam_from_world = predicted;
+  RefreshReferenceKeyframe();
+
+  // The last frame's points: a keyframe's as the map now has them (local
+  // mapping may have added some). No search grid needed.
+  TrackedFrame last_view;
+  last_view.id = last_frame.id;
+  last_view.features = last_frame.features;
+  last_view.cam_from_world = last_frame.cam_from_world;
+  last_view.point_ids = map().HasKeyframe(last_frame.id)
+                            ? map().keyframe(last_frame.id).point_ids
+                            : last_frame.point_ids;
+
+  StageResult stage;
+  if (velocity) {
+    tracked.cam_from_world = predicted;
+    stage = TrackWithMotionModel(map(), last_view, camera, options.motion_model,
+                                 options.pose_optimization, &tracked);
+  }
+  if (!stage.success) {
+    tracked.cam_from_world = last_frame.cam_from_world;
+    stage = TrackReferenceKeyframe(map(), reference_keyframe, camera,
+                                   options.reference_keyframe,
+                                   options.pose_optimization, &tracked);
+  }
+  if (!stage.success) {
+    LoseTracking(frame, tracked, stage.reason, out);
+    return;
+  }
+
+  const bool recently_relocalized =
+      last_relocalization_id != kInvalidFrameId &&
+      frame.timestamp - last_relocalization_time <
+          options.recent_relocalization_s;
+  const double radius_factor = last_relocalization_id == last_frame.id
+                                   ? options.relocalized_radius_factor
+                                   : 1.0;
+  const int min_inliers = recently_relocalized
+                              ? options.min_inliers_after_relocalization
+                              : options.min_inliers;
+  LocalMapTrackingResult local =
+      TrackLocalMap(map(), camera, options.local_map, options.pose_optimization,
+                    radius_factor, min_inliers, &tracked);
+  if (!local.stage.success) {
+    LoseTracking(frame, tracked, FailureReason::kTrackingFailed, out);
+    return;
+  }
+  AcceptFrame(std::move(tracked), local.local_map.best_keyframe,
+              std::move(local.visible), mapping_idle, /*update_velocity=*/true,
+              out);
+}
+
+void Tracker::Impl::Relocalize(const Frame& frame, bool mapping_idle,
+                               TrackOutput* out) {
+  TrackedFrame tracked = TrackedFrame::FromFrame(frame);
+  RelocalizationResult result = relocalizer.Relocalize(
+      map_, camera, options.local_map, options.pose_optimization,
+      last_frame.cam_from_world, &tracked);
+  out->record.rough_cam_from_world = result.pnp_cam_from_world;
+  if (!result.success) {
+    MarkLost(FailureReason::kRelocalizationFailed, &out->record);
+    ++failed_relocalizations;
+    if (options.reinit_after_frames > 0 &&
+        failed_relocalizations >= options.reinit_after_frames) {
+      StartNewInitialization(frame);
+    }
+    return;
+  }
+  std::ostringstream detail;
+  detail << result.num_inliers << " inliers after "
+         << failed_relocalizations << " failed frames";
+  out->events.push_back(
+      {EventType::kRelocalization, frame.id, map_id, detail.str()});
+  last_relocalization_id = frame.id;
+  last_relocalization_time = frame.timestamp;
+  failed_relocalizations = 0;
+  mode = Mode::kTracking;
+  velocity.reset();
+  AcceptFrame(std::move(tracked), result.local_map.best_keyframe,
+              std::move(result.visible), mapping_idle,
+              /*update_velocity=*/false, out);
+}
+
+void Tracker::Impl::AcceptFrame(TrackedFrame frame, frame_t best_keyframe,
+                                std::vector<point3d_t> visible,
+                                bool mapping_idle, bool update_velocity,
+                                TrackOutput* out) {
+  FrameRecord& record = out->record;
+  record.status = FrameStatus::kTracked;
+  record.reason = FailureReason::kNone;
+  record.map_id = map_id;
+  record.cam_from_world = frame.cam_from_world;
+  record.point_matches = PointMatchesOf(frame);
+  record.num_matched_points = static_cast<int>(record.point_matches.size());
+
+  if (update_velocity && last_frame.id != kInvalidFrameId) {
+    const frame_t gap = std::max<frame_t>(1, frame.id - last_frame.id);
+    velocity = ScaleMotion(
+        frame.cam_from_world * last_frame.cam_from_world.Inverse(),
+        1.0 / static_cast<double>(gap));
+  }
+
+  // ORB-SLAM's reference keyframe: the one sharing most points, except that
+  // a keyframe just proposed stays the reference until the map shows it (or
+  // it is overdue: the owner may have dropped it).
+  RefreshReferenceKeyframe();
+  const bool keep_pending =
+      reference_pending &&
+      frame.id - reference_keyframe.frame_id <= options.keyframes.max_frames;
+  if (!keep_pending && best_keyframe != kInvalidFrameId) {
+    reference_keyframe = map().keyframe(best_keyframe);
+    reference_pending = false;
+  }
+  record.frame_matches.push_back(
+      MatchesThroughPoints(frame, reference_keyframe, "keyframe"));
+
+  PointStatsProposal stats;
+  stats.map_id = map_id;
+  stats.visible = SortedUnique(std::move(visible));
+  stats.found = SortedUnique(frame.MatchedPointIds());
+  out->proposals.push_back(std::move(stats));
+
+  KeyframeDecisionInput input;
+  input.frame_id = frame.id;
+  input.last_keyframe_id = last_keyframe_id;
+  input.last_relocalization_id = last_relocalization_id;
+  input.num_keyframes_in_map = keyframes_in_map;
+  input.num_inliers = record.num_matched_points;
+  input.reference_tracked_points = CountTrackedPoints(
+      map(), reference_keyframe,
+      keyframes_in_map <= 2 ? 2 : options.keyframes.min_observations,
+      reference_pending ? 1 : 0);
+  input.mapping_idle = mapping_idle;
+  if (NeedNewKeyframe(input, options.keyframes)) {
+    Keyframe keyframe;
+    keyframe.frame_id = frame.id;
+    keyframe.timestamp = frame.timestamp;
+    keyframe.cam_from_world = frame.cam_from_world;
+    keyframe.features = frame.features;
+    keyframe.point_ids = frame.point_ids;
+    reference_keyframe = keyframe;
+    reference_pending = true;
+    out->proposals.push_back(KeyframeProposal{map_id, std::move(keyframe)});
+    record.is_keyframe = true;
+    last_keyframe_id = frame.id;
+    ++keyframes_in_map;
+  }
+  last_frame = std::move(frame);
+}
+
+void Tracker::Impl::LoseTracking(const Frame& frame, const TrackedFrame& tracked,
+                                 FailureReason reason, TrackOutput* out) {
+  MarkLost(reason, &out->record);
+  if (tracked.NumMatches() > 0) {
+    out->record.frame_matches.push_back(
+        MatchesThroughPoints(tracked, reference_keyframe, "keyframe"));
+  }
+  const bool give_up = keyframes_in_map < options.min_keyframes_to_keep_map;
+  std::string detail = ToString(reason);
+  if (give_up) detail += "; map too young, initializing anew";
+  out->events.push_back({EventType::kLost, frame.id, map_id, detail});
+  velocity.reset();
+  if (give_up) {
+    StartNewInitialization(frame);
+  } else {
+    mode = Mode::kLost;
+    failed_relocalizations = 0;
+  }
+}
+
+void Tracker::Impl::StartNewInitialization(const Frame& frame) {
+  mode = Mode::kInitializing;
+  initializer.Reset();
+  initializer.SetReference(frame);
+  last_frame = TrackedFrame();
+  velocity.reset();
+  reference_pending = false;
+}
+
+Tracker::Tracker(const TrackerOptions& options, const Camera& camera,
+                 const std::vector<double>& scale_factors, IdSource* ids)
+    : impl_(std::make_unique<Impl>(options, camera, scale_factors, ids)) {}
+
+Tracker::~Tracker() = default;
+
+TrackOutput Tracker::Track(const Frame& frame, const MapSnapshot& active_map,
+                           bool mapping_idle) {
+  return impl_->Track(frame, active_map, mapping_idle);
+}
+
+}  // namespace slamdb

@@ -1,0 +1,126 @@
+// The forward tracker: monocular initialization, frame-to-frame tracking
+// (constant-velocity motion model, reference keyframe fallback, local map),
+// motion-only pose optimization, keyframe decision, relocalization and
+// re-initialization (a new map, as ORB-SLAM3's Atlas).
+//
+// The tracker never changes a map: it reads the snapshot of the active map
+// it is given and returns proposals (an initial map, a keyframe, point
+// statistics) for the map owner. For every frame it returns the frame's
+// ledger entry (FrameRecord) whatever happened, plus the events it caused.
+//
+// Modes (ORB-SLAM3 monocular, see initializer.h, frame_tracking.h,
+// local_map.h, relocalizer.h, keyframe_decision.h for each step):
+//  - initializing: frames are matched to a reference frame until the
+//    two-view initializer succeeds (event init, or reinit for a later map;
+//    a row update makes the reference a keyframe). Failures are lost with
+//    not_initialized, too_few_features, too_few_matches or no_parallax and
+//    carry their matches to the reference ("reference" frame matches).
+//  - tracking: motion model (or reference keyframe), then the local map;
+//    tracked frames carry their inlier 2D-3D matches, "keyframe" frame
+//    matches to the reference keyframe, a PointStatsProposal, and sometimes
+//    a KeyframeProposal. A failure is lost (tracking_failed or
+//    too_few_matches; event lost) and starts relocalization, or a new
+//    initialization when the map has fewer than min_keyframes_to_keep_map
+//    keyframes.
+//  - lost: relocalization every frame (relocalization_failed until it works:
+//    event relocalization); after reinit_after_frames failures, a new
+//    initialization (MapReason::kReinit).
+// Unreadable frames (no features) are lost with unreadable_image and change
+// nothing; the motion model spans the gap.
+//
+// Snapshots may lag (threaded mode): until the owner's snapshot shows the
+// new map the tracker uses the initial map it proposed, and a keyframe it
+// proposed stays the reference keyframe until the snapshot has it.
+//
+// Thread safety: none; one thread calls Track() frame after frame.
+// Deterministic for a fixed sequence of inputs and options (fixed seeds),
+// snapshots included.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "geometry/camera.h"
+#include "scene/frame_record.h"
+#include "scene/map_point.h"
+#include "scene/map_proposal.h"
+#include "tracking/frame_tracking.h"
+#include "tracking/initializer.h"
+#include "tracking/keyframe_decision.h"
+#include "tracking/local_map.h"
+#include "tracking/relocalizer.h"
+
+namespace slamdb {
+
+struct TrackerOptions {
+  // Monocular initialization (reference frame, matching, two-view, BA).
+  InitializerOptions initializer;
+  // Frame-to-frame tracking: motion model first, reference keyframe as the
+  // fallback (and first when there is no velocity).
+  MotionModelOptions motion_model;
+  ReferenceKeyframeOptions reference_keyframe;
+  // Local map tracking; the search radius factor is 1, or
+  // relocalized_radius_factor on the first frame after a relocalization.
+  LocalMapOptions local_map;
+  double relocalized_radius_factor = 3.0;
+  // A frame is tracked with at least min_inliers local-map inliers, or
+  // min_inliers_after_relocalization within recent_relocalization_s seconds
+  // of a relocalization (ORB-SLAM: 30 and 50 within a second).
+  int min_inliers = 30;
+  int min_inliers_after_relocalization = 50;
+  double recent_relocalization_s = 1.0;
+  // Motion-only pose optimization (scale_factor is taken from the pyramid).
+  PoseOptimizationOptions pose_optimization;
+  // max_frames should be the frame rate.
+  KeyframeDecisionOptions keyframes;
+  RelocalizerOptions relocalization;
+  // A map with fewer keyframes than this when tracking fails is given up:
+  // a new initialization starts at once (ORB-SLAM resets such a map).
+  int min_keyframes_to_keep_map = 5;
+  // After this many consecutive failed relocalizations a new map is
+  // initialized (MapReason::kReinit); 0 never gives up on the lost map.
+  int reinit_after_frames = 30;
+
+  bool Check() const;
+};
+
+struct TrackOutput {
+  FrameRecord record;                  // Always filled (tracked or not).
+  std::vector<MapProposal> proposals;  // For the map owner, in order.
+  std::vector<EventRecord> events;     // init, reinit, relocalization, lost.
+  // Frames whose ledger rows change because of this frame: on
+  // initialization, the reference frame becomes a tracked keyframe with a
+  // pose (frame id, map, pose).
+  struct RowUpdate {
+    frame_t frame_id = kInvalidFrameId;
+    map_t map_id = kInvalidMapId;
+    Rigid3d cam_from_world;
+    bool is_keyframe = false;
+  };
+  std::vector<RowUpdate> row_updates;
+};
+
+class Tracker {
+ public:
+  // `camera` gives K (keypoints are already undistorted); `ids` must outlive
+  // the tracker.
+  Tracker(const TrackerOptions& options, const Camera& camera,
+          const std::vector<double>& scale_factors, IdSource* ids);
+  ~Tracker();
+
+  // Tracks one frame against `active_map` (null before the first map
+  // exists; a snapshot of another map than the tracker's is ignored).
+  // `mapping_idle` tells the keyframe decision whether local mapping can take
+  // a keyframe now (ORB-SLAM's AcceptKeyFrames; in sequential mode true
+  // makes a keyframe of every frame that passes the tracked-points test).
+  // Frame ids must increase from call to call.
+  TrackOutput Track(const Frame& frame, const MapSnapshot& active_map,
+                    bool mapping_idle);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace slamdb

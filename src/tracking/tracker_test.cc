@@ -1,0 +1,439 @@
+#include "tracking/tracker.h"
+
+#include <cmath>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "geometry/align.h"
+#include "tracking/tracking_test_util.h"
+#include "util/check.h"
+
+namespace slamdb {
+namespace {
+
+constexpr double kDt = 1.0 / 30;
+
+// A smooth hand-held-like path: sideways and forward drift with wobble,
+// panning to the right (0.4 degrees a frame) so that the view changes.
+Rigid3d PathPose(double t) {
+  return test::LookingForward(
+      {0.02 * t, 0.05 * std::sin(t / 10), 0.01 * t + 0.03 * std::sin(t / 7)},
+      0.4 * t + 3.0 * std::sin(t / 20), 1.0 * std::sin(t / 15));
+}
+
+Eigen::Vector3d CenterOf(const Rigid3d& cam_from_world) {
+  return cam_from_world.Inverse().translation;
+}
+
+class TrackerTest : public ::testing::Test {
+ protected:
+  TrackerTest() : world_(test::MakeWorld(2500)) {
+    owner_.EnableMapping(&point_of_keypoint_, &ids_);
+  }
+
+  test::SyntheticFrame Render(frame_t id, const Rigid3d& pose,
+                              double pixel_sigma = 0.5) {
+    test::RenderOptions options;
+    options.pixel_sigma = pixel_sigma;
+    test::SyntheticFrame f = test::RenderFrame(world_, pose, id, id * kDt, options);
+    truth_[id] = pose;
+    point_of_keypoint_[id] = f.point_of_keypoint;
+    return f;
+  }
+  // Frames [first, last) on the path, frame id = path time.
+  std::vector<Frame> PathFrames(frame_t first, frame_t last) {
+    std::vector<Frame> frames;
+    for (frame_t id = first; id < last; ++id) {
+      frames.push_back(Render(id, PathPose(static_cast<double>(id))).frame);
+    }
+    return frames;
+  }
+
+  std::unique_ptr<Tracker> MakeTracker(const TrackerOptions& options = TrackerOptions()) {
+    return std::make_unique<Tracker>(options, test::TestCamera(),
+                                     test::TestScaleFactors(), &ids_);
+  }
+
+  // Sim(3) from the map of `map_id` to the world, over its tracked frames
+  // (and the initialization reference from the row updates).
+  std::optional<Sim3d> AlignMap(const std::vector<TrackOutput>& outputs,
+                                map_t map_id, frame_t before = 1 << 30) {
+    std::vector<Eigen::Vector3d> src, dst;
+    for (const TrackOutput& out : outputs) {
+      for (const TrackOutput::RowUpdate& row : out.row_updates) {
+        if (row.map_id == map_id && row.frame_id < before) {
+          src.push_back(CenterOf(row.cam_from_world));
+          dst.push_back(CenterOf(truth_.at(row.frame_id)));
+        }
+      }
+      const FrameRecord& r = out.record;
+      if (r.status == FrameStatus::kTracked && r.map_id == map_id &&
+          r.frame_id < before) {
+        src.push_back(CenterOf(*r.cam_from_world));
+        dst.push_back(CenterOf(truth_.at(r.frame_id)));
+      }
+    }
+    return AlignPointSets(src, dst, AlignmentType::kSim3);
+  }
+
+  double PathLength(frame_t first, frame_t last) {
+    double length = 0;
+    for (frame_t id = first; id < last; ++id) {
+      length += (CenterOf(PathPose(id + 1.0)) - CenterOf(PathPose(id))).norm();
+    }
+    return length;
+  }
+
+  test::SyntheticWorld world_;
+  IdSource ids_;
+  test::TestMapOwner owner_;
+  std::map<frame_t, Rigid3d> truth_;
+  std::map<frame_t, std::vector<int>> point_of_keypoint_;
+};
+
+int CountEvents(const std::vector<TrackOutput>& outputs, EventType type) {
+  int n = 0;
+  for (const TrackOutput& out : outputs) {
+    for (const EventRecord& e : out.events) n += e.type == type;
+  }
+  return n;
+}
+
+frame_t FirstEventFrame(const std::vector<TrackOutput>& outputs, EventType type) {
+  for (const TrackOutput& out : outputs) {
+    for (const EventRecord& e : out.events) {
+      if (e.type == type) return e.frame_id;
+    }
+  }
+  return kInvalidFrameId;
+}
+
+TEST_F(TrackerTest, InitializesAndTracksASmoothTrajectory) {
+  auto tracker = MakeTracker();
+  const std::vector<TrackOutput> outputs =
+      test::RunSequence(tracker.get(), &owner_, PathFrames(0, 80));
+  const frame_t init = FirstEventFrame(outputs, EventType::kInit);
+  ASSERT_NE(init, kInvalidFrameId);
+  EXPECT_LE(init, 20);
+  EXPECT_EQ(CountEvents(outputs, EventType::kInit), 1);
+  EXPECT_EQ(CountEvents(outputs, EventType::kLost), 0);
+  ASSERT_EQ(owner_.num_maps, 1);
+  EXPECT_EQ(owner_.map_reasons[0], MapReason::kInit);
+
+  // Before: lost, with the initializer's reasons and matches to the reference.
+  EXPECT_EQ(outputs[0].record.reason, FailureReason::kNotInitialized);
+  for (frame_t id = 1; id < init; ++id) {
+    const FrameRecord& r = outputs[id].record;
+    EXPECT_EQ(r.status, FrameStatus::kLost);
+    EXPECT_EQ(r.reason, FailureReason::kNoParallax) << id;
+    EXPECT_EQ(r.map_id, kInvalidMapId);
+    ASSERT_EQ(r.frame_matches.size(), 1u);
+    EXPECT_EQ(r.frame_matches[0].kind, "reference");
+    EXPECT_GE(r.frame_matches[0].pairs.size(), 100u);
+  }
+  // The initialization: this frame a keyframe, the reference one too.
+  const TrackOutput& init_out = outputs[init];
+  ASSERT_EQ(init_out.row_updates.size(), 1u);
+  EXPECT_TRUE(init_out.record.is_keyframe);
+  EXPECT_TRUE(init_out.row_updates[0].is_keyframe);
+  EXPECT_EQ(init_out.row_updates[0].frame_id,
+            init_out.record.frame_matches[0].other_frame_id);
+
+  // After: every frame tracked, with its matches.
+  int keyframes = 0;
+  for (frame_t id = init + 1; id < 80; ++id) {
+    const FrameRecord& r = outputs[id].record;
+    ASSERT_EQ(r.status, FrameStatus::kTracked) << "frame " << id;
+    EXPECT_EQ(r.reason, FailureReason::kNone);
+    EXPECT_EQ(r.map_id, 0);
+    EXPECT_GE(r.num_matched_points, 30);
+    EXPECT_EQ(r.num_matched_points, static_cast<int>(r.point_matches.size()));
+    ASSERT_TRUE(r.rough_cam_from_world && r.cam_from_world);
+    ASSERT_EQ(r.frame_matches.size(), 1u);
+    EXPECT_EQ(r.frame_matches[0].kind, "keyframe");
+    EXPECT_GT(r.frame_matches[0].pairs.size(), 20u);
+    keyframes += r.is_keyframe;
+  }
+  // A keyframe now and then, not every frame.
+  EXPECT_GE(keyframes, 2);
+  EXPECT_LE(keyframes, 25);
+  EXPECT_EQ(owner_.num_keyframes, keyframes);
+  EXPECT_EQ(owner_.num_stats, 80 - init - 1);
+
+  // Positions after the similarity alignment: error < 2% of the path.
+  const std::optional<Sim3d> world_from_map = AlignMap(outputs, 0);
+  ASSERT_TRUE(world_from_map.has_value());
+  const double path = PathLength(init, 79);
+  double max_error = 0;
+  for (frame_t id = init; id < 80; ++id) {
+    const Eigen::Vector3d c =
+        *world_from_map * CenterOf(*outputs[id].record.cam_from_world);
+    max_error = std::max(max_error, (c - CenterOf(truth_.at(id))).norm());
+  }
+  EXPECT_LT(max_error, 0.02 * path) << "path " << path << ", initialized at " << init
+                                    << ", " << keyframes << " keyframes";
+}
+
+TEST_F(TrackerTest, StandbyNeverInitializes) {
+  auto tracker = MakeTracker();
+  std::vector<Frame> frames;
+  for (frame_t id = 0; id < 40; ++id) {
+    frames.push_back(Render(id, PathPose(0), /*pixel_sigma=*/0.3).frame);
+  }
+  const std::vector<TrackOutput> outputs =
+      test::RunSequence(tracker.get(), &owner_, frames);
+  for (frame_t id = 0; id < 40; ++id) {
+    const TrackOutput& out = outputs[id];
+    EXPECT_EQ(out.record.status, FrameStatus::kLost);
+    EXPECT_EQ(out.record.reason, id == 0 ? FailureReason::kNotInitialized
+                                         : FailureReason::kNoParallax);
+    EXPECT_TRUE(out.events.empty());
+    EXPECT_TRUE(out.proposals.empty());
+  }
+  EXPECT_EQ(owner_.num_maps, 0);
+}
+
+TEST_F(TrackerTest, PureRotationNeverInitializes) {
+  auto tracker = MakeTracker();
+  std::vector<Frame> frames;
+  for (frame_t id = 0; id < 40; ++id) {
+    frames.push_back(
+        Render(id, test::LookingForward({0, 0, 0}, 0.6 * id, 0.2 * id)).frame);
+  }
+  const std::vector<TrackOutput> outputs =
+      test::RunSequence(tracker.get(), &owner_, frames);
+  int no_parallax = 0;
+  for (const TrackOutput& out : outputs) {
+    EXPECT_EQ(out.record.status, FrameStatus::kLost);
+    no_parallax += out.record.reason == FailureReason::kNoParallax;
+  }
+  EXPECT_GE(no_parallax, 30);
+  EXPECT_EQ(owner_.num_maps, 0);
+}
+
+TEST_F(TrackerTest, UnreadableFrameIsBridged) {
+  auto tracker = MakeTracker();
+  std::vector<Frame> frames = PathFrames(0, 50);
+  frames[30] = test::UnreadableFrame(30, 30 * kDt);
+  frames[31] = test::UnreadableFrame(31, 31 * kDt);
+  const std::vector<TrackOutput> outputs =
+      test::RunSequence(tracker.get(), &owner_, frames);
+  ASSERT_NE(FirstEventFrame(outputs, EventType::kInit), kInvalidFrameId);
+  ASSERT_LT(FirstEventFrame(outputs, EventType::kInit), 29);
+  for (frame_t id : {30, 31}) {
+    const FrameRecord& r = outputs[id].record;
+    EXPECT_EQ(r.status, FrameStatus::kLost);
+    EXPECT_EQ(r.reason, FailureReason::kUnreadableImage);
+    EXPECT_TRUE(r.keypoints.empty());
+    EXPECT_TRUE(outputs[id].proposals.empty());
+  }
+  EXPECT_EQ(CountEvents(outputs, EventType::kLost), 0);
+  for (frame_t id = 32; id < 50; ++id) {
+    EXPECT_EQ(outputs[id].record.status, FrameStatus::kTracked) << id;
+  }
+  // The prediction over the gap came from the velocity: much closer to the
+  // result than the last pose.
+  const FrameRecord& after = outputs[32].record;
+  const double stale = (CenterOf(*outputs[29].record.cam_from_world) -
+                        CenterOf(*after.cam_from_world)).norm();
+  EXPECT_LT((CenterOf(*after.rough_cam_from_world) -
+             CenterOf(*after.cam_from_world)).norm(), 0.5 * stale);
+}
+
+TEST_F(TrackerTest, LostOnGarbageAndRelocalizedOnAKnownView) {
+  auto tracker = MakeTracker();
+  std::vector<Frame> frames = PathFrames(0, 70);
+    std::vector<TrackOutput> outputs = test::RunSequence(tracker.get(), &owner_, frames);
+  ASSERT_EQ(outputs[69].record.status, FrameStatus::kTracked);
+  ASSERT_GE(owner_.num_keyframes + 2, TrackerOptions().min_keyframes_to_keep_map);
+  const std::optional<Sim3d> world_from_map = AlignMap(outputs, 0);
+  ASSERT_TRUE(world_from_map.has_value());
+
+  // Garbage: lost once, then failed relocalizations.
+  std::vector<Frame> garbage;
+  for (frame_t id = 70; id < 75; ++id) {
+    garbage.push_back(test::GarbageFrame(id, id * kDt).frame);
+  }
+  const std::vector<TrackOutput> lost = test::RunSequence(tracker.get(), &owner_, garbage);
+  EXPECT_EQ(lost[0].record.reason, FailureReason::kTooFewMatches);
+  EXPECT_EQ(CountEvents(lost, EventType::kLost), 1);
+  EXPECT_EQ(FirstEventFrame(lost, EventType::kLost), 70);
+  for (size_t i = 1; i < lost.size(); ++i) {
+    EXPECT_EQ(lost[i].record.status, FrameStatus::kLost);
+    EXPECT_EQ(lost[i].record.reason, FailureReason::kRelocalizationFailed);
+    EXPECT_TRUE(lost[i].proposals.empty());
+  }
+
+  // Back at the view of frame 20: relocalized, then tracked on.
+  std::vector<Frame> back;
+  for (frame_t id = 75; id < 85; ++id) {
+    back.push_back(Render(id, PathPose(20.0 + 0.5 * (id - 75))).frame);
+  }
+  const std::vector<TrackOutput> after = test::RunSequence(tracker.get(), &owner_, back);
+  EXPECT_EQ(CountEvents(after, EventType::kRelocalization), 1);
+  EXPECT_EQ(FirstEventFrame(after, EventType::kRelocalization), 75);
+  const double path = PathLength(0, 69);
+  for (const TrackOutput& out : after) {
+    const FrameRecord& r = out.record;
+    ASSERT_EQ(r.status, FrameStatus::kTracked) << r.frame_id;
+    EXPECT_EQ(r.map_id, 0);
+    const Eigen::Vector3d c = *world_from_map * CenterOf(*r.cam_from_world);
+    EXPECT_LT((c - CenterOf(truth_.at(r.frame_id))).norm(), 0.02 * path) << r.frame_id;
+  }
+  EXPECT_GE(after[0].record.num_matched_points, 50);
+}
+
+TEST_F(TrackerTest, YoungMapIsGivenUpAndReinitialized) {
+  TrackerOptions options;
+  options.min_keyframes_to_keep_map = 1000;
+  auto tracker = MakeTracker(options);
+  std::vector<TrackOutput> outputs =
+      test::RunSequence(tracker.get(), &owner_, PathFrames(0, 30));
+  ASSERT_EQ(CountEvents(outputs, EventType::kInit), 1);
+  const std::vector<TrackOutput> lost = test::RunSequence(
+      tracker.get(), &owner_, {test::GarbageFrame(30, 30 * kDt).frame});
+  EXPECT_EQ(CountEvents(lost, EventType::kLost), 1);
+  // Initializing again (no relocalization attempts): a new map on its own.
+  const std::vector<TrackOutput> again =
+      test::RunSequence(tracker.get(), &owner_, PathFrames(31, 70));
+  EXPECT_EQ(CountEvents(again, EventType::kRelocalization), 0);
+  EXPECT_EQ(CountEvents(again, EventType::kReinit), 1);
+  EXPECT_EQ(again[0].record.reason, FailureReason::kTooFewMatches);
+  ASSERT_EQ(owner_.num_maps, 2);
+  EXPECT_EQ(owner_.map_reasons[1], MapReason::kReinit);
+  EXPECT_EQ(again.back().record.map_id, 1);
+  EXPECT_EQ(again.back().record.status, FrameStatus::kTracked);
+}
+
+TEST_F(TrackerTest, ReinitializesAfterFailedRelocalizations) {
+  TrackerOptions options;
+  options.min_keyframes_to_keep_map = 0;
+  options.reinit_after_frames = 5;
+  auto tracker = MakeTracker(options);
+  test::RunSequence(tracker.get(), &owner_, PathFrames(0, 30));
+  std::vector<Frame> garbage;
+  for (frame_t id = 30; id < 36; ++id) {
+    garbage.push_back(test::GarbageFrame(id, id * kDt).frame);
+  }
+  const std::vector<TrackOutput> lost = test::RunSequence(tracker.get(), &owner_, garbage);
+  EXPECT_EQ(CountEvents(lost, EventType::kLost), 1);
+  for (size_t i = 1; i < lost.size(); ++i) {
+    EXPECT_EQ(lost[i].record.reason, FailureReason::kRelocalizationFailed);
+  }
+  // A different scene: relocalization could not help, a new map starts.
+  world_ = test::MakeWorld(2500, /*seed=*/2);
+  const std::vector<TrackOutput> again =
+      test::RunSequence(tracker.get(), &owner_, PathFrames(36, 70));
+  EXPECT_EQ(CountEvents(again, EventType::kReinit), 1);
+  ASSERT_EQ(owner_.num_maps, 2);
+  EXPECT_EQ(owner_.map_reasons[1], MapReason::kReinit);
+  EXPECT_EQ(again.back().record.map_id, 1);
+  EXPECT_EQ(again.back().record.status, FrameStatus::kTracked);
+}
+
+TEST_F(TrackerTest, StaleSnapshotsAsInThreadedMode) {
+  // The owner lags: the tracker sees the map as it was three frames ago
+  // (null right after the initialization), as when local mapping runs in
+  // its own thread.
+  auto tracker = MakeTracker();
+  const std::vector<Frame> frames = PathFrames(0, 80);
+  std::vector<MapSnapshot> history;
+  std::vector<TrackOutput> outputs;
+  for (const Frame& frame : frames) {
+    const MapSnapshot stale =
+        history.size() >= 3 ? history[history.size() - 3] : nullptr;
+    outputs.push_back(tracker->Track(frame, stale, /*mapping_idle=*/true));
+    owner_.Apply(outputs.back());
+    history.push_back(owner_.Snapshot());
+  }
+  const frame_t init = FirstEventFrame(outputs, EventType::kInit);
+  ASSERT_NE(init, kInvalidFrameId);
+  EXPECT_EQ(CountEvents(outputs, EventType::kLost), 0);
+  for (frame_t id = init + 1; id < 80; ++id) {
+    EXPECT_EQ(outputs[id].record.status, FrameStatus::kTracked) << id;
+  }
+  const std::optional<Sim3d> world_from_map = AlignMap(outputs, 0);
+  ASSERT_TRUE(world_from_map.has_value());
+  double max_error = 0;
+  for (frame_t id = init; id < 80; ++id) {
+    const Eigen::Vector3d c =
+        *world_from_map * CenterOf(*outputs[id].record.cam_from_world);
+    max_error = std::max(max_error, (c - CenterOf(truth_.at(id))).norm());
+  }
+  EXPECT_LT(max_error, 0.02 * PathLength(init, 79));
+}
+
+void ExpectSameRecord(const FrameRecord& a, const FrameRecord& b) {
+  EXPECT_EQ(a.frame_id, b.frame_id);
+  EXPECT_EQ(a.status, b.status);
+  EXPECT_EQ(a.reason, b.reason);
+  EXPECT_EQ(a.map_id, b.map_id);
+  EXPECT_EQ(a.is_keyframe, b.is_keyframe);
+  EXPECT_EQ(a.num_matched_points, b.num_matched_points);
+  ASSERT_EQ(a.cam_from_world.has_value(), b.cam_from_world.has_value());
+  if (a.cam_from_world) {
+    EXPECT_EQ(a.cam_from_world->translation, b.cam_from_world->translation);
+    EXPECT_EQ(a.cam_from_world->rotation.coeffs(), b.cam_from_world->rotation.coeffs());
+  }
+  ASSERT_EQ(a.rough_cam_from_world.has_value(), b.rough_cam_from_world.has_value());
+  if (a.rough_cam_from_world) {
+    EXPECT_EQ(a.rough_cam_from_world->translation, b.rough_cam_from_world->translation);
+  }
+  ASSERT_EQ(a.point_matches.size(), b.point_matches.size());
+  for (size_t i = 0; i < a.point_matches.size(); ++i) {
+    EXPECT_EQ(a.point_matches[i].keypoint_idx, b.point_matches[i].keypoint_idx);
+    EXPECT_EQ(a.point_matches[i].point_id, b.point_matches[i].point_id);
+  }
+  ASSERT_EQ(a.frame_matches.size(), b.frame_matches.size());
+  for (size_t i = 0; i < a.frame_matches.size(); ++i) {
+    EXPECT_EQ(a.frame_matches[i].other_frame_id, b.frame_matches[i].other_frame_id);
+    EXPECT_EQ(a.frame_matches[i].pairs, b.frame_matches[i].pairs);
+  }
+}
+
+TEST_F(TrackerTest, Deterministic) {
+  std::vector<Frame> frames = PathFrames(0, 45);
+  frames[25] = test::UnreadableFrame(25, 25 * kDt);
+  frames[35] = test::GarbageFrame(35, 35 * kDt).frame;
+  std::vector<std::vector<TrackOutput>> runs;
+  for (int run = 0; run < 2; ++run) {
+    IdSource ids;
+    test::TestMapOwner owner;
+    owner.EnableMapping(&point_of_keypoint_, &ids);
+    Tracker tracker(TrackerOptions(), test::TestCamera(), test::TestScaleFactors(), &ids);
+    runs.push_back(test::RunSequence(&tracker, &owner, frames));
+  }
+  ASSERT_EQ(runs[0].size(), runs[1].size());
+  for (size_t i = 0; i < runs[0].size(); ++i) {
+    SCOPED_TRACE(i);
+    ExpectSameRecord(runs[0][i].record, runs[1][i].record);
+    EXPECT_EQ(runs[0][i].proposals.size(), runs[1][i].proposals.size());
+    ASSERT_EQ(runs[0][i].events.size(), runs[1][i].events.size());
+    for (size_t e = 0; e < runs[0][i].events.size(); ++e) {
+      EXPECT_EQ(runs[0][i].events[e].type, runs[1][i].events[e].type);
+      EXPECT_EQ(runs[0][i].events[e].detail, runs[1][i].events[e].detail);
+    }
+  }
+}
+
+TEST(TrackerOptionsTest, Check) {
+  EXPECT_TRUE(TrackerOptions().Check());
+  TrackerOptions bad;
+  bad.min_inliers = -1;
+  EXPECT_FALSE(bad.Check());
+  bad = TrackerOptions();
+  bad.local_map.visibility.min_view_cos = 2;
+  EXPECT_FALSE(bad.Check());
+  IdSource ids;
+  EXPECT_THROW(
+      { Tracker tracker(bad, test::TestCamera(), test::TestScaleFactors(), &ids); },
+      CheckError);
+  // Frame ids must increase.
+  Tracker tracker(TrackerOptions(), test::TestCamera(), test::TestScaleFactors(), &ids);
+  tracker.Track(test::UnreadableFrame(5, 0.5), nullptr, true);
+  EXPECT_THROW(tracker.Track(test::UnreadableFrame(5, 0.5), nullptr, true), CheckError);
+}
+
+}  // namespace
+}  // namespace slamdb
