@@ -30,3 +30,31 @@ database:
   # ... or when the open batch is this old (milliseconds), whichever is first.
   # A crash loses at most the uncommitted batch.
   batch_ms: 200
+
+tracking:
+  # A frame is tracked when local-map tracking keeps at least this many
+  # inlier matches (ORB-SLAM: 30) ...
+  min_inliers: 30
+  # ... or this many within a second after a relocalization (ORB-SLAM: 50).
+  min_inliers_after_relocalization: 50
+  # A map with fewer keyframes than this is given up when tracking fails, and
+  # a new initialization starts at once (ORB-SLAM resets such a map).
+  min_keyframes_to_keep_map: 5
+  # After this many consecutive failed relocalizations a new map is
+  # initialized (0: never give up on the lost map).
+  reinit_after_frames: 30
+  # A keyframe is due after more than this many frames (ORB-SLAM: the frame
+  # rate; 0 takes the sequence's frame rate) ...
+  keyframe_max_frames: 0
+  # ... when the frame tracks fewer than this share of the reference
+  # keyframe's points (ORB-SLAM monocular: 0.9).
+  keyframe_ref_ratio: 0.9
+
+mapping:
+  # Covisible keyframes each new keyframe is triangulated with (ORB-SLAM: 20).
+  triangulation_neighbors: 20
+  # Free keyframes in local bundle adjustment, best covisible first (0: all
+  # covisible keyframes, as ORB-SLAM).
+  local_ba_max_keyframes: 0
+  # Remove redundant keyframes (90% of their points seen by 3 others).
+  cull_keyframes: true

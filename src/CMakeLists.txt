@@ -1,7 +1,15 @@
-# One library target per layer; a layer links only to the layers below it.
-#   util -> geometry -> features -> scene -> db -> estimators -> io -> eval / synth -> app
-foreach(layer util geometry features scene db estimators io eval synth app)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/CMakeLists.txt)
-    add_subdirectory(${layer})
-  endif()
-endforeach()
+# One library target per layer; a layer links only to the layers before it:
+#   util -> geometry -> features -> scene -> db -> estimators
+#        -> {tracking, mapping} (siblings) -> io -> eval / synth -> app
+add_subdirectory(util)
+add_subdirectory(geometry)
+add_subdirectory(features)
+add_subdirectory(scene)
+add_subdirectory(db)
+add_subdirectory(estimators)
+add_subdirectory(tracking)
+add_subdirectory(mapping)
+add_subdirectory(io)
+add_subdirectory(eval)
+add_subdirectory(synth)
+add_subdirectory(app)

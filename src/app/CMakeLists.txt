@@ -7,10 +7,14 @@ add_library(slamdb_app
   estimate_io.cc
   eval_tool.cc
   perturb_tool.cc
+  run_tool.cc
+  slam_system.cc
   synth_tool.cc
 )
 target_include_directories(slamdb_app PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(slamdb_app PUBLIC slamdb_db slamdb_eval slamdb_io slamdb_synth)
+target_link_libraries(slamdb_app PUBLIC slamdb_db slamdb_eval slamdb_io slamdb_mapping
+  slamdb_synth slamdb_tracking)
+target_compile_definitions(slamdb_app PRIVATE SLAMDB_VERSION="${PROJECT_VERSION}")
 
 slamdb_add_test(app_test
   SOURCES config_test.cc

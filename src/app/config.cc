@@ -33,6 +33,18 @@ std::vector<Binding> Bindings(SlamdbConfig* c) {
       {"database", "max_queue_jobs", &c->database.max_queue_jobs},
       {"database", "batch_frames", &c->database.batch_frames},
       {"database", "batch_ms", &c->database.batch_ms},
+      {"tracking", "min_inliers", &c->tracking.min_inliers},
+      {"tracking", "min_inliers_after_relocalization",
+       &c->tracking.min_inliers_after_relocalization},
+      {"tracking", "min_keyframes_to_keep_map",
+       &c->tracking.min_keyframes_to_keep_map},
+      {"tracking", "reinit_after_frames", &c->tracking.reinit_after_frames},
+      {"tracking", "keyframe_max_frames", &c->tracking.keyframes.max_frames},
+      {"tracking", "keyframe_ref_ratio", &c->tracking.keyframes.ref_ratio},
+      {"mapping", "triangulation_neighbors",
+       &c->mapping.point_creation.num_neighbors},
+      {"mapping", "local_ba_max_keyframes", &c->mapping.local_ba.max_local_keyframes},
+      {"mapping", "cull_keyframes", &c->mapping.cull_keyframes},
   };
 }
 
@@ -99,6 +111,14 @@ void ApplyConfigYaml(const std::string& text, const std::string& source,
                      ": features: invalid values (need num_features > 0, "
                      "num_levels >= 1, scale_factor > 1, 0 < min_fast_threshold "
                      "<= fast_threshold, edge_threshold >= 19, cell_size >= 8)");
+  }
+  if (!config->tracking.Check()) {
+    throw InputError(source + ": tracking: invalid values (counts must be "
+                              "positive, keyframe_ref_ratio in (0, 1])");
+  }
+  if (!config->mapping.Check()) {
+    throw InputError(source + ": mapping: invalid values (counts must be "
+                              "non-negative)");
   }
   if (!config->database.Check()) {
     throw InputError(source +

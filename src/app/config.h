@@ -7,12 +7,17 @@
 
 #include "db/database_writer.h"
 #include "features/orb_extractor.h"
+#include "mapping/local_mapper.h"
+#include "tracking/tracker.h"
 
 namespace slamdb {
 
 struct SlamdbConfig {
+  SlamdbConfig() { tracking.keyframes.max_frames = 0; }  // 0: the frame rate.
   OrbOptions features;
   DatabaseWriterOptions database;
+  TrackerOptions tracking;
+  LocalMapperOptions mapping;
 };
 
 // The defaults, overridden by the keys in `path`. Throws InputError naming

@@ -1,0 +1,301 @@
+#include "app/run_tool.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <thread>
+
+#include "app/cli.h"
+#include "app/config.h"
+#include "app/estimate_io.h"
+#include "app/slam_system.h"
+#include "db/database.h"
+#include "eval/trajectory_eval.h"
+#include "io/camera_file.h"
+#include "io/dataset.h"
+#include "io/image.h"
+#include "io/trajectory.h"
+#include "util/check.h"
+#include "util/json.h"
+#include "util/output_path.h"
+#include "util/timer.h"
+
+#ifndef SLAMDB_VERSION
+#define SLAMDB_VERSION "unknown"
+#endif
+
+namespace slamdb {
+
+namespace {
+
+constexpr char kProgram[] = "slamdb_run";
+
+struct Summary {
+  int64_t frames = 0, tracked = 0, recovered = 0, lost = 0;
+  std::optional<double> online_tcr, overall_tcr;
+  int64_t maps = 0, keyframes = 0, map_points = 0;
+  std::optional<double> mean_track_ms, median_track_ms, p95_track_ms;
+  double wall_s = 0;
+  std::optional<double> ate_rmse_m, rpe_trans_rmse_m, scale;
+};
+
+// Mean, median and 95th percentile of the track times.
+void TrackTimeStats(std::vector<double> ms, Summary* s) {
+  if (ms.empty()) return;
+  std::sort(ms.begin(), ms.end());
+  double sum = 0;
+  for (double v : ms) sum += v;
+  s->mean_track_ms = sum / ms.size();
+  s->median_track_ms = ms[ms.size() / 2];
+  s->p95_track_ms = ms[std::min(ms.size() - 1, static_cast<size_t>(0.95 * ms.size()))];
+}
+
+Summary Summarize(const std::string& db_path, double wall_s,
+                  const std::vector<GroundTruthPose>* gt) {
+  Summary s;
+  s.wall_s = wall_s;
+  const Database db(db_path, Database::Mode::kReadOnly);
+  std::vector<double> track_ms;
+  for (const FrameRow& row : db.ReadFrames()) {
+    ++s.frames;
+    s.tracked += row.status == FrameStatus::kTracked;
+    s.recovered += row.status == FrameStatus::kRecovered;
+    s.keyframes += row.is_keyframe;
+    if (row.track_ms) track_ms.push_back(*row.track_ms);
+  }
+  s.lost = s.frames - s.tracked - s.recovered;
+  const Completeness c = db.ReadCompleteness();
+  s.online_tcr = c.online_tcr;
+  s.overall_tcr = c.overall_tcr;
+  s.maps = static_cast<int64_t>(db.ReadMaps().size());
+  for (const MapPointRecord& p : db.ReadMapPoints()) s.map_points += !p.culled;
+  TrackTimeStats(track_ms, &s);
+  if (gt) {
+    const Estimate est = ReadDatabaseEstimate(db_path);
+    const TrajectoryEval r = EvaluateTrajectory(est.poses, *gt, {});
+    if (r.ate) s.ate_rmse_m = r.ate->rmse;
+    if (r.rpe) s.rpe_trans_rmse_m = r.rpe->trans_rmse;
+    s.scale = r.scale;
+  }
+  return s;
+}
+
+std::string SummaryJson(const Summary& s) {
+  JsonWriter w;
+  w.BeginObject()
+      .Field("frames", s.frames)
+      .Field("tracked", s.tracked)
+      .Field("recovered", s.recovered)
+      .Field("lost", s.lost)
+      .Field("online_tcr", s.online_tcr)
+      .Field("overall_tcr", s.overall_tcr)
+      .Field("maps", s.maps)
+      .Field("keyframes", s.keyframes)
+      .Field("map_points", s.map_points)
+      .Field("mean_track_ms", s.mean_track_ms)
+      .Field("median_track_ms", s.median_track_ms)
+      .Field("p95_track_ms", s.p95_track_ms)
+      .Field("wall_s", s.wall_s)
+      .Field("ate_rmse_m", s.ate_rmse_m)
+      .Field("rpe_trans_rmse_m", s.rpe_trans_rmse_m)
+      .EndObject();
+  return w.str() + "\n";
+}
+
+std::string Fmt(const char* format, std::optional<double> v) {
+  if (!v) return "n/a";
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), format, *v);
+  return buf;
+}
+
+void PrintSummary(const Summary& s) {
+  std::printf("frames         %lld (tracked %lld, recovered %lld, lost %lld)\n",
+              static_cast<long long>(s.frames), static_cast<long long>(s.tracked),
+              static_cast<long long>(s.recovered), static_cast<long long>(s.lost));
+  std::printf("TCR            online %s  overall %s\n",
+              Fmt("%.1f%%", s.online_tcr ? std::optional<double>(*s.online_tcr * 100) : std::nullopt).c_str(),
+              Fmt("%.1f%%", s.overall_tcr ? std::optional<double>(*s.overall_tcr * 100) : std::nullopt).c_str());
+  std::printf("map            %lld maps, %lld keyframes, %lld map points\n",
+              static_cast<long long>(s.maps), static_cast<long long>(s.keyframes),
+              static_cast<long long>(s.map_points));
+  std::printf("track time     mean %s  median %s  p95 %s ms\n",
+              Fmt("%.1f", s.mean_track_ms).c_str(), Fmt("%.1f", s.median_track_ms).c_str(),
+              Fmt("%.1f", s.p95_track_ms).c_str());
+  std::printf("wall time      %.1f s\n", s.wall_s);
+  if (s.scale || s.ate_rmse_m) {
+    std::printf("ATE            rmse %s m (Sim(3) per map)\n", Fmt("%.4f", s.ate_rmse_m).c_str());
+    std::printf("RPE            trans rmse %s m (delta 1 s)\n",
+                Fmt("%.4f", s.rpe_trans_rmse_m).c_str());
+  }
+}
+
+// Frames per second: from the median timestamp step (a dataset of one frame
+// counts as 30 fps).
+double FrameRate(const Dataset& dataset) {
+  std::vector<double> steps;
+  for (size_t i = 1; i < dataset.frames.size(); ++i) {
+    steps.push_back(dataset.frames[i].timestamp - dataset.frames[i - 1].timestamp);
+  }
+  if (steps.empty()) return 30;
+  std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
+  const double step = steps[steps.size() / 2];
+  return step > 0 ? 1.0 / step : 30;
+}
+
+// "out.txt" -> "out_keyframes.txt".
+std::string KeyframePath(const std::string& path) {
+  const size_t slash = path.find_last_of('/');
+  const size_t dot = path.find_last_of('.');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) {
+    return path + "_keyframes";
+  }
+  return path.substr(0, dot) + "_keyframes" + path.substr(dot);
+}
+
+void WriteTrajectories(const std::string& db_path,
+                       const std::string& all_path,
+                       const std::string& keyframe_path) {
+  const Database db(db_path, Database::Mode::kReadOnly);
+  std::vector<StampedPose> all, keyframes;
+  for (const FrameRow& row : db.ReadFrames()) {
+    if (!row.cam_from_world) continue;
+    const StampedPose p{row.timestamp, row.cam_from_world->Inverse()};
+    all.push_back(p);
+    if (row.is_keyframe) keyframes.push_back(p);
+  }
+  WriteTumTrajectory(all_path, all,
+                     "slamdb_run: every frame with a pose (status in the database)");
+  WriteTumTrajectory(keyframe_path, keyframes, "slamdb_run: keyframes");
+}
+
+}  // namespace
+
+int RunSlamdbRun(int argc, char** argv) {
+  return RunTool(kProgram, [&]() {
+    ArgParser args(kProgram,
+                   "--dataset DIR --db OUT.db [--camera FILE] [--config FILE] "
+                   "[--trajectory OUT.txt] [--gt FILE] [--summary-json FILE] "
+                   "[--sequential] [--realtime] [--no-recovery] [--overwrite]");
+    args.AddOption("dataset", "image sequence (rgb.txt, EuRoC, KITTI or a folder)");
+    args.AddOption("camera", "camera file (default: the dataset's own)");
+    args.AddOption("config", "parameters (YAML, see config/slamdb.yaml)");
+    args.AddOption("db", "output database (must not exist unless --overwrite)");
+    args.AddOption("trajectory", "write a TUM trajectory of every posed frame");
+    args.AddOption("gt", "ground truth (TUM) for ATE/RPE in the summary");
+    args.AddOption("summary-json", "write the summary as JSON");
+    args.AddOption("fps", "frame rate of a plain image folder");
+    args.AddOption("max-frames", "process only the first N frames");
+    args.AddFlag("sequential", "run every stage in one thread, deterministically");
+    args.AddFlag("realtime", "feed frames at their timestamps");
+    args.AddFlag("no-recovery", "do not run the recovery worker");
+    args.AddFlag("overwrite", "replace existing outputs");
+    if (!args.ParseOrPrintHelp(argc, argv)) return 0;
+    // Check every input before creating any output.
+    SlamdbConfig config;
+    if (auto path = args.GetOptional("config")) config = LoadConfig(*path);
+    DatasetOptions dataset_options;
+    if (args.Has("fps")) {
+      dataset_options.fps = args.GetDouble("fps", 0);
+      if (!(*dataset_options.fps > 0)) throw UsageError("--fps must be > 0");
+    }
+    const Dataset dataset = OpenDataset(args.Get("dataset"), dataset_options);
+    std::string camera_source;
+    Camera camera;
+    if (auto path = args.GetOptional("camera")) {
+      camera = LoadCameraFile(*path).camera;
+      camera_source = *path;
+    } else if (dataset.camera) {
+      camera = dataset.camera->camera;
+      camera_source = dataset.camera_path;
+    } else {
+      throw InputError(dataset.root +
+                       ": no camera file in the dataset; pass --camera FILE");
+    }
+    {
+      cv::Mat first;
+      std::string error;
+      if (ReadGreyImage(dataset.ImagePath(0), &first, &error) &&
+          (first.cols != camera.width || first.rows != camera.height)) {
+        throw InputError(dataset.ImagePath(0) + ": image is " +
+                         std::to_string(first.cols) + "x" + std::to_string(first.rows) +
+                         " but camera " + camera_source + " is " +
+                         std::to_string(camera.width) + "x" + std::to_string(camera.height));
+      }
+    }
+    if (config.tracking.keyframes.max_frames == 0) {
+      config.tracking.keyframes.max_frames =
+          static_cast<int>(std::lround(FrameRate(dataset)));
+    }
+    std::optional<std::vector<GroundTruthPose>> gt;
+    if (auto path = args.GetOptional("gt")) gt = ReadGroundTruth(*path);
+    const int max_frames = args.GetInt("max-frames", 0);
+    if (max_frames < 0) throw UsageError("--max-frames must be >= 0");
+    const bool overwrite = args.Has("overwrite");
+
+    ScopedOutput db_out(args.Get("db"), ScopedOutput::Kind::kFile, overwrite);
+    std::optional<ScopedOutput> trajectory_out, keyframes_out, json_out;
+    if (auto path = args.GetOptional("trajectory")) {
+      trajectory_out.emplace(*path, ScopedOutput::Kind::kFile, overwrite);
+      keyframes_out.emplace(KeyframePath(*path), ScopedOutput::Kind::kFile, overwrite);
+    }
+    if (auto path = args.GetOptional("summary-json")) {
+      json_out.emplace(*path, ScopedOutput::Kind::kFile, overwrite);
+    }
+
+    const Timer wall;
+    {
+      Database db(db_out.temp_path(), Database::Mode::kCreate);
+      RunInfo run;
+      run.program_version = SLAMDB_VERSION;
+      run.dataset_path = dataset.root;
+      run.command_line = args.command_line();
+      run.config_yaml = ConfigToYaml(config);
+      db.WriteRun(run);
+      const camera_t camera_id = db.WriteCamera(camera);
+      SlamSystemOptions options;
+      options.sequential = args.Has("sequential");
+      SlamSystem slam(config, camera, camera_id, options, &db);
+      const size_t n = max_frames > 0
+                           ? std::min<size_t>(max_frames, dataset.frames.size())
+                           : dataset.frames.size();
+      const auto start = std::chrono::steady_clock::now();
+      for (size_t i = 0; i < n; ++i) {
+        const DatasetFrame& f = dataset.frames[i];
+        if (args.Has("realtime")) {
+          // Feed each frame no earlier than its timestamp (ORB-SLAM3's
+          // examples sleep the rest of the frame period).
+          const auto due = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                       std::chrono::duration<double>(f.timestamp -
+                                                                     dataset.frames[0].timestamp));
+          std::this_thread::sleep_until(due);
+        }
+        slam.ProcessFrame(static_cast<frame_t>(i), f.timestamp, f.image_path,
+                          dataset.ImagePath(i));
+      }
+      slam.Finish();
+    }
+    const double wall_s = wall.ElapsedSeconds();
+    const Summary summary = Summarize(db_out.temp_path(), wall_s, gt ? &*gt : nullptr);
+    if (trajectory_out) {
+      WriteTrajectories(db_out.temp_path(), trajectory_out->temp_path(),
+                        keyframes_out->temp_path());
+    }
+    if (json_out) {
+      WriteFileAtomically(json_out->temp_path(), SummaryJson(summary));
+    }
+    db_out.Commit();
+    if (trajectory_out) {
+      trajectory_out->Commit();
+      keyframes_out->Commit();
+    }
+    if (json_out) json_out->Commit();
+    PrintSummary(summary);
+    return 0;
+  });
+}
+
+}  // namespace slamdb

@@ -1,0 +1,272 @@
+#include "app/slam_system.h"
+
+#include <atomic>
+#include <condition_variable>
+#include <exception>
+#include <mutex>
+#include <optional>
+#include <thread>
+#include <unordered_map>
+
+#include "db/database_writer.h"
+#include "features/orb_extractor.h"
+#include "io/image.h"
+#include "mapping/local_mapper.h"
+#include "scene/map_proposal.h"
+#include "tracking/tracker.h"
+#include "util/check.h"
+#include "util/job_queue.h"
+#include "util/timer.h"
+
+namespace slamdb {
+
+namespace {
+
+// A tracked non-keyframe and the keyframe its pose is relative to, so its
+// final pose can follow that keyframe after bundle adjustment.
+struct PoseLink {
+  frame_t frame_id = kInvalidFrameId;
+  frame_t keyframe_id = kInvalidFrameId;
+  Rigid3d cam_from_keyframe;
+};
+
+}  // namespace
+
+struct SlamSystem::Impl {
+  Impl(const SlamdbConfig& config, const Camera& camera, camera_t camera_id,
+       const SlamSystemOptions& options, Database* db)
+      : config(config),
+        camera(camera),
+        camera_id(camera_id),
+        options(options),
+        extractor(config.features),
+        tracker(config.tracking, camera, extractor.ScaleFactors(), &ids),
+        mapper(config.mapping, camera, extractor.ScaleFactors(), &ids),
+        writer(db, config.database, /*threaded=*/!options.sequential) {
+    if (!options.sequential) {
+      proposals = std::make_unique<JobQueue<MapProposal>>(64);
+      mapper_thread = std::thread([this] { MapperLoop(); });
+    }
+  }
+
+  ~Impl() {
+    if (mapper_thread.joinable()) {
+      proposals->Stop();
+      mapper_thread.join();
+    }
+  }
+
+  void MapperLoop() {
+    while (std::optional<MapProposal> p = proposals->Pop()) {
+      try {
+        ApplyDelta(mapper.Process(std::move(*p)));
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mapper_mutex);
+        mapper_error = std::current_exception();
+        proposals->Stop();
+      }
+      std::lock_guard<std::mutex> lock(mapper_mutex);
+      ++proposals_done;
+      mapper_cv.notify_all();
+    }
+  }
+
+  void RethrowMapperError() {
+    std::lock_guard<std::mutex> lock(mapper_mutex);
+    if (mapper_error) std::rethrow_exception(mapper_error);
+  }
+
+  // Blocks until local mapping has applied every proposal sent so far.
+  void WaitForMapper() {
+    if (options.sequential) return;
+    std::unique_lock<std::mutex> lock(mapper_mutex);
+    mapper_cv.wait(lock, [&] {
+      return proposals_done >= proposals_sent || mapper_error != nullptr;
+    });
+    if (mapper_error) std::rethrow_exception(mapper_error);
+  }
+
+  bool MappingIdle() {
+    if (options.sequential) return true;
+    std::lock_guard<std::mutex> lock(mapper_mutex);
+    return proposals_done >= proposals_sent;
+  }
+
+  void SendProposal(MapProposal proposal) {
+    if (options.sequential) {
+      ApplyDelta(mapper.Process(std::move(proposal)));
+      return;
+    }
+    {
+      std::lock_guard<std::mutex> lock(mapper_mutex);
+      ++proposals_sent;
+    }
+    if (!proposals->Push(std::move(proposal))) RethrowMapperError();
+  }
+
+  // Turns one map change into database writes (one writer job, so a map
+  // change lands in one transaction) and remembers keyframe poses.
+  void ApplyDelta(MapDelta delta) {
+    if (delta.empty()) return;
+    {
+      std::lock_guard<std::mutex> lock(keyframe_mutex);
+      for (const auto& [frame_id, pose] : delta.keyframe_poses) {
+        keyframe_poses[frame_id] = pose;
+      }
+    }
+    writer.Push([delta = std::move(delta)](Database& db) {
+      for (const MapPointRecord& p : delta.upserted_points) db.WriteMapPoint(p);
+      db.WriteObservations(delta.added_observations);
+      for (const auto& [point_id, frame_id] : delta.erased_observations) {
+        db.DeleteObservation(point_id, frame_id);
+      }
+      for (point3d_t id : delta.culled_points) db.MarkPointCulled(id);
+      for (frame_t id : delta.new_keyframes) db.UpdateKeyframeFlag(id, true);
+      for (frame_t id : delta.erased_keyframes) db.UpdateKeyframeFlag(id, false);
+      for (const auto& [frame_id, pose] : delta.keyframe_poses) {
+        db.UpdateFramePose(frame_id, pose);
+      }
+    });
+  }
+
+  std::optional<Rigid3d> KeyframePose(frame_t id, const MapSnapshot& map) {
+    if (map && map->HasKeyframe(id)) return map->keyframe(id).cam_from_world;
+    std::lock_guard<std::mutex> lock(keyframe_mutex);
+    auto it = keyframe_poses.find(id);
+    if (it == keyframe_poses.end()) return std::nullopt;
+    return it->second;
+  }
+
+  void ProcessFrame(frame_t frame_id, double timestamp,
+                    const std::string& image_path,
+                    const std::string& image_file) {
+    RethrowMapperError();
+    const Timer total;
+    Frame frame;
+    frame.id = frame_id;
+    frame.timestamp = timestamp;
+    frame.image_path = image_path;
+    cv::Mat grey;
+    std::string error;
+    if (ReadGreyImage(image_file, &grey, &error)) {
+      const Timer extract;
+      auto features = std::make_shared<FrameFeatures>();
+      extractor.Extract(grey, camera, &features->keypoints,
+                        &features->descriptors);
+      frame.features = std::move(features);
+      frame.extract_ms = extract.ElapsedMs();
+    }
+    const MapSnapshot snapshot = mapper.Snapshot();
+    TrackOutput out = tracker.Track(frame, snapshot, MappingIdle());
+
+    FrameRecord& record = out.record;
+    record.frame_id = frame_id;
+    record.camera_id = camera_id;
+    record.timestamp = timestamp;
+    record.image_path = image_path;
+    if (frame.features && record.keypoints.empty()) {
+      record.keypoints = frame.features->keypoints;
+      record.descriptors = frame.features->descriptors;
+    }
+    record.extract_ms = frame.extract_ms;
+    record.track_ms = total.ElapsedMs();
+
+    // Parents before children: a new map's row, then the rows it changes,
+    // then this frame, its events, and last the map changes.
+    bool new_map = false;
+    for (const MapProposal& p : out.proposals) {
+      if (const auto* init = std::get_if<InitialMapProposal>(&p)) {
+        MapRecord map;
+        map.map_id = init->map.id();
+        map.created_frame_id = frame_id;
+        map.reason = init->reason;
+        writer.Push([map](Database& db) { db.WriteMap(map); });
+        new_map = true;
+      }
+    }
+    for (const TrackOutput::RowUpdate& u : out.row_updates) {
+      writer.Push([u](Database& db) {
+        db.UpdateFrameTracked(u.frame_id, u.map_id, u.cam_from_world,
+                              u.is_keyframe);
+      });
+    }
+    if (record.status == FrameStatus::kTracked && !record.is_keyframe &&
+        record.cam_from_world &&
+        record.reference_keyframe_id != kInvalidFrameId) {
+      if (auto kf = KeyframePose(record.reference_keyframe_id, snapshot)) {
+        links.push_back({frame_id, record.reference_keyframe_id,
+                         *record.cam_from_world * kf->Inverse()});
+      }
+    }
+    writer.PushFrame(std::move(record));
+    for (const EventRecord& e : out.events) {
+      writer.Push([e](Database& db) { db.WriteEvent(e); });
+    }
+    for (MapProposal& p : out.proposals) SendProposal(std::move(p));
+    // The tracker needs a new map in its next snapshot.
+    if (new_map) WaitForMapper();
+  }
+
+  void Finish() {
+    WaitForMapper();
+    RethrowMapperError();
+    std::unordered_map<frame_t, Rigid3d> final_poses;
+    {
+      std::lock_guard<std::mutex> lock(keyframe_mutex);
+      final_poses = keyframe_poses;
+    }
+    std::vector<std::pair<frame_t, Rigid3d>> updates;
+    for (const PoseLink& link : links) {
+      auto it = final_poses.find(link.keyframe_id);
+      if (it == final_poses.end()) continue;
+      updates.emplace_back(link.frame_id, link.cam_from_keyframe * it->second);
+    }
+    writer.Push([updates = std::move(updates)](Database& db) {
+      for (const auto& [frame_id, pose] : updates) db.UpdateFramePose(frame_id, pose);
+    });
+    writer.Close();
+  }
+
+  SlamdbConfig config;
+  Camera camera;
+  camera_t camera_id;
+  SlamSystemOptions options;
+  OrbExtractor extractor;
+  IdSource ids;
+  Tracker tracker;
+  LocalMapper mapper;
+  DatabaseWriter writer;
+  std::vector<PoseLink> links;  // Tracker thread only.
+
+  // Threaded local mapping.
+  std::unique_ptr<JobQueue<MapProposal>> proposals;
+  std::thread mapper_thread;
+  // Guarded by mapper_mutex.
+  std::mutex mapper_mutex;
+  std::condition_variable mapper_cv;
+  int64_t proposals_sent = 0;          // GUARDED_BY(mapper_mutex)
+  int64_t proposals_done = 0;          // GUARDED_BY(mapper_mutex)
+  std::exception_ptr mapper_error;     // GUARDED_BY(mapper_mutex)
+
+  // Latest pose of every keyframe ever made (kept after culling, so the
+  // frames that referred to a culled keyframe still follow its last pose).
+  std::mutex keyframe_mutex;
+  std::unordered_map<frame_t, Rigid3d> keyframe_poses;  // GUARDED_BY(keyframe_mutex)
+};
+
+SlamSystem::SlamSystem(const SlamdbConfig& config, const Camera& camera,
+                       camera_t camera_id, const SlamSystemOptions& options,
+                       Database* db)
+    : impl_(std::make_unique<Impl>(config, camera, camera_id, options, db)) {}
+
+SlamSystem::~SlamSystem() = default;
+
+void SlamSystem::ProcessFrame(frame_t frame_id, double timestamp,
+                              const std::string& image_path,
+                              const std::string& image_file) {
+  impl_->ProcessFrame(frame_id, timestamp, image_path, image_file);
+}
+
+void SlamSystem::Finish() { impl_->Finish(); }
+
+}  // namespace slamdb

@@ -1,0 +1,5 @@
+# slamdb_run end to end on the shipped sample and the real sequences.
+slamdb_add_test(run_test
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/run_test.cc
+  LIBS slamdb_db)
+add_dependencies(run_test slamdb_run_tool)

@@ -1,0 +1,199 @@
+// slamdb_run end to end: the built tool on the shipped synthetic sample and on
+// the real sequences of SLAMDB_SHARED_DATA_DIR (skipped when absent), with the
+// acceptance figures of the forward-SLAM issue, plus the user errors.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+
+#include "db/database.h"
+#include "util/output_path.h"
+#include "util/yaml.h"
+
+namespace slamdb {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr.
+};
+
+Result RunSlamdbRunTool(const std::string& args) {
+  const std::string command =
+      std::string(SLAMDB_TOOLS_DIR) + "/slamdb_run " + args + " 2>&1";
+  Result r;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return r;
+  std::array<char, 4096> buffer;
+  while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) {
+    r.output.append(buffer.data(), n);
+  }
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+class RunToolTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("slamdb_run_test_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+
+  // The --summary-json object (flat: numbers or null), read with the YAML
+  // reader (JSON's flow mapping is YAML).
+  std::map<std::string, std::string> Summary(const std::string& path) const {
+    const YamlNode root = ParseYaml(ReadFileToString(path), path);
+    std::map<std::string, std::string> out;
+    for (size_t i = 0; i < root.size(); ++i) out[root.keys()[i]] = root[i].AsString();
+    return out;
+  }
+
+  fs::path dir_;
+};
+
+const std::string kSample = std::string(SLAMDB_SOURCE_DIR) + "/data/synth_room";
+const std::string kShared = SLAMDB_SHARED_DATA_DIR;
+
+TEST_F(RunToolTest, SyntheticSampleIsTrackedAccuratelyAndEveryFrameHasARow) {
+  const Result r = RunSlamdbRunTool("--dataset " + kSample + " --db " + Path("run.db") +
+                       " --gt " + kSample + "/groundtruth.txt --sequential" +
+                       " --trajectory " + Path("traj.txt") + " --summary-json " +
+                       Path("summary.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto s = Summary(Path("summary.json"));
+  EXPECT_EQ(s.at("frames"), "150");
+  EXPECT_GE(std::stod(s.at("online_tcr")), 0.95) << r.output;
+  EXPECT_LT(std::stod(s.at("ate_rmse_m")), 0.02) << r.output;  // Room of 6 x 7 m.
+  EXPECT_GE(std::stoi(s.at("keyframes")), 5);
+  const Database db(Path("run.db"), Database::Mode::kReadOnly);
+  const std::vector<FrameRow> rows = db.ReadFrames();
+  ASSERT_EQ(rows.size(), 150u);
+  for (size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i].frame_id, static_cast<frame_t>(i));
+    EXPECT_GT(rows[i].num_keypoints, 0);
+  }
+  EXPECT_EQ(db.IntegrityCheck(), "ok");
+  EXPECT_TRUE(fs::exists(Path("traj.txt")));
+  EXPECT_TRUE(fs::exists(Path("traj_keyframes.txt")));
+}
+
+TEST_F(RunToolTest, SequentialModeIsDeterministic) {
+  for (const char* name : {"a.db", "b.db"}) {
+    const Result r = RunSlamdbRunTool("--dataset " + kSample + " --db " + Path(name) +
+                         " --sequential --max-frames 60");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  const Database a(Path("a.db"), Database::Mode::kReadOnly);
+  const Database b(Path("b.db"), Database::Mode::kReadOnly);
+  const auto fa = a.ReadFrames(), fb = b.ReadFrames();
+  ASSERT_EQ(fa.size(), fb.size());
+  for (size_t i = 0; i < fa.size(); ++i) {
+    EXPECT_EQ(fa[i].status, fb[i].status) << i;
+    EXPECT_EQ(fa[i].is_keyframe, fb[i].is_keyframe) << i;
+    ASSERT_EQ(fa[i].cam_from_world.has_value(), fb[i].cam_from_world.has_value()) << i;
+    if (fa[i].cam_from_world) {
+      EXPECT_EQ(fa[i].cam_from_world->translation, fb[i].cam_from_world->translation) << i;
+      EXPECT_EQ(fa[i].cam_from_world->rotation.coeffs(),
+                fb[i].cam_from_world->rotation.coeffs()) << i;
+    }
+  }
+  const auto pa = a.ReadMapPoints(), pb = b.ReadMapPoints();
+  ASSERT_EQ(pa.size(), pb.size());
+  for (size_t i = 0; i < pa.size(); ++i) {
+    EXPECT_EQ(pa[i].point_id, pb[i].point_id);
+    EXPECT_EQ(pa[i].position, pb[i].position);
+  }
+  EXPECT_EQ(a.ReadObservations().size(), b.ReadObservations().size());
+}
+
+// Forward-SLAM acceptance on the real sequences (issue figures: vamr_desk
+// online TCR >= 85% and ATE <= 2.5 cm; kitti00_200 online TCR >= 99%;
+// euroc_v101_static initializes no map and reports no_parallax).
+TEST_F(RunToolTest, VamrDeskInitializesEarlyAndTracksAccurately) {
+  const std::string seq = kShared + "/vamr_desk";
+  if (!fs::exists(seq)) GTEST_SKIP() << seq << " not present";
+  const Result r = RunSlamdbRunTool("--dataset " + seq + " --db " + Path("run.db") + " --gt " +
+                       seq + "/groundtruth.txt --sequential --summary-json " +
+                       Path("s.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto s = Summary(Path("s.json"));
+  EXPECT_GE(std::stod(s.at("online_tcr")), 0.85) << r.output;
+  EXPECT_LE(std::stod(s.at("ate_rmse_m")), 0.025) << r.output;
+}
+
+TEST_F(RunToolTest, KittiIsTrackedThroughout) {
+  const std::string seq = kShared + "/kitti00_200";
+  if (!fs::exists(seq)) GTEST_SKIP() << seq << " not present";
+  const Result r = RunSlamdbRunTool("--dataset " + seq + " --db " + Path("run.db") + " --gt " +
+                       seq + "/groundtruth.txt --sequential --summary-json " +
+                       Path("s.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto s = Summary(Path("s.json"));
+  EXPECT_GE(std::stod(s.at("online_tcr")), 0.99) << r.output;
+}
+
+TEST_F(RunToolTest, StandingStillInitializesNothing) {
+  const std::string seq = kShared + "/euroc_v101_static";
+  if (!fs::exists(seq)) GTEST_SKIP() << seq << " not present";
+  const Result r = RunSlamdbRunTool("--dataset " + seq + " --db " + Path("run.db") + " --sequential");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Database db(Path("run.db"), Database::Mode::kReadOnly);
+  EXPECT_TRUE(db.ReadMaps().empty());
+  int no_parallax = 0, frames = 0;
+  for (const FrameRow& row : db.ReadFrames()) {
+    ++frames;
+    EXPECT_FALSE(row.cam_from_world.has_value());
+    no_parallax += row.reason == FailureReason::kNoParallax;
+  }
+  EXPECT_EQ(frames, 95);
+  // Every frame after the first (the initializer's reference) lacks parallax.
+  EXPECT_EQ(no_parallax, frames - 1);
+}
+
+TEST_F(RunToolTest, UserErrorsAreOneLineAndLeaveNoOutput) {
+  auto expect_error = [&](const std::string& args, const std::string& names) {
+    const Result r = RunSlamdbRunTool(args);
+    EXPECT_EQ(r.exit_code, 1) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(names), std::string::npos) << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  };
+  expect_error("--dataset " + Path("missing") + " --db " + Path("x.db"), Path("missing"));
+  std::ofstream(Path("bad.yaml")) << "features:\n  num_features: lots\n";
+  expect_error("--dataset " + kSample + " --db " + Path("x.db") + " --config " +
+                   Path("bad.yaml"),
+               Path("bad.yaml") + ":2");
+  std::ofstream(Path("cam.yaml")) << "fx: 0\nfy: 1\ncx: 1\ncy: 1\nwidth: 480\nheight: 360\n";
+  expect_error("--dataset " + kSample + " --db " + Path("x.db") + " --camera " +
+                   Path("cam.yaml"),
+               Path("cam.yaml"));
+  std::ofstream(Path("small.yaml")) << "fx: 300\nfy: 300\ncx: 160\ncy: 120\nwidth: 320\nheight: 240\n";
+  expect_error("--dataset " + kSample + " --db " + Path("x.db") + " --camera " +
+                   Path("small.yaml"),
+               "320x240");
+  expect_error("--dataset " + kSample + " --db " + Path("nodir") + "/x.db", Path("nodir"));
+  // An existing output is refused and left as it was.
+  std::ofstream(Path("exists.db")) << "keep me";
+  expect_error("--dataset " + kSample + " --db " + Path("exists.db"), "--overwrite");
+  EXPECT_EQ(ReadFileToString(Path("exists.db")), "keep me");
+  // Nothing else was created by the failed runs.
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(dir_)) files += e.is_regular_file();
+  EXPECT_EQ(files, 4);  // bad.yaml, cam.yaml, small.yaml, exists.db.
+  EXPECT_FALSE(fs::exists(Path("x.db")));
+}
+
+}  // namespace
+}  // namespace slamdb

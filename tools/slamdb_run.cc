@@ -1,0 +1,3 @@
+#include "app/run_tool.h"
+
+int main(int argc, char** argv) { return slamdb::RunSlamdbRun(argc, argv); }
