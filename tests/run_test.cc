@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <string>
 
@@ -59,6 +60,19 @@ class RunToolTest : public ::testing::Test {
     std::map<std::string, std::string> out;
     for (size_t i = 0; i < root.size(); ++i) out[root.keys()[i]] = root[i].AsString();
     return out;
+  }
+
+  // Runs the sequence of SLAMDB_SHARED_DATA_DIR in sequential mode against
+  // its ground truth; the summary, or nothing when the sequence is absent.
+  std::map<std::string, std::string> RunSharedSequence(const std::string& name) {
+    const std::string seq = std::string(SLAMDB_SHARED_DATA_DIR) + "/" + name;
+    if (!fs::exists(seq)) return {};
+    const Result r = RunSlamdbRunTool("--dataset " + seq + " --db " + Path("run.db") +
+                                      " --gt " + seq + "/groundtruth.txt --sequential" +
+                                      " --summary-json " + Path("s.json"));
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    std::cout << r.output;  // The summary, for the test log.
+    return Summary(Path("s.json"));
   }
 
   fs::path dir_;
@@ -123,26 +137,16 @@ TEST_F(RunToolTest, SequentialModeIsDeterministic) {
 // online TCR >= 85% and ATE <= 2.5 cm; kitti00_200 online TCR >= 99%;
 // euroc_v101_static initializes no map and reports no_parallax).
 TEST_F(RunToolTest, VamrDeskInitializesEarlyAndTracksAccurately) {
-  const std::string seq = kShared + "/vamr_desk";
-  if (!fs::exists(seq)) GTEST_SKIP() << seq << " not present";
-  const Result r = RunSlamdbRunTool("--dataset " + seq + " --db " + Path("run.db") + " --gt " +
-                       seq + "/groundtruth.txt --sequential --summary-json " +
-                       Path("s.json"));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  const auto s = Summary(Path("s.json"));
-  EXPECT_GE(std::stod(s.at("online_tcr")), 0.85) << r.output;
-  EXPECT_LE(std::stod(s.at("ate_rmse_m")), 0.025) << r.output;
+  const auto s = RunSharedSequence("vamr_desk");
+  if (s.empty()) GTEST_SKIP() << "vamr_desk not present";
+  EXPECT_GE(std::stod(s.at("online_tcr")), 0.85);
+  EXPECT_LE(std::stod(s.at("ate_rmse_m")), 0.025);
 }
 
 TEST_F(RunToolTest, KittiIsTrackedThroughout) {
-  const std::string seq = kShared + "/kitti00_200";
-  if (!fs::exists(seq)) GTEST_SKIP() << seq << " not present";
-  const Result r = RunSlamdbRunTool("--dataset " + seq + " --db " + Path("run.db") + " --gt " +
-                       seq + "/groundtruth.txt --sequential --summary-json " +
-                       Path("s.json"));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  const auto s = Summary(Path("s.json"));
-  EXPECT_GE(std::stod(s.at("online_tcr")), 0.99) << r.output;
+  const auto s = RunSharedSequence("kitti00_200");
+  if (s.empty()) GTEST_SKIP() << "kitti00_200 not present";
+  EXPECT_GE(std::stod(s.at("online_tcr")), 0.99);
 }
 
 TEST_F(RunToolTest, StandingStillInitializesNothing) {
