@@ -11,3 +11,8 @@ target_link_libraries(slamdb_estimators PUBLIC slamdb_scene Ceres::ceres opencv_
 foreach(t bundle_adjustment_test pnp_test two_view_test)
   slamdb_add_test(${t} SOURCES ${t}.cc LIBS slamdb_estimators)
 endforeach()
+
+# Not a test: times OptimizePoseMotionOnly against its former Ceres
+# implementation (kept in the bench) and prints the differences.
+add_executable(pose_optimization_bench pose_optimization_bench.cc)
+target_link_libraries(pose_optimization_bench PRIVATE slamdb_estimators)

@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <limits>
 #include <memory>
 
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 #include <ceres/ceres.h>
 
 #include "estimators/cost_functions.h"
@@ -44,6 +47,180 @@ template <typename Id>
 size_t IndexOf(const std::vector<Id>& ids, Id id) {
   const auto it = std::lower_bound(ids.begin(), ids.end(), id);
   return static_cast<size_t>(it - ids.begin());
+}
+
+// One observation taking part in a round of motion-only BA.
+struct ActivePoseObservation {
+  Eigen::Vector3d point3d;  // World frame.
+  Eigen::Vector2d uv;       // Undistorted pixels.
+  double information;       // 1 / sigma^2.
+};
+
+// The Gauss-Newton normal equations of the (Huber-reweighted) information-
+// weighted reprojection error at one pose, in the tangent coordinates
+// (omega, v) of the left perturbation
+//   cam_from_world <- (Exp(omega), v) * cam_from_world,
+// i.e. p_cam <- Exp(omega) * p_cam + v, whose Jacobian at 0 is
+// d p_cam / d(omega, v) = [-[p_cam]_x  I].
+struct PoseNormalEquations {
+  Eigen::Matrix<double, 6, 6> hessian;   // J^T W J (upper triangle filled).
+  Eigen::Matrix<double, 6, 1> gradient;  // J^T W r.
+  double cost = 0;  // 0.5 * sum of rho(chi2) (Ceres' cost convention).
+};
+
+// Evaluates `equations` at `rotation`, `translation`. huber_delta <= 0 means
+// plain least squares; otherwise each observation's weight is the IRLS
+// weight rho'(chi2) of the Huber loss rho (as Ceres' corrector does for it).
+// Returns false if a point is at depth <= kMinDepth or the cost is not
+// finite.
+bool EvaluatePoseNormalEquations(
+    const std::vector<ActivePoseObservation>& active,
+    const PinholeIntrinsics& intrinsics, double huber_delta,
+    const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation,
+    PoseNormalEquations* equations) {
+  const double fx = intrinsics.fx;
+  const double fy = intrinsics.fy;
+  const double huber_delta_sq = huber_delta * huber_delta;
+  Eigen::Matrix<double, 6, 6> hessian = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> gradient = Eigen::Matrix<double, 6, 1>::Zero();
+  double cost = 0;
+  for (const ActivePoseObservation& obs : active) {
+    const Eigen::Vector3d p = rotation * obs.point3d + translation;
+    if (!(p.z() > kMinDepth)) return false;
+    const double inv_z = 1.0 / p.z();
+    const double xn = p.x() * inv_z;
+    const double yn = p.y() * inv_z;
+    const double eu = fx * xn + intrinsics.cx - obs.uv.x();
+    const double ev = fy * yn + intrinsics.cy - obs.uv.y();
+    const double chi2 = obs.information * (eu * eu + ev * ev);
+    double weight = obs.information;
+    if (huber_delta > 0 && chi2 > huber_delta_sq) {
+      const double norm = std::sqrt(chi2);
+      cost += 0.5 * (2.0 * huber_delta * norm - huber_delta_sq);
+      weight *= huber_delta / norm;
+    } else {
+      cost += 0.5 * chi2;
+    }
+    // The rows of d(u, v) / d(omega, v).
+    const double ju[6] = {-fx * xn * yn, fx * (1.0 + xn * xn),
+                          -fx * yn,      fx * inv_z,
+                          0.0,           -fx * xn * inv_z};
+    const double jv[6] = {
+        -fy * (1.0 + yn * yn), fy * xn * yn, fy * xn, 0.0, fy * inv_z,
+        -fy * yn * inv_z};
+    double wju[6];
+    double wjv[6];
+    for (int r = 0; r < 6; ++r) {
+      wju[r] = weight * ju[r];
+      wjv[r] = weight * jv[r];
+      gradient(r) += wju[r] * eu + wjv[r] * ev;
+    }
+    for (int c = 0; c < 6; ++c) {
+      for (int r = 0; r <= c; ++r) {
+        hessian(r, c) += wju[r] * ju[c] + wjv[r] * jv[c];
+      }
+    }
+  }
+  if (!std::isfinite(cost)) return false;
+  equations->hessian = hessian;
+  equations->gradient = gradient;
+  equations->cost = cost;
+  return true;
+}
+
+// Exp of so(3) as a unit quaternion.
+Eigen::Quaterniond QuaternionExp(const Eigen::Vector3d& omega) {
+  const double theta = omega.norm();
+  if (theta < 1e-12) {
+    return Eigen::Quaterniond(1.0, 0.5 * omega.x(), 0.5 * omega.y(),
+                              0.5 * omega.z())
+        .normalized();
+  }
+  const double s = std::sin(0.5 * theta) / theta;
+  return Eigen::Quaterniond(std::cos(0.5 * theta), s * omega.x(), s * omega.y(),
+                            s * omega.z());
+}
+
+// Levenberg-Marquardt on the 6-DoF pose: at most max_iterations steps
+// (accepted or rejected, as Ceres counts them), Marquardt damping of the
+// diagonal, Nielsen's update of the damping, steps that put a point behind
+// the camera rejected. Updates `*cam_from_world` in place. Returns false only
+// if the cost at the starting pose cannot be evaluated (non-finite input).
+bool RefinePoseLevenbergMarquardt(
+    const std::vector<ActivePoseObservation>& active,
+    const PinholeIntrinsics& intrinsics, double huber_delta, int max_iterations,
+    Rigid3d* cam_from_world) {
+  // Ceres' defaults: the initial trust region radius 1e4 is a damping of
+  // 1e-4 of the diagonal; steps with a gain ratio under 1e-3 are rejected.
+  constexpr double kInitialDamping = 1e-4;
+  constexpr double kMinGainRatio = 1e-3;
+  constexpr double kMaxDamping = 1e32;
+  constexpr double kMinDiagonal = 1e-6;
+  // Converged when the step is this small relative to the pose (radians and
+  // the translation's units); tighter than Ceres' parameter_tolerance 1e-8.
+  constexpr double kStepTolerance = 1e-10;
+
+  Eigen::Quaterniond rotation = cam_from_world->rotation.normalized();
+  Eigen::Vector3d translation = cam_from_world->translation;
+  PoseNormalEquations equations;
+  if (!rotation.coeffs().allFinite() || !translation.allFinite() ||
+      !EvaluatePoseNormalEquations(active, intrinsics, huber_delta,
+                                   rotation.toRotationMatrix(), translation,
+                                   &equations)) {
+    return false;
+  }
+
+  double damping = kInitialDamping;
+  double damping_factor = 2.0;
+  PoseNormalEquations candidate;
+  for (int iteration = 0; iteration < max_iterations; ++iteration) {
+    if (equations.cost == 0) break;
+    Eigen::Matrix<double, 6, 6> damped = equations.hessian;
+    for (int k = 0; k < 6; ++k) {
+      damped(k, k) += damping * std::max(equations.hessian(k, k), kMinDiagonal);
+    }
+    const Eigen::Matrix<double, 6, 1> step =
+        damped.selfadjointView<Eigen::Upper>().ldlt().solve(
+            -equations.gradient);
+    bool accepted = false;
+    if (step.allFinite()) {
+      const Eigen::Vector3d omega = step.head<3>();
+      const Eigen::Vector3d v = step.tail<3>();
+      if (step.norm() <=
+          kStepTolerance * (translation.norm() + 1.0 + kStepTolerance)) {
+        break;
+      }
+      const Eigen::Quaterniond delta = QuaternionExp(omega);
+      const Eigen::Quaterniond new_rotation = (delta * rotation).normalized();
+      const Eigen::Vector3d new_translation = delta * translation + v;
+      const double model_decrease =
+          -(step.dot(equations.gradient) +
+            0.5 * step.dot(equations.hessian.selfadjointView<Eigen::Upper>() *
+                           step));
+      if (model_decrease > 0 &&
+          EvaluatePoseNormalEquations(active, intrinsics, huber_delta,
+                                      new_rotation.toRotationMatrix(),
+                                      new_translation, &candidate)) {
+        const double gain = (equations.cost - candidate.cost) / model_decrease;
+        if (gain > kMinGainRatio) {
+          accepted = true;
+          rotation = new_rotation;
+          translation = new_translation;
+          equations = candidate;
+          const double r = 2.0 * gain - 1.0;
+          damping *= std::max(1.0 / 3.0, 1.0 - r * r * r);
+          damping_factor = 2.0;
+        }
+      }
+    }
+    if (!accepted) {
+      damping *= damping_factor;
+      damping_factor *= 2.0;
+      if (damping > kMaxDamping) break;
+    }
+  }
+  *cam_from_world = Rigid3d(rotation, translation);
+  return true;
 }
 
 }  // namespace
@@ -111,70 +288,59 @@ PoseOptimizationResult OptimizePoseMotionOnly(
     return result;
   }
 
-  std::vector<double> sqrt_information(n);
+  std::vector<double> information(n);
   for (size_t i = 0; i < n; ++i) {
-    sqrt_information[i] = std::sqrt(
-        OctaveInformation(observations[i].octave, options.scale_factor));
+    information[i] =
+        OctaveInformation(observations[i].octave, options.scale_factor);
   }
 
   // ORB-SLAM starts with every correspondence an inlier.
   std::vector<char> inlier(n, 1);
-  PoseParams params = PoseParams::FromRigid(initial_cam_from_world);
-  ceres::HuberLoss huber(options.huber_delta);
-  ceres::QuaternionManifold quaternion_manifold;
+  Rigid3d pose(initial_cam_from_world.rotation,
+               initial_cam_from_world.translation);
+  std::vector<ActivePoseObservation> active;
+  active.reserve(n);
 
   for (int round = 0; round < options.num_rounds; ++round) {
-    const Rigid3d pose = params.ToRigid();
-    ceres::Problem::Options problem_options;
-    problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    ceres::Problem problem(problem_options);
-    ceres::LossFunction* loss =
-        round < options.num_robust_rounds ? &huber : nullptr;
-    int num_residuals = 0;
+    active.clear();
     for (size_t i = 0; i < n; ++i) {
       if (!inlier[i]) continue;
       // A point behind the current pose cannot be evaluated; it sits this
       // round out and is reclassified after it.
       if (!((pose * observations[i].point3d).z() > kMinDepth)) continue;
-      problem.AddResidualBlock(PoseOnlyReprojectionErrorCostFunctor::Create(
-                                   observations[i].uv, observations[i].point3d,
-                                   intrinsics, sqrt_information[i]),
-                               loss, params.rotation.data(),
-                               params.translation.data());
-      ++num_residuals;
+      active.push_back(
+          {observations[i].point3d, observations[i].uv, information[i]});
     }
-    if (num_residuals < options.min_inliers) {
+    if (static_cast<int>(active.size()) < options.min_inliers) {
       result.reason = PoseOptimizationFailure::kTooFewInliers;
       result.cam_from_world = pose;
       return result;
     }
-    problem.SetManifold(params.rotation.data(), &quaternion_manifold);
-
-    ceres::Solver::Options solver_options;
-    SetCommonSolverOptions(&solver_options);
-    solver_options.linear_solver_type = ceres::DENSE_QR;
-    solver_options.max_num_iterations = options.iterations_per_round;
-    ceres::Solver::Summary summary;
-    ceres::Solve(solver_options, &problem, &summary);
-    if (!summary.IsSolutionUsable()) {
+    const double huber_delta =
+        round < options.num_robust_rounds ? options.huber_delta : 0.0;
+    if (!RefinePoseLevenbergMarquardt(active, intrinsics, huber_delta,
+                                      options.iterations_per_round, &pose)) {
       result.reason = PoseOptimizationFailure::kSolverFailed;
       result.cam_from_world = pose;
       return result;
     }
 
     // Reclassify every correspondence under the new pose: outliers may come
-    // back, inliers may leave.
-    const Rigid3d refined = params.ToRigid();
+    // back, inliers may leave. The same test as ReprojectionChi2, with the
+    // information computed once.
     for (size_t i = 0; i < n; ++i) {
-      const double chi2 = ReprojectionChi2(
-          K, refined, observations[i].point3d, observations[i].uv,
-          observations[i].octave, options.scale_factor);
+      double depth = 0;
+      const Eigen::Vector2d uv =
+          ProjectToPixel(K, pose, observations[i].point3d, &depth);
+      const double chi2 =
+          depth > kMinDepth
+              ? (uv - observations[i].uv).squaredNorm() * information[i]
+              : std::numeric_limits<double>::infinity();
       inlier[i] = chi2 <= options.chi2_threshold ? 1 : 0;
     }
   }
 
-  result.cam_from_world = params.ToRigid();
+  result.cam_from_world = pose;
   result.inlier_mask = inlier;
   result.num_inliers =
       static_cast<int>(std::count(inlier.begin(), inlier.end(), 1));

@@ -1,6 +1,7 @@
-// Nonlinear refinement with Ceres: motion-only pose optimization (ORB-SLAM's
-// Optimizer::PoseOptimization) and local bundle adjustment over keyframe
-// poses and map points.
+// Nonlinear refinement: motion-only pose optimization (ORB-SLAM's
+// Optimizer::PoseOptimization, a hand-written Levenberg-Marquardt on the
+// 6-DoF pose) and local bundle adjustment over keyframe poses and map points
+// (Ceres).
 //
 // All observations are undistorted pixels under the pinhole K and carry the
 // pyramid octave of their keypoint: the error of an observation is weighted by
@@ -84,7 +85,7 @@ enum class PoseOptimizationFailure {
   kNone,
   kTooFewObservations,  // The input had fewer than min_inliers observations.
   kTooFewInliers,       // A round ended with fewer than min_inliers inliers.
-  kSolverFailed,        // Ceres reported a failure (e.g. non-finite cost).
+  kSolverFailed,        // The cost at the start of a round is not finite.
 };
 
 const char* ToString(PoseOptimizationFailure reason);
@@ -105,6 +106,15 @@ struct PoseOptimizationResult {
 // observations (chi2 > chi2_threshold or behind the camera = outlier).
 // Success requires at least min_inliers inliers at the end; judging whether
 // that is enough to call a frame tracked is the caller's business.
+//
+// Each round runs at most iterations_per_round Levenberg-Marquardt steps
+// (rejected ones count) on the left perturbation
+// cam_from_world <- (Exp(omega), v) * cam_from_world with the analytic
+// pinhole Jacobian, Huber rounds as IRLS; it stops early once the step is
+// negligible (1e-10 relative), and rejects steps that put a point behind the
+// camera. It reaches the same per-round minimum as the former Ceres
+// implementation (kept as the baseline in pose_optimization_bench.cc), more
+// tightly, 11-16x faster there (about 0.4 ms for 1000 observations).
 // Throws CheckError if !options.Check().
 PoseOptimizationResult OptimizePoseMotionOnly(
     const std::vector<PoseObservation>& observations, const Eigen::Matrix3d& K,
