@@ -13,26 +13,13 @@
 #include "util/output_path.h"
 #include "util/string_util.h"
 
+#include "test_util.h"
+
 namespace slamdb {
 namespace {
 
-struct ToolResult {
-  int exit_status = -1;
-  std::string output;  // stdout and stderr.
-};
-
-ToolResult RunBench(const std::string& args) {
-  const std::string command =
-      std::string(SLAMDB_TOOLS_DIR) + "/slamdb_db_bench " + args + " 2>&1";
-  ToolResult result;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return result;
-  char buffer[4096];
-  size_t n;
-  while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) result.output.append(buffer, n);
-  const int status = pclose(pipe);
-  result.exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
+CommandResult RunBench(const std::string& args) {
+  return RunCommand(std::string(SLAMDB_TOOLS_DIR) + "/slamdb_db_bench " + args + " 2>&1");
 }
 
 TEST(DbBenchTool, PrintsAConsistentTableAndCleansUp) {
@@ -41,10 +28,10 @@ TEST(DbBenchTool, PrintsAConsistentTableAndCleansUp) {
   const std::filesystem::path db_dir =
       std::filesystem::temp_directory_path() / ("slamdb_db_bench_test_" + std::to_string(getpid()));
   std::filesystem::create_directories(db_dir);
-  const ToolResult result = RunBench("--dataset " + dataset +
+  const CommandResult result = RunBench("--dataset " + dataset +
                                      " --frames 6 --features 300,600 --db-dir " +
                                      db_dir.string());
-  ASSERT_EQ(result.exit_status, 0) << result.output;
+  ASSERT_EQ(result.exit_code, 0) << result.output;
   EXPECT_TRUE(std::filesystem::is_empty(db_dir)) << "temporary databases left in " << db_dir;
   std::filesystem::remove_all(db_dir);
 
@@ -75,14 +62,14 @@ TEST(DbBenchTool, PrintsAConsistentTableAndCleansUp) {
 
 TEST(DbBenchTool, MissingDatasetIsAnInputError) {
   const std::string missing = "/nonexistent/slamdb_dataset";
-  const ToolResult result = RunBench("--dataset " + missing);
-  EXPECT_EQ(result.exit_status, 1);
+  const CommandResult result = RunBench("--dataset " + missing);
+  EXPECT_EQ(result.exit_code, 1);
   EXPECT_THAT(result.output, ::testing::HasSubstr(missing));
 }
 
 TEST(DbBenchTool, BadFeatureListIsAUsageError) {
-  const ToolResult result = RunBench("--dataset . --features 1000,lots");
-  EXPECT_EQ(result.exit_status, 2);
+  const CommandResult result = RunBench("--dataset . --features 1000,lots");
+  EXPECT_EQ(result.exit_code, 2);
   EXPECT_THAT(result.output, ::testing::HasSubstr("lots"));
 }
 

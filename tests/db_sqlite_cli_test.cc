@@ -19,6 +19,8 @@
 #include "util/output_path.h"
 #include "util/string_util.h"
 
+#include "test_util.h"
+
 namespace slamdb {
 namespace {
 
@@ -144,13 +146,8 @@ Scenario WriteScenario(const std::string& path) {
   return scenario;
 }
 
-struct ShellResult {
-  int exit_status = -1;
-  std::string output;  // stdout and stderr.
-};
-
 // Runs the sqlite3 shell on `db_path` with `sql` as its input.
-ShellResult RunSqliteShell(const std::string& db_path, const std::string& sql) {
+CommandResult RunSqliteShell(const std::string& db_path, const std::string& sql) {
   TempPath script("script");
   {
     std::ofstream out(script.path());
@@ -159,15 +156,7 @@ ShellResult RunSqliteShell(const std::string& db_path, const std::string& sql) {
   const std::string command = std::string("'") + SLAMDB_SQLITE3_CLI +
                               "' -bail -batch -separator '|' '" + db_path + "' < '" +
                               script.path() + "' 2>&1";
-  ShellResult result;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return result;
-  char buffer[4096];
-  size_t n;
-  while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) result.output.append(buffer, n);
-  const int status = pclose(pipe);
-  result.exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
+  return RunCommand(command);
 }
 
 std::vector<std::vector<std::string>> Rows(const std::string& output) {
@@ -237,15 +226,15 @@ TEST_F(SqliteCliTest, ReadmeExamplesRun) {
   ASSERT_FALSE(blocks.empty()) << readme_path << " has no ```sql blocks to test";
   for (const std::string& sql : blocks) {
     SCOPED_TRACE(sql);
-    const ShellResult result = RunSqliteShell(db_.path(), sql);
-    EXPECT_EQ(result.exit_status, 0) << result.output;
+    const CommandResult result = RunSqliteShell(db_.path(), sql);
+    EXPECT_EQ(result.exit_code, 0) << result.output;
     EXPECT_THAT(result.output, ::testing::Not(::testing::HasSubstr("Error")));
   }
 }
 
 TEST_F(SqliteCliTest, CompletenessView) {
-  const ShellResult result = RunSqliteShell(db_.path(), "SELECT * FROM completeness;");
-  ASSERT_EQ(result.exit_status, 0) << result.output;
+  const CommandResult result = RunSqliteShell(db_.path(), "SELECT * FROM completeness;");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
   int64_t tracked = 0, recovered = 0, untracked = 0;
   for (const auto& [id, t] : scenario_.frames) {
     tracked += t.status == FrameStatus::kTracked;
@@ -271,8 +260,8 @@ TEST_F(SqliteCliTest, CompletenessView) {
 }
 
 TEST_F(SqliteCliTest, LostFramesView) {
-  const ShellResult result = RunSqliteShell(db_.path(), "SELECT * FROM lost_frames;");
-  ASSERT_EQ(result.exit_status, 0) << result.output;
+  const CommandResult result = RunSqliteShell(db_.path(), "SELECT * FROM lost_frames;");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
   std::vector<std::vector<std::string>> expected;
   for (const auto& [id, t] : scenario_.frames) {
     if (t.status != FrameStatus::kLost && t.status != FrameStatus::kUnrecoverable) continue;
@@ -292,8 +281,8 @@ TEST_F(SqliteCliTest, LostFramesView) {
 }
 
 TEST_F(SqliteCliTest, RecoveredFramesView) {
-  const ShellResult result = RunSqliteShell(db_.path(), "SELECT * FROM recovered_frames;");
-  ASSERT_EQ(result.exit_status, 0) << result.output;
+  const CommandResult result = RunSqliteShell(db_.path(), "SELECT * FROM recovered_frames;");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
   const auto rows = Rows(result.output);
   size_t i = 0;
   for (const auto& [id, t] : scenario_.frames) {
@@ -320,8 +309,8 @@ TEST_F(SqliteCliTest, RecoveredFramesView) {
 }
 
 TEST_F(SqliteCliTest, FrameStatusCountsView) {
-  const ShellResult result = RunSqliteShell(db_.path(), "SELECT * FROM frame_status_counts;");
-  ASSERT_EQ(result.exit_status, 0) << result.output;
+  const CommandResult result = RunSqliteShell(db_.path(), "SELECT * FROM frame_status_counts;");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
   // ORDER BY map_id, status: NULL map first, then codes alphabetically.
   std::map<std::pair<map_t, std::string>, int> counts;
   for (const auto& [id, t] : scenario_.frames) ++counts[{t.map_id, ToString(t.status)}];

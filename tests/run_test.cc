@@ -16,29 +16,15 @@
 #include "util/output_path.h"
 #include "util/yaml.h"
 
+#include "test_util.h"
+
 namespace slamdb {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr.
-};
-
-Result RunSlamdbRunTool(const std::string& args) {
-  const std::string command =
-      std::string(SLAMDB_TOOLS_DIR) + "/slamdb_run " + args + " 2>&1";
-  Result r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buffer;
-  while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) {
-    r.output.append(buffer.data(), n);
-  }
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+CommandResult RunSlamdbRunTool(const std::string& args) {
+  return RunCommand(std::string(SLAMDB_TOOLS_DIR) + "/slamdb_run " + args + " 2>&1");
 }
 
 class RunToolTest : public ::testing::Test {
@@ -67,7 +53,7 @@ class RunToolTest : public ::testing::Test {
   std::map<std::string, std::string> RunSharedSequence(const std::string& name) {
     const std::string seq = std::string(SLAMDB_SHARED_DATA_DIR) + "/" + name;
     if (!fs::exists(seq)) return {};
-    const Result r = RunSlamdbRunTool("--dataset " + seq + " --db " + Path("run.db") +
+    const CommandResult r = RunSlamdbRunTool("--dataset " + seq + " --db " + Path("run.db") +
                                       " --gt " + seq + "/groundtruth.txt --sequential" +
                                       " --summary-json " + Path("s.json"));
     EXPECT_EQ(r.exit_code, 0) << r.output;
@@ -82,7 +68,7 @@ const std::string kSample = std::string(SLAMDB_SOURCE_DIR) + "/data/synth_room";
 const std::string kShared = SLAMDB_SHARED_DATA_DIR;
 
 TEST_F(RunToolTest, SyntheticSampleIsTrackedAccuratelyAndEveryFrameHasARow) {
-  const Result r = RunSlamdbRunTool("--dataset " + kSample + " --db " + Path("run.db") +
+  const CommandResult r = RunSlamdbRunTool("--dataset " + kSample + " --db " + Path("run.db") +
                        " --gt " + kSample + "/groundtruth.txt --sequential" +
                        " --trajectory " + Path("traj.txt") + " --summary-json " +
                        Path("summary.json"));
@@ -106,7 +92,7 @@ TEST_F(RunToolTest, SyntheticSampleIsTrackedAccuratelyAndEveryFrameHasARow) {
 
 TEST_F(RunToolTest, SequentialModeIsDeterministic) {
   for (const char* name : {"a.db", "b.db"}) {
-    const Result r = RunSlamdbRunTool("--dataset " + kSample + " --db " + Path(name) +
+    const CommandResult r = RunSlamdbRunTool("--dataset " + kSample + " --db " + Path(name) +
                          " --sequential --max-frames 60");
     ASSERT_EQ(r.exit_code, 0) << r.output;
   }
@@ -152,7 +138,7 @@ TEST_F(RunToolTest, KittiIsTrackedThroughout) {
 TEST_F(RunToolTest, StandingStillInitializesNothing) {
   const std::string seq = kShared + "/euroc_v101_static";
   if (!fs::exists(seq)) GTEST_SKIP() << seq << " not present";
-  const Result r = RunSlamdbRunTool("--dataset " + seq + " --db " + Path("run.db") + " --sequential");
+  const CommandResult r = RunSlamdbRunTool("--dataset " + seq + " --db " + Path("run.db") + " --sequential");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const Database db(Path("run.db"), Database::Mode::kReadOnly);
   EXPECT_TRUE(db.ReadMaps().empty());
@@ -169,7 +155,7 @@ TEST_F(RunToolTest, StandingStillInitializesNothing) {
 
 TEST_F(RunToolTest, UserErrorsAreOneLineAndLeaveNoOutput) {
   auto expect_error = [&](const std::string& args, const std::string& names) {
-    const Result r = RunSlamdbRunTool(args);
+    const CommandResult r = RunSlamdbRunTool(args);
     EXPECT_EQ(r.exit_code, 1) << args << "\n" << r.output;
     EXPECT_NE(r.output.find(names), std::string::npos) << r.output;
     EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
