@@ -8,11 +8,18 @@ add_library(slamdb_estimators
 target_include_directories(slamdb_estimators PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(slamdb_estimators PUBLIC slamdb_scene Ceres::ceres opencv_core opencv_calib3d)
 
-foreach(t bundle_adjustment_test pnp_test two_view_test)
+# The former Ceres pose optimizer: the reference of the agreement test and the
+# baseline of the bench, not part of the product.
+add_library(slamdb_pose_optimization_ceres STATIC pose_optimization_ceres.cc)
+target_link_libraries(slamdb_pose_optimization_ceres PUBLIC slamdb_estimators)
+
+slamdb_add_test(bundle_adjustment_test SOURCES bundle_adjustment_test.cc
+  LIBS slamdb_estimators slamdb_pose_optimization_ceres)
+foreach(t pnp_test two_view_test)
   slamdb_add_test(${t} SOURCES ${t}.cc LIBS slamdb_estimators)
 endforeach()
 
 # Not a test: times OptimizePoseMotionOnly against its former Ceres
-# implementation (kept in the bench) and prints the differences.
+# implementation and prints the differences.
 add_executable(pose_optimization_bench pose_optimization_bench.cc)
-target_link_libraries(pose_optimization_bench PRIVATE slamdb_estimators)
+target_link_libraries(pose_optimization_bench PRIVATE slamdb_pose_optimization_ceres)

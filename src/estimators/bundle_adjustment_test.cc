@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "estimators/cost_functions.h"
+#include "estimators/pose_optimization_ceres.h"
 #include "util/check.h"
 
 namespace slamdb {
@@ -392,99 +393,6 @@ TEST(OptimizePoseMotionOnly, RejectsInvalidOptions) {
                CheckError);
 }
 
-// The former Ceres implementation of OptimizePoseMotionOnly (the baseline of
-// pose_optimization_bench.cc) with tight tolerances: one Ceres problem per
-// round, DENSE_QR Levenberg-Marquardt on the quaternion manifold, autodiff.
-PoseOptimizationResult CeresReferencePoseOptimization(
-    const std::vector<PoseObservation>& observations, const Eigen::Matrix3d& K,
-    const Rigid3d& initial_cam_from_world,
-    const PoseOptimizationOptions& options) {
-  const PinholeIntrinsics intrinsics = PinholeIntrinsics::FromK(K);
-  const size_t n = observations.size();
-  PoseOptimizationResult result;
-  result.cam_from_world = initial_cam_from_world;
-  result.inlier_mask.assign(n, 0);
-  if (n < static_cast<size_t>(options.min_inliers)) {
-    result.reason = PoseOptimizationFailure::kTooFewObservations;
-    return result;
-  }
-  std::vector<char> inlier(n, 1);
-  const Eigen::Quaterniond q0 = initial_cam_from_world.rotation.normalized();
-  double rotation[4] = {q0.w(), q0.x(), q0.y(), q0.z()};
-  double translation[3] = {initial_cam_from_world.translation.x(),
-                           initial_cam_from_world.translation.y(),
-                           initial_cam_from_world.translation.z()};
-  auto to_rigid = [&]() {
-    return Rigid3d(
-        Eigen::Quaterniond(rotation[0], rotation[1], rotation[2], rotation[3]),
-        Eigen::Vector3d(translation[0], translation[1], translation[2]));
-  };
-  ceres::HuberLoss huber(options.huber_delta);
-  ceres::QuaternionManifold quaternion_manifold;
-  for (int round = 0; round < options.num_rounds; ++round) {
-    const Rigid3d pose = to_rigid();
-    ceres::Problem::Options problem_options;
-    problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    ceres::Problem problem(problem_options);
-    int num_residuals = 0;
-    for (size_t i = 0; i < n; ++i) {
-      if (!inlier[i] || !((pose * observations[i].point3d).z() > kMinDepth)) {
-        continue;
-      }
-      problem.AddResidualBlock(
-          PoseOnlyReprojectionErrorCostFunctor::Create(
-              observations[i].uv, observations[i].point3d, intrinsics,
-              std::sqrt(OctaveInformation(observations[i].octave,
-                                          options.scale_factor))),
-          round < options.num_robust_rounds ? &huber : nullptr, rotation,
-          translation);
-      ++num_residuals;
-    }
-    if (num_residuals < options.min_inliers) {
-      result.reason = PoseOptimizationFailure::kTooFewInliers;
-      result.cam_from_world = pose;
-      return result;
-    }
-    problem.SetManifold(rotation, &quaternion_manifold);
-    ceres::Solver::Options solver_options;
-    solver_options.linear_solver_type = ceres::DENSE_QR;
-    solver_options.num_threads = 1;
-    solver_options.logging_type = ceres::SILENT;
-    solver_options.max_num_iterations = options.iterations_per_round;
-    // Converged to rounding, unlike the former code (function_tolerance
-    // 1e-6, which stops ~1e-5 m short of the minimum); the round schedule and
-    // iteration budget are the same.
-    solver_options.function_tolerance = 1e-15;
-    solver_options.gradient_tolerance = 1e-15;
-    solver_options.parameter_tolerance = 1e-15;
-    ceres::Solver::Summary summary;
-    ceres::Solve(solver_options, &problem, &summary);
-    if (!summary.IsSolutionUsable()) {
-      result.reason = PoseOptimizationFailure::kSolverFailed;
-      result.cam_from_world = pose;
-      return result;
-    }
-    const Rigid3d refined = to_rigid();
-    for (size_t i = 0; i < n; ++i) {
-      inlier[i] =
-          ReprojectionChi2(K, refined, observations[i].point3d,
-                           observations[i].uv, observations[i].octave,
-                           options.scale_factor) <= options.chi2_threshold;
-    }
-  }
-  result.cam_from_world = to_rigid();
-  result.inlier_mask = inlier;
-  result.num_inliers =
-      static_cast<int>(std::count(inlier.begin(), inlier.end(), 1));
-  if (result.num_inliers < options.min_inliers) {
-    result.reason = PoseOptimizationFailure::kTooFewInliers;
-    return result;
-  }
-  result.success = true;
-  return result;
-}
-
 TEST(OptimizePoseMotionOnly, AgreesWithTheCeresReference) {
   // Every schedule: Huber then plain rounds, Huber throughout, never Huber.
   for (const int num_robust_rounds : {3, 4, 0}) {
@@ -497,8 +405,8 @@ TEST(OptimizePoseMotionOnly, AgreesWithTheCeresReference) {
       options.num_robust_rounds = num_robust_rounds;
       const PoseOptimizationResult fast =
           OptimizePoseMotionOnly(scene.observations, TestK(), start, options);
-      const PoseOptimizationResult reference = CeresReferencePoseOptimization(
-          scene.observations, TestK(), start, options);
+      const PoseOptimizationResult reference = OptimizePoseMotionOnlyCeres(
+          scene.observations, TestK(), start, options, /*converge_tightly=*/true);
       ASSERT_TRUE(reference.success) << seed;
       ASSERT_TRUE(fast.success) << seed << " " << ToString(fast.reason);
       EXPECT_LT(fast.cam_from_world.rotation.angularDistance(
