@@ -16,11 +16,16 @@ void RequireFile(const std::string& path) {
 Estimate ReadDatabaseEstimate(const std::string& path) {
   RequireFile(path);
   const Database db(path, Database::Mode::kReadOnly);
+  return EstimateFromFrameRows(db.ReadFrames(), path);
+}
+
+Estimate EstimateFromFrameRows(const std::vector<FrameRow>& rows,
+                               const std::string& path) {
   Estimate est;
   est.kind = "db";
   est.path = path;
   std::vector<FrameStatus> statuses;
-  for (const FrameRow& row : db.ReadFrames()) {
+  for (const FrameRow& row : rows) {
     statuses.push_back(row.status);
     if (!row.cam_from_world) continue;
     EvalPose pose;

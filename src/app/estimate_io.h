@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "db/database.h"
 #include "eval/trajectory_eval.h"
 
 namespace slamdb {
@@ -22,6 +23,9 @@ struct Estimate {
 // Every frame row with a pose (cam_from_world inverted to world_from_cam),
 // its map and status, and the TCR of all rows. Throws InputError.
 Estimate ReadDatabaseEstimate(const std::string& path);
+// The same from frame rows already read from the database at `path`.
+Estimate EstimateFromFrameRows(const std::vector<FrameRow>& rows,
+                               const std::string& path);
 // All poses of a TUM file, in map 0, as tracked. Throws InputError.
 Estimate ReadTrajectoryEstimate(const std::string& path);
 // Throws InputError for a missing, malformed or empty file.

@@ -53,28 +53,27 @@ void TrackTimeStats(std::vector<double> ms, Summary* s) {
   s->p95_track_ms = ms[std::min(ms.size() - 1, static_cast<size_t>(0.95 * ms.size()))];
 }
 
-Summary Summarize(const std::string& db_path, double wall_s,
-                  const std::vector<GroundTruthPose>* gt) {
+// The summary of a finished run from its database (`rows` are its frames).
+Summary Summarize(const Database& db, const std::vector<FrameRow>& rows,
+                  double wall_s, const std::vector<GroundTruthPose>* gt) {
   Summary s;
   s.wall_s = wall_s;
-  const Database db(db_path, Database::Mode::kReadOnly);
   std::vector<double> track_ms;
-  for (const FrameRow& row : db.ReadFrames()) {
-    ++s.frames;
-    s.tracked += row.status == FrameStatus::kTracked;
-    s.recovered += row.status == FrameStatus::kRecovered;
+  for (const FrameRow& row : rows) {
     s.keyframes += row.is_keyframe;
     if (row.track_ms) track_ms.push_back(*row.track_ms);
   }
+  const Estimate est = EstimateFromFrameRows(rows, db.path());
+  s.frames = est.tcr->frames;
+  s.tracked = est.tcr->tracked;
+  s.recovered = est.tcr->recovered;
   s.lost = s.frames - s.tracked - s.recovered;
-  const Completeness c = db.ReadCompleteness();
-  s.online_tcr = c.online_tcr;
-  s.overall_tcr = c.overall_tcr;
+  s.online_tcr = est.tcr->online_tcr;
+  s.overall_tcr = est.tcr->overall_tcr;
   s.maps = static_cast<int64_t>(db.ReadMaps().size());
   for (const MapPointRecord& p : db.ReadMapPoints()) s.map_points += !p.culled;
   TrackTimeStats(track_ms, &s);
   if (gt) {
-    const Estimate est = ReadDatabaseEstimate(db_path);
     const TrajectoryEval r = EvaluateTrajectory(est.poses, *gt, {});
     if (r.ate) s.ate_rmse_m = r.ate->rmse;
     if (r.rpe) s.rpe_trans_rmse_m = r.rpe->trans_rmse;
@@ -156,12 +155,11 @@ std::string KeyframePath(const std::string& path) {
   return path.substr(0, dot) + "_keyframes" + path.substr(dot);
 }
 
-void WriteTrajectories(const std::string& db_path,
+void WriteTrajectories(const std::vector<FrameRow>& rows,
                        const std::string& all_path,
                        const std::string& keyframe_path) {
-  const Database db(db_path, Database::Mode::kReadOnly);
   std::vector<StampedPose> all, keyframes;
-  for (const FrameRow& row : db.ReadFrames()) {
+  for (const FrameRow& row : rows) {
     if (!row.cam_from_world) continue;
     const StampedPose p{row.timestamp, row.cam_from_world->Inverse()};
     all.push_back(p);
@@ -279,10 +277,15 @@ int RunSlamdbRun(int argc, char** argv) {
       slam.Finish();
     }
     const double wall_s = wall.ElapsedSeconds();
-    const Summary summary = Summarize(db_out.temp_path(), wall_s, gt ? &*gt : nullptr);
-    if (trajectory_out) {
-      WriteTrajectories(db_out.temp_path(), trajectory_out->temp_path(),
-                        keyframes_out->temp_path());
+    Summary summary;
+    {
+      const Database db(db_out.temp_path(), Database::Mode::kReadOnly);
+      const std::vector<FrameRow> rows = db.ReadFrames();
+      summary = Summarize(db, rows, wall_s, gt ? &*gt : nullptr);
+      if (trajectory_out) {
+        WriteTrajectories(rows, trajectory_out->temp_path(),
+                          keyframes_out->temp_path());
+      }
     }
     if (json_out) {
       WriteFileAtomically(json_out->temp_path(), SummaryJson(summary));
