@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <iterator>
 
 #include "features/matcher.h"
 #include "util/check.h"
@@ -51,9 +52,41 @@ void Map::AddObservation(point3d_t point_id, frame_t frame_id,
   if (old == point_id) return;
   if (old != kInvalidPoint3dId) EraseObservation(old, frame_id);
   auto it = p.observations.find(frame_id);
-  if (it != p.observations.end()) kf.point_ids[it->second] = kInvalidPoint3dId;
-  p.observations[frame_id] = keypoint_idx;
+  if (it != p.observations.end()) {
+    // Another keypoint of this keyframe saw the point: it moves, and the
+    // keyframes sharing it stay the same.
+    kf.point_ids[it->second] = kInvalidPoint3dId;
+    it->second = keypoint_idx;
+  } else {
+    LinkCovisibility(p, frame_id, +1);
+    p.observations.emplace(frame_id, keypoint_idx);
+  }
   kf.point_ids[keypoint_idx] = point_id;
+}
+
+void Map::AddShared(frame_t a, frame_t b, int delta) {
+  auto it = covisibility_.find(a);
+  if (it == covisibility_.end()) {
+    THROW_CHECK_GT(delta, 0);
+    covisibility_[a][b] = delta;
+    return;
+  }
+  int& n = it->second[b];
+  n += delta;
+  THROW_CHECK_GE(n, 0);
+  if (n == 0) {
+    it->second.erase(b);
+    if (it->second.empty()) covisibility_.erase(it);
+  }
+}
+
+void Map::LinkCovisibility(const MapPoint& point, frame_t frame_id,
+                           int delta) {
+  for (const auto& [other, kp] : point.observations) {
+    if (other == frame_id) continue;
+    AddShared(frame_id, other, delta);
+    AddShared(other, frame_id, delta);
+  }
 }
 
 void Map::EraseObservation(point3d_t point_id, frame_t frame_id) {
@@ -65,6 +98,7 @@ void Map::EraseObservation(point3d_t point_id, frame_t frame_id) {
     kf.point_ids[it->second] = kInvalidPoint3dId;
   }
   p.observations.erase(it);
+  LinkCovisibility(p, frame_id, -1);
 }
 
 void Map::ErasePoint(point3d_t point_id) {
@@ -72,6 +106,12 @@ void Map::ErasePoint(point3d_t point_id) {
   for (const auto& [frame_id, kp] : p.observations) {
     Keyframe& kf = keyframe(frame_id);
     if (kf.point_ids[kp] == point_id) kf.point_ids[kp] = kInvalidPoint3dId;
+  }
+  for (auto a = p.observations.begin(); a != p.observations.end(); ++a) {
+    for (auto b = std::next(a); b != p.observations.end(); ++b) {
+      AddShared(a->first, b->first, -1);
+      AddShared(b->first, a->first, -1);
+    }
   }
   points_.erase(point_id);
 }
@@ -82,13 +122,15 @@ std::vector<point3d_t> Map::EraseKeyframe(frame_t frame_id) {
   for (point3d_t pid : kf.point_ids) {
     if (pid == kInvalidPoint3dId) continue;
     MapPoint& p = point(pid);
-    p.observations.erase(frame_id);
+    if (p.observations.erase(frame_id) > 0) LinkCovisibility(p, frame_id, -1);
     if (p.observations.empty()) {
       points_.erase(pid);
       erased.push_back(pid);
     }
   }
   keyframes_.erase(frame_id);
+  THROW_CHECK_MSG(covisibility_.count(frame_id) == 0,
+                  "covisibility of erased keyframe " << frame_id << " left");
   return erased;
 }
 
@@ -139,8 +181,32 @@ std::vector<frame_t> Map::KeyframeIds() const {
   return ids;
 }
 
+namespace {
+
+// Most shared first, ties by id.
+void SortCovisible(std::vector<std::pair<frame_t, int>>* out) {
+  std::sort(out->begin(), out->end(), [](const auto& a, const auto& b) {
+    return a.second != b.second ? a.second > b.second : a.first < b.first;
+  });
+}
+
+}  // namespace
+
 std::vector<std::pair<frame_t, int>> Map::Covisible(frame_t frame_id,
                                                     int min_shared) const {
+  keyframe(frame_id);  // Throws for an unknown keyframe.
+  std::vector<std::pair<frame_t, int>> out;
+  auto it = covisibility_.find(frame_id);
+  if (it == covisibility_.end()) return out;
+  for (const auto& [id, n] : it->second) {
+    if (n >= min_shared) out.emplace_back(id, n);
+  }
+  SortCovisible(&out);
+  return out;
+}
+
+std::vector<std::pair<frame_t, int>> Map::CovisibleFromObservations(
+    frame_t frame_id, int min_shared) const {
   std::unordered_map<frame_t, int> counts;
   for (point3d_t pid : keyframe(frame_id).point_ids) {
     if (pid == kInvalidPoint3dId) continue;
@@ -152,9 +218,7 @@ std::vector<std::pair<frame_t, int>> Map::Covisible(frame_t frame_id,
   for (const auto& [id, n] : counts) {
     if (n >= min_shared) out.emplace_back(id, n);
   }
-  std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) {
-    return a.second != b.second ? a.second > b.second : a.first < b.first;
-  });
+  SortCovisible(&out);
   return out;
 }
 

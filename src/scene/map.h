@@ -125,8 +125,14 @@ class Map {
 
   // Keyframes sharing at least `min_shared` points with `frame_id`, sorted by
   // the number shared (descending, ties by id). Excludes `frame_id` itself.
+  // From the covisibility graph the map keeps up to date with every
+  // observation change (ORB-SLAM's covisibility graph), so the cost is the
+  // keyframe's number of neighbours, not its points' observations.
   std::vector<std::pair<frame_t, int>> Covisible(frame_t frame_id,
                                                  int min_shared = 1) const;
+  // The same counted from the observations (for tests of the graph).
+  std::vector<std::pair<frame_t, int>> CovisibleFromObservations(
+      frame_t frame_id, int min_shared = 1) const;
 
   // Recomputes the representative descriptor (the observation descriptor
   // with the least median Hamming distance to the others, as ORB-SLAM).
@@ -137,9 +143,17 @@ class Map {
                             const std::vector<double>& scale_factors);
 
  private:
+  // Adds `delta` to the shared-point count between `frame_id` and every
+  // other keyframe observing `point` (called with `frame_id` just added to,
+  // or just removed from, point.observations).
+  void LinkCovisibility(const MapPoint& point, frame_t frame_id, int delta);
+  void AddShared(frame_t a, frame_t b, int delta);
+
   map_t id_;
   std::unordered_map<frame_t, Keyframe> keyframes_;
   std::unordered_map<point3d_t, MapPoint> points_;
+  // Keyframe -> keyframe -> points both observe (> 0; symmetric).
+  std::unordered_map<frame_t, std::unordered_map<frame_t, int>> covisibility_;
 };
 
 }  // namespace slamdb

@@ -1,5 +1,8 @@
 #include "scene/map.h"
 
+#include <algorithm>
+#include <random>
+
 #include <gtest/gtest.h>
 
 #include "util/check.h"
@@ -62,6 +65,64 @@ TEST(Map, CovisibilityCountsSharedPoints) {
   EXPECT_EQ(cov[0], std::make_pair(frame_t{1}, 10));
   EXPECT_EQ(cov[1], std::make_pair(frame_t{2}, 3));
   EXPECT_EQ(map.Covisible(0, 5).size(), 1u);
+}
+
+// The cached covisibility graph equals a recount from the observations
+// after every kind of edit, in random order.
+TEST(Map, CovisibilityGraphFollowsEveryEdit) {
+  Map map(0);
+  std::mt19937 rng(7);
+  constexpr int kKeypoints = 40;
+  frame_t next_frame = 0;
+  point3d_t next_point = 0;
+  std::vector<frame_t> frames;
+  std::vector<point3d_t> points;
+  const auto pick = [&rng](const auto& v) {
+    return v[std::uniform_int_distribution<size_t>(0, v.size() - 1)(rng)];
+  };
+  const auto check_all = [&map](int step) {
+    for (frame_t id : map.KeyframeIds()) {
+      ASSERT_EQ(map.Covisible(id), map.CovisibleFromObservations(id))
+          << "keyframe " << id << " after step " << step;
+      ASSERT_EQ(map.Covisible(id, 3), map.CovisibleFromObservations(id, 3));
+    }
+  };
+  for (int step = 0; step < 3000; ++step) {
+    const int op = std::uniform_int_distribution<int>(0, 9)(rng);
+    if (frames.size() < 3 || op == 0) {
+      frames.push_back(next_frame);
+      map.AddKeyframe(MakeKeyframe(next_frame++, kKeypoints, 0));
+    } else if (points.size() < 5 || op == 1) {
+      points.push_back(next_point);
+      map.AddPoint(MakePoint(next_point++));
+    } else if (op <= 5) {
+      const point3d_t p = pick(points);
+      if (!map.HasPoint(p)) continue;
+      map.AddObservation(p, pick(frames),
+                         std::uniform_int_distribution<int>(0, kKeypoints - 1)(rng));
+    } else if (op == 6) {
+      const point3d_t p = pick(points);
+      if (map.HasPoint(p)) map.EraseObservation(p, pick(frames));
+    } else if (op == 7) {
+      const point3d_t p = pick(points);
+      if (map.HasPoint(p)) map.ErasePoint(p);
+    } else if (op == 8) {
+      const point3d_t a = pick(points), b = pick(points);
+      if (map.HasPoint(a) && map.HasPoint(b)) map.MergePoints(a, b);
+    } else if (map.NumKeyframes() > 3 && step % 5 == 0) {
+      const frame_t f = pick(frames);
+      if (map.HasKeyframe(f)) {
+        map.EraseKeyframe(f);
+        frames.erase(std::find(frames.begin(), frames.end(), f));
+      }
+    }
+    if (step % 50 == 0) check_all(step);
+  }
+  check_all(3000);
+  // The test made a graph worth checking.
+  int edges = 0;
+  for (frame_t id : map.KeyframeIds()) edges += map.Covisible(id).size();
+  EXPECT_GT(edges, 20);
 }
 
 TEST(Map, EraseKeyframeErasesOrphanPoints) {
