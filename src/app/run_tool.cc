@@ -38,8 +38,12 @@ struct Summary {
   std::optional<double> online_tcr, overall_tcr;
   int64_t maps = 0, keyframes = 0, map_points = 0;
   std::optional<double> mean_track_ms, median_track_ms, p95_track_ms;
+  // Mean track time over the first and the last tenth of the frames (does
+  // the cost grow with the map?).
+  std::optional<double> first10_track_ms, last10_track_ms;
   double wall_s = 0;
   std::optional<double> ate_rmse_m, rpe_trans_rmse_m, scale;
+  StageTimes stages;
 };
 
 // Mean, median and 95th percentile of the track times.
@@ -53,11 +57,22 @@ void TrackTimeStats(std::vector<double> ms, Summary* s) {
   s->p95_track_ms = ms[std::min(ms.size() - 1, static_cast<size_t>(0.95 * ms.size()))];
 }
 
+// Mean of ms[begin, end).
+std::optional<double> MeanOf(const std::vector<double>& ms, size_t begin,
+                             size_t end) {
+  if (end <= begin) return std::nullopt;
+  double sum = 0;
+  for (size_t i = begin; i < end; ++i) sum += ms[i];
+  return sum / static_cast<double>(end - begin);
+}
+
 // The summary of a finished run from its database (`rows` are its frames).
 Summary Summarize(const Database& db, const std::vector<FrameRow>& rows,
-                  double wall_s, const std::vector<GroundTruthPose>* gt) {
+                  double wall_s, const StageTimes& stages,
+                  const std::vector<GroundTruthPose>* gt) {
   Summary s;
   s.wall_s = wall_s;
+  s.stages = stages;
   std::vector<double> track_ms;
   for (const FrameRow& row : rows) {
     s.keyframes += row.is_keyframe;
@@ -72,6 +87,11 @@ Summary Summarize(const Database& db, const std::vector<FrameRow>& rows,
   s.overall_tcr = est.tcr->overall_tcr;
   s.maps = static_cast<int64_t>(db.ReadMaps().size());
   for (const MapPointRecord& p : db.ReadMapPoints()) s.map_points += !p.culled;
+  const size_t tenth = track_ms.size() / 10;
+  if (tenth > 0) {
+    s.first10_track_ms = MeanOf(track_ms, 0, tenth);
+    s.last10_track_ms = MeanOf(track_ms, track_ms.size() - tenth, track_ms.size());
+  }
   TrackTimeStats(track_ms, &s);
   if (gt) {
     const TrajectoryEval r = EvaluateTrajectory(est.poses, *gt, {});
@@ -100,6 +120,25 @@ std::string SummaryJson(const Summary& s) {
       .Field("wall_s", s.wall_s)
       .Field("ate_rmse_m", s.ate_rmse_m)
       .Field("rpe_trans_rmse_m", s.rpe_trans_rmse_m)
+      .Field("first10_track_ms", s.first10_track_ms)
+      .Field("last10_track_ms", s.last10_track_ms);
+  // Mean per frame of each tracking stage (ms), local mapping per keyframe.
+  const StageTimes& t = s.stages;
+  const double n = t.frames > 0 ? static_cast<double>(t.frames) : 1.0;
+  w.Field("stage_read_ms", t.read_ms / n)
+      .Field("stage_extract_ms", t.extract_ms / n)
+      .Field("stage_initialize_ms", t.initialize_ms / n)
+      .Field("stage_frame_ms", t.frame_ms / n)
+      .Field("stage_local_map_ms", t.local_map_ms / n)
+      .Field("stage_search_ms", t.search_ms / n)
+      .Field("stage_pose_ms", t.pose_ms / n)
+      .Field("stage_relocalize_ms", t.relocalize_ms / n)
+      .Field("stage_keyframe_ms", t.keyframe_ms / n)
+      .Field("mapping_keyframes", t.mapping_keyframes)
+      .Field("mapping_ms_per_keyframe",
+             t.mapping_keyframes > 0 ? t.mapping_ms / t.mapping_keyframes : 0.0)
+      .Field("local_ba_ms_per_keyframe",
+             t.mapping_keyframes > 0 ? t.local_ba_ms / t.mapping_keyframes : 0.0)
       .EndObject();
   return w.str() + "\n";
 }
@@ -124,6 +163,39 @@ void PrintSummary(const Summary& s) {
   std::printf("track time     mean %s  median %s  p95 %s ms\n",
               Fmt("%.1f", s.mean_track_ms).c_str(), Fmt("%.1f", s.median_track_ms).c_str(),
               Fmt("%.1f", s.p95_track_ms).c_str());
+  std::printf("track time     first 10%% of frames %s, last 10%% %s ms\n",
+              Fmt("%.1f", s.first10_track_ms).c_str(),
+              Fmt("%.1f", s.last10_track_ms).c_str());
+  const StageTimes& t = s.stages;
+  if (t.frames > 0 && t.track_ms > 0) {
+    const double n = static_cast<double>(t.frames);
+    const auto share = [&](double ms) { return 100.0 * ms / t.track_ms; };
+    std::printf(
+        "stages         per frame: extract %.1f (%.0f%%), initialize %.1f, "
+        "motion/ref kf %.1f, local map %.1f + search %.1f + pose %.1f, "
+        "relocalize %.1f, keyframe %.1f ms; image decoding %.1f ms (not in "
+        "track time)\n",
+        t.extract_ms / n, share(t.extract_ms), t.initialize_ms / n,
+        t.frame_ms / n, t.local_map_ms / n, t.search_ms / n, t.pose_ms / n,
+        t.relocalize_ms / n, t.keyframe_ms / n, t.read_ms / n);
+    const double k = t.mapping_keyframes > 0 ? t.mapping_keyframes : 1.0;
+    std::printf(
+        "local mapping  %lld proposals, %.1f s; per keyframe (%lld): insert "
+        "%.1f, point culling %.1f, triangulation %.1f, fusion %.1f, local BA "
+        "%.1f, keyframe culling %.1f, snapshot %.1f ms\n",
+        static_cast<long long>(t.mapping_jobs), t.mapping_ms / 1000,
+        static_cast<long long>(t.mapping_keyframes), t.insert_ms / k,
+        t.point_culling_ms / k, t.creation_ms / k, t.fusion_ms / k,
+        t.local_ba_ms / k, t.keyframe_culling_ms / k, t.snapshot_ms / k);
+    if (t.local_bas > 0) {
+      const double b = static_cast<double>(t.local_bas);
+      std::printf(
+          "local BA       %lld runs, mean %.0f free + %.0f fixed keyframes, "
+          "%.0f points, %.0f observations\n",
+          static_cast<long long>(t.local_bas), t.ba_free_keyframes / b,
+          t.ba_fixed_keyframes / b, t.ba_points / b, t.ba_observations / b);
+    }
+  }
   std::printf("wall time      %.1f s\n", s.wall_s);
   if (s.scale || s.ate_rmse_m) {
     std::printf("ATE            rmse %s m (Sim(3) per map)\n", Fmt("%.4f", s.ate_rmse_m).c_str());
@@ -245,6 +317,7 @@ int RunSlamdbRun(int argc, char** argv) {
     }
 
     const Timer wall;
+    StageTimes stages;
     {
       Database db(db_out.temp_path(), Database::Mode::kCreate);
       RunInfo run;
@@ -275,13 +348,14 @@ int RunSlamdbRun(int argc, char** argv) {
                           dataset.ImagePath(i));
       }
       slam.Finish();
+      stages = slam.Times();
     }
     const double wall_s = wall.ElapsedSeconds();
     Summary summary;
     {
       const Database db(db_out.temp_path(), Database::Mode::kReadOnly);
       const std::vector<FrameRow> rows = db.ReadFrames();
-      summary = Summarize(db, rows, wall_s, gt ? &*gt : nullptr);
+      summary = Summarize(db, rows, wall_s, stages, gt ? &*gt : nullptr);
       if (trajectory_out) {
         WriteTrajectories(rows, trajectory_out->temp_path(),
                           keyframes_out->temp_path());

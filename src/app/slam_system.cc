@@ -59,7 +59,7 @@ struct SlamSystem::Impl {
   void MapperLoop() {
     while (std::optional<MapProposal> p = proposals->Pop()) {
       try {
-        ApplyDelta(mapper.Process(std::move(*p)));
+        RunMapper(std::move(*p));
       } catch (...) {
         std::lock_guard<std::mutex> lock(mapper_mutex);
         mapper_error = std::current_exception();
@@ -92,9 +92,34 @@ struct SlamSystem::Impl {
     return proposals_done >= proposals_sent;
   }
 
+  // Local mapping of one proposal, timed.
+  void RunMapper(MapProposal proposal) {
+    const Timer timer;
+    ApplyDelta(mapper.Process(std::move(proposal)));
+    const LocalMappingReport& r = mapper.LastReport();
+    std::lock_guard<std::mutex> lock(times_mutex);
+    ++times.mapping_jobs;
+    times.mapping_ms += timer.ElapsedMs();
+    if (r.keyframe_id != kInvalidFrameId) ++times.mapping_keyframes;
+    times.insert_ms += r.insert_ms;
+    times.point_culling_ms += r.point_culling_ms;
+    times.creation_ms += r.creation_ms;
+    times.fusion_ms += r.fusion_ms;
+    times.local_ba_ms += r.local_ba_ms;
+    times.keyframe_culling_ms += r.keyframe_culling_ms;
+    times.snapshot_ms += r.snapshot_ms;
+    if (r.local_ba.ran) {
+      ++times.local_bas;
+      times.ba_free_keyframes += r.local_ba.num_free_keyframes;
+      times.ba_fixed_keyframes += r.local_ba.num_fixed_keyframes;
+      times.ba_points += r.local_ba.num_points;
+      times.ba_observations += r.local_ba.num_observations;
+    }
+  }
+
   void SendProposal(MapProposal proposal) {
     if (options.sequential) {
-      ApplyDelta(mapper.Process(std::move(proposal)));
+      RunMapper(std::move(proposal));
       return;
     }
     {
@@ -141,14 +166,17 @@ struct SlamSystem::Impl {
                     const std::string& image_path,
                     const std::string& image_file) {
     RethrowMapperError();
-    const Timer total;
     Frame frame;
     frame.id = frame_id;
     frame.timestamp = timestamp;
     frame.image_path = image_path;
     cv::Mat grey;
     std::string error;
-    if (ReadGreyImage(image_file, &grey, &error)) {
+    const Timer read;
+    const bool readable = ReadGreyImage(image_file, &grey, &error);
+    const double read_ms = read.ElapsedMs();
+    const Timer total;
+    if (readable) {
       const Timer extract;
       auto features = std::make_shared<FrameFeatures>();
       extractor.Extract(grey, camera, &features->keypoints,
@@ -170,6 +198,7 @@ struct SlamSystem::Impl {
     }
     record.extract_ms = frame.extract_ms;
     record.track_ms = total.ElapsedMs();
+    const double record_track_ms = record.track_ms;
 
     // Parents before children: a new map's row, then the rows it changes,
     // then this frame, its events, and last the map changes.
@@ -202,6 +231,20 @@ struct SlamSystem::Impl {
     for (const EventRecord& e : out.events) {
       writer.Push([e](Database& db) { db.WriteEvent(e); });
     }
+    {
+      std::lock_guard<std::mutex> lock(times_mutex);
+      ++times.frames;
+      times.read_ms += read_ms;
+      times.extract_ms += frame.extract_ms;
+      times.initialize_ms += out.timings.initialize_ms;
+      times.frame_ms += out.timings.frame_ms;
+      times.local_map_ms += out.timings.local_map_ms;
+      times.search_ms += out.timings.search_ms;
+      times.pose_ms += out.timings.pose_ms;
+      times.relocalize_ms += out.timings.relocalize_ms;
+      times.keyframe_ms += out.timings.keyframe_ms;
+      times.track_ms += record_track_ms;
+    }
     for (MapProposal& p : out.proposals) SendProposal(std::move(p));
     // The tracker needs a new map in its next snapshot.
     if (new_map) WaitForMapper();
@@ -225,6 +268,11 @@ struct SlamSystem::Impl {
       for (const auto& [frame_id, pose] : updates) db.UpdateFramePose(frame_id, pose);
     });
     writer.Close();
+  }
+
+  StageTimes Times() {
+    std::lock_guard<std::mutex> lock(times_mutex);
+    return times;
   }
 
   SlamdbConfig config;
@@ -252,6 +300,10 @@ struct SlamSystem::Impl {
   // frames that referred to a culled keyframe still follow its last pose).
   std::mutex keyframe_mutex;
   std::unordered_map<frame_t, Rigid3d> keyframe_poses;  // GUARDED_BY(keyframe_mutex)
+
+  // Stage totals, written by the tracker and the mapper thread.
+  std::mutex times_mutex;
+  StageTimes times;  // GUARDED_BY(times_mutex)
 };
 
 SlamSystem::SlamSystem(const SlamdbConfig& config, const Camera& camera,
@@ -268,5 +320,7 @@ void SlamSystem::ProcessFrame(frame_t frame_id, double timestamp,
 }
 
 void SlamSystem::Finish() { impl_->Finish(); }
+
+StageTimes SlamSystem::Times() const { return impl_->Times(); }
 
 }  // namespace slamdb

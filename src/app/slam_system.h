@@ -10,6 +10,7 @@
 // Thread safety: ProcessFrame() and Finish() from one thread.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -22,6 +23,35 @@ namespace slamdb {
 
 struct SlamSystemOptions {
   bool sequential = false;
+};
+
+// Where the time went, summed over the frames so far (wall ms). track_ms
+// is what the ledger's track_ms sums to: extraction plus the tracker's
+// stages (and the bookkeeping between them); image decoding is not part of it (as
+// in ORB-SLAM3's examples, which time TrackMonocular on a decoded image).
+struct StageTimes {
+  int64_t frames = 0;
+  double read_ms = 0;  // Image decoding (not in track_ms).
+  double extract_ms = 0;
+  double initialize_ms = 0;
+  double frame_ms = 0;
+  double local_map_ms = 0;
+  double search_ms = 0;
+  double pose_ms = 0;
+  double relocalize_ms = 0;
+  double keyframe_ms = 0;
+  double track_ms = 0;
+  // Local mapping (its own thread unless sequential): proposals processed
+  // and the time spent on them.
+  int64_t mapping_jobs = 0;
+  double mapping_ms = 0;
+  // Keyframe proposals among them and their stages (ms, summed).
+  int64_t mapping_keyframes = 0;
+  double insert_ms = 0, point_culling_ms = 0, creation_ms = 0, fusion_ms = 0,
+         local_ba_ms = 0, keyframe_culling_ms = 0, snapshot_ms = 0;
+  // Size of the local bundle adjustments that ran (summed).
+  int64_t local_bas = 0, ba_free_keyframes = 0, ba_fixed_keyframes = 0,
+          ba_points = 0, ba_observations = 0;
 };
 
 class SlamSystem {
@@ -43,6 +73,9 @@ class SlamSystem {
   // keyframe's final pose (as ORB-SLAM's trajectory output does), and commits
   // everything to the database. Rethrows a writer or mapper error.
   void Finish();
+
+  // Totals so far; call after Finish() for the complete run.
+  StageTimes Times() const;
 
  private:
   struct Impl;

@@ -5,6 +5,7 @@
 #include <unordered_set>
 
 #include "util/check.h"
+#include "util/timer.h"
 
 namespace slamdb {
 
@@ -129,17 +130,23 @@ LocalMapTrackingResult TrackLocalMap(const Map& map,
                                      double radius_factor, int min_inliers,
                                      TrackedFrame* frame) {
   LocalMapTrackingResult result;
+  Timer timer;
   frame->DropMissingPoints(map);
   const std::vector<point3d_t> matched = frame->MatchedPointIds();
   result.local_map = BuildLocalMap(map, matched, options);
+  result.build_ms = timer.ElapsedMs();
+  timer.Restart();
   result.visible = matched;
   SearchLocalPoints(map, result.local_map, camera, options, radius_factor,
                     frame, &result.visible);
   std::sort(result.visible.begin(), result.visible.end());
   result.visible.erase(std::unique(result.visible.begin(), result.visible.end()),
                        result.visible.end());
+  result.search_ms = timer.ElapsedMs();
+  timer.Restart();
   result.stage.num_matches = frame->NumMatches();
   result.stage.num_inliers = RefineFramePose(map, camera, pose_options, frame);
+  result.pose_ms = timer.ElapsedMs();
   result.stage.success = result.stage.num_inliers >= min_inliers;
   result.stage.reason = result.stage.success ? FailureReason::kNone
                                              : FailureReason::kTrackingFailed;

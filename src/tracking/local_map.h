@@ -80,6 +80,10 @@ struct LocalMapTrackingResult {
   // Points that were in the frame's view: its matches before the search and
   // the local points passing the visibility test (ascending, unique).
   std::vector<point3d_t> visible;
+  // Wall time of the three steps (ms).
+  double build_ms = 0;
+  double search_ms = 0;
+  double pose_ms = 0;
 };
 
 // BuildLocalMap around the frame's matches, SearchLocalPoints with

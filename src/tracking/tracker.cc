@@ -136,15 +136,22 @@ TrackOutput Tracker::Impl::Track(const Frame& frame,
       map_ = active_map;
     }
     switch (mode) {
-      case Mode::kInitializing:
+      case Mode::kInitializing: {
+        const Timer stage;
         Initialize(frame, &out);
+        out.timings.initialize_ms = stage.ElapsedMs();
         break;
+      }
       case Mode::kTracking:
         TrackFrame(frame, mapping_idle, &out);
         break;
-      case Mode::kLost:
+      case Mode::kLost: {
+        const Timer stage;
         Relocalize(frame, mapping_idle, &out);
+        out.timings.relocalize_ms =
+            stage.ElapsedMs() - out.timings.keyframe_ms;
         break;
+      }
     }
   }
   out.record.track_ms = frame.extract_ms + timer.ElapsedMs();
@@ -229,6 +236,7 @@ void Tracker::Impl::TrackFrame(const Frame& frame, bool mapping_idle,
                             ? map().keyframe(last_frame.id).point_ids
                             : last_frame.point_ids;
 
+  const Timer timer;
   StageResult stage;
   if (velocity) {
     tracked.cam_from_world = predicted;
@@ -241,6 +249,7 @@ void Tracker::Impl::TrackFrame(const Frame& frame, bool mapping_idle,
                                    options.reference_keyframe,
                                    options.pose_optimization, &tracked);
   }
+  out->timings.frame_ms = timer.ElapsedMs();
   if (!stage.success) {
     LoseTracking(frame, tracked, stage.reason, out);
     return;
@@ -259,6 +268,9 @@ void Tracker::Impl::TrackFrame(const Frame& frame, bool mapping_idle,
   LocalMapTrackingResult local =
       TrackLocalMap(map(), camera, options.local_map, options.pose_optimization,
                     radius_factor, min_inliers, &tracked);
+  out->timings.local_map_ms = local.build_ms;
+  out->timings.search_ms = local.search_ms;
+  out->timings.pose_ms = local.pose_ms;
   if (!local.stage.success) {
     LoseTracking(frame, tracked, FailureReason::kTrackingFailed, out);
     return;
@@ -303,6 +315,7 @@ void Tracker::Impl::AcceptFrame(TrackedFrame frame, frame_t best_keyframe,
                                 std::vector<point3d_t> visible,
                                 bool mapping_idle, bool update_velocity,
                                 TrackOutput* out) {
+  const Timer timer;
   FrameRecord& record = out->record;
   record.status = FrameStatus::kTracked;
   record.reason = FailureReason::kNone;
@@ -364,6 +377,7 @@ void Tracker::Impl::AcceptFrame(TrackedFrame frame, frame_t best_keyframe,
     ++keyframes_in_map;
   }
   last_frame = std::move(frame);
+  out->timings.keyframe_ms = timer.ElapsedMs();
 }
 
 void Tracker::Impl::LoseTracking(const Frame& frame, const TrackedFrame& tracked,

@@ -85,8 +85,21 @@ struct TrackerOptions {
   bool Check() const;
 };
 
+// Where the tracker's time on one frame went (wall ms; 0 for a stage that
+// did not run). Feature extraction is the caller's (Frame::extract_ms).
+struct TrackTimings {
+  double initialize_ms = 0;   // Matching to the reference, two-view, BA.
+  double frame_ms = 0;        // Motion model / reference keyframe stage.
+  double local_map_ms = 0;    // Building the local map (covisible points).
+  double search_ms = 0;       // Projecting and matching local map points.
+  double pose_ms = 0;         // Final motion-only pose optimization.
+  double relocalize_ms = 0;   // Candidates, PnP RANSAC, local map.
+  double keyframe_ms = 0;     // Statistics and the keyframe decision.
+};
+
 struct TrackOutput {
   FrameRecord record;                  // Always filled (tracked or not).
+  TrackTimings timings;
   std::vector<MapProposal> proposals;  // For the map owner, in order.
   std::vector<EventRecord> events;     // init, reinit, relocalization, lost.
   // Frames whose ledger rows change because of this frame: on
