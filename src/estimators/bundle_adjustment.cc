@@ -16,21 +16,22 @@
 namespace slamdb {
 namespace {
 
-// A pose as Ceres parameter blocks: rotation (w, x, y, z) and translation.
+// A pose as one Ceres parameter block: rotation (w, x, y, z) then
+// translation (x, y, z), with the product of the quaternion and Euclidean
+// manifolds. One 6-dof block per camera (not two) quarters the cells the
+// Schur eliminator updates, under a lock each, per point.
 struct PoseParams {
-  std::array<double, 4> rotation;
-  std::array<double, 3> translation;
+  std::array<double, 7> values;
 
   static PoseParams FromRigid(const Rigid3d& rigid) {
     const Eigen::Quaterniond q = rigid.rotation.normalized();
-    return {
-        {q.w(), q.x(), q.y(), q.z()},
-        {rigid.translation.x(), rigid.translation.y(), rigid.translation.z()}};
+    return {{q.w(), q.x(), q.y(), q.z(), rigid.translation.x(),
+             rigid.translation.y(), rigid.translation.z()}};
   }
   Rigid3d ToRigid() const {
     return Rigid3d(
-        Eigen::Quaterniond(rotation[0], rotation[1], rotation[2], rotation[3]),
-        Eigen::Vector3d(translation[0], translation[1], translation[2]));
+        Eigen::Quaterniond(values[0], values[1], values[2], values[3]),
+        Eigen::Vector3d(values[4], values[5], values[6]));
   }
 };
 
@@ -453,7 +454,8 @@ BundleAdjustmentResult BundleAdjust(const BundleAdjustmentProblem& problem,
   }
 
   ceres::HuberLoss huber(options.huber_delta);
-  ceres::QuaternionManifold quaternion_manifold;
+  ceres::ProductManifold<ceres::QuaternionManifold, ceres::EuclideanManifold<3>>
+      pose_manifold{ceres::QuaternionManifold(), ceres::EuclideanManifold<3>()};
 
   // Builds and solves the problem over the active observations. Returns
   // false if Ceres failed.
@@ -470,11 +472,11 @@ BundleAdjustmentResult BundleAdjust(const BundleAdjustmentProblem& problem,
       const BundleAdjustmentObservation& obs = problem.observations[k];
       PoseParams& pose = pose_params[obs_pose[k]];
       ceres_problem.AddResidualBlock(
-          ReprojectionErrorCostFunctor::Create(
+          ReprojectionErrorCost::Create(
               obs.uv, intrinsics,
               std::sqrt(OctaveInformation(obs.octave, options.scale_factor))),
-          robust ? &huber : nullptr, pose.rotation.data(),
-          pose.translation.data(), point_params[obs_point[k]].data());
+          robust ? &huber : nullptr, pose.values.data(),
+          point_params[obs_point[k]].data());
       pose_used[obs_pose[k]] = 1;
       point_used[obs_point[k]] = 1;
     }
@@ -486,15 +488,13 @@ BundleAdjustmentResult BundleAdjust(const BundleAdjustmentProblem& problem,
     for (size_t i = 0; i < pose_ids.size(); ++i) {
       if (!pose_used[i]) continue;
       PoseParams& pose = pose_params[i];
-      ceres_problem.SetManifold(pose.rotation.data(), &quaternion_manifold);
+      ceres_problem.SetManifold(pose.values.data(), &pose_manifold);
       if (pose_fixed[i]) {
-        ceres_problem.SetParameterBlockConstant(pose.rotation.data());
-        ceres_problem.SetParameterBlockConstant(pose.translation.data());
+        ceres_problem.SetParameterBlockConstant(pose.values.data());
       } else {
         ++num_free_pose_blocks;
       }
-      ordering->AddElementToGroup(pose.rotation.data(), 1);
-      ordering->AddElementToGroup(pose.translation.data(), 1);
+      ordering->AddElementToGroup(pose.values.data(), 1);
     }
     for (size_t i = 0; i < point_ids.size(); ++i) {
       if (!point_used[i]) continue;

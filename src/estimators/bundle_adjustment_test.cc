@@ -109,39 +109,44 @@ void ExpectJacobiansMatchCentralDifferences(
 // The Jacobian of the residuals with respect to the rotation's tangent space
 // (ambient Jacobian times the manifold's PlusJacobian) against central
 // differences of r(Plus(q, delta)).
+// The Jacobian of the first parameter block through `manifold`'s
+// PlusJacobian equals central differences taken along the manifold.
 void ExpectTangentJacobianMatches(const ceres::CostFunction& cost,
-                                  std::vector<std::vector<double>> params) {
-  const ceres::QuaternionManifold manifold;
+                                  std::vector<std::vector<double>> params,
+                                  const ceres::Manifold& manifold) {
   const int m = cost.num_residuals();
+  const int ambient = manifold.AmbientSize();
+  const int tangent = manifold.TangentSize();
+  ASSERT_EQ(static_cast<int>(params[0].size()), ambient);
   std::vector<const double*> blocks;
   for (const auto& p : params) blocks.push_back(p.data());
   std::vector<double> residuals(m);
-  std::vector<double> jacobian_q(m * 4);
+  std::vector<double> jacobian_first(m * ambient);
   std::vector<double*> jacobian_ptrs(params.size(), nullptr);
-  jacobian_ptrs[0] = jacobian_q.data();
+  jacobian_ptrs[0] = jacobian_first.data();
   ASSERT_TRUE(
       cost.Evaluate(blocks.data(), residuals.data(), jacobian_ptrs.data()));
-  double plus_jacobian[4 * 3];
-  ASSERT_TRUE(manifold.PlusJacobian(params[0].data(), plus_jacobian));
-  const Eigen::Map<
-      const Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>>
-      j_ambient(jacobian_q.data(), m, 4);
-  const Eigen::Map<const Eigen::Matrix<double, 4, 3, Eigen::RowMajor>> j_plus(
-      plus_jacobian);
+  std::vector<double> plus_jacobian(ambient * tangent);
+  ASSERT_TRUE(manifold.PlusJacobian(params[0].data(), plus_jacobian.data()));
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic,
+                                 Eigen::RowMajor>;
+  const Eigen::Map<const RowMajor> j_ambient(jacobian_first.data(), m, ambient);
+  const Eigen::Map<const RowMajor> j_plus(plus_jacobian.data(), ambient,
+                                          tangent);
   const Eigen::MatrixXd j_tangent = j_ambient * j_plus;
 
-  const std::vector<double> q0 = params[0];
+  const std::vector<double> x0 = params[0];
   const double h = 1e-6;
-  for (int j = 0; j < 3; ++j) {
-    double delta[3] = {0, 0, 0};
+  for (int j = 0; j < tangent; ++j) {
+    std::vector<double> delta(tangent, 0.0);
     std::vector<double> r_plus(m), r_minus(m);
     delta[j] = h;
-    ASSERT_TRUE(manifold.Plus(q0.data(), delta, params[0].data()));
+    ASSERT_TRUE(manifold.Plus(x0.data(), delta.data(), params[0].data()));
     ASSERT_TRUE(cost.Evaluate(blocks.data(), r_plus.data(), nullptr));
     delta[j] = -h;
-    ASSERT_TRUE(manifold.Plus(q0.data(), delta, params[0].data()));
+    ASSERT_TRUE(manifold.Plus(x0.data(), delta.data(), params[0].data()));
     ASSERT_TRUE(cost.Evaluate(blocks.data(), r_minus.data(), nullptr));
-    params[0] = q0;
+    params[0] = x0;
     for (int i = 0; i < m; ++i) {
       EXPECT_NEAR(j_tangent(i, j), (r_plus[i] - r_minus[i]) / (2 * h),
                   1e-6 * std::max(1.0, j_tangent.cwiseAbs().maxCoeff()));
@@ -156,6 +161,13 @@ std::vector<double> RotationParams(const Rigid3d& pose) {
 std::vector<double> Vec3Params(const Eigen::Vector3d& v) {
   return {v.x(), v.y(), v.z()};
 }
+// The 7-value pose block of ReprojectionErrorCost.
+std::vector<double> PoseParams(const Rigid3d& pose) {
+  std::vector<double> p = RotationParams(pose);
+  p.insert(p.end(), {pose.translation.x(), pose.translation.y(),
+                     pose.translation.z()});
+  return p;
+}
 
 TEST(CostFunctions, ResidualIsWeightedPixelErrorOfTheProjection) {
   std::mt19937 rng(1);
@@ -164,19 +176,21 @@ TEST(CostFunctions, ResidualIsWeightedPixelErrorOfTheProjection) {
   const Eigen::Vector2d observed = Project(pose, x) + Eigen::Vector2d(1.5, -2);
   const double sqrt_info = 0.7;
   std::unique_ptr<ceres::CostFunction> full(
-      ReprojectionErrorCostFunctor::Create(
+      ReprojectionErrorCost::Create(
           observed, PinholeIntrinsics::FromK(TestK()), sqrt_info));
   std::unique_ptr<ceres::CostFunction> pose_only(
       PoseOnlyReprojectionErrorCostFunctor::Create(
           observed, x, PinholeIntrinsics::FromK(TestK()), sqrt_info));
   const std::vector<double> q = RotationParams(pose);
   const std::vector<double> t = Vec3Params(pose.translation);
+  const std::vector<double> qt = PoseParams(pose);
   const std::vector<double> p = Vec3Params(x);
   double r[2];
-  const double* blocks[3] = {q.data(), t.data(), p.data()};
-  ASSERT_TRUE(full->Evaluate(blocks, r, nullptr));
+  const double* full_blocks[2] = {qt.data(), p.data()};
+  ASSERT_TRUE(full->Evaluate(full_blocks, r, nullptr));
   EXPECT_NEAR(r[0], -1.5 * sqrt_info, 1e-9);
   EXPECT_NEAR(r[1], 2.0 * sqrt_info, 1e-9);
+  const double* blocks[2] = {q.data(), t.data()};
   ASSERT_TRUE(pose_only->Evaluate(blocks, r, nullptr));
   EXPECT_NEAR(r[0], -1.5 * sqrt_info, 1e-9);
   EXPECT_NEAR(r[1], 2.0 * sqrt_info, 1e-9);
@@ -192,12 +206,23 @@ TEST(CostFunctions, ReprojectionErrorJacobianMatchesCentralDifferences) {
     const Eigen::Vector3d x = pose.Inverse() * p_cam;
     const Eigen::Vector2d observed = Project(pose, x) + Eigen::Vector2d(2, -1);
     std::unique_ptr<ceres::CostFunction> cost(
-        ReprojectionErrorCostFunctor::Create(
+        ReprojectionErrorCost::Create(
             observed, PinholeIntrinsics::FromK(TestK()), 1.0 / 1.44));
-    const std::vector<std::vector<double>> params = {
-        RotationParams(pose), Vec3Params(pose.translation), Vec3Params(x)};
+    // Off the unit sphere too: the quaternion is normalized before use.
+    std::vector<double> pose_params = PoseParams(pose);
+    if (trial % 2 == 1) {
+      for (int k = 0; k < 4; ++k) pose_params[k] *= 1.7;
+    }
+    const std::vector<std::vector<double>> params = {pose_params,
+                                                     Vec3Params(x)};
     ExpectJacobiansMatchCentralDifferences(*cost, params);
-    ExpectTangentJacobianMatches(*cost, params);
+    if (trial % 2 == 0) {
+      ExpectTangentJacobianMatches(
+          *cost, params,
+          ceres::ProductManifold<ceres::QuaternionManifold,
+                                 ceres::EuclideanManifold<3>>(
+              ceres::QuaternionManifold(), ceres::EuclideanManifold<3>()));
+    }
   }
 }
 
@@ -215,18 +240,17 @@ TEST(CostFunctions, PoseOnlyJacobianMatchesCentralDifferences) {
     const std::vector<std::vector<double>> params = {
         RotationParams(pose), Vec3Params(pose.translation)};
     ExpectJacobiansMatchCentralDifferences(*cost, params);
-    ExpectTangentJacobianMatches(*cost, params);
+    ExpectTangentJacobianMatches(*cost, params, ceres::QuaternionManifold());
   }
 }
 
 TEST(CostFunctions, EvaluationFailsBehindTheCamera) {
   std::unique_ptr<ceres::CostFunction> cost(
-      ReprojectionErrorCostFunctor::Create(
+      ReprojectionErrorCost::Create(
           Eigen::Vector2d(320, 240), PinholeIntrinsics::FromK(TestK()), 1.0));
-  const std::vector<double> q = {1, 0, 0, 0};
-  const std::vector<double> t = {0, 0, 0};
+  const std::vector<double> qt = {1, 0, 0, 0, 0, 0, 0};
   const std::vector<double> p = {0.1, 0.1, -2.0};
-  const double* blocks[3] = {q.data(), t.data(), p.data()};
+  const double* blocks[2] = {qt.data(), p.data()};
   double r[2];
   EXPECT_FALSE(cost->Evaluate(blocks, r, nullptr));
 }

@@ -14,7 +14,10 @@
 //   camera. Callers must not add residuals whose point starts behind it.
 #pragma once
 
+#include <cmath>
+
 #include <ceres/autodiff_cost_function.h>
+#include <ceres/sized_cost_function.h>
 #include <ceres/rotation.h>
 
 #include <Eigen/Core>
@@ -50,14 +53,18 @@ inline bool WeightedPixelResidual(const T* p_cam,
   return true;
 }
 
-// Reprojection error of a free world point under a free pose. Parameter
-// blocks: cam_from_world rotation (4, w x y z), cam_from_world translation
-// (3), world point (3). Residuals: 2.
-class ReprojectionErrorCostFunctor {
+// Reprojection error of a free world point under a free pose, with analytic
+// Jacobians (local bundle adjustment evaluates millions of these; autodiff
+// with 10-wide jets cost several times more). Parameter blocks: the pose
+// cam_from_world as one block of 7, rotation (w x y z; normalized before
+// use, so the ambient Jacobian is that of R(q / |q|) X) then translation
+// (x y z), for ceres::ProductManifold<QuaternionManifold,
+// EuclideanManifold<3>>; and the world point (3). Residuals: 2.
+class ReprojectionErrorCost : public ceres::SizedCostFunction<2, 7, 3> {
  public:
-  ReprojectionErrorCostFunctor(const Eigen::Vector2d& observed_uv,
-                               const PinholeIntrinsics& intrinsics,
-                               double sqrt_information)
+  ReprojectionErrorCost(const Eigen::Vector2d& observed_uv,
+                        const PinholeIntrinsics& intrinsics,
+                        double sqrt_information)
       : observed_uv_(observed_uv),
         intrinsics_(intrinsics),
         sqrt_information_(sqrt_information) {}
@@ -66,23 +73,88 @@ class ReprojectionErrorCostFunctor {
   static ceres::CostFunction* Create(const Eigen::Vector2d& observed_uv,
                                      const PinholeIntrinsics& intrinsics,
                                      double sqrt_information) {
-    return new ceres::AutoDiffCostFunction<ReprojectionErrorCostFunctor, 2, 4,
-                                           3, 3>(
-        new ReprojectionErrorCostFunctor(observed_uv, intrinsics,
-                                         sqrt_information));
+    return new ReprojectionErrorCost(observed_uv, intrinsics,
+                                     sqrt_information);
   }
 
-  template <typename T>
-  bool operator()(const T* cam_from_world_rotation,
-                  const T* cam_from_world_translation, const T* point3d,
-                  T* residuals) const {
-    T p_cam[3];
-    ceres::QuaternionRotatePoint(cam_from_world_rotation, point3d, p_cam);
-    p_cam[0] += cam_from_world_translation[0];
-    p_cam[1] += cam_from_world_translation[1];
-    p_cam[2] += cam_from_world_translation[2];
-    return WeightedPixelResidual(p_cam, intrinsics_, observed_uv_,
-                                 sqrt_information_, residuals);
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const double* q = parameters[0];
+    const double* t = parameters[0] + 4;
+    const double* x = parameters[1];
+    const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] +
+                                  q[3] * q[3]);
+    if (!(norm > 0)) return false;
+    const double w = q[0] / norm, a = q[1] / norm, b = q[2] / norm,
+                 c = q[3] / norm;
+    // Rotation matrix of the unit quaternion (w, a, b, c).
+    double R[9] = {1 - 2 * (b * b + c * c), 2 * (a * b - w * c),
+                   2 * (a * c + w * b),     2 * (a * b + w * c),
+                   1 - 2 * (a * a + c * c), 2 * (b * c - w * a),
+                   2 * (a * c - w * b),     2 * (b * c + w * a),
+                   1 - 2 * (a * a + b * b)};
+    double p[3];
+    for (int i = 0; i < 3; ++i) {
+      p[i] = R[3 * i] * x[0] + R[3 * i + 1] * x[1] + R[3 * i + 2] * x[2] + t[i];
+    }
+    if (!WeightedPixelResidual(p, intrinsics_, observed_uv_, sqrt_information_,
+                               residuals)) {
+      return false;
+    }
+    if (jacobians == nullptr) return true;
+    // d residual / d p_cam (2 x 3).
+    const double inv_z = 1.0 / p[2];
+    const double s = sqrt_information_;
+    const double A[6] = {s * intrinsics_.fx * inv_z, 0,
+                         -s * intrinsics_.fx * p[0] * inv_z * inv_z, 0,
+                         s * intrinsics_.fy * inv_z,
+                         -s * intrinsics_.fy * p[1] * inv_z * inv_z};
+    if (jacobians[0] != nullptr) {
+      // g(w, v) = X + 2 w (v x X) + 2 v x (v x X) for the unit quaternion:
+      // dg/dw = 2 (v x X),
+      // dg/dv = -2 w [X]_x + 2 ((v.X) I + v X^T - 2 X v^T);
+      // then the normalization's Jacobian (I - qn qn^T) / |q|.
+      const double v[3] = {a, b, c};
+      const double vx = v[0] * x[0] + v[1] * x[1] + v[2] * x[2];
+      double G[12];  // 3 x 4, columns (w, a, b, c).
+      G[0] = 2 * (v[1] * x[2] - v[2] * x[1]);
+      G[4] = 2 * (v[2] * x[0] - v[0] * x[2]);
+      G[8] = 2 * (v[0] * x[1] - v[1] * x[0]);
+      const double X_cross[9] = {0, -x[2], x[1], x[2], 0, -x[0], -x[1], x[0], 0};
+      for (int r = 0; r < 3; ++r) {
+        for (int k = 0; k < 3; ++k) {
+          G[4 * r + 1 + k] = -2 * w * X_cross[3 * r + k] +
+                             2 * ((r == k ? vx : 0) + v[r] * x[k] -
+                                  2 * x[r] * v[k]);
+        }
+      }
+      const double qn[4] = {w, a, b, c};
+      double GP[12];  // G (I - qn qn^T) / |q|.
+      for (int r = 0; r < 3; ++r) {
+        double gq = 0;
+        for (int k = 0; k < 4; ++k) gq += G[4 * r + k] * qn[k];
+        for (int k = 0; k < 4; ++k) {
+          GP[4 * r + k] = (G[4 * r + k] - gq * qn[k]) / norm;
+        }
+      }
+      for (int r = 0; r < 2; ++r) {
+        for (int k = 0; k < 4; ++k) {
+          jacobians[0][7 * r + k] = A[3 * r] * GP[k] + A[3 * r + 1] * GP[4 + k] +
+                                    A[3 * r + 2] * GP[8 + k];
+        }
+        // d residual / d translation = d residual / d p_cam.
+        for (int k = 0; k < 3; ++k) jacobians[0][7 * r + 4 + k] = A[3 * r + k];
+      }
+    }
+    if (jacobians[1] != nullptr) {
+      for (int r = 0; r < 2; ++r) {
+        for (int k = 0; k < 3; ++k) {
+          jacobians[1][3 * r + k] = A[3 * r] * R[k] + A[3 * r + 1] * R[3 + k] +
+                                    A[3 * r + 2] * R[6 + k];
+        }
+      }
+    }
+    return true;
   }
 
  private:
