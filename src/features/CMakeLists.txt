@@ -13,3 +13,7 @@ slamdb_add_test(features_test
   SOURCES keypoint_grid_test.cc matcher_test.cc orb_extractor_test.cc
   LIBS slamdb_features slamdb_util opencv_imgproc opencv_imgcodecs
        opencv_features2d)
+
+# Extraction timing on a real sequence; see orb_extractor_bench.cc.
+add_executable(orb_extractor_bench orb_extractor_bench.cc)
+target_link_libraries(orb_extractor_bench PRIVATE slamdb_features slamdb_io)

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -21,117 +22,200 @@ constexpr int kFastRadius = 3;
 constexpr int kBlurKernel = 7;
 constexpr double kBlurSigma = 2.0;
 
-// The level smoothed for the binary tests. As OpenCV's ORB does it: the
-// level is padded by reflection and the blur runs in place on the unpadded
-// view, which (unlike blurring the bare image, a different code path in
-// OpenCV 4) makes the descriptors bit-identical to cv::ORB's.
-cv::Mat SmoothLevel(const cv::Mat& level) {
-  constexpr int kPad = kBlurKernel / 2;
-  cv::Mat padded;
-  cv::copyMakeBorder(level, padded, kPad, kPad, kPad, kPad,
-                     cv::BORDER_REFLECT_101);
-  cv::Mat smoothed = padded(cv::Rect(kPad, kPad, level.cols, level.rows));
-  cv::GaussianBlur(smoothed, smoothed, cv::Size(kBlurKernel, kBlurKernel),
-                   kBlurSigma, kBlurSigma, cv::BORDER_REFLECT_101);
-  return smoothed;
+// The rBRIEF sample points (two per test, in test order) as floats, x and y
+// apart, so that rotating them is a vector loop.
+constexpr int kPatternSamples = 2 * internal::kOrbPatternTests;
+struct PatternPoints {
+  alignas(16) float x[kPatternSamples];
+  alignas(16) float y[kPatternSamples];
+};
+
+const PatternPoints& Pattern() {
+  // Built once; static initialisation is thread-safe.
+  static const PatternPoints points = [] {
+    PatternPoints p;
+    const int8_t* xy = &internal::kOrbPattern31[0][0];
+    for (int i = 0; i < kPatternSamples; ++i) {
+      p.x[i] = xy[2 * i];
+      p.y[i] = xy[2 * i + 1];
+    }
+    return p;
+  }();
+  return points;
 }
 
-// A FAST corner of one level, in level pixels.
-struct Corner {
-  int x = 0;
-  int y = 0;
-  float response = 0;
-};
+// The Gaussian kernel of the smoothing, in float as GaussianBlur makes it.
+cv::Mat BlurKernel() {
+  return cv::getGaussianKernel(kBlurKernel, kBlurSigma, CV_32F);
+}
+
+// Smooths `level` for the binary tests into `smoothed` (same size; may be a
+// view into a larger buffer). OpenCV's ORB blurs a view into its reflect-
+// padded pyramid; GaussianBlur on a view skips its fixed-point 8-bit path and
+// runs sepFilter2D with the float kernel, which gives different bits from
+// GaussianBlur on a bare image. Calling that sepFilter2D directly on the
+// level, with reflect-101 borders, gives cv::ORB's bits (checked on every
+// level of vamr_desk and by DescriptorsEqualOpenCvOrbAtLevelZero) without
+// the padded copy. BORDER_ISOLATED: `level` may itself be a view into a
+// larger buffer whose other pixels must not act as its border.
+void SmoothLevel(const cv::Mat& level, const cv::Mat& kernel,
+                 cv::Mat* smoothed) {
+  cv::sepFilter2D(level, *smoothed, CV_8U, kernel, kernel, cv::Point(-1, -1),
+                  0, cv::BORDER_REFLECT_101 | cv::BORDER_ISOLATED);
+}
 
 // True when corner a should be kept over corner b: the stronger one, ties
 // broken by position so that the choice never depends on container order.
-bool Stronger(const Corner& a, const Corner& b) {
+bool Stronger(const FastCorner& a, const FastCorner& b) {
   if (a.response != b.response) return a.response > b.response;
   if (a.y != b.y) return a.y < b.y;
   return a.x < b.x;
 }
 
-// Runs FAST over the cells of the region [x0, x1) x [y0, y1) of `level`,
-// retrying a cell with the low threshold when the high one found nothing.
-// Returns corners inside the region; cells do not overlap, so no corner is
-// reported twice.
-std::vector<Corner> DetectInCells(const cv::Mat& level, int x0, int y0, int x1,
-                                  int y1, const OrbOptions& options) {
-  std::vector<Corner> corners;
-  const int width = x1 - x0;
-  const int height = y1 - y0;
-  if (width <= 0 || height <= 0) return corners;
-  const int num_cols =
-      std::max(1, static_cast<int>(std::lround(
-                      static_cast<double>(width) / options.cell_size)));
-  const int num_rows =
-      std::max(1, static_cast<int>(std::lround(
-                      static_cast<double>(height) / options.cell_size)));
-  const int cell_w = (width + num_cols - 1) / num_cols;
-  const int cell_h = (height + num_rows - 1) / num_rows;
-  std::vector<cv::KeyPoint> found;
-  for (int row = 0; row < num_rows; ++row) {
-    const int cy0 = y0 + row * cell_h;
-    const int cy1 = std::min(cy0 + cell_h, y1);
-    if (cy1 <= cy0) continue;
-    for (int col = 0; col < num_cols; ++col) {
-      const int cx0 = x0 + col * cell_w;
-      const int cx1 = std::min(cx0 + cell_w, x1);
-      if (cx1 <= cx0) continue;
-      // The sub-image extends kFastRadius beyond the cell so that FAST can
-      // report corners on every pixel of the cell and none outside it.
-      const cv::Rect roi(cx0 - kFastRadius, cy0 - kFastRadius,
-                         cx1 - cx0 + 2 * kFastRadius,
-                         cy1 - cy0 + 2 * kFastRadius);
-      const cv::Mat cell = level(roi);
-      found.clear();
-      cv::FAST(cell, found, options.fast_threshold, true);
-      if (found.empty()) {
-        cv::FAST(cell, found, options.min_fast_threshold, true);
-      }
-      for (const cv::KeyPoint& k : found) {
-        Corner c;
-        c.x = static_cast<int>(std::lround(k.pt.x)) + roi.x;
-        c.y = static_cast<int>(std::lround(k.pt.y)) + roi.y;
-        c.response = k.response;
-        if (c.x >= cx0 && c.x < cx1 && c.y >= cy0 && c.y < cy1) {
-          corners.push_back(c);
-        }
-      }
-    }
+// ORB-SLAM's cell layout over a detection region: about cell_size square
+// cells, round(width / cell_size) columns of ceil(width / columns) pixels
+// (rows alike), the last ones clipped to the region (and empty when the
+// rounding leaves nothing for them).
+struct CellGrid {
+  CellGrid(const cv::Rect& region, int cell_size) : region(region) {
+    num_cols = std::max(1, static_cast<int>(std::lround(
+                               static_cast<double>(region.width) / cell_size)));
+    num_rows = std::max(1, static_cast<int>(std::lround(
+                               static_cast<double>(region.height) / cell_size)));
+    cell_w = (region.width + num_cols - 1) / num_cols;
+    cell_h = (region.height + num_rows - 1) / num_rows;
   }
-  return corners;
+  int NumCells() const { return num_cols * num_rows; }
+  // The cell of a pixel inside the region (never an empty one).
+  int IndexOf(int x, int y) const {
+    return (y - region.y) / cell_h * num_cols + (x - region.x) / cell_w;
+  }
+  // Cell `index`, clipped to the region; may be empty.
+  cv::Rect Cell(int index) const {
+    const int x0 = region.x + index % num_cols * cell_w;
+    const int y0 = region.y + index / num_cols * cell_h;
+    const int x1 = std::min(x0 + cell_w, region.x + region.width);
+    const int y1 = std::min(y0 + cell_h, region.y + region.height);
+    return cv::Rect(x0, y0, std::max(0, x1 - x0), std::max(0, y1 - y0));
+  }
+
+  cv::Rect region;
+  int num_cols = 1, num_rows = 1, cell_w = 1, cell_h = 1;
+};
+
+// Working memory of the corner detection, reused from level to level so
+// that it allocates a few times per Extract instead of for every FAST call.
+struct DetectScratch {
+  std::vector<cv::KeyPoint> found;
+  std::vector<uint8_t> cell_filled;
+};
+
+// Appends the corners of cv::FAST on `rect` of `level`, at `threshold` with
+// non-maximum suppression, to *corners. FAST reports nothing within
+// kFastRadius of the image it is given, so it runs on `rect` grown by that
+// much: corners can fall on every pixel of `rect` and on none outside it.
+void AppendFast(const cv::Mat& level, const cv::Rect& rect, int threshold,
+                std::vector<cv::KeyPoint>* found,
+                std::vector<FastCorner>* corners) {
+  const cv::Rect roi(rect.x - kFastRadius, rect.y - kFastRadius,
+                     rect.width + 2 * kFastRadius,
+                     rect.height + 2 * kFastRadius);
+  cv::FAST(level(roi), *found, threshold, true);
+  for (const cv::KeyPoint& k : *found) {
+    FastCorner c;
+    c.x = static_cast<int>(std::lround(k.pt.x)) + roi.x;
+    c.y = static_cast<int>(std::lround(k.pt.y)) + roi.y;
+    c.response = k.response;
+    corners->push_back(c);
+  }
 }
 
-// An axis-aligned node of the distribution quadtree and the corners in it.
+void DetectFastCorners(const cv::Mat& level, const cv::Rect& region,
+                       const OrbOptions& options, DetectScratch* scratch,
+                       std::vector<FastCorner>* corners) {
+  corners->clear();
+  if (region.width <= 0 || region.height <= 0) return;
+  THROW_CHECK(
+      (cv::Rect(kFastRadius, kFastRadius, level.cols - 2 * kFastRadius,
+                level.rows - 2 * kFastRadius) &
+       region) == region);
+  // One FAST over the whole region rather than one per cell: per-cell calls
+  // (about 400 at level 0) each pay call and allocation overhead, rescan a
+  // kFastRadius margin (+44% pixels for 30-pixel cells) and run mostly
+  // scalar code on rows only 36 pixels wide. Away from cell borders the
+  // corners are the same; on a cell's border row or column a corner can now
+  // be suppressed by a stronger neighbour in the next cell, which per-cell
+  // FAST never compares it with.
+  AppendFast(level, region, options.fast_threshold, &scratch->found, corners);
+
+  // As ORB-SLAM, a cell without a corner tries again, alone, with the low
+  // threshold, so that weakly textured parts of the image still get some.
+  const CellGrid grid(region, options.cell_size);
+  scratch->cell_filled.assign(grid.NumCells(), 0);
+  for (const FastCorner& c : *corners) {
+    scratch->cell_filled[grid.IndexOf(c.x, c.y)] = 1;
+  }
+  for (int i = 0; i < grid.NumCells(); ++i) {
+    if (scratch->cell_filled[i]) continue;
+    const cv::Rect cell = grid.Cell(i);
+    if (cell.empty()) continue;
+    AppendFast(level, cell, options.min_fast_threshold, &scratch->found,
+               corners);
+  }
+}
+
+// An axis-aligned node of the distribution quadtree; its corners are the
+// indices members[begin, end) of the tree's member list.
 struct QuadNode {
   double x0 = 0, y0 = 0, x1 = 0, y1 = 0;
-  std::vector<int> members;  // Indices into the corner list.
+  int begin = 0, end = 0;
 
+  int Size() const { return end - begin; }
   bool CanSplit() const {
-    return members.size() > 1 && (x1 - x0 > 1.0 || y1 - y0 > 1.0);
+    return Size() > 1 && (x1 - x0 > 1.0 || y1 - y0 > 1.0);
   }
 };
 
-// Splits a node into its (up to four) non-empty quadrants.
-void SplitNode(const QuadNode& node, const std::vector<Corner>& corners,
-               std::vector<QuadNode>* children) {
+// Working memory of DistributeQuadtree, reused from level to level: the
+// tree used to allocate a vector per node (thousands per frame).
+struct QuadtreeScratch {
+  std::vector<int> members;  // Corner indices, grouped by node.
+  std::vector<int> moved;    // Temporary copy of a node's members.
+  std::vector<QuadNode> nodes, next, children;
+  std::vector<int> order;
+  std::vector<uint8_t> was_split;
+};
+
+// Splits a node into its (up to four) non-empty quadrants, appended to
+// *children in quadrant order. The children's members are the node's,
+// regrouped in place; their order within a node does not matter (the
+// strongest corner is chosen by a total order).
+void SplitNode(const QuadNode& node, const std::vector<FastCorner>& corners,
+               QuadtreeScratch* scratch) {
   const double xm = 0.5 * (node.x0 + node.x1);
   const double ym = 0.5 * (node.y0 + node.y1);
-  QuadNode quad[4];
+  int* members = scratch->members.data();
+  scratch->moved.assign(members + node.begin, members + node.end);
+  int count[4] = {0, 0, 0, 0};
+  auto quadrant = [&corners, xm, ym](int i) {
+    return (corners[i].x >= xm ? 1 : 0) + (corners[i].y >= ym ? 2 : 0);
+  };
+  for (int i : scratch->moved) ++count[quadrant(i)];
+  int start[4];
+  start[0] = node.begin;
+  for (int q = 1; q < 4; ++q) start[q] = start[q - 1] + count[q - 1];
   for (int q = 0; q < 4; ++q) {
-    quad[q].x0 = (q & 1) ? xm : node.x0;
-    quad[q].x1 = (q & 1) ? node.x1 : xm;
-    quad[q].y0 = (q & 2) ? ym : node.y0;
-    quad[q].y1 = (q & 2) ? node.y1 : ym;
+    if (count[q] == 0) continue;
+    QuadNode child;
+    child.x0 = (q & 1) ? xm : node.x0;
+    child.x1 = (q & 1) ? node.x1 : xm;
+    child.y0 = (q & 2) ? ym : node.y0;
+    child.y1 = (q & 2) ? node.y1 : ym;
+    child.begin = start[q];
+    child.end = start[q] + count[q];
+    scratch->children.push_back(child);
   }
-  for (int i : node.members) {
-    const int q = (corners[i].x >= xm ? 1 : 0) + (corners[i].y >= ym ? 2 : 0);
-    quad[q].members.push_back(i);
-  }
-  for (QuadNode& q : quad) {
-    if (!q.members.empty()) children->push_back(std::move(q));
-  }
+  for (int i : scratch->moved) members[start[quadrant(i)]++] = i;
 }
 
 // Spreads corners over the region [x0, x1) x [y0, y1): splits quadtree nodes
@@ -139,78 +223,152 @@ void SplitNode(const QuadNode& node, const std::vector<Corner>& corners,
 // be split, keeps the strongest corner of each node and, if that leaves more
 // than `target`, the `target` strongest of those. As ORB-SLAM's
 // DistributeOctTree, the initial nodes are about square vertical strips.
-std::vector<Corner> DistributeQuadtree(const std::vector<Corner>& corners,
-                                       int x0, int y0, int x1, int y1,
-                                       int target) {
-  std::vector<Corner> kept;
-  if (corners.empty() || target <= 0) return kept;
+// Replaces *kept, in row-major order.
+void DistributeQuadtree(const std::vector<FastCorner>& corners, int x0, int y0,
+                        int x1, int y1, int target, QuadtreeScratch* scratch,
+                        std::vector<FastCorner>* kept) {
+  kept->clear();
+  if (corners.empty() || target <= 0) return;
+  const int num_corners = static_cast<int>(corners.size());
   const double width = x1 - x0;
   const double height = y1 - y0;
   const int num_strips =
       std::max(1, static_cast<int>(std::lround(width / height)));
   const double strip_w = width / num_strips;
-  std::vector<QuadNode> nodes(num_strips);
+  auto strip_of = [&](const FastCorner& c) {
+    const int s = static_cast<int>((c.x - x0) / strip_w);
+    return std::min(std::max(s, 0), num_strips - 1);
+  };
+  // Members grouped by strip (a counting sort), strips left to right.
+  std::vector<QuadNode>& nodes = scratch->nodes;
+  nodes.assign(num_strips, QuadNode());
+  for (const FastCorner& c : corners) ++nodes[strip_of(c)].end;
+  int start = 0;
   for (int s = 0; s < num_strips; ++s) {
     nodes[s].x0 = x0 + s * strip_w;
     nodes[s].x1 = s + 1 == num_strips ? x1 : x0 + (s + 1) * strip_w;
     nodes[s].y0 = y0;
     nodes[s].y1 = y1;
+    const int size = nodes[s].end;
+    nodes[s].begin = nodes[s].end = start;
+    start += size;
   }
-  for (int i = 0; i < static_cast<int>(corners.size()); ++i) {
-    int s = static_cast<int>((corners[i].x - x0) / strip_w);
-    s = std::min(std::max(s, 0), num_strips - 1);
-    nodes[s].members.push_back(i);
+  scratch->members.resize(num_corners);
+  for (int i = 0; i < num_corners; ++i) {
+    scratch->members[nodes[strip_of(corners[i])].end++] = i;
   }
   nodes.erase(std::remove_if(nodes.begin(), nodes.end(),
-                             [](const QuadNode& n) { return n.members.empty(); }),
+                             [](const QuadNode& n) { return n.Size() == 0; }),
               nodes.end());
 
   while (static_cast<int>(nodes.size()) < target) {
-    std::vector<int> order;
+    std::vector<int>& order = scratch->order;
+    order.clear();
     for (int i = 0; i < static_cast<int>(nodes.size()); ++i) {
       if (nodes[i].CanSplit()) order.push_back(i);
     }
     if (order.empty()) break;
     std::stable_sort(order.begin(), order.end(), [&nodes](int a, int b) {
-      return nodes[a].members.size() > nodes[b].members.size();
+      return nodes[a].Size() > nodes[b].Size();
     });
-    std::vector<bool> was_split(nodes.size(), false);
-    std::vector<QuadNode> children;
+    scratch->was_split.assign(nodes.size(), 0);
+    scratch->children.clear();
     int count = static_cast<int>(nodes.size());
     for (int i : order) {
       if (count >= target) break;
-      const size_t before = children.size();
-      SplitNode(nodes[i], corners, &children);
-      count += static_cast<int>(children.size() - before) - 1;
-      was_split[i] = true;
+      const size_t before = scratch->children.size();
+      SplitNode(nodes[i], corners, scratch);
+      count += static_cast<int>(scratch->children.size() - before) - 1;
+      scratch->was_split[i] = 1;
     }
-    std::vector<QuadNode> next;
-    next.reserve(count);
+    // Unsplit nodes keep their order, the children follow in split order.
+    std::vector<QuadNode>& next = scratch->next;
+    next.clear();
     for (size_t i = 0; i < nodes.size(); ++i) {
-      if (!was_split[i]) next.push_back(std::move(nodes[i]));
+      if (!scratch->was_split[i]) next.push_back(nodes[i]);
     }
-    for (QuadNode& c : children) next.push_back(std::move(c));
-    nodes = std::move(next);
+    next.insert(next.end(), scratch->children.begin(),
+                scratch->children.end());
+    nodes.swap(next);
   }
 
-  kept.reserve(nodes.size());
+  kept->reserve(nodes.size());
   for (const QuadNode& node : nodes) {
-    int best = node.members.front();
-    for (int i : node.members) {
+    int best = scratch->members[node.begin];
+    for (int m = node.begin; m < node.end; ++m) {
+      const int i = scratch->members[m];
       if (Stronger(corners[i], corners[best])) best = i;
     }
-    kept.push_back(corners[best]);
+    kept->push_back(corners[best]);
   }
-  if (static_cast<int>(kept.size()) > target) {
-    std::stable_sort(kept.begin(), kept.end(), Stronger);
-    kept.resize(target);
+  if (static_cast<int>(kept->size()) > target) {
+    std::stable_sort(kept->begin(), kept->end(), Stronger);
+    kept->resize(target);
   }
   // Row-major order: independent of how the tree was split.
-  std::sort(kept.begin(), kept.end(), [](const Corner& a, const Corner& b) {
-    return a.y != b.y ? a.y < b.y : a.x < b.x;
-  });
-  return kept;
+  std::sort(kept->begin(), kept->end(),
+            [](const FastCorner& a, const FastCorner& b) {
+              return a.y != b.y ? a.y < b.y : a.x < b.x;
+            });
 }
+
+#if CV_SIMD128
+// The moments of IntensityCentroidAngle for the radius-15 patch, eight
+// pixels per instruction (the scalar loops do not vectorize well: rows
+// have varying widths). A patch row, u in [-15, 15], is two 16-byte loads,
+// [-15, 0] and [0, 15] (u = 0 counted once), so that no pixel beyond the
+// radius is read; pixels beyond the row's half width get weight 0.
+void CentroidMomentsRadius15(const uint8_t* center, int step,
+                             const std::vector<int>& umax, int* m10,
+                             int* m01) {
+  // Per lane: u, and |u| (16 for the duplicate u = 0, never inside a row).
+  const cv::v_int16x8 u_lanes[4] = {
+      cv::v_int16x8(-15, -14, -13, -12, -11, -10, -9, -8),
+      cv::v_int16x8(-7, -6, -5, -4, -3, -2, -1, 0),
+      cv::v_int16x8(0, 1, 2, 3, 4, 5, 6, 7),
+      cv::v_int16x8(8, 9, 10, 11, 12, 13, 14, 15)};
+  const cv::v_int16x8 abs_u_lanes[4] = {
+      cv::v_int16x8(15, 14, 13, 12, 11, 10, 9, 8),
+      cv::v_int16x8(7, 6, 5, 4, 3, 2, 1, 0),
+      cv::v_int16x8(16, 1, 2, 3, 4, 5, 6, 7),
+      cv::v_int16x8(8, 9, 10, 11, 12, 13, 14, 15)};
+  // Row r of the patch as four vectors of eight 16-bit pixels, in lane order.
+  auto load_row = [center, step](int r, cv::v_int16x8 out[4]) {
+    const uint8_t* row = center + r * step;
+    cv::v_uint16x8 lo, hi;
+    cv::v_expand(cv::v_load(row - 15), lo, hi);
+    out[0] = cv::v_reinterpret_as_s16(lo);
+    out[1] = cv::v_reinterpret_as_s16(hi);
+    cv::v_expand(cv::v_load(row), lo, hi);
+    out[2] = cv::v_reinterpret_as_s16(lo);
+    out[3] = cv::v_reinterpret_as_s16(hi);
+  };
+  cv::v_int32x4 acc10 = cv::v_setzero_s32();
+  cv::v_int32x4 acc01 = cv::v_setzero_s32();
+  cv::v_int16x8 below[4], above[4];
+  load_row(0, below);
+  for (int k = 0; k < 4; ++k) {
+    const cv::v_int16x8 inside = abs_u_lanes[k] <= cv::v_setall_s16(15);
+    acc10 += cv::v_dotprod(below[k], u_lanes[k] & inside);
+  }
+  for (int v = 1; v <= 15; ++v) {
+    load_row(v, below);
+    load_row(-v, above);
+    const cv::v_int16x8 half_width =
+        cv::v_setall_s16(static_cast<int16_t>(umax[v]));
+    const cv::v_int16x8 weight_v = cv::v_setall_s16(static_cast<int16_t>(v));
+    for (int k = 0; k < 4; ++k) {
+      const cv::v_int16x8 inside = abs_u_lanes[k] <= half_width;
+      // Sums <= 510 and differences fit int16; the products (<= 15 * 510)
+      // and their pairwise sums fit int32.
+      acc10 += cv::v_dotprod(below[k] + above[k], u_lanes[k] & inside);
+      acc01 += cv::v_dotprod(below[k] - above[k], weight_v & inside);
+    }
+  }
+  *m10 = cv::v_reduce_sum(acc10);
+  *m01 = cv::v_reduce_sum(acc01);
+}
+#endif
 
 }  // namespace
 
@@ -228,6 +386,15 @@ std::vector<double> PyramidScaleFactors(int num_levels, double scale_factor) {
     scales[l] = scales[l - 1] * scale_factor;
   }
   return scales;
+}
+
+void DetectFastCorners(const cv::Mat& level, const cv::Rect& region,
+                       const OrbOptions& options,
+                       std::vector<FastCorner>* corners) {
+  THROW_CHECK(corners != nullptr);
+  THROW_CHECK_EQ(level.type(), CV_8UC1);
+  DetectScratch scratch;
+  DetectFastCorners(level, region, options, &scratch, corners);
 }
 
 std::vector<int> CircularPatchHalfWidths(int radius) {
@@ -259,19 +426,28 @@ float IntensityCentroidAngle(const cv::Mat& level, int x, int y,
   const int radius = static_cast<int>(umax.size()) - 1;
   const int step = static_cast<int>(level.step1());
   const uint8_t* center = level.ptr<uint8_t>(y) + x;
-  int64_t m10 = 0;
-  int64_t m01 = 0;
-  for (int u = -radius; u <= radius; ++u) m10 += u * center[u];
-  for (int v = 1; v <= radius; ++v) {
-    const int d = umax[v];
-    int64_t row_diff = 0;
-    for (int u = -d; u <= d; ++u) {
-      const int below = center[u + v * step];
-      const int above = center[u - v * step];
-      row_diff += below - above;
-      m10 += u * (below + above);
+  // Integer moments, exact whichever way they are summed: int suffices
+  // (|m10|, |m01| < 255 * 15 * 31 * 31).
+  int m10 = 0;
+  int m01 = 0;
+#if CV_SIMD128
+  if (radius == kOrientationPatchRadius) {
+    CentroidMomentsRadius15(center, step, umax, &m10, &m01);
+  } else
+#endif
+  {
+    for (int u = -radius; u <= radius; ++u) m10 += u * center[u];
+    for (int v = 1; v <= radius; ++v) {
+      const int d = umax[v];
+      int row_diff = 0;
+      for (int u = -d; u <= d; ++u) {
+        const int below = center[u + v * step];
+        const int above = center[u - v * step];
+        row_diff += below - above;
+        m10 += u * (below + above);
+      }
+      m01 += v * row_diff;
     }
-    m01 += v * row_diff;
   }
   double angle =
       std::atan2(static_cast<double>(m01), static_cast<double>(m10)) * 180.0 /
@@ -291,14 +467,29 @@ void ComputeOrbDescriptor(const cv::Mat& smoothed, int x, int y,
   const float b = std::sin(angle);
   const int step = static_cast<int>(smoothed.step);
   const uint8_t* center = smoothed.ptr<uint8_t>(y) + x;
-  // Offsets of all 512 rotated sample points first (a loop the compiler
-  // can vectorize), then the 256 comparisons.
-  constexpr int kSamples = 2 * internal::kOrbPatternTests;
-  const int8_t* pattern = &internal::kOrbPattern31[0][0];
-  int offset[kSamples];
-  for (int i = 0; i < kSamples; ++i) {
-    const float px = pattern[2 * i];
-    const float py = pattern[2 * i + 1];
+  // Offsets of all 512 rotated sample points first, then the 256
+  // comparisons. The rotation is most of the cost when done one point at a
+  // time (the compiler does not vectorize cvRound), so it runs four points
+  // per instruction: the same float products and differences, and
+  // v_round rounds to nearest even exactly as cvRound does.
+  const PatternPoints& pattern = Pattern();
+  alignas(16) int offset[kPatternSamples];
+  int i = 0;
+#if CV_SIMD128
+  const cv::v_float32x4 va = cv::v_setall_f32(a);
+  const cv::v_float32x4 vb = cv::v_setall_f32(b);
+  const cv::v_int32x4 vstep = cv::v_setall_s32(step);
+  for (; i + 4 <= kPatternSamples; i += 4) {
+    const cv::v_float32x4 px = cv::v_load(pattern.x + i);
+    const cv::v_float32x4 py = cv::v_load(pattern.y + i);
+    const cv::v_int32x4 ix = cv::v_round(px * va - py * vb);
+    const cv::v_int32x4 iy = cv::v_round(px * vb + py * va);
+    cv::v_store(offset + i, iy * vstep + ix);
+  }
+#endif
+  for (; i < kPatternSamples; ++i) {
+    const float px = pattern.x[i];
+    const float py = pattern.y[i];
     offset[i] = cvRound(px * b + py * a) * step + cvRound(px * a - py * b);
   }
   for (int byte = 0; byte < kDescriptorBytes; ++byte) {
@@ -354,6 +545,18 @@ void OrbExtractor::Extract(const cv::Mat& grey, const Camera& camera,
   descriptors->clear();
   const int edge = options_.edge_threshold;
 
+  // One allocation per buffer for the whole pyramid: level l > 0 lives in a
+  // view into pyramid[l % 2] (resize reads level l - 1 from the other one)
+  // and every level is smoothed into a view into smooth_buffer. Each view has
+  // exactly its level's size, so cv::resize and sepFilter2D write into it
+  // instead of allocating.
+  cv::Mat pyramid[2];
+  cv::Mat smooth_buffer;
+  const cv::Mat kernel = BlurKernel();
+  DetectScratch scratch;
+  QuadtreeScratch quadtree;
+  std::vector<FastCorner> corners, kept;
+
   cv::Mat level = grey;
   for (int l = 0; l < options_.num_levels; ++l) {
     if (l > 0) {
@@ -361,7 +564,9 @@ void OrbExtractor::Extract(const cv::Mat& grey, const Camera& camera,
           static_cast<int>(std::lround(grey.cols * inv_scale_factors_[l])),
           static_cast<int>(std::lround(grey.rows * inv_scale_factors_[l])));
       if (size.width <= 2 * edge || size.height <= 2 * edge) break;
-      cv::Mat smaller;
+      cv::Mat& buffer = pyramid[l % 2];
+      if (buffer.empty()) buffer.create(grey.size(), CV_8UC1);
+      cv::Mat smaller = buffer(cv::Rect(cv::Point(0, 0), size));
       cv::resize(level, smaller, size, 0, 0, cv::INTER_LINEAR);
       level = smaller;
     }
@@ -369,13 +574,15 @@ void OrbExtractor::Extract(const cv::Mat& grey, const Camera& camera,
     const int x1 = level.cols - edge, y1 = level.rows - edge;
     if (x1 <= x0 || y1 <= y0) break;
 
-    const std::vector<Corner> corners =
-        DetectInCells(level, x0, y0, x1, y1, options_);
-    const std::vector<Corner> kept = DistributeQuadtree(
-        corners, x0, y0, x1, y1, features_per_level_[l]);
+    DetectFastCorners(level, cv::Rect(x0, y0, x1 - x0, y1 - y0), options_,
+                      &scratch, &corners);
+    DistributeQuadtree(corners, x0, y0, x1, y1, features_per_level_[l],
+                       &quadtree, &kept);
     if (kept.empty()) continue;
 
-    const cv::Mat smoothed = SmoothLevel(level);
+    if (smooth_buffer.empty()) smooth_buffer.create(grey.size(), CV_8UC1);
+    cv::Mat smoothed = smooth_buffer(cv::Rect(0, 0, level.cols, level.rows));
+    SmoothLevel(level, kernel, &smoothed);
     // Pixel-centre mapping of the resize chain back to level 0: every
     // cv::resize maps x to (x + 0.5) * ratio - 0.5, so the chain telescopes
     // to the level-0 / level-l size ratio. (ORB-SLAM's x * scale is off by
@@ -385,7 +592,7 @@ void OrbExtractor::Extract(const cv::Mat& grey, const Camera& camera,
     const size_t first = keypoints->size();
     descriptors->resize((first + kept.size()) * kDescriptorBytes);
     for (size_t i = 0; i < kept.size(); ++i) {
-      const Corner& c = kept[i];
+      const FastCorner& c = kept[i];
       Keypoint kp;
       kp.angle_deg = IntensityCentroidAngle(level, c.x, c.y, umax_);
       kp.octave = l;

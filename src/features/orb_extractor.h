@@ -1,9 +1,10 @@
 // ORB features on an image pyramid, as ORB-SLAM's ORBextractor does them:
-// FAST corners found cell by cell on every pyramid level, spread evenly by a
-// quadtree, oriented by intensity centroid and described by rBRIEF on the
-// Gaussian-smoothed level. Keypoints are reported at level-0 pixels and
-// undistorted through the camera model. The only layer that touches OpenCV's
-// feature APIs.
+// FAST corners found on every pyramid level (one pass over the level, then a
+// retry with a lower threshold in each ORB-SLAM cell left without a corner),
+// spread evenly by a quadtree, oriented by intensity centroid and described
+// by rBRIEF on the Gaussian-smoothed level. Keypoints are reported at
+// level-0 pixels and undistorted through the camera model. The only layer
+// that touches OpenCV's feature APIs.
 #pragma once
 
 #include <cstdint>
@@ -25,15 +26,16 @@ struct OrbOptions {
   // Pyramid levels; level l is the input scaled down by scale_factor^l.
   int num_levels = 8;
   double scale_factor = 1.2;
-  // FAST threshold tried first in every cell ...
+  // FAST threshold of the pass over the whole level ...
   int fast_threshold = 20;
-  // ... and the one tried again in a cell that yielded no corner.
+  // ... and the one tried again in a cell that got no corner from it.
   int min_fast_threshold = 7;
   // No keypoint closer than this to a level's border (level pixels). At
   // least kMinEdgeThreshold, so that the orientation patch and the
   // descriptor pattern fit inside the level image.
   int edge_threshold = 19;
-  // FAST runs in cells of about this size (level pixels).
+  // The low-threshold retry works on cells of about this size (level
+  // pixels).
   int cell_size = 30;
 
   bool Check() const;
@@ -101,6 +103,31 @@ class OrbExtractor {
 };
 
 // Lower-level steps of Extract, exposed for tests and tools.
+
+// A FAST corner of a pyramid level: integer level position and FAST score.
+struct FastCorner {
+  int x = 0;
+  int y = 0;
+  float response = 0;
+};
+
+// The corners Extract detects on a level (CV_8UC1), in `region`, which must
+// lie at least 3 pixels (the FAST circle's radius) inside it (else throws
+// CheckError). First FAST with non-maximum suppression over the whole
+// region at options.fast_threshold; then, in every cell of the region that
+// got no corner from it, FAST on that cell alone at
+// options.min_fast_threshold. Cells as ORB-SLAM lays them out:
+// round(width / cell_size) columns of ceil(width / columns) pixels, the last
+// one clipped to the region, rows alike. Corners can fall on every pixel of
+// the region, none outside it, none twice. Against ORB-SLAM, which runs FAST
+// on each cell alone: a retried cell gets exactly those corners; any other
+// cell the same ones, except that a corner on the cell's border row or
+// column may be missing, suppressed by a stronger neighbour across the
+// border (so fewer adjacent near-duplicates). Replaces *corners: the first
+// pass row-major, then the retried cells' corners in cell order.
+void DetectFastCorners(const cv::Mat& level, const cv::Rect& region,
+                       const OrbOptions& options,
+                       std::vector<FastCorner>* corners);
 
 // Orientation by intensity centroid: the direction in degrees, [0, 360), of
 // the vector from (x, y) to the intensity centroid of the circular patch of

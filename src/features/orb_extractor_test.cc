@@ -4,6 +4,7 @@
 #include <cmath>
 #include <map>
 #include <set>
+#include <tuple>
 #include <utility>
 
 #include <gtest/gtest.h>
@@ -90,6 +91,78 @@ void ExpectEvenSpread(const std::vector<Keypoint>& keypoints, int width,
   }
 }
 
+// The cells of ORB-SLAM's layout over `region`, as the extractor's original
+// per-cell detector laid them out (kept here verbatim as the reference):
+// round(width / cell_size) columns of ceil(width / columns) pixels, the last
+// clipped, rows alike; empty cells dropped.
+std::vector<cv::Rect> ReferenceCells(const cv::Rect& region, int cell_size) {
+  const int num_cols = std::max(
+      1, static_cast<int>(std::lround(static_cast<double>(region.width) /
+                                      cell_size)));
+  const int num_rows = std::max(
+      1, static_cast<int>(std::lround(static_cast<double>(region.height) /
+                                      cell_size)));
+  const int cell_w = (region.width + num_cols - 1) / num_cols;
+  const int cell_h = (region.height + num_rows - 1) / num_rows;
+  std::vector<cv::Rect> cells;
+  for (int row = 0; row < num_rows; ++row) {
+    const int y0 = region.y + row * cell_h;
+    const int y1 = std::min(y0 + cell_h, region.y + region.height);
+    for (int col = 0; col < num_cols; ++col) {
+      const int x0 = region.x + col * cell_w;
+      const int x1 = std::min(x0 + cell_w, region.x + region.width);
+      if (x1 > x0 && y1 > y0) cells.emplace_back(x0, y0, x1 - x0, y1 - y0);
+    }
+  }
+  return cells;
+}
+
+// (x, y, response) of a corner, comparable in sets.
+using CornerKey = std::tuple<int, int, float>;
+
+// cv::FAST with non-maximum suppression on `cell` alone (grown by the FAST
+// radius so that corners can fall on all of its pixels): what ORB-SLAM's
+// per-cell detection finds there.
+std::set<CornerKey> PerCellFast(const cv::Mat& level, const cv::Rect& cell,
+                                int threshold) {
+  const cv::Rect roi(cell.x - 3, cell.y - 3, cell.width + 6, cell.height + 6);
+  std::vector<cv::KeyPoint> found;
+  cv::FAST(level(roi), found, threshold, true);
+  std::set<CornerKey> corners;
+  for (const cv::KeyPoint& k : found) {
+    corners.emplace(static_cast<int>(std::lround(k.pt.x)) + roi.x,
+                    static_cast<int>(std::lround(k.pt.y)) + roi.y, k.response);
+  }
+  return corners;
+}
+
+// Pixels of `cell` whose 8 neighbours all lie in it.
+bool InCellInterior(const cv::Rect& cell, int x, int y) {
+  return x > cell.x && y > cell.y && x < cell.x + cell.width - 1 &&
+         y < cell.y + cell.height - 1;
+}
+
+// Naive orientation: the moments summed pixel by pixel over the patch.
+float NaiveCentroidAngle(const cv::Mat& image, int x, int y,
+                         const std::vector<int>& umax) {
+  const int radius = static_cast<int>(umax.size()) - 1;
+  int64_t m10 = 0, m01 = 0;
+  for (int v = -radius; v <= radius; ++v) {
+    for (int u = -umax[std::abs(v)]; u <= umax[std::abs(v)]; ++u) {
+      const int value = image.at<uint8_t>(y + v, x + u);
+      m10 += u * value;
+      m01 += v * value;
+    }
+  }
+  double angle =
+      std::atan2(static_cast<double>(m01), static_cast<double>(m10)) * 180.0 /
+      CV_PI;
+  if (angle < 0) angle += 360.0;
+  float result = static_cast<float>(angle);
+  if (result >= 360.f) result = 0.f;
+  return result;
+}
+
 TEST(OrbOptionsTest, DefaultsAreValidAndBadValuesAreNot) {
   EXPECT_TRUE(OrbOptions().Check());
   OrbOptions options;
@@ -161,6 +234,22 @@ TEST(OrbExtractorTest, IntensityCentroidPointsToTheBrightSide) {
   EXPECT_NEAR(IntensityCentroidAngle(image, 20, 20, umax), 180, 1e-3);
 }
 
+// The vectorized moments are exact: the angle equals the one from summing
+// the patch pixel by pixel, for the default radius and for another one.
+TEST(OrbExtractorTest, IntensityCentroidEqualsNaiveSums) {
+  const cv::Mat image = test::SyntheticTexture(120, 90, 13);
+  for (int radius : {kOrientationPatchRadius, 9}) {
+    const std::vector<int> umax = CircularPatchHalfWidths(radius);
+    for (int y = radius; y < image.rows - radius; y += 3) {
+      for (int x = radius; x < image.cols - radius; x += 2) {
+        ASSERT_EQ(IntensityCentroidAngle(image, x, y, umax),
+                  NaiveCentroidAngle(image, x, y, umax))
+            << "radius " << radius << " at " << x << ", " << y;
+      }
+    }
+  }
+}
+
 TEST(OrbExtractorTest, OrientationFollowsAnImageRotation) {
   const std::vector<int> umax = CircularPatchHalfWidths(15);
   // Smooth texture plus an off-centre blob, so that the centroid is well
@@ -222,6 +311,147 @@ TEST(OrbExtractorTest, DescriptorsEqualOpenCvOrbAtLevelZero) {
     if (d != 0) ++differing;
   }
   EXPECT_EQ(differing, 0) << "of " << given;
+}
+
+// Every level's descriptors are those of the level smoothed as cv::ORB
+// smooths it (a view into a reflect-padded copy, blurred in place), for
+// every keypoint: the extractor's cheaper smoothing and its reuse of buffers
+// from level to level change no bit.
+TEST(OrbExtractorTest, DescriptorsUseOrbSmoothingOnEveryLevel) {
+  const cv::Mat image = test::SyntheticTexture(640, 480, 17);
+  const OrbExtractor extractor{OrbOptions()};
+  std::vector<Keypoint> keypoints;
+  std::vector<uint8_t> descriptors;
+  extractor.Extract(image, test::PinholeCamera(image.cols, image.rows),
+                    &keypoints, &descriptors);
+  std::vector<cv::Mat> smoothed;
+  cv::Mat level = image;
+  for (int l = 0; l < extractor.Options().num_levels; ++l) {
+    if (l > 0) {
+      cv::Mat smaller;
+      cv::resize(level, smaller,
+                 cv::Size(static_cast<int>(std::lround(
+                              image.cols * extractor.InvScaleFactors()[l])),
+                          static_cast<int>(std::lround(
+                              image.rows * extractor.InvScaleFactors()[l]))),
+                 0, 0, cv::INTER_LINEAR);
+      level = smaller;
+    }
+    cv::Mat padded;
+    cv::copyMakeBorder(level, padded, 3, 3, 3, 3, cv::BORDER_REFLECT_101);
+    cv::Mat view = padded(cv::Rect(3, 3, level.cols, level.rows));
+    cv::GaussianBlur(view, view, cv::Size(7, 7), 2, 2, cv::BORDER_REFLECT_101);
+    smoothed.push_back(view);
+  }
+  std::set<int> octaves;
+  for (int i = 0; i < static_cast<int>(keypoints.size()); ++i) {
+    const Keypoint& kp = keypoints[i];
+    const cv::Mat& s = smoothed[kp.octave];
+    // Invert the pixel-centre mapping to the level's integer position.
+    const int x = static_cast<int>(
+        std::lround((kp.raw_u + 0.5) * s.cols / image.cols - 0.5));
+    const int y = static_cast<int>(
+        std::lround((kp.raw_v + 0.5) * s.rows / image.rows - 0.5));
+    uint8_t expected[kDescriptorBytes];
+    ComputeOrbDescriptor(s, x, y, kp.angle_deg, expected);
+    ASSERT_EQ(HammingDistance(expected, DescriptorAt(descriptors, i)), 0)
+        << "keypoint " << i << " octave " << kp.octave;
+    octaves.insert(kp.octave);
+  }
+  EXPECT_EQ(octaves.size(), 8u);
+}
+
+// The one-pass detection against ORB-SLAM's per-cell FAST, cell by cell
+// (cells as the original detector laid them out): a cell that has a corner
+// from the pass at fast_threshold has per-cell FAST's corners at that
+// threshold, the same on the cell's interior and a subset on its border
+// rows and columns (where non-maximum suppression now also sees the next
+// cell); any other cell has exactly per-cell FAST's corners at
+// min_fast_threshold. So every cell in which per-cell FAST finds a corner at
+// the low threshold gets one.
+TEST(OrbExtractorTest, DetectFastCornersMatchesPerCellFast) {
+  std::vector<cv::Mat> images;
+  // Texture with a low-contrast half, where many cells need the retry.
+  cv::Mat synthetic = test::SyntheticTexture(752, 480, 21);
+  cv::Mat right = synthetic.colRange(376, 752);
+  right.convertTo(right, CV_8U, 0.15, 110);
+  images.push_back(synthetic);
+  const std::string dir = test::VamrDeskDir();
+  if (!dir.empty()) {
+    for (int frame : {1, 300}) images.push_back(test::ReadVamrDeskFrame(dir, frame));
+  }
+  const OrbOptions options;
+  int first_pass_cells = 0, retried_cells = 0, filled_by_retry = 0;
+  int border_differences = 0;
+  for (const cv::Mat& image : images) {
+    ASSERT_FALSE(image.empty());
+    for (double scale : {1.0, 1.2 * 1.2 * 1.2, 3.5}) {
+      cv::Mat level;
+      cv::resize(image, level,
+                 cv::Size(static_cast<int>(std::lround(image.cols / scale)),
+                          static_cast<int>(std::lround(image.rows / scale))),
+                 0, 0, cv::INTER_LINEAR);
+      const int edge = options.edge_threshold;
+      const cv::Rect region(edge, edge, level.cols - 2 * edge,
+                            level.rows - 2 * edge);
+      std::vector<FastCorner> corners;
+      DetectFastCorners(level, region, options, &corners);
+      std::set<CornerKey> all;
+      for (const FastCorner& c : corners) {
+        ASSERT_TRUE(region.contains(cv::Point(c.x, c.y))) << c.x << ", " << c.y;
+        all.emplace(c.x, c.y, c.response);
+      }
+      ASSERT_EQ(all.size(), corners.size()) << "a corner reported twice";
+
+      size_t in_cells = 0;
+      for (const cv::Rect& cell : ReferenceCells(region, options.cell_size)) {
+        std::set<CornerKey> out;
+        for (const CornerKey& c : all) {
+          if (cell.contains(cv::Point(std::get<0>(c), std::get<1>(c)))) {
+            out.insert(c);
+          }
+        }
+        in_cells += out.size();
+        const std::set<CornerKey> high =
+            PerCellFast(level, cell, options.fast_threshold);
+        const std::set<CornerKey> low =
+            PerCellFast(level, cell, options.min_fast_threshold);
+        bool high_has_interior = false;
+        bool first_pass = !out.empty();
+        for (const CornerKey& c : high) {
+          const bool interior =
+              InCellInterior(cell, std::get<0>(c), std::get<1>(c));
+          high_has_interior |= interior;
+          if (!out.count(c)) {
+            if (interior) first_pass = false;
+            ++border_differences;
+          }
+        }
+        for (const CornerKey& c : out) first_pass &= high.count(c) > 0;
+        if (high_has_interior) {
+          EXPECT_TRUE(first_pass) << "cell " << cell << " at scale " << scale;
+        }
+        if (first_pass) {
+          ++first_pass_cells;
+        } else {
+          EXPECT_EQ(out, low) << "retried cell " << cell << " at scale "
+                              << scale;
+          EXPECT_FALSE(high_has_interior);
+          ++retried_cells;
+          if (!out.empty()) ++filled_by_retry;
+        }
+        if (!low.empty()) {
+          EXPECT_FALSE(out.empty()) << "cell " << cell << " at scale " << scale;
+        }
+      }
+      EXPECT_EQ(in_cells, all.size()) << "corners outside every cell";
+    }
+  }
+  // The cases above all occurred.
+  EXPECT_GT(first_pass_cells, 100);
+  EXPECT_GT(retried_cells, 20);
+  EXPECT_GT(filled_by_retry, 10);
+  EXPECT_GT(border_differences, 0);
 }
 
 TEST(OrbExtractorTest, SyntheticImageCountSpreadAndLevels) {
