@@ -151,7 +151,8 @@ CREATE TABLE frame_matches (
   PRIMARY KEY (frame_id, other_frame_id, kind)
 ) WITHOUT ROWID;
 
--- 2D-3D matches the frame found (accepted or not), as tried by the tracker.
+-- 2D-3D matches the frame found (accepted or not), as tried by the tracker;
+-- for a recovered frame, the recovery worker's inlier matches.
 CREATE TABLE frame_point_matches (
   frame_id  INTEGER PRIMARY KEY REFERENCES frames(frame_id),
   num_pairs INTEGER NOT NULL,

@@ -119,6 +119,66 @@ TEST_F(RunToolTest, SequentialModeIsDeterministic) {
   EXPECT_EQ(a.ReadObservations().size(), b.ReadObservations().size());
 }
 
+// The recovery worker on the synthetic sample: the frames before the
+// initialization come back from their rows, with their matches and times
+// and between recovery_start and recovery_end events, and forward tracking
+// is exactly what it is without recovery.
+TEST_F(RunToolTest, RecoveryBringsBackTheFramesBeforeInitialization) {
+  for (const char* name : {"with", "without"}) {
+    const std::string flags = std::string(name) == "with" ? "" : " --no-recovery";
+    const CommandResult r = RunSlamdbRunTool(
+        "--dataset " + kSample + " --db " + Path(std::string(name) + ".db") + " --gt " +
+        kSample + "/groundtruth.txt --sequential --summary-json " +
+        Path(std::string(name) + ".json") + flags);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  const auto with = Summary(Path("with.json"));
+  const auto without = Summary(Path("without.json"));
+  EXPECT_EQ(with.at("online_tcr"), without.at("online_tcr"));
+  EXPECT_EQ(without.at("recovered"), "0");
+  EXPECT_EQ(with.at("recovered"), without.at("lost"));
+  EXPECT_GT(std::stoi(with.at("recovered")), 0);
+  EXPECT_EQ(std::stod(with.at("overall_tcr")), 1.0);
+
+  const Database a(Path("with.db"), Database::Mode::kReadOnly);
+  const Database b(Path("without.db"), Database::Mode::kReadOnly);
+  const auto fa = a.ReadFrames(), fb = b.ReadFrames();
+  ASSERT_EQ(fa.size(), fb.size());
+  int recovered = 0;
+  for (size_t i = 0; i < fa.size(); ++i) {
+    if (fb[i].status == FrameStatus::kTracked) {
+      ASSERT_EQ(fa[i].status, FrameStatus::kTracked) << i;
+      EXPECT_EQ(fa[i].cam_from_world->translation, fb[i].cam_from_world->translation) << i;
+      EXPECT_EQ(fa[i].cam_from_world->rotation.coeffs(),
+                fb[i].cam_from_world->rotation.coeffs()) << i;
+      continue;
+    }
+    ASSERT_EQ(fa[i].status, FrameStatus::kRecovered) << i;
+    ++recovered;
+    EXPECT_TRUE(fa[i].cam_from_world.has_value()) << i;
+    ASSERT_TRUE(fa[i].recover_ms.has_value()) << i;
+    EXPECT_GT(*fa[i].recover_ms, 0) << i;
+    const std::optional<FrameRecord> rec = a.ReadFrameRecord(fa[i].frame_id);
+    ASSERT_TRUE(rec.has_value());
+    EXPECT_GE(rec->point_matches.size(), 30u) << i;
+    const auto m = std::find_if(rec->frame_matches.begin(), rec->frame_matches.end(),
+                                [](const FrameMatches& fm) { return fm.kind == "recovery"; });
+    ASSERT_NE(m, rec->frame_matches.end()) << i;
+    EXPECT_GT(m->other_frame_id, fa[i].frame_id) << "registered in reverse order";
+    EXPECT_FALSE(m->pairs.empty()) << i;
+  }
+  EXPECT_EQ(recovered, std::stoi(with.at("recovered")));
+  std::vector<EventType> types;
+  for (const EventRecord& e : a.ReadEvents()) types.push_back(e.type);
+  const auto start = std::find(types.begin(), types.end(), EventType::kRecoveryStart);
+  ASSERT_NE(start, types.end());
+  EXPECT_NE(std::find(start, types.end(), EventType::kRecoveryEnd), types.end());
+  for (const EventRecord& e : b.ReadEvents()) {
+    EXPECT_NE(e.type, EventType::kRecoveryStart);
+  }
+  EXPECT_EQ(a.IntegrityCheck(), "ok");
+}
+
 // Forward-SLAM acceptance on the real sequences (issue figures: vamr_desk
 // online TCR >= 85% and ATE <= 2.5 cm; kitti00_200 online TCR >= 99%;
 // euroc_v101_static initializes no map and reports no_parallax).
@@ -127,6 +187,11 @@ TEST_F(RunToolTest, VamrDeskInitializesEarlyAndTracksAccurately) {
   if (s.empty()) GTEST_SKIP() << "vamr_desk not present";
   EXPECT_GE(std::stod(s.at("online_tcr")), 0.85);
   EXPECT_LE(std::stod(s.at("ate_rmse_m")), 0.025);
+  // Recovery issue: the frames before the initialization come back
+  // (overall TCR >= 99%) as accurate as the tracked ones (ATE within 1.5x).
+  EXPECT_GE(std::stod(s.at("overall_tcr")), 0.99);
+  EXPECT_LE(std::stod(s.at("ate_recovered_rmse_m")),
+            1.5 * std::stod(s.at("ate_tracked_rmse_m")));
 }
 
 TEST_F(RunToolTest, KittiIsTrackedThroughout) {

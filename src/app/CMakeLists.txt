@@ -12,7 +12,7 @@ add_library(slamdb_app
   synth_tool.cc
 )
 target_include_directories(slamdb_app PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(slamdb_app PUBLIC slamdb_db slamdb_eval slamdb_io slamdb_mapping
+target_link_libraries(slamdb_app PUBLIC slamdb_db slamdb_eval slamdb_io slamdb_mapping slamdb_recovery
   slamdb_synth slamdb_tracking)
 target_compile_definitions(slamdb_app PRIVATE SLAMDB_VERSION="${PROJECT_VERSION}")
 

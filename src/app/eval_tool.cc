@@ -4,6 +4,7 @@
 //   frames (database frame rows, or poses in the trajectory file), poses,
 //   gt_poses, matched,
 //   ate_rmse_m, ate_mean_m, ate_median_m, ate_max_m, ate_recovered_rmse_m,
+//   ate_tracked_rmse_m,
 //   rpe_trans_rmse_m, rpe_rot_rmse_deg, rpe_pairs, scale,
 //   tracked, recovered, online_tcr, overall_tcr (null for a trajectory file),
 //   maps: [{map_id, poses, matched, aligned, ate_rmse_m, rpe_trans_rmse_m,
@@ -65,6 +66,8 @@ std::string JsonReport(const Estimate& est, const std::string& gt_path,
   w.Field("ate_max_m", Apply(r.ate, [](const ErrorStats& s) { return s.max; }));
   w.Field("ate_recovered_rmse_m",
           Apply(r.ate_recovered, [](const ErrorStats& s) { return s.rmse; }));
+  w.Field("ate_tracked_rmse_m",
+          Apply(r.ate_tracked, [](const ErrorStats& s) { return s.rmse; }));
   w.Field("rpe_trans_rmse_m",
           Apply(r.rpe, [](const RpeStats& s) { return s.trans_rmse; }));
   w.Field("rpe_rot_rmse_deg",
@@ -132,7 +135,10 @@ std::string TableReport(const Estimate& est, const std::string& gt_path,
           " s, RPE delta " + Fmt("%.3f", options.rpe_delta) + " s");
   row("matched", std::to_string(r.matched));
   row("ATE [m]", stats(r.ate));
-  if (est.kind == "db") row("ATE recovered", stats(r.ate_recovered));
+  if (est.kind == "db") {
+    row("ATE tracked", stats(r.ate_tracked));
+    row("ATE recovered", stats(r.ate_recovered));
+  }
   row("RPE", r.rpe ? "trans rmse " + Fmt("%.6f", r.rpe->trans_rmse) +
                          " m  rot rmse " + Fmt("%.4f", r.rpe->rot_rmse_deg) +
                          " deg  (" + std::to_string(r.rpe->pairs) + " pairs)"

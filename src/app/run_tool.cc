@@ -43,6 +43,8 @@ struct Summary {
   std::optional<double> first10_track_ms, last10_track_ms;
   double wall_s = 0;
   std::optional<double> ate_rmse_m, rpe_trans_rmse_m, scale;
+  // ATE of the tracked and of the recovered frames alone (same alignment).
+  std::optional<double> ate_tracked_rmse_m, ate_recovered_rmse_m;
   StageTimes stages;
 };
 
@@ -96,6 +98,8 @@ Summary Summarize(const Database& db, const std::vector<FrameRow>& rows,
   if (gt) {
     const TrajectoryEval r = EvaluateTrajectory(est.poses, *gt, {});
     if (r.ate) s.ate_rmse_m = r.ate->rmse;
+    if (r.ate_tracked) s.ate_tracked_rmse_m = r.ate_tracked->rmse;
+    if (r.ate_recovered) s.ate_recovered_rmse_m = r.ate_recovered->rmse;
     if (r.rpe) s.rpe_trans_rmse_m = r.rpe->trans_rmse;
     s.scale = r.scale;
   }
@@ -120,6 +124,8 @@ std::string SummaryJson(const Summary& s) {
       .Field("wall_s", s.wall_s)
       .Field("ate_rmse_m", s.ate_rmse_m)
       .Field("rpe_trans_rmse_m", s.rpe_trans_rmse_m)
+      .Field("ate_tracked_rmse_m", s.ate_tracked_rmse_m)
+      .Field("ate_recovered_rmse_m", s.ate_recovered_rmse_m)
       .Field("first10_track_ms", s.first10_track_ms)
       .Field("last10_track_ms", s.last10_track_ms);
   // Mean per frame of each tracking stage (ms), local mapping per keyframe.
@@ -137,6 +143,11 @@ std::string SummaryJson(const Summary& s) {
       .Field("mapping_keyframes", t.mapping_keyframes)
       .Field("mapping_ms_per_keyframe",
              t.mapping_keyframes > 0 ? t.mapping_ms / t.mapping_keyframes : 0.0)
+      .Field("recovery_runs", t.recovery_runs)
+      .Field("recovery_frames", t.recovery_frames)
+      .Field("mean_recover_ms",
+             t.recovery_frames > 0 ? t.recover_ms / t.recovery_frames : 0.0)
+      .Field("max_recover_ms", t.max_recover_ms)
       .Field("local_ba_ms_per_keyframe",
              t.mapping_keyframes > 0 ? t.local_ba_ms / t.mapping_keyframes : 0.0)
       .EndObject();
@@ -196,9 +207,21 @@ void PrintSummary(const Summary& s) {
           t.ba_fixed_keyframes / b, t.ba_points / b, t.ba_observations / b);
     }
   }
+  if (t.recovery_runs > 0) {
+    std::printf(
+        "recovery       %lld runs, %lld of %lld frames recovered; per frame "
+        "mean %.2f ms, max %.2f ms\n",
+        static_cast<long long>(t.recovery_runs),
+        static_cast<long long>(t.recovered_frames),
+        static_cast<long long>(t.recovery_frames),
+        t.recovery_frames > 0 ? t.recover_ms / t.recovery_frames : 0.0,
+        t.max_recover_ms);
+  }
   std::printf("wall time      %.1f s\n", s.wall_s);
   if (s.scale || s.ate_rmse_m) {
-    std::printf("ATE            rmse %s m (Sim(3) per map)\n", Fmt("%.4f", s.ate_rmse_m).c_str());
+    std::printf("ATE            rmse %s m (Sim(3) per map); tracked frames %s, recovered frames %s\n",
+                Fmt("%.4f", s.ate_rmse_m).c_str(), Fmt("%.4f", s.ate_tracked_rmse_m).c_str(),
+                Fmt("%.4f", s.ate_recovered_rmse_m).c_str());
     std::printf("RPE            trans rmse %s m (delta 1 s)\n",
                 Fmt("%.4f", s.rpe_trans_rmse_m).c_str());
   }
@@ -329,6 +352,7 @@ int RunSlamdbRun(int argc, char** argv) {
       const camera_t camera_id = db.WriteCamera(camera);
       SlamSystemOptions options;
       options.sequential = args.Has("sequential");
+      options.recovery = !args.Has("no-recovery");
       SlamSystem slam(config, camera, camera_id, options, &db);
       const size_t n = max_frames > 0
                            ? std::min<size_t>(max_frames, dataset.frames.size())

@@ -12,6 +12,7 @@
 #include "features/orb_extractor.h"
 #include "io/image.h"
 #include "mapping/local_mapper.h"
+#include "recovery/recovery_worker.h"
 #include "scene/map_proposal.h"
 #include "tracking/tracker.h"
 #include "util/check.h"
@@ -42,17 +43,125 @@ struct SlamSystem::Impl {
         extractor(config.features),
         tracker(config.tracking, camera, extractor.ScaleFactors(), &ids),
         mapper(config.mapping, camera, extractor.ScaleFactors(), &ids),
-        writer(db, config.database, /*threaded=*/!options.sequential) {
+        writer(db, config.database, /*threaded=*/!options.sequential),
+        db_path(db->path()) {
+    if (options.recovery) {
+      recovery.emplace(RecoveryOptions(), camera, extractor.ScaleFactors());
+    }
     if (!options.sequential) {
       proposals = std::make_unique<JobQueue<MapProposal>>(64);
       mapper_thread = std::thread([this] { MapperLoop(); });
+      if (recovery) {
+        triggers = std::make_unique<JobQueue<RecoveryTrigger>>(16);
+        recovery_thread = std::thread([this] { RecoveryLoop(); });
+      }
     }
   }
 
   ~Impl() {
+    if (recovery_thread.joinable()) {
+      triggers->Stop();
+      recovery_thread.join();
+    }
     if (mapper_thread.joinable()) {
       proposals->Stop();
       mapper_thread.join();
+    }
+  }
+
+  void RecoveryLoop() {
+    while (std::optional<RecoveryTrigger> t = triggers->Pop()) {
+      try {
+        RunRecovery(*t);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mapper_mutex);
+        if (!recovery_error) recovery_error = std::current_exception();
+        triggers->Stop();
+      }
+    }
+  }
+
+  // Recovers the untracked frames before the trigger and hands the results
+  // to the writer: events recovery_start and recovery_end around the row
+  // updates, in one writer job.
+  void RunRecovery(const RecoveryTrigger& trigger) {
+    writer.Flush();  // The worker reads committed rows.
+    const MapSnapshot map = mapper.Snapshot();
+    if (map == nullptr || map->id() != trigger.map_id) return;
+    const Database reader(db_path, Database::Mode::kReadOnly);
+    RecoveryReport report = recovery->Recover(trigger, *map, reader);
+    if (report.frames.empty()) return;
+
+    std::vector<PoseLink> new_links;
+    for (const FrameRecovery& f : report.frames) {
+      if (!f.recovered || f.best_keyframe == kInvalidFrameId ||
+          !map->HasKeyframe(f.best_keyframe)) {
+        continue;
+      }
+      new_links.push_back(
+          {f.frame_id, f.best_keyframe,
+           f.cam_from_world * map->keyframe(f.best_keyframe).cam_from_world.Inverse()});
+    }
+    {
+      std::lock_guard<std::mutex> lock(links_mutex);
+      links.insert(links.end(), new_links.begin(), new_links.end());
+    }
+    {
+      std::lock_guard<std::mutex> lock(times_mutex);
+      ++times.recovery_runs;
+      times.recovery_run_ms += report.total_ms;
+      for (const FrameRecovery& f : report.frames) {
+        ++times.recovery_frames;
+        times.recovered_frames += f.recovered;
+        times.recover_ms += f.recover_ms;
+        times.max_recover_ms = std::max(times.max_recover_ms, f.recover_ms);
+      }
+    }
+    const EventRecord start{EventType::kRecoveryStart, trigger.frame_id,
+                            trigger.map_id,
+                            std::to_string(report.frames.size()) +
+                                " untracked frames before frame " +
+                                std::to_string(trigger.frame_id)};
+    const EventRecord end{EventType::kRecoveryEnd, trigger.frame_id,
+                          trigger.map_id, report.Summary()};
+    writer.Push([start, end, map_id = trigger.map_id,
+                 report = std::move(report)](Database& db) {
+      db.WriteEvent(start);
+      for (const FrameRecovery& f : report.frames) {
+        if (f.recovered) {
+          db.UpdateFrameRecovered(f.frame_id, map_id, f.cam_from_world,
+                                  f.recover_ms, /*is_keyframe=*/false);
+          db.WriteRecoveryMatches(f.frame_id, f.neighbor_matches,
+                                  f.point_matches);
+        } else {
+          db.UpdateFrameUnrecoverable(f.frame_id, f.reason, f.recover_ms);
+        }
+      }
+      db.WriteEvent(end);
+    });
+  }
+
+  // Starts recovery for the (re)initialization or relocalization `out`
+  // reports, if any.
+  void MaybeRecover(frame_t frame_id, const TrackOutput& out) {
+    if (!recovery) return;
+    for (const EventRecord& e : out.events) {
+      if (e.type != EventType::kInit && e.type != EventType::kReinit &&
+          e.type != EventType::kRelocalization) {
+        continue;
+      }
+      RecoveryTrigger t;
+      t.cause = e.type;
+      t.frame_id = frame_id;
+      t.map_id = e.map_id;
+      if (e.type != EventType::kRelocalization && !out.row_updates.empty()) {
+        t.reference_frame_id = out.row_updates.front().frame_id;
+      }
+      if (options.sequential) {
+        RunRecovery(t);
+      } else if (!triggers->Push(t)) {
+        RethrowMapperError();
+      }
     }
   }
 
@@ -74,6 +183,7 @@ struct SlamSystem::Impl {
   void RethrowMapperError() {
     std::lock_guard<std::mutex> lock(mapper_mutex);
     if (mapper_error) std::rethrow_exception(mapper_error);
+    if (recovery_error) std::rethrow_exception(recovery_error);
   }
 
   // Blocks until local mapping has applied every proposal sent so far.
@@ -223,6 +333,7 @@ struct SlamSystem::Impl {
         record.cam_from_world &&
         record.reference_keyframe_id != kInvalidFrameId) {
       if (auto kf = KeyframePose(record.reference_keyframe_id, snapshot)) {
+        std::lock_guard<std::mutex> lock(links_mutex);
         links.push_back({frame_id, record.reference_keyframe_id,
                          *record.cam_from_world * kf->Inverse()});
       }
@@ -246,12 +357,17 @@ struct SlamSystem::Impl {
       times.track_ms += record_track_ms;
     }
     for (MapProposal& p : out.proposals) SendProposal(std::move(p));
-    // The tracker needs a new map in its next snapshot.
+    // The tracker (and recovery) need a new map in the next snapshot.
     if (new_map) WaitForMapper();
+    MaybeRecover(frame_id, out);
   }
 
   void Finish() {
     WaitForMapper();
+    if (recovery_thread.joinable()) {
+      triggers->Stop();  // Pop drains what is queued.
+      recovery_thread.join();
+    }
     RethrowMapperError();
     std::unordered_map<frame_t, Rigid3d> final_poses;
     {
@@ -259,6 +375,7 @@ struct SlamSystem::Impl {
       final_poses = keyframe_poses;
     }
     std::vector<std::pair<frame_t, Rigid3d>> updates;
+    std::lock_guard<std::mutex> lock(links_mutex);
     for (const PoseLink& link : links) {
       auto it = final_poses.find(link.keyframe_id);
       if (it == final_poses.end()) continue;
@@ -284,7 +401,16 @@ struct SlamSystem::Impl {
   Tracker tracker;
   LocalMapper mapper;
   DatabaseWriter writer;
-  std::vector<PoseLink> links;  // Tracker thread only.
+  const std::string db_path;
+  std::optional<RecoveryWorker> recovery;
+
+  // Pose links of tracked and recovered non-keyframes.
+  std::mutex links_mutex;
+  std::vector<PoseLink> links;  // GUARDED_BY(links_mutex)
+
+  // Threaded recovery.
+  std::unique_ptr<JobQueue<RecoveryTrigger>> triggers;
+  std::thread recovery_thread;
 
   // Threaded local mapping.
   std::unique_ptr<JobQueue<MapProposal>> proposals;
@@ -295,6 +421,7 @@ struct SlamSystem::Impl {
   int64_t proposals_sent = 0;          // GUARDED_BY(mapper_mutex)
   int64_t proposals_done = 0;          // GUARDED_BY(mapper_mutex)
   std::exception_ptr mapper_error;     // GUARDED_BY(mapper_mutex)
+  std::exception_ptr recovery_error;   // GUARDED_BY(mapper_mutex)
 
   // Latest pose of every keyframe ever made (kept after culling, so the
   // frames that referred to a culled keyframe still follow its last pose).

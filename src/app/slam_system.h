@@ -3,8 +3,10 @@
 // input frame produces one ledger row whatever happened.
 //
 // Threads: in threaded mode local mapping runs in its own thread fed by a
-// bounded queue of proposals, and the database writer runs in its own
-// thread; the caller's thread reads, extracts and tracks. Sequential mode
+// bounded queue of proposals, the recovery worker in its own thread fed by
+// a queue of triggers (it reads committed rows through its own read-only
+// connection), and the database writer runs in its own thread; the
+// caller's thread reads, extracts and tracks. Sequential mode
 // runs every stage in the caller's thread, in order, deterministically.
 //
 // Thread safety: ProcessFrame() and Finish() from one thread.
@@ -23,6 +25,9 @@ namespace slamdb {
 
 struct SlamSystemOptions {
   bool sequential = false;
+  // Run the recovery worker after every (re)initialization and
+  // relocalization (its own thread unless sequential).
+  bool recovery = true;
 };
 
 // Where the time went, summed over the frames so far (wall ms). track_ms
@@ -52,6 +57,10 @@ struct StageTimes {
   // Size of the local bundle adjustments that ran (summed).
   int64_t local_bas = 0, ba_free_keyframes = 0, ba_fixed_keyframes = 0,
           ba_points = 0, ba_observations = 0;
+  // Recovery: runs, frames tried and recovered, time per frame (sum, max)
+  // and per run.
+  int64_t recovery_runs = 0, recovery_frames = 0, recovered_frames = 0;
+  double recover_ms = 0, max_recover_ms = 0, recovery_run_ms = 0;
 };
 
 class SlamSystem {

@@ -131,6 +131,13 @@ struct Database::Statements {
             "UPDATE frames SET status = 'tracked', reason = NULL, map_id = "
             "?2, qw = ?3, qx = ?4, qy = ?5, qz = ?6, tx = ?7, ty = ?8, tz = "
             "?9, is_keyframe = ?10 WHERE frame_id = ?1 AND status = 'lost'"),
+        replace_matches(db, path,
+                        "INSERT OR REPLACE INTO frame_matches (frame_id, "
+                        "other_frame_id, kind, num_pairs, pairs) VALUES (?1, "
+                        "?2, ?3, ?4, ?5)"),
+        update_point_matches(db, path,
+                             "UPDATE frame_point_matches SET num_pairs = ?2, "
+                             "pairs = ?3 WHERE frame_id = ?1"),
         mark_point_culled(db, path,
                           "UPDATE map_points SET culled = 1 WHERE point_id = ?1"),
         update_unrecoverable(
@@ -224,6 +231,8 @@ struct Database::Statements {
   Statement insert_point_matches;
   Statement update_recovered;
   Statement update_tracked;
+  Statement replace_matches;
+  Statement update_point_matches;
   Statement mark_point_culled;
   Statement update_unrecoverable;
   Statement update_pose;
@@ -570,6 +579,32 @@ void Database::UpdateFrameTracked(frame_t frame_id, map_t map_id,
   s.Run();
   THROW_CHECK_MSG(sqlite3_changes(db_) == 1,
                   "frame " << frame_id << " is not a lost frame of " << path_);
+}
+
+void Database::WriteRecoveryMatches(frame_t frame_id,
+                                    const FrameMatches& neighbor_matches,
+                                    const std::vector<PointMatch>& point_matches) {
+  THROW_CHECK_EQ(neighbor_matches.kind, "recovery");
+  {
+    Statement& s = stmts_->replace_matches;
+    ScopedReset reset(&s);
+    const std::vector<uint8_t> pairs = EncodeFramePairs(neighbor_matches.pairs);
+    s.BindInt64(1, frame_id);
+    s.BindInt64(2, neighbor_matches.other_frame_id);
+    s.BindText(3, neighbor_matches.kind);
+    s.BindInt64(4, static_cast<int64_t>(neighbor_matches.pairs.size()));
+    s.BindBlob(5, pairs.data(), pairs.size());
+    s.Run();
+  }
+  Statement& s = stmts_->update_point_matches;
+  ScopedReset reset(&s);
+  const std::vector<uint8_t> pairs = EncodePointMatches(point_matches);
+  s.BindInt64(1, frame_id);
+  s.BindInt64(2, static_cast<int64_t>(point_matches.size()));
+  s.BindBlob(3, pairs.data(), pairs.size());
+  s.Run();
+  THROW_CHECK_MSG(sqlite3_changes(db_) == 1,
+                  "frame " << frame_id << " has no row in " << path_);
 }
 
 void Database::MarkPointCulled(point3d_t point_id) {

@@ -130,6 +130,12 @@ class Database {
   // Marks an untracked frame unrecoverable with a reason and recover_ms.
   void UpdateFrameUnrecoverable(frame_t frame_id, FailureReason reason,
                                 double recover_ms);
+  // The recovery worker's matches of a frame it registered: the 2D-2D
+  // matches to the neighbour it was registered against (kind "recovery",
+  // replacing an earlier attempt's) and its inlier 2D-3D matches, which
+  // replace the tracker's in frame_point_matches.
+  void WriteRecoveryMatches(frame_t frame_id, const FrameMatches& neighbor_matches,
+                            const std::vector<PointMatch>& point_matches);
   // Final pose update of an already posed frame (after bundle adjustment).
   void UpdateFramePose(frame_t frame_id, const Rigid3d& cam_from_world);
   void UpdateKeyframeFlag(frame_t frame_id, bool is_keyframe);

@@ -3,6 +3,7 @@
 add_library(slamdb_estimators
   bundle_adjustment.cc
   pnp.cc
+  projection.cc
   two_view.cc
 )
 target_include_directories(slamdb_estimators PUBLIC ${PROJECT_SOURCE_DIR}/src)

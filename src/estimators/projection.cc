@@ -1,4 +1,4 @@
-#include "tracking/projection.h"
+#include "estimators/projection.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,6 @@
-// Camera and pyramid constants shared by the tracking stages, and ORB-SLAM's
-// visibility test of a map point in a frame (Frame::isInFrustum with
-// MapPoint::PredictScale).
+// Camera and pyramid constants shared by the tracking and recovery stages,
+// and ORB-SLAM's visibility test of a map point in a frame
+// (Frame::isInFrustum with MapPoint::PredictScale).
 //
 // Thread safety: TrackingCamera is immutable after construction; the free
 // functions are pure.

@@ -145,7 +145,7 @@ TrajectoryEval EvaluateTrajectory(
   }
   for (MatchedPose& m : result.matches) map_matches[m.map_id].push_back(&m);
 
-  std::vector<double> all_errors, recovered_errors;
+  std::vector<double> all_errors, recovered_errors, tracked_errors;
   RpeSums all_rpe;
   const MapEval* largest_aligned = nullptr;
   for (auto& [map_id, map_eval] : maps) {
@@ -171,6 +171,8 @@ TrajectoryEval EvaluateTrajectory(
       errors.push_back(e);
       if (matches[k]->status == FrameStatus::kRecovered)
         recovered_errors.push_back(e);
+      if (matches[k]->status == FrameStatus::kTracked)
+        tracked_errors.push_back(e);
     }
     all_errors.insert(all_errors.end(), errors.begin(), errors.end());
     map_eval.ate = ComputeErrorStats(std::move(errors));
@@ -190,6 +192,7 @@ TrajectoryEval EvaluateTrajectory(
 
   result.ate = ComputeErrorStats(std::move(all_errors));
   result.ate_recovered = ComputeErrorStats(std::move(recovered_errors));
+  result.ate_tracked = ComputeErrorStats(std::move(tracked_errors));
   result.rpe = all_rpe.Stats();
   if (largest_aligned != nullptr)
     result.scale = largest_aligned->gt_from_estimate->scale;

@@ -106,6 +106,8 @@ struct TrajectoryEval {
   std::optional<ErrorStats> ate;
   // ATE over the poses with status kRecovered alone; nullopt when none.
   std::optional<ErrorStats> ate_recovered;
+  // ... and over those with status kTracked alone (same alignment).
+  std::optional<ErrorStats> ate_tracked;
   std::optional<RpeStats> rpe;
   // The alignment scale of the aligned map with the most matched poses
   // (lowest map_id on ties); nullopt when no map could be aligned.

@@ -6,7 +6,6 @@ add_library(slamdb_tracking
   initializer.cc
   keyframe_decision.cc
   local_map.cc
-  projection.cc
   relocalizer.cc
   tracked_frame.cc
   tracker.cc

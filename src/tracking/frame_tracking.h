@@ -11,7 +11,7 @@
 #include "features/matcher.h"
 #include "scene/map.h"
 #include "scene/types.h"
-#include "tracking/projection.h"
+#include "estimators/projection.h"
 #include "tracking/tracked_frame.h"
 
 namespace slamdb {

@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "tracking/local_map.h"
-#include "tracking/projection.h"
+#include "estimators/projection.h"
 #include "tracking/tracking_test_util.h"
 
 namespace slamdb {

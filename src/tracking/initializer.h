@@ -20,7 +20,7 @@
 #include "features/matcher.h"
 #include "scene/frame_record.h"
 #include "scene/map_proposal.h"
-#include "tracking/projection.h"
+#include "estimators/projection.h"
 
 namespace slamdb {
 

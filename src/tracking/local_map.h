@@ -12,7 +12,7 @@
 #include "features/matcher.h"
 #include "scene/map.h"
 #include "tracking/frame_tracking.h"
-#include "tracking/projection.h"
+#include "estimators/projection.h"
 #include "tracking/tracked_frame.h"
 
 namespace slamdb {

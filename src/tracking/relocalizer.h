@@ -17,7 +17,7 @@
 #include "features/matcher.h"
 #include "scene/map_proposal.h"
 #include "tracking/local_map.h"
-#include "tracking/projection.h"
+#include "estimators/projection.h"
 #include "tracking/tracked_frame.h"
 
 namespace slamdb {

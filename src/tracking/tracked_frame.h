@@ -14,7 +14,7 @@
 #include "scene/frame_record.h"
 #include "scene/map.h"
 #include "scene/map_proposal.h"
-#include "tracking/projection.h"
+#include "estimators/projection.h"
 
 namespace slamdb {
 
