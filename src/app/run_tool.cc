@@ -148,6 +148,12 @@ std::string SummaryJson(const Summary& s) {
       .Field("mean_recover_ms",
              t.recovery_frames > 0 ? t.recover_ms / t.recovery_frames : 0.0)
       .Field("max_recover_ms", t.max_recover_ms)
+      .Field("recovery_keyframes", t.recovery_keyframes)
+      .Field("mean_recover_non_keyframe_ms",
+             t.recovered_non_keyframes > 0
+                 ? t.recover_non_keyframe_ms / t.recovered_non_keyframes
+                 : 0.0)
+      .Field("max_recover_non_keyframe_ms", t.max_recover_non_keyframe_ms)
       .Field("local_ba_ms_per_keyframe",
              t.mapping_keyframes > 0 ? t.local_ba_ms / t.mapping_keyframes : 0.0)
       .EndObject();
@@ -208,14 +214,19 @@ void PrintSummary(const Summary& s) {
     }
   }
   if (t.recovery_runs > 0) {
+    const auto per = [](double ms, int64_t n) { return n > 0 ? ms / n : 0.0; };
     std::printf(
-        "recovery       %lld runs, %lld of %lld frames recovered; per frame "
-        "mean %.2f ms, max %.2f ms\n",
+        "recovery       %lld runs, %lld of %lld frames recovered, %lld made "
+        "keyframes; non-keyframe %.2f ms mean, %.2f ms max; keyframe "
+        "registration + local mapping %.1f ms mean\n",
         static_cast<long long>(t.recovery_runs),
         static_cast<long long>(t.recovered_frames),
         static_cast<long long>(t.recovery_frames),
-        t.recovery_frames > 0 ? t.recover_ms / t.recovery_frames : 0.0,
-        t.max_recover_ms);
+        static_cast<long long>(t.recovery_keyframes),
+        per(t.recover_non_keyframe_ms, t.recovered_non_keyframes),
+        t.max_recover_non_keyframe_ms,
+        per(t.recover_keyframe_ms, t.recovery_keyframes) +
+            per(t.recovery_keyframe_ms, t.recovery_keyframes));
   }
   std::printf("wall time      %.1f s\n", s.wall_s);
   if (s.scale || s.ate_rmse_m) {

@@ -81,64 +81,94 @@ struct SlamSystem::Impl {
     }
   }
 
-  // Recovers the untracked frames before the trigger and hands the results
-  // to the writer: events recovery_start and recovery_end around the row
-  // updates, in one writer job.
-  void RunRecovery(const RecoveryTrigger& trigger) {
-    writer.Flush();  // The worker reads committed rows.
-    const MapSnapshot map = mapper.Snapshot();
-    if (map == nullptr || map->id() != trigger.map_id) return;
-    const Database reader(db_path, Database::Mode::kReadOnly);
-    RecoveryReport report = recovery->Recover(trigger, *map, reader);
-    if (report.frames.empty()) return;
+  // Writes the worker's outcomes frame by frame and hands its keyframes to
+  // local mapping (waiting for each, so the worker goes on with it).
+  class Sink : public RecoverySink {
+   public:
+    Sink(Impl* impl, MapSnapshot map) : impl_(impl), map_(std::move(map)) {}
 
-    std::vector<PoseLink> new_links;
-    for (const FrameRecovery& f : report.frames) {
-      if (!f.recovered || f.best_keyframe == kInvalidFrameId ||
-          !map->HasKeyframe(f.best_keyframe)) {
-        continue;
-      }
-      new_links.push_back(
-          {f.frame_id, f.best_keyframe,
-           f.cam_from_world * map->keyframe(f.best_keyframe).cam_from_world.Inverse()});
-    }
-    {
-      std::lock_guard<std::mutex> lock(links_mutex);
-      links.insert(links.end(), new_links.begin(), new_links.end());
-    }
-    {
-      std::lock_guard<std::mutex> lock(times_mutex);
-      ++times.recovery_runs;
-      times.recovery_run_ms += report.total_ms;
-      for (const FrameRecovery& f : report.frames) {
-        ++times.recovery_frames;
-        times.recovered_frames += f.recovered;
-        times.recover_ms += f.recover_ms;
-        times.max_recover_ms = std::max(times.max_recover_ms, f.recover_ms);
-      }
-    }
-    const EventRecord start{EventType::kRecoveryStart, trigger.frame_id,
-                            trigger.map_id,
-                            std::to_string(report.frames.size()) +
-                                " untracked frames before frame " +
-                                std::to_string(trigger.frame_id)};
-    const EventRecord end{EventType::kRecoveryEnd, trigger.frame_id,
-                          trigger.map_id, report.Summary()};
-    writer.Push([start, end, map_id = trigger.map_id,
-                 report = std::move(report)](Database& db) {
-      db.WriteEvent(start);
-      for (const FrameRecovery& f : report.frames) {
+    void FrameDone(const RecoveryTrigger& trigger,
+                   const FrameRecovery& f) override {
+      impl_->writer.Push([f, map_id = trigger.map_id](Database& db) {
         if (f.recovered) {
           db.UpdateFrameRecovered(f.frame_id, map_id, f.cam_from_world,
-                                  f.recover_ms, /*is_keyframe=*/false);
+                                  f.recover_ms, f.is_keyframe);
           db.WriteRecoveryMatches(f.frame_id, f.neighbor_matches,
                                   f.point_matches);
         } else {
           db.UpdateFrameUnrecoverable(f.frame_id, f.reason, f.recover_ms);
         }
+      });
+      if (f.recovered && !f.is_keyframe && f.best_keyframe != kInvalidFrameId &&
+          map_->HasKeyframe(f.best_keyframe)) {
+        // Its final pose follows the keyframe, as a tracked frame's does.
+        std::lock_guard<std::mutex> lock(impl_->links_mutex);
+        impl_->links.push_back(
+            {f.frame_id, f.best_keyframe,
+             f.cam_from_world *
+                 map_->keyframe(f.best_keyframe).cam_from_world.Inverse()});
       }
-      db.WriteEvent(end);
-    });
+      std::lock_guard<std::mutex> lock(impl_->times_mutex);
+      StageTimes& t = impl_->times;
+      ++t.recovery_frames;
+      t.recovered_frames += f.recovered;
+      t.recovery_keyframes += f.is_keyframe;
+      if (f.is_keyframe) t.recover_keyframe_ms += f.recover_ms;
+      t.recover_ms += f.recover_ms;
+      t.max_recover_ms = std::max(t.max_recover_ms, f.recover_ms);
+      if (f.recovered && !f.is_keyframe) {
+        ++t.recovered_non_keyframes;
+        t.recover_non_keyframe_ms += f.recover_ms;
+        t.max_recover_non_keyframe_ms =
+            std::max(t.max_recover_non_keyframe_ms, f.recover_ms);
+      }
+    }
+
+    MapSnapshot AddKeyframe(const RecoveryTrigger& trigger,
+                            Keyframe keyframe) override {
+      const Timer timer;
+      const int64_t ticket = impl_->SendProposal(
+          KeyframeProposal{trigger.map_id, std::move(keyframe)});
+      impl_->WaitForProposal(ticket);
+      map_ = impl_->mapper.Snapshot();
+      std::lock_guard<std::mutex> lock(impl_->times_mutex);
+      impl_->times.recovery_keyframe_ms += timer.ElapsedMs();
+      return map_;
+    }
+
+   private:
+    Impl* const impl_;
+    MapSnapshot map_;
+  };
+
+  // Recovers the untracked frames before the trigger, between events
+  // recovery_start and recovery_end.
+  void RunRecovery(const RecoveryTrigger& trigger) {
+    writer.Flush();  // The worker reads committed rows.
+    const MapSnapshot map = mapper.Snapshot();
+    if (map == nullptr || map->id() != trigger.map_id) return;
+    const Database reader(db_path, Database::Mode::kReadOnly);
+    const std::optional<FrameRow> before =
+        trigger.frame_id > 0 ? reader.ReadFrameRow(trigger.frame_id - 1)
+                             : std::nullopt;
+    if (!before || (before->status != FrameStatus::kLost &&
+                    before->frame_id != trigger.reference_frame_id)) {
+      return;  // Nothing untracked right before the trigger.
+    }
+    const EventRecord start{EventType::kRecoveryStart, trigger.frame_id,
+                            trigger.map_id,
+                            std::string("untracked frames before frame ") +
+                                std::to_string(trigger.frame_id) + " (" +
+                                ToString(trigger.cause) + ")"};
+    writer.Push([start](Database& db) { db.WriteEvent(start); });
+    Sink sink(this, map);
+    const RecoveryReport report = recovery->Recover(trigger, map, reader, &sink);
+    const EventRecord end{EventType::kRecoveryEnd, trigger.frame_id,
+                          trigger.map_id, report.Summary()};
+    writer.Push([end](Database& db) { db.WriteEvent(end); });
+    std::lock_guard<std::mutex> lock(times_mutex);
+    ++times.recovery_runs;
+    times.recovery_run_ms += report.total_ms;
   }
 
   // Starts recovery for the (re)initialization or relocalization `out`
@@ -227,16 +257,32 @@ struct SlamSystem::Impl {
     }
   }
 
-  void SendProposal(MapProposal proposal) {
+  // Hands a proposal to local mapping and returns its ticket: it has been
+  // applied once proposals_done reaches the ticket. The tracker and the
+  // recovery worker both send; send_mutex keeps tickets in queue order.
+  int64_t SendProposal(MapProposal proposal) {
     if (options.sequential) {
       RunMapper(std::move(proposal));
-      return;
+      return 0;
     }
+    std::lock_guard<std::mutex> send_lock(send_mutex);
+    int64_t ticket = 0;
     {
       std::lock_guard<std::mutex> lock(mapper_mutex);
-      ++proposals_sent;
+      ticket = ++proposals_sent;
     }
     if (!proposals->Push(std::move(proposal))) RethrowMapperError();
+    return ticket;
+  }
+
+  // Blocks until local mapping has applied the proposal of `ticket`.
+  void WaitForProposal(int64_t ticket) {
+    if (options.sequential) return;
+    std::unique_lock<std::mutex> lock(mapper_mutex);
+    mapper_cv.wait(lock, [&] {
+      return proposals_done >= ticket || mapper_error != nullptr;
+    });
+    if (mapper_error) std::rethrow_exception(mapper_error);
   }
 
   // Turns one map change into database writes (one writer job, so a map
@@ -368,6 +414,7 @@ struct SlamSystem::Impl {
       triggers->Stop();  // Pop drains what is queued.
       recovery_thread.join();
     }
+    WaitForMapper();  // Keyframes recovery sent.
     RethrowMapperError();
     std::unordered_map<frame_t, Rigid3d> final_poses;
     {
@@ -407,6 +454,9 @@ struct SlamSystem::Impl {
   // Pose links of tracked and recovered non-keyframes.
   std::mutex links_mutex;
   std::vector<PoseLink> links;  // GUARDED_BY(links_mutex)
+
+  // Serializes the senders of proposals (tracker, recovery).
+  std::mutex send_mutex;
 
   // Threaded recovery.
   std::unique_ptr<JobQueue<RecoveryTrigger>> triggers;

@@ -61,6 +61,12 @@ struct StageTimes {
   // and per run.
   int64_t recovery_runs = 0, recovery_frames = 0, recovered_frames = 0;
   double recover_ms = 0, max_recover_ms = 0, recovery_run_ms = 0;
+  // Recovered frames made keyframes, and the local mapping time the worker
+  // waited for them; recovered non-keyframes and their time.
+  int64_t recovery_keyframes = 0, recovered_non_keyframes = 0;
+  double recovery_keyframe_ms = 0, recover_keyframe_ms = 0,
+         recover_non_keyframe_ms = 0,
+         max_recover_non_keyframe_ms = 0;
 };
 
 class SlamSystem {

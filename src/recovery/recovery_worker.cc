@@ -1,5 +1,7 @@
 #include "recovery/recovery_worker.h"
 
+#include <algorithm>
+#include <limits>
 #include <sstream>
 
 #include "util/check.h"
@@ -30,10 +32,33 @@ std::shared_ptr<const FrameFeatures> FeaturesOf(FrameRecord* record) {
   return features;
 }
 
+// Points of `kf` with at least `min_observations` observations.
+int TrackedPointsOf(const Map& map, const Keyframe& kf, int min_observations) {
+  int n = 0;
+  for (point3d_t id : kf.point_ids) {
+    if (id != kInvalidPoint3dId &&
+        static_cast<int>(map.point(id).observations.size()) >= min_observations) {
+      ++n;
+    }
+  }
+  return n;
+}
+
+// Frames between `id` and the map's keyframe nearest to it.
+frame_t GapToNearestKeyframe(const Map& map, frame_t id) {
+  frame_t gap = std::numeric_limits<frame_t>::max();
+  for (const auto& [kf_id, kf] : map.keyframes()) {
+    gap = std::min(gap, kf_id > id ? kf_id - id : id - kf_id);
+  }
+  return gap;
+}
+
 }  // namespace
 
 bool RecoveryOptions::Check() const {
-  return registration.Check() && max_consecutive_failures >= 1;
+  return registration.Check() && max_consecutive_failures >= 1 &&
+         keyframe_ref_ratio > 0 && keyframe_min_gap >= 1 &&
+         keyframe_min_observations >= 1;
 }
 
 std::string RecoveryReport::Summary() const {
@@ -41,6 +66,7 @@ std::string RecoveryReport::Summary() const {
   s << num_recovered << " recovered, " << num_failed << " unrecoverable of "
     << frames.size() << " frames before frame " << trigger.frame_id << " ("
     << ToString(trigger.cause) << ")";
+  if (num_keyframes > 0) s << ", " << num_keyframes << " made keyframes";
   if (stopped_after_failures) s << ", stopped after consecutive failures";
   return s.str();
 }
@@ -53,17 +79,19 @@ RecoveryWorker::RecoveryWorker(const RecoveryOptions& options,
 }
 
 RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
-                                       const Map& map,
-                                       const Database& db) const {
+                                       MapSnapshot map, const Database& db,
+                                       RecoverySink* sink) const {
   const Timer total;
-  THROW_CHECK_EQ(map.id(), trigger.map_id);
+  THROW_CHECK(map != nullptr);
+  THROW_CHECK(sink != nullptr);
+  THROW_CHECK_EQ(map->id(), trigger.map_id);
   RecoveryReport report;
   report.trigger = trigger;
 
   // The trigger frame: a keyframe of the map, or its committed row.
   RegistrationNeighbor neighbor;
-  if (map.HasKeyframe(trigger.frame_id)) {
-    neighbor = KeyframeNeighbor(map, trigger.frame_id);
+  if (map->HasKeyframe(trigger.frame_id)) {
+    neighbor = KeyframeNeighbor(*map, trigger.frame_id);
   } else {
     std::optional<FrameRecord> record = db.ReadFrameRecord(trigger.frame_id);
     THROW_CHECK_MSG(record && record->cam_from_world,
@@ -72,7 +100,7 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
     neighbor.frame_id = trigger.frame_id;
     neighbor.cam_from_world = *record->cam_from_world;
     for (const PointMatch& m : record->point_matches) {
-      if (map.HasPoint(m.point_id)) neighbor.point_matches.push_back(m);
+      if (map->HasPoint(m.point_id)) neighbor.point_matches.push_back(m);
     }
     neighbor.features = FeaturesOf(&*record);
   }
@@ -85,9 +113,9 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
     const std::optional<FrameRow> row = db.ReadFrameRow(id);
     if (!row) break;
     if (row->status != FrameStatus::kLost) {
-      if (id == trigger.reference_frame_id && map.HasKeyframe(id)) {
+      if (id == trigger.reference_frame_id && map->HasKeyframe(id)) {
         previous_pose = neighbor.cam_from_world;
-        neighbor = KeyframeNeighbor(map, id);
+        neighbor = KeyframeNeighbor(*map, id);
         continue;
       }
       break;
@@ -99,12 +127,13 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
     out.neighbor_matches.kind = "recovery";
     std::optional<FrameRecord> record = db.ReadFrameRecord(id);
     THROW_CHECK(record.has_value());
+    std::shared_ptr<const FrameFeatures> features;
     if (record->keypoints.empty()) {
       out.reason = row->reason == FailureReason::kUnreadableImage
                        ? FailureReason::kUnreadableImage
                        : FailureReason::kTooFewFeatures;
     } else {
-      const std::shared_ptr<const FrameFeatures> features = FeaturesOf(&*record);
+      features = FeaturesOf(&*record);
       const KeypointGrid grid(features->keypoints);
       // Constant velocity, backwards in time.
       const Rigid3d predicted =
@@ -113,7 +142,7 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
                     neighbor.cam_from_world
               : neighbor.cam_from_world;
       const FrameRegistrationResult r =
-          RegisterFrame(*features, grid, map, neighbor, predicted, camera_,
+          RegisterFrame(*features, grid, *map, neighbor, predicted, camera_,
                         options_.registration);
       if (r.success) {
         out.recovered = true;
@@ -126,6 +155,14 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
         neighbor.cam_from_world = r.cam_from_world;
         neighbor.features = features;
         neighbor.point_matches = r.point_matches;
+        if (options_.insert_keyframes && r.best_keyframe != kInvalidFrameId &&
+            GapToNearestKeyframe(*map, id) >= options_.keyframe_min_gap) {
+          const int reference_points =
+              TrackedPointsOf(*map, map->keyframe(r.best_keyframe),
+                              options_.keyframe_min_observations);
+          out.is_keyframe = r.num_inliers < options_.keyframe_ref_ratio *
+                                                reference_points;
+        }
       } else {
         out.reason = r.reason;
       }
@@ -137,6 +174,28 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
     } else {
       ++report.num_failed;
       ++consecutive_failures;
+    }
+    sink->FrameDone(trigger, out);
+    if (out.is_keyframe) {
+      ++report.num_keyframes;
+      Keyframe kf;
+      kf.frame_id = id;
+      kf.timestamp = row->timestamp;
+      kf.cam_from_world = out.cam_from_world;
+      kf.features = features;
+      kf.point_ids.assign(features->size(), kInvalidPoint3dId);
+      for (const PointMatch& m : out.point_matches) {
+        kf.point_ids[m.keypoint_idx] = m.point_id;
+      }
+      kf.from_recovery = true;
+      MapSnapshot updated = sink->AddKeyframe(trigger, std::move(kf));
+      if (updated != nullptr && updated->id() == trigger.map_id &&
+          updated->HasKeyframe(id)) {
+        // Go on from the keyframe as local mapping left it (its new points
+        // and its adjusted pose).
+        map = std::move(updated);
+        neighbor = KeyframeNeighbor(*map, id);
+      }
     }
     report.frames.push_back(std::move(out));
     if (consecutive_failures >= options_.max_consecutive_failures) {

@@ -13,20 +13,30 @@
 // A frame that fails is reported unrecoverable with its reason and does not
 // become a neighbour, so it disturbs none of the frames before it.
 //
-// The worker changes nothing: it reads the database and the map snapshot it
-// is given and returns what the caller should write.
+// Keyframes (step 4 of the method): a recovered frame that is novel (it
+// sees less than keyframe_ref_ratio of its best keyframe's points) and at
+// least keyframe_min_gap frames from every keyframe of the map is handed to
+// the map owner as a keyframe from recovery, so local mapping triangulates
+// its new points (origin recovery) and bundle-adjusts it; the frames before
+// it are then registered against the map snapshot that holds it.
+//
+// The worker changes nothing itself: it reads the database and the map
+// snapshots, and hands every outcome to its sink (which writes it and owns
+// the map changes).
 //
 // Thread safety: Recover() is const and may run in any one thread at a time
 // with its own read-only Database connection.
 #pragma once
 
 #include <string>
+#include <memory>
 #include <vector>
 
 #include "db/database.h"
 #include "estimators/projection.h"
 #include "recovery/frame_registration.h"
 #include "scene/map.h"
+#include "scene/map_proposal.h"
 
 namespace slamdb {
 
@@ -34,6 +44,13 @@ struct RecoveryOptions {
   FrameRegistrationOptions registration;
   // The walk back ends after this many failed frames in a row.
   int max_consecutive_failures = 30;
+  // Keyframes from recovered frames (see above).
+  bool insert_keyframes = true;
+  double keyframe_ref_ratio = 0.9;
+  int keyframe_min_gap = 5;
+  // Points of the best keyframe counted for the ratio: those with at least
+  // this many observations (ORB-SLAM's nMinObs).
+  int keyframe_min_observations = 2;
 
   bool Check() const;
 };
@@ -53,6 +70,7 @@ struct FrameRecovery {
   Rigid3d cam_from_world;  // When recovered.
   FailureReason reason = FailureReason::kNone;  // When not.
   double recover_ms = 0;
+  bool is_keyframe = false;  // Handed to the map owner as a keyframe.
   std::vector<PointMatch> point_matches;  // Inliers, when recovered.
   FrameMatches neighbor_matches;          // kind "recovery".
   frame_t best_keyframe = kInvalidFrameId;
@@ -63,11 +81,27 @@ struct RecoveryReport {
   std::vector<FrameRecovery> frames;  // In processing order (ids descending).
   int num_recovered = 0;
   int num_failed = 0;
+  int num_keyframes = 0;
   bool stopped_after_failures = false;
   double total_ms = 0;
 
   // One line for the recovery_end event.
   std::string Summary() const;
+};
+
+// Where the worker's results go, frame by frame, in processing order.
+class RecoverySink {
+ public:
+  virtual ~RecoverySink() = default;
+  // The outcome of one frame (written before the next frame is tried, and
+  // before AddKeyframe for the same frame).
+  virtual void FrameDone(const RecoveryTrigger& trigger,
+                         const FrameRecovery& frame) = 0;
+  // A recovered frame chosen as keyframe. Returns the map snapshot to go on
+  // with (holding the keyframe once the owner applied it), or null to go on
+  // with the current one.
+  virtual MapSnapshot AddKeyframe(const RecoveryTrigger& trigger,
+                                  Keyframe keyframe) = 0;
 };
 
 class RecoveryWorker {
@@ -76,10 +110,11 @@ class RecoveryWorker {
   RecoveryWorker(const RecoveryOptions& options, const Camera& camera,
                  const std::vector<double>& scale_factors);
 
-  // Recovers the frames before trigger.frame_id in `map` (the trigger's map,
-  // which must hold its points) from the rows committed in `db`.
-  RecoveryReport Recover(const RecoveryTrigger& trigger, const Map& map,
-                         const Database& db) const;
+  // Recovers the frames before trigger.frame_id in `map` (a snapshot of the
+  // trigger's map, which must hold its points) from the rows committed in
+  // `db`, handing each outcome to `sink`.
+  RecoveryReport Recover(const RecoveryTrigger& trigger, MapSnapshot map,
+                         const Database& db, RecoverySink* sink) const;
 
  private:
   const RecoveryOptions options_;

@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# Recovery benchmark: makes the recovery paper's failure classes on a real
+# sequence with slamdb_perturb and runs slamdb_run on each, with and without
+# the recovery worker (sequential mode, so both runs see identical frames),
+# then prints one table. Needs a built tree (build/).
+#
+#   bash tools/recovery_bench.sh [--seq DIR] [--work DIR] [--cases LIST]
+#
+# --seq    sequence to perturb (default ../shared/data/vamr_desk)
+# --work   folder for the perturbed sequences and the runs (default a temp
+#          folder, removed at the end); perturbed sequences are reused.
+# --cases  comma-separated subset of: plain,standby,rotation,blur,occlusion,object
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+seq=$root/../shared/data/vamr_desk
+work=""
+cases=plain,standby,rotation,blur,occlusion,object
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --seq) seq=$2; shift 2 ;;
+    --work) work=$2; shift 2 ;;
+    --cases) cases=$2; shift 2 ;;
+    *) echo "recovery_bench.sh: unknown argument $1" >&2; exit 2 ;;
+  esac
+done
+[ -f "$seq/rgb.txt" ] || { echo "recovery_bench.sh: $seq: no rgb.txt" >&2; exit 1; }
+bin=$root/build/tools
+for t in slamdb_run slamdb_perturb; do
+  [ -x "$bin/$t" ] || { echo "recovery_bench.sh: $bin/$t: not built" >&2; exit 1; }
+done
+if [ -z "$work" ]; then work=$(mktemp -d); trap 'rm -rf "$work"' EXIT; fi
+mkdir -p "$work"
+
+# Perturbation of each case (slamdb_perturb --spec; frames at 30 fps).
+spec() {
+  case "$1" in
+    standby) echo "standby:0:60" ;;            # 2 s standing (with jitter) first
+    rotation) echo "rotation:0:45:15" ;;       # 1.5 s of pure rotation first
+    blur) echo "blur:300:30:6" ;;              # 1 s blurred mid-sequence
+    occlusion) echo "occlusion:300:30:0.8" ;;  # 1 s, 80% of the view covered
+    object) echo "object:300:60:0.35" ;;       # 2 s of a moving textured object
+  esac
+}
+
+name=$(basename "$seq")
+printf '%-10s %-8s %6s %7s %7s %9s %9s %9s %9s %5s %7s %7s %8s %8s\n' \
+  case recovery frames online overall ate_all_m ate_trk_m ate_rec_m rpe_m kfs points track_ms rec_ms rec_max
+for c in ${cases//,/ }; do
+  if [ "$c" = plain ]; then
+    s=$seq
+  else
+    s=$work/${name}_$c
+    [ -f "$s/rgb.txt" ] || "$bin/slamdb_perturb" --in "$seq" --out "$s" --spec "$(spec "$c")" > /dev/null
+  fi
+  for mode in on off; do
+    flags=""; [ "$mode" = off ] && flags=--no-recovery
+    out=$work/${c}_$mode
+    "$bin/slamdb_run" --dataset "$s" --gt "$s/groundtruth.txt" --db "$out.db" --sequential \
+      --overwrite --summary-json "$out.json" $flags > "$out.log"
+    python3 - "$c" "$mode" "$out.json" <<'PY'
+import json, sys
+c, mode, path = sys.argv[1:]
+s = json.load(open(path))
+def f(k, fmt):
+    v = s.get(k)
+    return 'n/a' if v is None else fmt % v
+print('%-10s %-8s %6d %7s %7s %9s %9s %9s %9s %5d %7d %7s %8s %8s' % (
+    c, mode, s['frames'], f('online_tcr', '%.3f'), f('overall_tcr', '%.3f'),
+    f('ate_rmse_m', '%.4f'), f('ate_tracked_rmse_m', '%.4f'),
+    f('ate_recovered_rmse_m', '%.4f'), f('rpe_trans_rmse_m', '%.4f'),
+    s['keyframes'], s['map_points'], f('mean_track_ms', '%.1f'),
+    f('mean_recover_ms', '%.2f') if s.get('recovery_frames') else 'n/a',
+    f('max_recover_ms', '%.2f') if s.get('recovery_frames') else 'n/a'))
+PY
+  done
+done
