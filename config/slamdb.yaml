@@ -58,3 +58,20 @@ mapping:
   local_ba_max_keyframes: 0
   # Remove redundant keyframes (90% of their points seen by 3 others).
   cull_keyframes: true
+
+recovery:
+  # A frame is recovered with at least this many inlier 2D-3D matches (as
+  # tracking.min_inliers).
+  min_inliers: 30
+  # Window of the search of the neighbour's points around the predicted pose
+  # (pixels at octave 0; doubled when too few match).
+  neighbor_radius_px: 15.0
+  # The walk back from a (re)initialization or relocalization ends after
+  # this many unrecoverable frames in a row.
+  max_consecutive_failures: 30
+  # Novel recovered frames become keyframes: they see less than
+  # keyframe_ref_ratio of their best keyframe's points and lie at least
+  # keyframe_min_gap frames from every keyframe.
+  insert_keyframes: true
+  keyframe_ref_ratio: 0.9
+  keyframe_min_gap: 5

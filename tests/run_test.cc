@@ -88,6 +88,12 @@ TEST_F(RunToolTest, SyntheticSampleIsTrackedAccuratelyAndEveryFrameHasARow) {
   EXPECT_EQ(db.IntegrityCheck(), "ok");
   EXPECT_TRUE(fs::exists(Path("traj.txt")));
   EXPECT_TRUE(fs::exists(Path("traj_keyframes.txt")));
+  // Nothing else: no temporary name, no -wal / -shm left by the run.
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir_)) names.push_back(e.path().filename());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"run.db", "summary.json", "traj.txt",
+                                             "traj_keyframes.txt"}));
 }
 
 TEST_F(RunToolTest, SequentialModeIsDeterministic) {
@@ -177,6 +183,44 @@ TEST_F(RunToolTest, RecoveryBringsBackTheFramesBeforeInitialization) {
     EXPECT_NE(e.type, EventType::kRecoveryStart);
   }
   EXPECT_EQ(a.IntegrityCheck(), "ok");
+}
+
+// slamdb_recover on a run made without recovery: a copy of it in which the
+// lost frames before the initialization are recovered from the stored rows
+// (no dataset is given, so no image can be read), the input left as it was.
+TEST_F(RunToolTest, RecoverToolRecoversAFinishedRunFromItsRows) {
+  ASSERT_EQ(RunSlamdbRunTool("--dataset " + kSample + " --db " + Path("in.db") +
+                             " --sequential --no-recovery")
+                .exit_code,
+            0);
+  const std::string recover = std::string(SLAMDB_TOOLS_DIR) + "/slamdb_recover ";
+  const CommandResult r =
+      RunCommand(recover + "--db " + Path("in.db") + " --out " + Path("out.db") + " --gt " +
+                 kSample + "/groundtruth.txt --summary-json " + Path("s.json") + " 2>&1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto s = Summary(Path("s.json"));
+  const Database in(Path("in.db"), Database::Mode::kReadOnly);
+  const Database out(Path("out.db"), Database::Mode::kReadOnly);
+  const Completeness before = in.ReadCompleteness();
+  EXPECT_GT(before.untracked, 0);
+  EXPECT_EQ(before.recovered, 0);  // Unchanged input.
+  const Completeness after = out.ReadCompleteness();
+  EXPECT_EQ(after.recovered, before.untracked);
+  EXPECT_EQ(after.tracked, before.tracked);
+  EXPECT_EQ(std::stod(s.at("overall_tcr")), 1.0);
+  EXPECT_LT(std::stod(s.at("ate_recovered_rmse_m")), 0.05) << r.output;
+  EXPECT_EQ(out.IntegrityCheck(), "ok");
+  // A second run refuses to overwrite; a missing input is one line.
+  const CommandResult again =
+      RunCommand(recover + "--db " + Path("in.db") + " --out " + Path("out.db") + " 2>&1");
+  EXPECT_EQ(again.exit_code, 1);
+  EXPECT_NE(again.output.find("out.db"), std::string::npos) << again.output;
+  const CommandResult missing =
+      RunCommand(recover + "--db " + Path("nope.db") + " --out " + Path("x.db") + " 2>&1");
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_EQ(std::count(missing.output.begin(), missing.output.end(), '\n'), 1)
+      << missing.output;
+  EXPECT_FALSE(fs::exists(Path("x.db")));
 }
 
 // Forward-SLAM acceptance on the real sequences (issue figures: vamr_desk

@@ -6,7 +6,9 @@ add_library(slamdb_app
   db_bench_tool.cc
   estimate_io.cc
   eval_tool.cc
+  map_loader.cc
   perturb_tool.cc
+  recover_tool.cc
   run_tool.cc
   slam_system.cc
   synth_tool.cc

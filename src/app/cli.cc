@@ -1,5 +1,7 @@
 #include "app/cli.h"
 
+#include <glog/logging.h>
+
 #include <iostream>
 #include <sstream>
 
@@ -110,6 +112,17 @@ std::string ArgParser::Usage() const {
 }
 
 int RunTool(const std::string& program, const std::function<int()>& body) {
+  // Ceres reports through glog; its warnings (e.g. a rejected LM step that
+  // it retries) are not the user's business: errors only, to stderr.
+  // glog keeps the name's pointer: it must outlive the process.
+  static const std::string* const glog_name = [&program] {
+    FLAGS_logtostderr = true;
+    FLAGS_minloglevel = google::GLOG_ERROR;
+    auto* name = new std::string(program);
+    google::InitGoogleLogging(name->c_str());
+    return name;
+  }();
+  (void)glog_name;
   try {
     return body();
   } catch (const UsageError& e) {

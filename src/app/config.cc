@@ -45,6 +45,14 @@ std::vector<Binding> Bindings(SlamdbConfig* c) {
        &c->mapping.point_creation.num_neighbors},
       {"mapping", "local_ba_max_keyframes", &c->mapping.local_ba.max_local_keyframes},
       {"mapping", "cull_keyframes", &c->mapping.cull_keyframes},
+      {"recovery", "min_inliers", &c->recovery.registration.min_inliers},
+      {"recovery", "neighbor_radius_px",
+       &c->recovery.registration.neighbor_radius_px},
+      {"recovery", "max_consecutive_failures",
+       &c->recovery.max_consecutive_failures},
+      {"recovery", "insert_keyframes", &c->recovery.insert_keyframes},
+      {"recovery", "keyframe_ref_ratio", &c->recovery.keyframe_ref_ratio},
+      {"recovery", "keyframe_min_gap", &c->recovery.keyframe_min_gap},
   };
 }
 
@@ -119,6 +127,10 @@ void ApplyConfigYaml(const std::string& text, const std::string& source,
   if (!config->mapping.Check()) {
     throw InputError(source + ": mapping: invalid values (counts must be "
                               "non-negative)");
+  }
+  if (!config->recovery.Check()) {
+    throw InputError(source + ": recovery: invalid values (counts and "
+                              "neighbor_radius_px must be positive)");
   }
   if (!config->database.Check()) {
     throw InputError(source +

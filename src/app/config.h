@@ -8,6 +8,7 @@
 #include "db/database_writer.h"
 #include "features/orb_extractor.h"
 #include "mapping/local_mapper.h"
+#include "recovery/recovery_worker.h"
 #include "tracking/tracker.h"
 
 namespace slamdb {
@@ -18,6 +19,7 @@ struct SlamdbConfig {
   DatabaseWriterOptions database;
   TrackerOptions tracking;
   LocalMapperOptions mapping;
+  RecoveryOptions recovery;
 };
 
 // The defaults, overridden by the keys in `path`. Throws InputError naming

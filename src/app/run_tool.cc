@@ -384,6 +384,7 @@ int RunSlamdbRun(int argc, char** argv) {
       }
       slam.Finish();
       stages = slam.Times();
+      db.FinishWriting();
     }
     const double wall_s = wall.ElapsedSeconds();
     Summary summary;

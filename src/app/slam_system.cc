@@ -46,7 +46,7 @@ struct SlamSystem::Impl {
         writer(db, config.database, /*threaded=*/!options.sequential),
         db_path(db->path()) {
     if (options.recovery) {
-      recovery.emplace(RecoveryOptions(), camera, extractor.ScaleFactors());
+      recovery.emplace(config.recovery, camera, extractor.ScaleFactors());
     }
     if (!options.sequential) {
       proposals = std::make_unique<JobQueue<MapProposal>>(64);

@@ -956,6 +956,21 @@ Completeness Database::ReadCompleteness() const {
   return c;
 }
 
+void Database::CopyTo(const std::string& dest_path) const {
+  if (PathExists(dest_path)) {
+    throw InputError(dest_path + ": already exists (not overwritten)");
+  }
+  Statement s(db_, path_, "VACUUM INTO ?1");
+  s.BindText(1, dest_path);
+  s.Run();
+}
+
+void Database::FinishWriting() {
+  // Checkpoints the WAL into the file and removes the -wal and -shm files;
+  // needs every other connection closed.
+  ExecuteSql(db_, path_, "PRAGMA journal_mode = DELETE");
+}
+
 std::string Database::IntegrityCheck() const {
   Statement& s = stmts_->integrity_check;
   ScopedReset reset(&s);

@@ -172,6 +172,15 @@ class Database {
   // Runs PRAGMA integrity_check; returns "ok" or SQLite's report.
   std::string IntegrityCheck() const;
 
+  // Writes a consistent copy of the whole database (committed state) to
+  // `dest_path`, which must not exist.
+  void CopyTo(const std::string& dest_path) const;
+
+  // Ends a writing session: the database leaves WAL mode (rollback journal
+  // again), so the file is complete by itself and a later read-only opening
+  // leaves no -wal / -shm files behind. No other connection may be open.
+  void FinishWriting();
+
   // The raw connection, for the db layer's own helpers only.
   sqlite3* handle() const { return db_; }
 

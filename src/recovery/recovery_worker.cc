@@ -112,7 +112,11 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
   for (frame_t id = trigger.frame_id - 1; id >= 0; --id) {
     const std::optional<FrameRow> row = db.ReadFrameRow(id);
     if (!row) break;
-    if (row->status != FrameStatus::kLost) {
+    const bool untracked =
+        row->status == FrameStatus::kLost ||
+        (options_.retry_unrecoverable &&
+         row->status == FrameStatus::kUnrecoverable);
+    if (!untracked) {
       if (id == trigger.reference_frame_id && map->HasKeyframe(id)) {
         previous_pose = neighbor.cam_from_world;
         neighbor = KeyframeNeighbor(*map, id);
@@ -127,6 +131,7 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
     out.neighbor_matches.kind = "recovery";
     std::optional<FrameRecord> record = db.ReadFrameRecord(id);
     THROW_CHECK(record.has_value());
+    out.read_ms = timer.ElapsedMs();
     std::shared_ptr<const FrameFeatures> features;
     if (record->keypoints.empty()) {
       out.reason = row->reason == FailureReason::kUnreadableImage

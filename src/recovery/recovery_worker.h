@@ -44,6 +44,8 @@ struct RecoveryOptions {
   FrameRegistrationOptions registration;
   // The walk back ends after this many failed frames in a row.
   int max_consecutive_failures = 30;
+  // Also try frames an earlier run marked unrecoverable (slamdb_recover).
+  bool retry_unrecoverable = false;
   // Keyframes from recovered frames (see above).
   bool insert_keyframes = true;
   double keyframe_ref_ratio = 0.9;
@@ -69,7 +71,8 @@ struct FrameRecovery {
   bool recovered = false;
   Rigid3d cam_from_world;  // When recovered.
   FailureReason reason = FailureReason::kNone;  // When not.
-  double recover_ms = 0;
+  double recover_ms = 0;  // All of it, reading the row included ...
+  double read_ms = 0;     // ... which took this long.
   bool is_keyframe = false;  // Handed to the map owner as a keyframe.
   std::vector<PointMatch> point_matches;  // Inliers, when recovered.
   FrameMatches neighbor_matches;          // kind "recovery".

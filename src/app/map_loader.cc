@@ -1,0 +1,62 @@
+#include "app/map_loader.h"
+
+#include <memory>
+#include <string>
+
+#include "util/check.h"
+
+namespace slamdb {
+
+Map LoadMap(const Database& db, map_t map_id,
+            const std::vector<double>& scale_factors) {
+  Map map(map_id);
+  for (const FrameRow& row : db.ReadFrames()) {
+    if (!row.is_keyframe || row.map_id != map_id || !row.cam_from_world) continue;
+    std::optional<FrameRecord> record = db.ReadFrameRecord(row.frame_id);
+    THROW_CHECK(record.has_value());
+    Keyframe kf;
+    kf.frame_id = row.frame_id;
+    kf.timestamp = row.timestamp;
+    kf.cam_from_world = *row.cam_from_world;
+    auto features = std::make_shared<FrameFeatures>();
+    features->keypoints = std::move(record->keypoints);
+    features->descriptors = std::move(record->descriptors);
+    kf.features = std::move(features);
+    map.AddKeyframe(std::move(kf));
+  }
+  for (const MapPointRecord& r : db.ReadMapPoints(map_id)) {
+    if (r.culled) continue;
+    MapPoint p;
+    p.id = r.point_id;
+    p.position = r.position;
+    p.descriptor = r.descriptor;
+    p.origin = r.origin;
+    p.first_keyframe = r.created_frame_id;
+    map.AddPoint(std::move(p));
+  }
+  for (const Observation& o : db.ReadObservations()) {
+    if (!map.HasPoint(o.point_id) || !map.HasKeyframe(o.frame_id)) continue;
+    const Keyframe& kf = map.keyframe(o.frame_id);
+    if (o.keypoint_idx < 0 ||
+        static_cast<size_t>(o.keypoint_idx) >= kf.features->size()) {
+      throw InputError(db.path() + ": observation of point " +
+                       std::to_string(o.point_id) + " by keypoint " +
+                       std::to_string(o.keypoint_idx) + " of frame " +
+                       std::to_string(o.frame_id) + ", which has " +
+                       std::to_string(kf.features->size()) + " keypoints");
+    }
+    map.AddObservation(o.point_id, o.frame_id, o.keypoint_idx);
+  }
+  std::vector<point3d_t> unobserved;
+  for (const auto& [id, p] : map.points()) {
+    if (p.observations.empty()) unobserved.push_back(id);
+  }
+  for (point3d_t id : unobserved) map.ErasePoint(id);
+  std::vector<point3d_t> ids;
+  ids.reserve(map.NumPoints());
+  for (const auto& [id, p] : map.points()) ids.push_back(id);
+  for (point3d_t id : ids) map.UpdateNormalAndDepth(id, scale_factors);
+  return map;
+}
+
+}  // namespace slamdb

@@ -1,0 +1,219 @@
+#include "app/recover_tool.h"
+
+#include <cstdio>
+#include <map>
+#include <optional>
+#include <string>
+
+#include "app/cli.h"
+#include "app/config.h"
+#include "app/estimate_io.h"
+#include "app/map_loader.h"
+#include "db/database.h"
+#include "eval/trajectory_eval.h"
+#include "features/orb_extractor.h"
+#include "recovery/recovery_worker.h"
+#include "util/check.h"
+#include "util/json.h"
+#include "util/output_path.h"
+#include "util/timer.h"
+
+namespace slamdb {
+namespace {
+
+constexpr char kProgram[] = "slamdb_recover";
+
+struct RecoveryStats {
+  int frames = 0, recovered = 0;
+  double recover_ms = 0, max_recover_ms = 0, read_ms = 0;
+};
+
+// Writes each outcome straight into the output database.
+class DatabaseSink : public RecoverySink {
+ public:
+  DatabaseSink(Database* db, RecoveryStats* stats) : db_(db), stats_(stats) {}
+
+  void FrameDone(const RecoveryTrigger& trigger,
+                 const FrameRecovery& f) override {
+    ++stats_->frames;
+    if (f.recovered) {
+      ++stats_->recovered;
+      db_->UpdateFrameRecovered(f.frame_id, trigger.map_id, f.cam_from_world,
+                                f.recover_ms, /*is_keyframe=*/false);
+      db_->WriteRecoveryMatches(f.frame_id, f.neighbor_matches, f.point_matches);
+    } else {
+      db_->UpdateFrameUnrecoverable(f.frame_id, f.reason, f.recover_ms);
+    }
+    stats_->recover_ms += f.recover_ms;
+    stats_->read_ms += f.read_ms;
+    stats_->max_recover_ms = std::max(stats_->max_recover_ms, f.recover_ms);
+  }
+
+  MapSnapshot AddKeyframe(const RecoveryTrigger&, Keyframe) override {
+    return nullptr;  // insert_keyframes is off in this tool.
+  }
+
+ private:
+  Database* const db_;
+  RecoveryStats* const stats_;
+};
+
+}  // namespace
+
+int RunSlamdbRecover(int argc, char** argv) {
+  return RunTool(kProgram, [&]() {
+    ArgParser args(kProgram,
+                   "--db IN.db --out OUT.db [--config FILE] [--gt FILE] "
+                   "[--summary-json FILE] [--overwrite]");
+    args.AddOption("db", "database of a finished slamdb_run (not changed)");
+    args.AddOption("out", "output database: IN.db with recovery re-run");
+    args.AddOption("config", "recovery parameters (YAML, see config/slamdb.yaml)");
+    args.AddOption("gt", "ground truth (TUM) for the ATE of the result");
+    args.AddOption("summary-json", "write the summary as JSON");
+    args.AddFlag("overwrite", "replace existing outputs");
+    if (!args.ParseOrPrintHelp(argc, argv)) return 0;
+    const bool overwrite = args.Has("overwrite");
+
+    // Check every input before creating any output.
+    const Database in(args.Get("db"), Database::Mode::kReadOnly);
+    const std::optional<RunInfo> run = in.ReadRun();
+    if (!run) throw InputError(in.path() + ": no run row");
+    SlamdbConfig config;
+    ApplyConfigYaml(run->config_yaml, in.path() + " (runs.config_yaml)", &config);
+    if (auto path = args.GetOptional("config")) {
+      const SlamdbConfig user = LoadConfig(*path);
+      config.recovery = user.recovery;
+    }
+    config.recovery.insert_keyframes = false;
+    config.recovery.retry_unrecoverable = true;
+    const auto cameras = in.ReadCameras();
+    if (cameras.empty()) throw InputError(in.path() + ": no camera row");
+    std::optional<std::vector<GroundTruthPose>> gt;
+    if (auto path = args.GetOptional("gt")) gt = ReadGroundTruth(*path);
+    const Completeness before = in.ReadCompleteness();
+
+    ScopedOutput out_file(args.Get("out"), ScopedOutput::Kind::kFile, overwrite);
+    std::optional<ScopedOutput> json_out;
+    if (auto path = args.GetOptional("summary-json")) {
+      json_out.emplace(*path, ScopedOutput::Kind::kFile, overwrite);
+    }
+    in.CopyTo(out_file.temp_path());
+
+    const Timer wall;
+    const std::vector<double> scales = PyramidScaleFactors(
+        config.features.num_levels, config.features.scale_factor);
+    const RecoveryWorker worker(config.recovery, cameras.front().second, scales);
+    int runs = 0;
+    RecoveryStats stats;
+    const RecoveryStats* const sink_stats = &stats;
+    Completeness after;
+    std::optional<TrajectoryEval> eval;
+    {
+      Database out(out_file.temp_path(), Database::Mode::kReadWrite);
+      DatabaseSink sink(&out, &stats);
+      std::map<map_t, MapSnapshot> maps;
+      for (const EventRecord& e : out.ReadEvents()) {
+        if (e.type != EventType::kInit && e.type != EventType::kReinit &&
+            e.type != EventType::kRelocalization) {
+          continue;
+        }
+        if (e.map_id == kInvalidMapId || e.frame_id == kInvalidFrameId) continue;
+        auto it = maps.find(e.map_id);
+        if (it == maps.end()) {
+          it = maps.emplace(e.map_id, std::make_shared<const Map>(
+                                          LoadMap(out, e.map_id, scales)))
+                   .first;
+        }
+        const MapSnapshot& map = it->second;
+        RecoveryTrigger t;
+        t.cause = e.type;
+        t.frame_id = e.frame_id;
+        t.map_id = e.map_id;
+        if (e.type != EventType::kRelocalization) {
+          // The map's first keyframe is the initializer's reference frame.
+          const std::vector<frame_t> kfs = map->KeyframeIds();
+          if (!kfs.empty() && kfs.front() < e.frame_id) t.reference_frame_id = kfs.front();
+        }
+        const std::optional<FrameRow> trigger_row = out.ReadFrameRow(e.frame_id);
+        if (!trigger_row || !trigger_row->cam_from_world ||
+            trigger_row->map_id != e.map_id) {
+          continue;  // The trigger frame lost its pose later (or never had one).
+        }
+        Database::Transaction txn(&out);
+        out.WriteEvent({EventType::kRecoveryStart, t.frame_id, t.map_id,
+                        std::string("slamdb_recover: untracked frames before frame ") +
+                            std::to_string(t.frame_id) + " (" + ToString(t.cause) + ")"});
+        const RecoveryReport report = worker.Recover(t, map, out, &sink);
+        out.WriteEvent({EventType::kRecoveryEnd, t.frame_id, t.map_id,
+                        "slamdb_recover: " + report.Summary()});
+        txn.Commit();
+        ++runs;
+      }
+      after = out.ReadCompleteness();
+      if (gt) {
+        const Estimate est = EstimateFromFrameRows(out.ReadFrames(), out.path());
+        eval = EvaluateTrajectory(est.poses, *gt, {});
+      }
+      out.FinishWriting();
+    }
+    const double wall_s = wall.ElapsedSeconds();
+
+    const auto pct = [](const std::optional<double>& v) {
+      char buf[32];
+      if (!v) return std::string("n/a");
+      std::snprintf(buf, sizeof(buf), "%.1f%%", *v * 100);
+      return std::string(buf);
+    };
+    if (json_out) {
+      JsonWriter w;
+      w.BeginObject()
+          .Field("frames", after.frames)
+          .Field("tracked", after.tracked)
+          .Field("recovered", after.recovered)
+          .Field("lost", after.untracked)
+          .Field("online_tcr", after.online_tcr)
+          .Field("overall_tcr_before", before.overall_tcr)
+          .Field("overall_tcr", after.overall_tcr)
+          .Field("recovery_runs", runs)
+          .Field("recovery_frames", sink_stats->frames)
+          .Field("recovered_frames", sink_stats->recovered)
+          .Field("mean_recover_ms", sink_stats->frames > 0
+                                        ? sink_stats->recover_ms / sink_stats->frames
+                                        : 0.0)
+          .Field("max_recover_ms", sink_stats->max_recover_ms)
+          .Field("ate_rmse_m", eval && eval->ate ? std::optional<double>(eval->ate->rmse)
+                                                 : std::nullopt)
+          .Field("ate_recovered_rmse_m",
+                 eval && eval->ate_recovered
+                     ? std::optional<double>(eval->ate_recovered->rmse)
+                     : std::nullopt)
+          .Field("wall_s", wall_s)
+          .EndObject();
+      WriteFileAtomically(json_out->temp_path(), w.str() + "\n");
+    }
+    out_file.Commit();
+    if (json_out) json_out->Commit();
+    std::printf("frames         %lld (tracked %lld, recovered %lld, untracked %lld)\n",
+                static_cast<long long>(after.frames), static_cast<long long>(after.tracked),
+                static_cast<long long>(after.recovered),
+                static_cast<long long>(after.untracked));
+    std::printf("TCR            online %s  overall %s (was %s)\n", pct(after.online_tcr).c_str(),
+                pct(after.overall_tcr).c_str(), pct(before.overall_tcr).c_str());
+    const double n = sink_stats->frames > 0 ? sink_stats->frames : 1;
+    std::printf("recovery       %d runs, %d of %d frames recovered; per frame mean %.2f ms "
+                "(reading the row %.2f ms), max %.2f ms\n",
+                runs, sink_stats->recovered, sink_stats->frames,
+                sink_stats->recover_ms / n, sink_stats->read_ms / n,
+                sink_stats->max_recover_ms);
+    if (eval && eval->ate) {
+      std::printf("ATE            rmse %.4f m; recovered frames %s\n", eval->ate->rmse,
+                  eval->ate_recovered
+                      ? (std::to_string(eval->ate_recovered->rmse) + " m").c_str()
+                      : "n/a");
+    }
+    std::printf("wall time      %.2f s\n", wall_s);
+    return 0;
+  });
+}
+
+}  // namespace slamdb
