@@ -123,6 +123,20 @@ std::vector<frame_t> SharingKeyframes(const Map& map,
 
 }  // namespace
 
+RegistrationNeighbor NeighborFromKeyframe(const Map& map, frame_t id) {
+  const Keyframe& kf = map.keyframe(id);
+  RegistrationNeighbor n;
+  n.frame_id = id;
+  n.cam_from_world = kf.cam_from_world;
+  n.features = kf.features;
+  for (size_t i = 0; i < kf.point_ids.size(); ++i) {
+    if (kf.point_ids[i] != kInvalidPoint3dId) {
+      n.point_matches.push_back({static_cast<int32_t>(i), kf.point_ids[i]});
+    }
+  }
+  return n;
+}
+
 bool FrameRegistrationOptions::Check() const {
   return neighbor_radius_px > 0 && neighbor_max_distance >= 0 &&
          nn_ratio > 0 && nn_ratio <= 1 && min_neighbor_matches >= 0 &&

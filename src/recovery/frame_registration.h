@@ -69,6 +69,10 @@ struct RegistrationNeighbor {
   std::vector<PointMatch> point_matches;
 };
 
+// The neighbour keyframe `id` of `map` makes (its pose, features and
+// points).
+RegistrationNeighbor NeighborFromKeyframe(const Map& map, frame_t id);
+
 struct FrameRegistrationResult {
   bool success = false;
   FailureReason reason = FailureReason::kNone;  // When !success.

@@ -95,17 +95,7 @@ class RegistrationScene {
   }
 
   RegistrationNeighbor Neighbor() const {
-    const Keyframe& kf = map_.keyframe(100);
-    RegistrationNeighbor n;
-    n.frame_id = 100;
-    n.cam_from_world = kf.cam_from_world;
-    n.features = kf.features;
-    for (size_t i = 0; i < kf.point_ids.size(); ++i) {
-      if (kf.point_ids[i] != kInvalidPoint3dId) {
-        n.point_matches.push_back({static_cast<int32_t>(i), kf.point_ids[i]});
-      }
-    }
-    return n;
+    return NeighborFromKeyframe(map_, 100);
   }
 
   const Map& map() const { return map_; }

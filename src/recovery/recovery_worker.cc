@@ -10,21 +10,6 @@
 namespace slamdb {
 namespace {
 
-// The neighbour a keyframe of `map` makes.
-RegistrationNeighbor KeyframeNeighbor(const Map& map, frame_t id) {
-  const Keyframe& kf = map.keyframe(id);
-  RegistrationNeighbor n;
-  n.frame_id = id;
-  n.cam_from_world = kf.cam_from_world;
-  n.features = kf.features;
-  for (size_t i = 0; i < kf.point_ids.size(); ++i) {
-    if (kf.point_ids[i] != kInvalidPoint3dId) {
-      n.point_matches.push_back({static_cast<int32_t>(i), kf.point_ids[i]});
-    }
-  }
-  return n;
-}
-
 std::shared_ptr<const FrameFeatures> FeaturesOf(FrameRecord* record) {
   auto features = std::make_shared<FrameFeatures>();
   features->keypoints = std::move(record->keypoints);
@@ -91,7 +76,7 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
   // The trigger frame: a keyframe of the map, or its committed row.
   RegistrationNeighbor neighbor;
   if (map->HasKeyframe(trigger.frame_id)) {
-    neighbor = KeyframeNeighbor(*map, trigger.frame_id);
+    neighbor = NeighborFromKeyframe(*map, trigger.frame_id);
   } else {
     std::optional<FrameRecord> record = db.ReadFrameRecord(trigger.frame_id);
     THROW_CHECK_MSG(record && record->cam_from_world,
@@ -119,7 +104,7 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
     if (!untracked) {
       if (id == trigger.reference_frame_id && map->HasKeyframe(id)) {
         previous_pose = neighbor.cam_from_world;
-        neighbor = KeyframeNeighbor(*map, id);
+        neighbor = NeighborFromKeyframe(*map, id);
         continue;
       }
       break;
@@ -199,7 +184,7 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
         // Go on from the keyframe as local mapping left it (its new points
         // and its adjusted pose).
         map = std::move(updated);
-        neighbor = KeyframeNeighbor(*map, id);
+        neighbor = NeighborFromKeyframe(*map, id);
       }
     }
     report.frames.push_back(std::move(out));
