@@ -26,6 +26,8 @@ constexpr char kProgram[] = "slamdb_recover";
 struct RecoveryStats {
   int frames = 0, recovered = 0;
   double recover_ms = 0, max_recover_ms = 0, read_ms = 0;
+  // Neighbour search, PnP, PnP refinement, local search, final refinement.
+  double steps_ms[5] = {0, 0, 0, 0, 0};
 };
 
 // Writes each outcome straight into the output database.
@@ -46,6 +48,11 @@ class DatabaseSink : public RecoverySink {
     }
     stats_->recover_ms += f.recover_ms;
     stats_->read_ms += f.read_ms;
+    stats_->steps_ms[0] += f.neighbor_search_ms;
+    stats_->steps_ms[1] += f.pnp_ms;
+    stats_->steps_ms[2] += f.pnp_refine_ms;
+    stats_->steps_ms[3] += f.local_search_ms;
+    stats_->steps_ms[4] += f.final_refine_ms;
     stats_->max_recover_ms = std::max(stats_->max_recover_ms, f.recover_ms);
   }
 
@@ -205,6 +212,11 @@ int RunSlamdbRecover(int argc, char** argv) {
                 runs, sink_stats->recovered, sink_stats->frames,
                 sink_stats->recover_ms / n, sink_stats->read_ms / n,
                 sink_stats->max_recover_ms);
+    std::printf("per frame      neighbour search %.2f, PnP %.2f + refine %.2f, local search "
+                "%.2f, final refine %.2f ms\n",
+                sink_stats->steps_ms[0] / n, sink_stats->steps_ms[1] / n,
+                sink_stats->steps_ms[2] / n, sink_stats->steps_ms[3] / n,
+                sink_stats->steps_ms[4] / n);
     if (eval && eval->ate) {
       std::printf("ATE            rmse %.4f m; recovered frames %s\n", eval->ate->rmse,
                   eval->ate_recovered

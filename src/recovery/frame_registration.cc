@@ -5,6 +5,7 @@
 #include <unordered_set>
 
 #include "util/check.h"
+#include "util/timer.h"
 
 namespace slamdb {
 namespace {
@@ -171,6 +172,7 @@ FrameRegistrationResult RegisterFrame(const FrameFeatures& features,
     neighbor_angles.push_back(
         neighbor.features->keypoints.at(m.keypoint_idx).angle_deg);
   }
+  Timer timer;
   ProjectionMatchOptions matching;
   matching.scale_factor = camera.ScaleFactor();
   matching.radius_factor = options.neighbor_radius_px;
@@ -190,7 +192,9 @@ FrameRegistrationResult RegisterFrame(const FrameFeatures& features,
                      &matched);
   }
   result.num_neighbor_matches = n;
+  result.neighbor_search_ms = timer.ElapsedMs();
   if (n < options.pnp.min_inliers) return result;
+  timer.Restart();
 
   // 2. PnP + RANSAC, then the pose on its inliers.
   std::vector<Eigen::Vector2d> points2d;
@@ -210,8 +214,12 @@ FrameRegistrationResult RegisterFrame(const FrameFeatures& features,
     if (!pnp.inlier_mask[k]) matched[keypoint_of[k]] = kInvalidPoint3dId;
   }
   Rigid3d pose = pnp.cam_from_world;
+  result.pnp_ms = timer.ElapsedMs();
+  timer.Restart();
   result.num_pnp_inliers =
       OptimizeOnMatches(features, map, camera, options.pose, &matched, &pose);
+  result.pnp_refine_ms = timer.ElapsedMs();
+  timer.Restart();
   if (result.num_pnp_inliers < options.pnp.min_inliers) return result;
 
   // 3. The points of the keyframes sharing most, then the final pose.
@@ -234,8 +242,11 @@ FrameRegistrationResult RegisterFrame(const FrameFeatures& features,
   matching.check_orientation = false;
   SearchPoints(local_points, {}, map, features, grid, pose, camera,
                &options.visibility, matching, &matched);
+  result.local_search_ms = timer.ElapsedMs();
+  timer.Restart();
   result.num_inliers =
       OptimizeOnMatches(features, map, camera, options.pose, &matched, &pose);
+  result.final_refine_ms = timer.ElapsedMs();
   if (result.num_inliers < options.min_inliers) return result;
 
   result.success = true;

@@ -38,18 +38,20 @@ struct FrameRegistrationOptions {
   bool check_orientation = true;
   // Fewer matches than this: search again with twice the window.
   int min_neighbor_matches = 20;
-  // Step 2.
+  // Step 2. PnP's own refinement is off: the motion-only optimization that
+  // follows does it (with the octave weights), at a third of the cost.
   PnpOptions pnp = [] {
     PnpOptions o;
     o.max_reprojection_error_px = 4.0;
     o.min_inliers = 15;
+    o.refine = false;
     return o;
   }();
   PoseOptimizationOptions pose;
   // Step 3: keyframes whose points are searched (most shared first), the
   // window (ORB-SLAM's local map search: 4 px, 2.5x... here one radius) and
   // the descriptor acceptance.
-  int max_local_keyframes = 10;
+  int max_local_keyframes = 5;
   double local_radius_px = 4;
   int local_max_distance = kThLow;
   VisibilityOptions visibility;
@@ -88,6 +90,10 @@ struct FrameRegistrationResult {
   int num_neighbor_matches = 0;
   int num_pnp_inliers = 0;
   int num_inliers = 0;
+  // Wall time of the steps (ms): neighbour search, PnP + RANSAC, first pose
+  // optimization, local points search, final optimization.
+  double neighbor_search_ms = 0, pnp_ms = 0, pnp_refine_ms = 0,
+         local_search_ms = 0, final_refine_ms = 0;
 };
 
 // Registers `features` (with its grid) against `map` through `neighbor`,

@@ -134,6 +134,11 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
       const FrameRegistrationResult r =
           RegisterFrame(*features, grid, *map, neighbor, predicted, camera_,
                         options_.registration);
+      out.neighbor_search_ms = r.neighbor_search_ms;
+      out.pnp_ms = r.pnp_ms;
+      out.pnp_refine_ms = r.pnp_refine_ms;
+      out.local_search_ms = r.local_search_ms;
+      out.final_refine_ms = r.final_refine_ms;
       if (r.success) {
         out.recovered = true;
         out.cam_from_world = r.cam_from_world;

@@ -73,6 +73,9 @@ struct FrameRecovery {
   FailureReason reason = FailureReason::kNone;  // When not.
   double recover_ms = 0;  // All of it, reading the row included ...
   double read_ms = 0;     // ... which took this long.
+  // RegisterFrame's step times (see FrameRegistrationResult).
+  double neighbor_search_ms = 0, pnp_ms = 0, pnp_refine_ms = 0,
+         local_search_ms = 0, final_refine_ms = 0;
   bool is_keyframe = false;  // Handed to the map owner as a keyframe.
   std::vector<PointMatch> point_matches;  // Inliers, when recovered.
   FrameMatches neighbor_matches;          // kind "recovery".
