@@ -185,6 +185,26 @@ TEST_F(RunToolTest, RecoveryBringsBackTheFramesBeforeInitialization) {
   EXPECT_EQ(a.IntegrityCheck(), "ok");
 }
 
+// Threaded mode under both recovery policies: the frames before the
+// initialization come back either way; a bad policy is a usage error.
+TEST_F(RunToolTest, RecoveryPoliciesInThreadedMode) {
+  for (const char* policy : {"unlimited", "1"}) {
+    const std::string db = Path(std::string("p") + policy + ".db");
+    const CommandResult r = RunSlamdbRunTool("--dataset " + kSample + " --db " + db +
+                                             " --recovery-policy " + policy);
+    ASSERT_EQ(r.exit_code, 0) << policy << "\n" << r.output;
+    const Database d(db, Database::Mode::kReadOnly);
+    const Completeness c = d.ReadCompleteness();
+    EXPECT_GT(c.recovered, 0) << policy;
+    EXPECT_GE(*c.overall_tcr, 0.99) << policy;
+  }
+  const CommandResult bad = RunSlamdbRunTool("--dataset " + kSample + " --db " +
+                                             Path("bad.db") + " --recovery-policy 0");
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--recovery-policy"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(Path("bad.db")));
+}
+
 // slamdb_recover on a run made without recovery: a copy of it in which the
 // lost frames before the initialization are recovered from the stored rows
 // (no dataset is given, so no image can be read), the input left as it was.

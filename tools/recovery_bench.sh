@@ -4,27 +4,29 @@
 # the recovery worker (sequential mode, so both runs see identical frames),
 # then prints one table. Needs a built tree (build/).
 #
-#   bash tools/recovery_bench.sh [--seq DIR] [--work DIR] [--cases LIST]
+#   bash tools/recovery_bench.sh [--seq DIR] [--work DIR] [--cases LIST] [--bin DIR]
 #
 # --seq    sequence to perturb (default ../shared/data/vamr_desk)
 # --work   folder for the perturbed sequences and the runs (default a temp
 #          folder, removed at the end); perturbed sequences are reused.
 # --cases  comma-separated subset of: plain,standby,rotation,blur,occlusion,object
+# --bin    folder of the slamdb_run and slamdb_perturb binaries (build/tools)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seq=$root/../shared/data/vamr_desk
 work=""
 cases=plain,standby,rotation,blur,occlusion,object
+bin=$root/build/tools
 while [ $# -gt 0 ]; do
   case "$1" in
     --seq) seq=$2; shift 2 ;;
     --work) work=$2; shift 2 ;;
     --cases) cases=$2; shift 2 ;;
+    --bin) bin=$2; shift 2 ;;
     *) echo "recovery_bench.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
 [ -f "$seq/rgb.txt" ] || { echo "recovery_bench.sh: $seq: no rgb.txt" >&2; exit 1; }
-bin=$root/build/tools
 for t in slamdb_run slamdb_perturb; do
   [ -x "$bin/$t" ] || { echo "recovery_bench.sh: $bin/$t: not built" >&2; exit 1; }
 done
@@ -36,9 +38,9 @@ spec() {
   case "$1" in
     standby) echo "standby:0:60" ;;            # 2 s standing (with jitter) first
     rotation) echo "rotation:0:45:15" ;;       # 1.5 s of pure rotation first
-    blur) echo "blur:300:30:6" ;;              # 1 s blurred mid-sequence
-    occlusion) echo "occlusion:300:30:0.8" ;;  # 1 s, 80% of the view covered
-    object) echo "object:300:60:0.35" ;;       # 2 s of a moving textured object
+    blur) echo "blur:300:45:12" ;;             # 1.5 s strongly blurred mid-sequence
+    occlusion) echo "occlusion:300:60:0.97" ;; # 2 s, 97% of the view covered
+    object) echo "object:300:90:0.6" ;;        # 3 s of a large moving textured object
   esac
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -283,7 +284,8 @@ int RunSlamdbRun(int argc, char** argv) {
     ArgParser args(kProgram,
                    "--dataset DIR --db OUT.db [--camera FILE] [--config FILE] "
                    "[--trajectory OUT.txt] [--gt FILE] [--summary-json FILE] "
-                   "[--sequential] [--realtime] [--no-recovery] [--overwrite]");
+                   "[--sequential] [--realtime] [--no-recovery] "
+                   "[--recovery-policy N|unlimited] [--overwrite]");
     args.AddOption("dataset", "image sequence (rgb.txt, EuRoC, KITTI or a folder)");
     args.AddOption("camera", "camera file (default: the dataset's own)");
     args.AddOption("config", "parameters (YAML, see config/slamdb.yaml)");
@@ -296,9 +298,26 @@ int RunSlamdbRun(int argc, char** argv) {
     args.AddFlag("sequential", "run every stage in one thread, deterministically");
     args.AddFlag("realtime", "feed frames at their timestamps");
     args.AddFlag("no-recovery", "do not run the recovery worker");
+    args.AddOption("recovery-policy",
+                   "recovered keyframes allowed per live frame (threaded mode; "
+                   "default 1), or 'unlimited': tracking waits for recovery");
     args.AddFlag("overwrite", "replace existing outputs");
     if (!args.ParseOrPrintHelp(argc, argv)) return 0;
     // Check every input before creating any output.
+    int recovery_keyframes_per_frame = 1;
+    if (auto policy = args.GetOptional("recovery-policy")) {
+      if (*policy == "unlimited") {
+        recovery_keyframes_per_frame = 0;
+      } else {
+        char* end = nullptr;
+        const long n = std::strtol(policy->c_str(), &end, 10);
+        if (policy->empty() || *end != '\0' || n < 1 || n > 1000000) {
+          throw UsageError("--recovery-policy must be 'unlimited' or a positive "
+                           "number of keyframes per frame, not '" + *policy + "'");
+        }
+        recovery_keyframes_per_frame = static_cast<int>(n);
+      }
+    }
     SlamdbConfig config;
     if (auto path = args.GetOptional("config")) config = LoadConfig(*path);
     DatasetOptions dataset_options;
@@ -364,6 +383,7 @@ int RunSlamdbRun(int argc, char** argv) {
       SlamSystemOptions options;
       options.sequential = args.Has("sequential");
       options.recovery = !args.Has("no-recovery");
+      options.recovery_keyframes_per_frame = recovery_keyframes_per_frame;
       SlamSystem slam(config, camera, camera_id, options, &db);
       const size_t n = max_frames > 0
                            ? std::min<size_t>(max_frames, dataset.frames.size())

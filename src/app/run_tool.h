@@ -2,7 +2,8 @@
 //
 //   slamdb_run --dataset DIR [--camera FILE] [--config FILE] --db OUT.db
 //              [--trajectory OUT.txt] [--gt FILE] [--summary-json FILE]
-//              [--sequential] [--realtime] [--no-recovery] [--fps F]
+//              [--sequential] [--realtime] [--no-recovery]
+//              [--recovery-policy N|unlimited] [--fps F]
 //              [--max-frames N] [--overwrite]
 //
 // Writes the database (one row per input frame), optionally a TUM trajectory

@@ -60,6 +60,11 @@ struct SlamSystem::Impl {
 
   ~Impl() {
     if (recovery_thread.joinable()) {
+      {
+        std::lock_guard<std::mutex> lock(policy_mutex);
+        unlimited_now = true;
+        policy_cv.notify_all();
+      }
       triggers->Stop();
       recovery_thread.join();
     }
@@ -78,7 +83,36 @@ struct SlamSystem::Impl {
         if (!recovery_error) recovery_error = std::current_exception();
         triggers->Stop();
       }
+      std::lock_guard<std::mutex> lock(policy_mutex);
+      ++triggers_done;
+      policy_cv.notify_all();
     }
+  }
+
+  // Bounded policy: the worker takes one of the keyframe allowances the
+  // tracker grants per live frame, waiting for the next frame if none is
+  // left (or until Finish lifts the limit).
+  void TakeKeyframeAllowance() {
+    if (options.sequential || options.recovery_keyframes_per_frame <= 0) return;
+    std::unique_lock<std::mutex> lock(policy_mutex);
+    policy_cv.wait(lock, [&] { return keyframe_allowance > 0 || unlimited_now; });
+    if (keyframe_allowance > 0) --keyframe_allowance;
+  }
+
+  // After each live frame: a new allowance (bounded policy), or wait for the
+  // worker's backlog (unlimited policy).
+  void ApplyRecoveryPolicy() {
+    if (options.sequential || !recovery) return;
+    std::unique_lock<std::mutex> lock(policy_mutex);
+    if (options.recovery_keyframes_per_frame > 0) {
+      keyframe_allowance = options.recovery_keyframes_per_frame;
+      policy_cv.notify_all();
+      return;
+    }
+    policy_cv.wait(lock, [&] {
+      std::lock_guard<std::mutex> error_lock(mapper_mutex);
+      return triggers_done >= triggers_sent || recovery_error != nullptr;
+    });
   }
 
   // Writes the worker's outcomes frame by frame and hands its keyframes to
@@ -126,6 +160,7 @@ struct SlamSystem::Impl {
 
     MapSnapshot AddKeyframe(const RecoveryTrigger& trigger,
                             Keyframe keyframe) override {
+      impl_->TakeKeyframeAllowance();
       const Timer timer;
       const int64_t ticket = impl_->SendProposal(
           KeyframeProposal{trigger.map_id, std::move(keyframe)});
@@ -189,9 +224,13 @@ struct SlamSystem::Impl {
       }
       if (options.sequential) {
         RunRecovery(t);
-      } else if (!triggers->Push(t)) {
-        RethrowMapperError();
+        continue;
       }
+      {
+        std::lock_guard<std::mutex> lock(policy_mutex);
+        ++triggers_sent;
+      }
+      if (!triggers->Push(t)) RethrowMapperError();
     }
   }
 
@@ -406,10 +445,17 @@ struct SlamSystem::Impl {
     // The tracker (and recovery) need a new map in the next snapshot.
     if (new_map) WaitForMapper();
     MaybeRecover(frame_id, out);
+    ApplyRecoveryPolicy();
   }
 
   void Finish() {
     WaitForMapper();
+    {
+      // No more live frames: the worker may finish without allowances.
+      std::lock_guard<std::mutex> lock(policy_mutex);
+      unlimited_now = true;
+      policy_cv.notify_all();
+    }
     if (recovery_thread.joinable()) {
       triggers->Stop();  // Pop drains what is queued.
       recovery_thread.join();
@@ -461,6 +507,14 @@ struct SlamSystem::Impl {
   // Threaded recovery.
   std::unique_ptr<JobQueue<RecoveryTrigger>> triggers;
   std::thread recovery_thread;
+  // The recovery policy's state, guarded by policy_mutex (taken before
+  // mapper_mutex when both are needed).
+  std::mutex policy_mutex;
+  std::condition_variable policy_cv;
+  int64_t triggers_sent = 0;       // GUARDED_BY(policy_mutex)
+  int64_t triggers_done = 0;       // GUARDED_BY(policy_mutex)
+  int keyframe_allowance = 0;      // GUARDED_BY(policy_mutex)
+  bool unlimited_now = false;      // GUARDED_BY(policy_mutex)
 
   // Threaded local mapping.
   std::unique_ptr<JobQueue<MapProposal>> proposals;

@@ -28,6 +28,13 @@ struct SlamSystemOptions {
   // Run the recovery worker after every (re)initialization and
   // relocalization (its own thread unless sequential).
   bool recovery = true;
+  // Threaded mode: how many recovered keyframes the worker may hand to
+  // local mapping per live frame tracked (it waits for the next frame when
+  // it has used them up; recovered non-keyframes are not limited); 0: no
+  // limit and the tracker waits until the worker is done with its backlog
+  // before it tracks the next live frame (the paper's "unlimited").
+  // Sequential mode always runs recovery to the end before the next frame.
+  int recovery_keyframes_per_frame = 1;
 };
 
 // Where the time went, summed over the frames so far (wall ms). track_ms
