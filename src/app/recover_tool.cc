@@ -112,7 +112,6 @@ int RunSlamdbRecover(int argc, char** argv) {
     const RecoveryWorker worker(config.recovery, cameras.front().second, scales);
     int runs = 0;
     RecoveryStats stats;
-    const RecoveryStats* const sink_stats = &stats;
     Completeness after;
     std::optional<TrajectoryEval> eval;
     {
@@ -182,12 +181,12 @@ int RunSlamdbRecover(int argc, char** argv) {
           .Field("overall_tcr_before", before.overall_tcr)
           .Field("overall_tcr", after.overall_tcr)
           .Field("recovery_runs", runs)
-          .Field("recovery_frames", sink_stats->frames)
-          .Field("recovered_frames", sink_stats->recovered)
-          .Field("mean_recover_ms", sink_stats->frames > 0
-                                        ? sink_stats->recover_ms / sink_stats->frames
+          .Field("recovery_frames", stats.frames)
+          .Field("recovered_frames", stats.recovered)
+          .Field("mean_recover_ms", stats.frames > 0
+                                        ? stats.recover_ms / stats.frames
                                         : 0.0)
-          .Field("max_recover_ms", sink_stats->max_recover_ms)
+          .Field("max_recover_ms", stats.max_recover_ms)
           .Field("ate_rmse_m", eval && eval->ate ? std::optional<double>(eval->ate->rmse)
                                                  : std::nullopt)
           .Field("ate_recovered_rmse_m",
@@ -206,17 +205,17 @@ int RunSlamdbRecover(int argc, char** argv) {
                 static_cast<long long>(after.untracked));
     std::printf("TCR            online %s  overall %s (was %s)\n", pct(after.online_tcr).c_str(),
                 pct(after.overall_tcr).c_str(), pct(before.overall_tcr).c_str());
-    const double n = sink_stats->frames > 0 ? sink_stats->frames : 1;
+    const double n = stats.frames > 0 ? stats.frames : 1;
     std::printf("recovery       %d runs, %d of %d frames recovered; per frame mean %.2f ms "
                 "(reading the row %.2f ms), max %.2f ms\n",
-                runs, sink_stats->recovered, sink_stats->frames,
-                sink_stats->recover_ms / n, sink_stats->read_ms / n,
-                sink_stats->max_recover_ms);
+                runs, stats.recovered, stats.frames,
+                stats.recover_ms / n, stats.read_ms / n,
+                stats.max_recover_ms);
     std::printf("per frame      neighbour search %.2f, PnP %.2f + refine %.2f, local search "
                 "%.2f, final refine %.2f ms\n",
-                sink_stats->steps_ms[0] / n, sink_stats->steps_ms[1] / n,
-                sink_stats->steps_ms[2] / n, sink_stats->steps_ms[3] / n,
-                sink_stats->steps_ms[4] / n);
+                stats.steps_ms[0] / n, stats.steps_ms[1] / n,
+                stats.steps_ms[2] / n, stats.steps_ms[3] / n,
+                stats.steps_ms[4] / n);
     if (eval && eval->ate) {
       std::printf("ATE            rmse %.4f m; recovered frames %s\n", eval->ate->rmse,
                   eval->ate_recovered
