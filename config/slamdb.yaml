@@ -71,7 +71,9 @@ recovery:
   max_consecutive_failures: 30
   # Novel recovered frames become keyframes: they see less than
   # keyframe_ref_ratio of their best keyframe's points and lie at least
-  # keyframe_min_gap frames from every keyframe.
-  insert_keyframes: true
+  # keyframe_min_gap frames from every keyframe. Off: so far they made
+  # forward tracking worse in some runs (see the recovery issue's note);
+  # without them forward tracking is identical to --no-recovery.
+  insert_keyframes: false
   keyframe_ref_ratio: 0.9
   keyframe_min_gap: 5

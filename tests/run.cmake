@@ -2,4 +2,4 @@
 slamdb_add_test(run_test
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/run_test.cc
   LIBS slamdb_db)
-add_dependencies(run_test slamdb_run_tool slamdb_recover_tool)
+add_dependencies(run_test slamdb_run_tool slamdb_recover_tool slamdb_perturb_tool)

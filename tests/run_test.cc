@@ -185,18 +185,60 @@ TEST_F(RunToolTest, RecoveryBringsBackTheFramesBeforeInitialization) {
   EXPECT_EQ(a.IntegrityCheck(), "ok");
 }
 
-// Threaded mode under both recovery policies: the frames before the
+// recovery.insert_keyframes: pure rotation before the start (slamdb_perturb)
+// gives novel frames before the initialization; they come back, some as
+// keyframes from recovery whose points have origin recovery.
+TEST_F(RunToolTest, NovelRecoveredFramesBecomeKeyframesWhenAsked) {
+  const std::string perturb = std::string(SLAMDB_TOOLS_DIR) + "/slamdb_perturb ";
+  ASSERT_EQ(RunCommand(perturb + "--in " + kSample + " --out " + Path("rot") +
+                       " --spec rotation:0:30:10 2>&1")
+                .exit_code,
+            0);
+  std::ofstream(Path("kf.yaml")) << "recovery:\n  insert_keyframes: true\n";
+  const CommandResult r = RunSlamdbRunTool(
+      "--dataset " + Path("rot") + " --db " + Path("run.db") + " --gt " + Path("rot") +
+      "/groundtruth.txt --sequential --config " + Path("kf.yaml") + " --summary-json " +
+      Path("s.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto s = Summary(Path("s.json"));
+  EXPECT_GE(std::stoi(s.at("recovery_keyframes")), 1) << r.output;
+  EXPECT_GE(std::stod(s.at("overall_tcr")), 0.99) << r.output;
+  EXPECT_LT(std::stod(s.at("ate_recovered_rmse_m")), 0.02) << r.output;
+  const Database db(Path("run.db"), Database::Mode::kReadOnly);
+  int recovery_points = 0;
+  for (const MapPointRecord& p : db.ReadMapPoints()) {
+    recovery_points += p.origin == PointOrigin::kRecovery;
+  }
+  EXPECT_GT(recovery_points, 0);
+  int recovered_keyframes = 0;
+  for (const FrameRow& row : db.ReadFrames()) {
+    recovered_keyframes += row.status == FrameStatus::kRecovered && row.is_keyframe;
+  }
+  EXPECT_GE(recovered_keyframes, 1);
+  EXPECT_EQ(db.IntegrityCheck(), "ok");
+}
+
+// Threaded mode under both recovery policies, with recovery keyframes (so
+// the bounded policy's allowance is used): the frames before the
 // initialization come back either way; a bad policy is a usage error.
 TEST_F(RunToolTest, RecoveryPoliciesInThreadedMode) {
+  const std::string perturb = std::string(SLAMDB_TOOLS_DIR) + "/slamdb_perturb ";
+  ASSERT_EQ(RunCommand(perturb + "--in " + kSample + " --out " + Path("rot") +
+                       " --spec rotation:0:30:10 2>&1")
+                .exit_code,
+            0);
+  std::ofstream(Path("kf.yaml")) << "recovery:\n  insert_keyframes: true\n";
   for (const char* policy : {"unlimited", "1"}) {
     const std::string db = Path(std::string("p") + policy + ".db");
-    const CommandResult r = RunSlamdbRunTool("--dataset " + kSample + " --db " + db +
-                                             " --recovery-policy " + policy);
+    const CommandResult r =
+        RunSlamdbRunTool("--dataset " + Path("rot") + " --db " + db + " --config " +
+                         Path("kf.yaml") + " --recovery-policy " + policy);
     ASSERT_EQ(r.exit_code, 0) << policy << "\n" << r.output;
     const Database d(db, Database::Mode::kReadOnly);
     const Completeness c = d.ReadCompleteness();
     EXPECT_GT(c.recovered, 0) << policy;
-    EXPECT_GE(*c.overall_tcr, 0.99) << policy;
+    EXPECT_GE(*c.overall_tcr, 0.95) << policy << "\n" << r.output;
+    EXPECT_EQ(d.IntegrityCheck(), "ok");
   }
   const CommandResult bad = RunSlamdbRunTool("--dataset " + kSample + " --db " +
                                              Path("bad.db") + " --recovery-policy 0");

@@ -46,8 +46,13 @@ struct RecoveryOptions {
   int max_consecutive_failures = 30;
   // Also try frames an earlier run marked unrecoverable (slamdb_recover).
   bool retry_unrecoverable = false;
-  // Keyframes from recovered frames (see above).
-  bool insert_keyframes = true;
+  // Keyframes from recovered frames (see above). Off by default: on
+  // vamr_desk and its perturbations they changed the rest of the run
+  // (keyframes, culling) enough to lower forward tracking in some cases
+  // (online TCR 0.83 vs 0.94 with a blurred run, tracked ATE 3.8 vs 2.2 cm
+  // with a moving object), and forward tracking must not get worse.
+  // Without them, forward tracking is bit-identical to --no-recovery.
+  bool insert_keyframes = false;
   double keyframe_ref_ratio = 0.9;
   int keyframe_min_gap = 5;
   // Points of the best keyframe counted for the ratio: those with at least
