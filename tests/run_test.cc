@@ -61,6 +61,18 @@ class RunToolTest : public ::testing::Test {
     return Summary(Path("s.json"));
   }
 
+  // The shipped sample with 30 frames of pure rotation before it (Path("rot"))
+  // and a config turning recovery keyframes on (Path("kf.yaml")).
+  bool MakeRotatedSampleAndKeyframeConfig() const {
+    const std::string perturb = std::string(SLAMDB_TOOLS_DIR) + "/slamdb_perturb ";
+    const CommandResult r = RunCommand(perturb + "--in " + std::string(SLAMDB_SOURCE_DIR) +
+                                       "/data/synth_room --out " + Path("rot") +
+                                       " --spec rotation:0:30:10 2>&1");
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    std::ofstream(Path("kf.yaml")) << "recovery:\n  insert_keyframes: true\n";
+    return r.exit_code == 0;
+  }
+
   fs::path dir_;
 };
 
@@ -189,12 +201,7 @@ TEST_F(RunToolTest, RecoveryBringsBackTheFramesBeforeInitialization) {
 // gives novel frames before the initialization; they come back, some as
 // keyframes from recovery whose points have origin recovery.
 TEST_F(RunToolTest, NovelRecoveredFramesBecomeKeyframesWhenAsked) {
-  const std::string perturb = std::string(SLAMDB_TOOLS_DIR) + "/slamdb_perturb ";
-  ASSERT_EQ(RunCommand(perturb + "--in " + kSample + " --out " + Path("rot") +
-                       " --spec rotation:0:30:10 2>&1")
-                .exit_code,
-            0);
-  std::ofstream(Path("kf.yaml")) << "recovery:\n  insert_keyframes: true\n";
+  ASSERT_TRUE(MakeRotatedSampleAndKeyframeConfig());
   const CommandResult r = RunSlamdbRunTool(
       "--dataset " + Path("rot") + " --db " + Path("run.db") + " --gt " + Path("rot") +
       "/groundtruth.txt --sequential --config " + Path("kf.yaml") + " --summary-json " +
@@ -222,12 +229,7 @@ TEST_F(RunToolTest, NovelRecoveredFramesBecomeKeyframesWhenAsked) {
 // the bounded policy's allowance is used): the frames before the
 // initialization come back either way; a bad policy is a usage error.
 TEST_F(RunToolTest, RecoveryPoliciesInThreadedMode) {
-  const std::string perturb = std::string(SLAMDB_TOOLS_DIR) + "/slamdb_perturb ";
-  ASSERT_EQ(RunCommand(perturb + "--in " + kSample + " --out " + Path("rot") +
-                       " --spec rotation:0:30:10 2>&1")
-                .exit_code,
-            0);
-  std::ofstream(Path("kf.yaml")) << "recovery:\n  insert_keyframes: true\n";
+  ASSERT_TRUE(MakeRotatedSampleAndKeyframeConfig());
   for (const char* policy : {"unlimited", "1"}) {
     const std::string db = Path(std::string("p") + policy + ".db");
     const CommandResult r =
