@@ -38,14 +38,8 @@ class DatabaseSink : public RecoverySink {
   void FrameDone(const RecoveryTrigger& trigger,
                  const FrameRecovery& f) override {
     ++stats_->frames;
-    if (f.recovered) {
-      ++stats_->recovered;
-      db_->UpdateFrameRecovered(f.frame_id, trigger.map_id, f.cam_from_world,
-                                f.recover_ms, /*is_keyframe=*/false);
-      db_->WriteRecoveryMatches(f.frame_id, f.neighbor_matches, f.point_matches);
-    } else {
-      db_->UpdateFrameUnrecoverable(f.frame_id, f.reason, f.recover_ms);
-    }
+    stats_->recovered += f.recovered;
+    WriteFrameRecovery(f, trigger.map_id, db_);
     stats_->recover_ms += f.recover_ms;
     stats_->read_ms += f.read_ms;
     stats_->steps_ms[0] += f.neighbor_search_ms;

@@ -124,14 +124,7 @@ struct SlamSystem::Impl {
     void FrameDone(const RecoveryTrigger& trigger,
                    const FrameRecovery& f) override {
       impl_->writer.Push([f, map_id = trigger.map_id](Database& db) {
-        if (f.recovered) {
-          db.UpdateFrameRecovered(f.frame_id, map_id, f.cam_from_world,
-                                  f.recover_ms, f.is_keyframe);
-          db.WriteRecoveryMatches(f.frame_id, f.neighbor_matches,
-                                  f.point_matches);
-        } else {
-          db.UpdateFrameUnrecoverable(f.frame_id, f.reason, f.recover_ms);
-        }
+        WriteFrameRecovery(f, map_id, &db);
       });
       if (f.recovered && !f.is_keyframe && f.best_keyframe != kInvalidFrameId &&
           map_->HasKeyframe(f.best_keyframe)) {
@@ -203,7 +196,6 @@ struct SlamSystem::Impl {
     writer.Push([end](Database& db) { db.WriteEvent(end); });
     std::lock_guard<std::mutex> lock(times_mutex);
     ++times.recovery_runs;
-    times.recovery_run_ms += report.total_ms;
   }
 
   // Starts recovery for the (re)initialization or relocalization `out`

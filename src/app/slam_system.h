@@ -64,10 +64,9 @@ struct StageTimes {
   // Size of the local bundle adjustments that ran (summed).
   int64_t local_bas = 0, ba_free_keyframes = 0, ba_fixed_keyframes = 0,
           ba_points = 0, ba_observations = 0;
-  // Recovery: runs, frames tried and recovered, time per frame (sum, max)
-  // and per run.
+  // Recovery: runs, frames tried and recovered, time per frame (sum, max).
   int64_t recovery_runs = 0, recovery_frames = 0, recovered_frames = 0;
-  double recover_ms = 0, max_recover_ms = 0, recovery_run_ms = 0;
+  double recover_ms = 0, max_recover_ms = 0;
   // Recovered frames made keyframes, and the local mapping time the worker
   // waited for them; recovered non-keyframes and their time.
   int64_t recovery_keyframes = 0, recovered_non_keyframes = 0;

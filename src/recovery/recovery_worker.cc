@@ -46,6 +46,16 @@ bool RecoveryOptions::Check() const {
          keyframe_min_observations >= 1;
 }
 
+void WriteFrameRecovery(const FrameRecovery& f, map_t map_id, Database* db) {
+  if (f.recovered) {
+    db->UpdateFrameRecovered(f.frame_id, map_id, f.cam_from_world, f.recover_ms,
+                             f.is_keyframe);
+    db->WriteRecoveryMatches(f.frame_id, f.neighbor_matches, f.point_matches);
+  } else {
+    db->UpdateFrameUnrecoverable(f.frame_id, f.reason, f.recover_ms);
+  }
+}
+
 std::string RecoveryReport::Summary() const {
   std::ostringstream s;
   s << num_recovered << " recovered, " << num_failed << " unrecoverable of "

@@ -115,6 +115,10 @@ class RecoverySink {
                                   Keyframe keyframe) = 0;
 };
 
+// Writes one outcome into `db`: a recovered frame's status, pose, time,
+// keyframe flag and matches, or an unrecoverable frame's reason and time.
+void WriteFrameRecovery(const FrameRecovery& frame, map_t map_id, Database* db);
+
 class RecoveryWorker {
  public:
   // Throws CheckError unless options.Check() and the camera is valid.
