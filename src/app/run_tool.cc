@@ -155,6 +155,7 @@ std::string SummaryJson(const Summary& s) {
                  ? t.recover_non_keyframe_ms / t.recovered_non_keyframes
                  : 0.0)
       .Field("max_recover_non_keyframe_ms", t.max_recover_non_keyframe_ms)
+      .Field("local_bas_stopped", static_cast<double>(t.local_bas_stopped))
       .Field("local_ba_ms_per_keyframe",
              t.mapping_keyframes > 0 ? t.local_ba_ms / t.mapping_keyframes : 0.0)
       .EndObject();
@@ -209,9 +210,11 @@ void PrintSummary(const Summary& s) {
       const double b = static_cast<double>(t.local_bas);
       std::printf(
           "local BA       %lld runs, mean %.0f free + %.0f fixed keyframes, "
-          "%.0f points, %.0f observations\n",
+          "%.0f points, %.0f observations; %lld stopped early for the "
+          "tracker\n",
           static_cast<long long>(t.local_bas), t.ba_free_keyframes / b,
-          t.ba_fixed_keyframes / b, t.ba_points / b, t.ba_observations / b);
+          t.ba_fixed_keyframes / b, t.ba_points / b, t.ba_observations / b,
+          static_cast<long long>(t.local_bas_stopped));
     }
   }
   if (t.recovery_runs > 0) {

@@ -89,14 +89,45 @@ struct SlamSystem::Impl {
     }
   }
 
-  // Bounded policy: the worker takes one of the keyframe allowances the
-  // tracker grants per live frame, waiting for the next frame if none is
-  // left (or until Finish lifts the limit).
+  // Bounded policy. Recovered keyframes go to local mapping only between
+  // two live frames, so the tracker never tracks while local mapping works
+  // on one (it would see local mapping busy and propose no keyframe of its
+  // own, and could run off the map). The worker takes one of the
+  // allowances granted after a live frame, waiting for the next frame when
+  // none is left (or until Finish lifts the limit); the tracker waits,
+  // before its next frame, for the keyframe in flight.
   void TakeKeyframeAllowance() {
     if (options.sequential || options.recovery_keyframes_per_frame <= 0) return;
     std::unique_lock<std::mutex> lock(policy_mutex);
+    ++allowance_waiters;
     policy_cv.wait(lock, [&] { return keyframe_allowance > 0 || unlimited_now; });
+    --allowance_waiters;
     if (keyframe_allowance > 0) --keyframe_allowance;
+    ++recovery_keyframes_in_flight;
+    policy_cv.notify_all();
+  }
+
+  // The worker's keyframe is in the map (or failed).
+  void ReleaseKeyframeAllowance() {
+    if (options.sequential || options.recovery_keyframes_per_frame <= 0) return;
+    std::lock_guard<std::mutex> lock(policy_mutex);
+    --recovery_keyframes_in_flight;
+    policy_cv.notify_all();
+  }
+
+  // Before a live frame (bounded policy): a worker waiting for an
+  // allowance takes it, its keyframe is mapped, and what is left of the
+  // allowance lapses.
+  void CloseKeyframeWindow() {
+    if (options.sequential || !recovery || options.recovery_keyframes_per_frame <= 0) {
+      return;
+    }
+    std::unique_lock<std::mutex> lock(policy_mutex);
+    policy_cv.wait(lock, [&] {
+      return (allowance_waiters == 0 || keyframe_allowance == 0) &&
+             recovery_keyframes_in_flight == 0;
+    });
+    keyframe_allowance = 0;
   }
 
   // After each live frame: a new allowance (bounded policy), or wait for the
@@ -154,6 +185,10 @@ struct SlamSystem::Impl {
     MapSnapshot AddKeyframe(const RecoveryTrigger& trigger,
                             Keyframe keyframe) override {
       impl_->TakeKeyframeAllowance();
+      struct Release {
+        Impl* impl;
+        ~Release() { impl->ReleaseKeyframeAllowance(); }
+      } release{impl_};
       const Timer timer;
       const int64_t ticket = impl_->SendProposal(
           KeyframeProposal{trigger.map_id, std::move(keyframe)});
@@ -279,6 +314,7 @@ struct SlamSystem::Impl {
     times.local_ba_ms += r.local_ba_ms;
     times.keyframe_culling_ms += r.keyframe_culling_ms;
     times.snapshot_ms += r.snapshot_ms;
+    times.local_bas_stopped += r.local_ba.stopped;
     if (r.local_ba.ran) {
       ++times.local_bas;
       times.ba_free_keyframes += r.local_ba.num_free_keyframes;
@@ -353,6 +389,7 @@ struct SlamSystem::Impl {
                     const std::string& image_path,
                     const std::string& image_file) {
     RethrowMapperError();
+    CloseKeyframeWindow();
     Frame frame;
     frame.id = frame_id;
     frame.timestamp = timestamp;
@@ -373,6 +410,7 @@ struct SlamSystem::Impl {
     }
     const MapSnapshot snapshot = mapper.Snapshot();
     TrackOutput out = tracker.Track(frame, snapshot, MappingIdle());
+    if (out.keyframe_deferred) mapper.StopLocalBundleAdjustment();
 
     FrameRecord& record = out.record;
     record.frame_id = frame_id;
@@ -506,6 +544,8 @@ struct SlamSystem::Impl {
   int64_t triggers_sent = 0;       // GUARDED_BY(policy_mutex)
   int64_t triggers_done = 0;       // GUARDED_BY(policy_mutex)
   int keyframe_allowance = 0;      // GUARDED_BY(policy_mutex)
+  int allowance_waiters = 0;       // GUARDED_BY(policy_mutex)
+  int recovery_keyframes_in_flight = 0;  // GUARDED_BY(policy_mutex)
   bool unlimited_now = false;      // GUARDED_BY(policy_mutex)
 
   // Threaded local mapping.

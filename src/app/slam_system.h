@@ -30,7 +30,9 @@ struct SlamSystemOptions {
   bool recovery = true;
   // Threaded mode: how many recovered keyframes the worker may hand to
   // local mapping per live frame tracked (it waits for the next frame when
-  // it has used them up; recovered non-keyframes are not limited); 0: no
+  // it has used them up; recovered non-keyframes are not limited). They are
+  // mapped between live frames: the tracker waits for the one in flight
+  // before it tracks, so it never finds local mapping busy with recovery; 0: no
   // limit and the tracker waits until the worker is done with its backlog
   // before it tracks the next live frame (the paper's "unlimited").
   // Sequential mode always runs recovery to the end before the next frame.
@@ -64,6 +66,9 @@ struct StageTimes {
   // Size of the local bundle adjustments that ran (summed).
   int64_t local_bas = 0, ba_free_keyframes = 0, ba_fixed_keyframes = 0,
           ba_points = 0, ba_observations = 0;
+  // Local bundle adjustments stopped early for a tracker that needed a
+  // keyframe (threaded mode only).
+  int64_t local_bas_stopped = 0;
   // Recovery: runs, frames tried and recovered, time per frame (sum, max).
   int64_t recovery_runs = 0, recovery_frames = 0, recovered_frames = 0;
   double recover_ms = 0, max_recover_ms = 0;

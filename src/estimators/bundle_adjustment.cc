@@ -16,6 +16,25 @@
 namespace slamdb {
 namespace {
 
+bool Stopped(const std::atomic<bool>* stop) {
+  return stop != nullptr && stop->load(std::memory_order_relaxed);
+}
+
+// Ends the solve after the current iteration once *stop is true; Ceres then
+// keeps the parameters the last accepted step reached.
+class StopCallback : public ceres::IterationCallback {
+ public:
+  explicit StopCallback(const std::atomic<bool>* stop) : stop_(stop) {}
+  ceres::CallbackReturnType operator()(
+      const ceres::IterationSummary& /*summary*/) override {
+    return Stopped(stop_) ? ceres::SOLVER_TERMINATE_SUCCESSFULLY
+                          : ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  const std::atomic<bool>* const stop_;
+};
+
 // A pose as one Ceres parameter block: rotation (w, x, y, z) then
 // translation (x, y, z), with the product of the quaternion and Euclidean
 // manifolds. One 6-dof block per camera (not two) quarters the cells the
@@ -542,12 +561,15 @@ BundleAdjustmentResult BundleAdjust(const BundleAdjustmentProblem& problem,
     } else {
       solver_options.linear_solver_type = ceres::DENSE_QR;
     }
+    StopCallback stop(options.stop);
+    if (options.stop != nullptr) solver_options.callbacks.push_back(&stop);
     ceres::Solve(solver_options, &ceres_problem, summary);
     return summary->IsSolutionUsable();
   };
 
   ceres::Solver::Summary summary;
   bool ok = solve(/*robust=*/true, options.max_iterations, &summary);
+  result.stopped = Stopped(options.stop);
   result.initial_cost = summary.initial_cost;
   result.final_cost = summary.final_cost;
   result.num_iterations = static_cast<int>(summary.iterations.size());
@@ -569,7 +591,7 @@ BundleAdjustmentResult BundleAdjust(const BundleAdjustmentProblem& problem,
   };
 
   std::vector<char> outlier;
-  if (ok && options.second_pass_without_outliers) {
+  if (ok && options.second_pass_without_outliers && !result.stopped) {
     classify(&outlier);
     for (size_t k = 0; k < num_obs; ++k) {
       if (outlier[k]) active[k] = 0;

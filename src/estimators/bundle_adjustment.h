@@ -15,6 +15,8 @@
 // input).
 #pragma once
 
+#include <atomic>
+
 #include <cmath>
 #include <cstddef>
 #include <string>
@@ -166,6 +168,10 @@ struct BundleAdjustmentOptions {
   double function_tolerance = 1e-6;
   double gradient_tolerance = 1e-10;
   double parameter_tolerance = 1e-8;
+  // ORB-SLAM's pbStopFlag: when set and it becomes true (from another
+  // thread), the solver stops after the current iteration, keeps what it
+  // reached and skips the second pass. Null: never stops early.
+  const std::atomic<bool>* stop = nullptr;
 
   bool Check() const;
 };
@@ -194,6 +200,8 @@ struct BundleAdjustmentResult {
   int num_iterations = 0;
   // Ceres' name of the linear solver of the (last) pass, e.g. "DENSE_SCHUR".
   std::string linear_solver_used;
+  // options.stop ended the optimization early.
+  bool stopped = false;
 };
 
 // Local bundle adjustment: jointly refines the free poses and points of

@@ -1,6 +1,7 @@
 #include "estimators/bundle_adjustment.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -751,6 +752,35 @@ TEST(BundleAdjust, SecondPassWithoutOutliers) {
   ExpectReportedOutliers(scene, problem, result);
   EXPECT_LT(WeightedRms(problem, result.poses, result.points, scene.outliers),
             0.55);
+}
+
+// The stop flag (ORB-SLAM's pbStopFlag): raised, the solve ends after its
+// first iteration with what it reached and no second pass; lowered, the
+// result is the one without a flag.
+TEST(BundleAdjust, StopFlagEndsTheSolveEarly) {
+  const BaScene scene = MakeRingScene(6, 150, 6.0, 0.03, 76);
+  const BundleAdjustmentProblem problem = PerturbedProblem(scene, {100}, 77);
+  BundleAdjustmentOptions options = ConvergedOptions();
+  options.second_pass_without_outliers = true;
+  const BundleAdjustmentResult full = BundleAdjust(problem, TestK(), options);
+  ASSERT_TRUE(full.success);
+  EXPECT_FALSE(full.stopped);
+  ASSERT_GT(full.num_iterations, 3);
+
+  std::atomic<bool> stop{false};
+  options.stop = &stop;
+  const BundleAdjustmentResult lowered = BundleAdjust(problem, TestK(), options);
+  EXPECT_FALSE(lowered.stopped);
+  EXPECT_EQ(lowered.num_iterations, full.num_iterations);
+  EXPECT_EQ(lowered.final_cost, full.final_cost);
+
+  stop = true;
+  const BundleAdjustmentResult raised = BundleAdjust(problem, TestK(), options);
+  ASSERT_TRUE(raised.success);
+  EXPECT_TRUE(raised.stopped);
+  EXPECT_LE(raised.num_iterations, 2);  // Ceres' iteration 0 and at most one step.
+  EXPECT_LT(raised.final_cost, raised.initial_cost * 1.0000001);
+  EXPECT_GT(raised.final_cost, full.final_cost);
 }
 
 TEST(BundleAdjust, TwoViewInitializationWithFirstPoseFixed) {

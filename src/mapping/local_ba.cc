@@ -102,6 +102,7 @@ LocalBundleAdjustmentSummary LocalBundleAdjust(
   const BundleAdjustmentResult result = BundleAdjust(problem, context.K, ba);
   s.initial_cost = result.initial_cost;
   s.final_cost = result.final_cost;
+  s.stopped = result.stopped;
   if (!result.success) {
     s.skipped_reason = ToString(result.reason);
     return s;

@@ -75,6 +75,7 @@ struct LocalBundleAdjustmentSummary {
   int num_culled_points = 0;  // Points erased because too few remained.
   double initial_cost = 0;
   double final_cost = 0;
+  bool stopped = false;  // options.ba.stop ended it early.
 };
 
 // Runs local BA around `keyframe_id` and applies it: free poses and point

@@ -1,6 +1,7 @@
 #include "mapping/local_mapper.h"
 
 #include <algorithm>
+#include <atomic>
 #include <unordered_set>
 #include <utility>
 
@@ -40,6 +41,9 @@ struct LocalMapper::Impl {
   IdSource* const ids;
   Atlas atlas;
   LocalMappingReport report;
+
+  // Set by StopLocalBundleAdjustment (any thread), cleared per keyframe.
+  std::atomic<bool> stop_ba{false};
 
   // Guards the published snapshot (written by Process, read by Snapshot).
   mutable std::mutex snapshot_mutex;
@@ -90,6 +94,8 @@ void LocalMapper::Impl::ResolvePointIds(const MapEntry& entry,
 }
 
 MapDelta LocalMapper::Impl::ProcessKeyframe(KeyframeProposal proposal) {
+  // A stop asked for while an earlier proposal ran is stale.
+  stop_ba.store(false, std::memory_order_relaxed);
   MapEntry& entry = atlas.entry(proposal.map_id);
   Map& map = entry.map;
   const frame_t kf_id = proposal.keyframe.frame_id;
@@ -146,8 +152,10 @@ MapDelta LocalMapper::Impl::ProcessKeyframe(KeyframeProposal proposal) {
   if (options.run_local_ba &&
       static_cast<int>(map.NumKeyframes()) >=
           options.min_keyframes_for_local_ba) {
+    LocalBundleAdjustmentOptions local_ba = options.local_ba;
+    local_ba.ba.stop = &stop_ba;
     report.local_ba = LocalBundleAdjust(kf_id, entry.first_keyframe, context,
-                                        options.local_ba, min_obs, &editor);
+                                        local_ba, min_obs, &editor);
   } else {
     report.local_ba.skipped_reason = "disabled or too few keyframes";
   }
@@ -197,6 +205,10 @@ LocalMapper::LocalMapper(const LocalMapperOptions& options,
 }
 
 LocalMapper::~LocalMapper() = default;
+
+void LocalMapper::StopLocalBundleAdjustment() {
+  impl_->stop_ba.store(true, std::memory_order_relaxed);
+}
 
 MapDelta LocalMapper::Process(MapProposal proposal) {
   Impl& impl = *impl_;

@@ -97,6 +97,12 @@ class LocalMapper {
   // PointStatsProposal must name a map in the atlas (CheckError otherwise).
   MapDelta Process(MapProposal proposal);
 
+  // Thread-safe (ORB-SLAM's InterruptBA): the local bundle adjustment of the
+  // keyframe being processed stops after its current iteration, so a
+  // tracker that needs a keyframe finds local mapping idle sooner. No effect
+  // on later keyframes.
+  void StopLocalBundleAdjustment();
+
   // The active map as of the last Process() (null before the first map):
   // an immutable copy whose keyframes share their features with the live
   // map. See LocalMapperOptions::publish_after_point_stats.

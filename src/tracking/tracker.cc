@@ -362,7 +362,13 @@ void Tracker::Impl::AcceptFrame(TrackedFrame frame, frame_t best_keyframe,
       keyframes_in_map <= 2 ? 2 : options.keyframes.min_observations,
       reference_pending ? 1 : 0);
   input.mapping_idle = mapping_idle;
-  if (NeedNewKeyframe(input, options.keyframes)) {
+  const bool need = NeedNewKeyframe(input, options.keyframes);
+  if (!need && !mapping_idle) {
+    KeyframeDecisionInput idle = input;
+    idle.mapping_idle = true;
+    out->keyframe_deferred = NeedNewKeyframe(idle, options.keyframes);
+  }
+  if (need) {
     Keyframe keyframe;
     keyframe.frame_id = frame.id;
     keyframe.timestamp = frame.timestamp;

@@ -102,6 +102,10 @@ struct TrackOutput {
   TrackTimings timings;
   std::vector<MapProposal> proposals;  // For the map owner, in order.
   std::vector<EventRecord> events;     // init, reinit, relocalization, lost.
+  // The frame would have become a keyframe had local mapping been idle: the
+  // owner should ask local mapping to stop its bundle adjustment (ORB-SLAM's
+  // InterruptBA), so the next frame can be one.
+  bool keyframe_deferred = false;
   // Frames whose ledger rows change because of this frame: on
   // initialization, the reference frame becomes a tracked keyframe with a
   // pose (frame id, map, pose).

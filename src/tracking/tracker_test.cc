@@ -364,6 +364,42 @@ TEST_F(TrackerTest, StaleSnapshotsAsInThreadedMode) {
   EXPECT_LT(max_error, 0.02 * PathLength(init, 79));
 }
 
+// Local mapping busy on every frame: a keyframe only when max_frames have
+// passed; a frame that would have been one had mapping been idle says so
+// (keyframe_deferred), so the owner can stop the local BA in the way. An
+// idle mapper never gets that request.
+TEST_F(TrackerTest, KeyframesDeferredWhileMappingIsBusyAreReported) {
+  TrackerOptions options;
+  options.keyframes.max_frames = 10;
+  for (const bool idle : {true, false}) {
+    IdSource ids;
+    test::TestMapOwner owner;
+    Tracker tracker(options, test::TestCamera(), test::TestScaleFactors(), &ids);
+    int deferred = 0, keyframes = 0;
+    frame_t last_keyframe = kInvalidFrameId;
+    for (const Frame& frame : PathFrames(0, 80)) {
+      const TrackOutput out = tracker.Track(frame, owner.Snapshot(), idle);
+      owner.Apply(out);
+      if (out.record.status != FrameStatus::kTracked) continue;
+      EXPECT_FALSE(out.keyframe_deferred && out.record.is_keyframe) << frame.id;
+      deferred += out.keyframe_deferred;
+      if (out.record.is_keyframe) {
+        if (!idle && last_keyframe != kInvalidFrameId && out.events.empty()) {
+          EXPECT_GE(frame.id - last_keyframe, options.keyframes.max_frames) << frame.id;
+        }
+        last_keyframe = frame.id;
+        ++keyframes;
+      }
+    }
+    if (idle) {
+      EXPECT_EQ(deferred, 0);
+    } else {
+      EXPECT_GT(deferred, 0);
+    }
+    EXPECT_GE(keyframes, 3) << idle;
+  }
+}
+
 void ExpectSameRecord(const FrameRecord& a, const FrameRecord& b) {
   EXPECT_EQ(a.frame_id, b.frame_id);
   EXPECT_EQ(a.status, b.status);
