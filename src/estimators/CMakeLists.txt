@@ -2,12 +2,13 @@
 # functions and bundle adjustment. No threads, no database.
 add_library(slamdb_estimators
   bundle_adjustment.cc
+  p3p.cc
   pnp.cc
   projection.cc
   two_view.cc
 )
 target_include_directories(slamdb_estimators PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(slamdb_estimators PUBLIC slamdb_scene Ceres::ceres opencv_core opencv_calib3d)
+target_link_libraries(slamdb_estimators PUBLIC slamdb_scene Ceres::ceres)
 
 # The former Ceres pose optimizer: the reference of the agreement test and the
 # baseline of the bench, not part of the product.
@@ -16,6 +17,8 @@ target_link_libraries(slamdb_pose_optimization_ceres PUBLIC slamdb_estimators)
 
 slamdb_add_test(bundle_adjustment_test SOURCES bundle_adjustment_test.cc
   LIBS slamdb_estimators slamdb_pose_optimization_ceres)
+# p3p_test compares with OpenCV's solver, which PnP RANSAC used before.
+slamdb_add_test(p3p_test SOURCES p3p_test.cc LIBS slamdb_estimators opencv_core opencv_calib3d)
 foreach(t pnp_test two_view_test)
   slamdb_add_test(${t} SOURCES ${t}.cc LIBS slamdb_estimators)
 endforeach()

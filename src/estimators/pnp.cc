@@ -5,11 +5,9 @@
 #include <limits>
 #include <utility>
 
-#include <opencv2/calib3d.hpp>
-#include <opencv2/core.hpp>
-
 #include "estimators/bundle_adjustment.h"
 #include "estimators/cost_functions.h"
+#include "estimators/p3p.h"
 #include "estimators/ransac.h"
 #include "util/check.h"
 
@@ -27,12 +25,11 @@ class P3PEstimator {
   P3PEstimator(const std::vector<Eigen::Vector2d>& points2d,
                const std::vector<Eigen::Vector3d>& points3d,
                const Eigen::Matrix3d& K)
-      : points2d_(points2d),
-        points3d_(points3d),
-        K_(K),
-        camera_matrix_(3, 3, CV_64F) {
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) camera_matrix_.at<double>(r, c) = K(r, c);
+      : points2d_(points2d), points3d_(points3d), K_(K) {
+    const Eigen::Matrix3d K_inverse = K.inverse();
+    rays_.reserve(points2d.size());
+    for (const Eigen::Vector2d& uv : points2d) {
+      rays_.push_back(K_inverse * uv.homogeneous());
     }
   }
 
@@ -47,42 +44,10 @@ class P3PEstimator {
     const Eigen::Vector3d& b = points3d_[sample[1]];
     const Eigen::Vector3d& c = points3d_[sample[2]];
     if (!IsNonDegenerateTriangle(a, b, c)) return;
-    cv::Mat object_points(3, 3, CV_64F);
-    cv::Mat image_points(3, 2, CV_64F);
-    for (int k = 0; k < 3; ++k) {
-      for (int j = 0; j < 3; ++j) {
-        object_points.at<double>(k, j) = points3d_[sample[k]](j);
-      }
-      for (int j = 0; j < 2; ++j) {
-        image_points.at<double>(k, j) = points2d_[sample[k]](j);
-      }
-    }
-    std::vector<cv::Mat> rvecs;
-    std::vector<cv::Mat> tvecs;
-    int num_solutions = 0;
-    try {
-      num_solutions =
-          cv::solveP3P(object_points, image_points, camera_matrix_,
-                       cv::noArray(), rvecs, tvecs, cv::SOLVEPNP_AP3P);
-    } catch (const cv::Exception&) {
-      return;  // A configuration OpenCV rejects: no model from this sample.
-    }
-    for (int s = 0; s < num_solutions && s < static_cast<int>(rvecs.size()) &&
-                    s < static_cast<int>(tvecs.size());
-         ++s) {
-      cv::Mat rotation_cv;
-      cv::Rodrigues(rvecs[s], rotation_cv);
-      Eigen::Matrix3d rotation;
-      for (int r = 0; r < 3; ++r) {
-        for (int col = 0; col < 3; ++col) {
-          rotation(r, col) = rotation_cv.at<double>(r, col);
-        }
-      }
-      const Eigen::Vector3d translation(tvecs[s].at<double>(0),
-                                        tvecs[s].at<double>(1),
-                                        tvecs[s].at<double>(2));
-      if (!rotation.allFinite() || !translation.allFinite()) continue;
-      models->push_back(Rigid3d(Eigen::Quaterniond(rotation), translation));
+    for (const Rigid3d& pose :
+         SolveP3P({rays_[sample[0]], rays_[sample[1]], rays_[sample[2]]},
+                  {a, b, c})) {
+      models->push_back(pose);
     }
   }
 
@@ -115,7 +80,7 @@ class P3PEstimator {
   const std::vector<Eigen::Vector2d>& points2d_;
   const std::vector<Eigen::Vector3d>& points3d_;
   const Eigen::Matrix3d K_;
-  cv::Mat camera_matrix_;
+  std::vector<Eigen::Vector3d> rays_;  // K^-1 (u, v, 1) per correspondence.
 };
 
 // The RANSAC score (MSAC: sum over inliers of threshold^2 - e^2) and inliers
