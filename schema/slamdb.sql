@@ -1,4 +1,4 @@
--- slamdb database schema, version 1 (PRAGMA user_version = 1).
+-- slamdb database schema, version 2 (PRAGMA user_version = 2).
 --
 -- One database holds one slamdb run: the frame ledger (one row per input
 -- frame, tracked or not), the map (map points, observations, keyframes) and
@@ -24,7 +24,7 @@
 -- A schema change bumps user_version; slamdb refuses to open a database of
 -- another version (no silent migration).
 
-PRAGMA user_version = 1;
+PRAGMA user_version = 2;
 
 -- Lookup tables: the codes the columns below may hold, with what they mean.
 CREATE TABLE frame_statuses (
@@ -108,6 +108,10 @@ CREATE TABLE frames (
   image_path   TEXT NOT NULL,            -- relative to the dataset folder
   status       TEXT NOT NULL REFERENCES frame_statuses(code),
   reason       TEXT REFERENCES failure_reasons(code),  -- NULL when tracked/recovered
+  -- Why the tracker lost the frame: its reason while lost, kept when the
+  -- recovery worker recovers it or gives up (reason then says why); NULL for
+  -- frames the tracker tracked (and for frames written as recovered).
+  lost_reason  TEXT REFERENCES failure_reasons(code),
   map_id       INTEGER REFERENCES maps(map_id),
   -- Rough pose: the prediction used for matching (NULL when none existed).
   rough_qw REAL, rough_qx REAL, rough_qy REAL, rough_qz REAL,
@@ -125,7 +129,8 @@ CREATE TABLE frames (
   -- non-keyframe's final pose follows that keyframe's after bundle adjustment.
   reference_keyframe_id INTEGER,
   CHECK ((qw IS NULL) = (status IN ('lost', 'unrecoverable'))),
-  CHECK ((reason IS NULL) = (status IN ('tracked', 'recovered')))
+  CHECK ((reason IS NULL) = (status IN ('tracked', 'recovered'))),
+  CHECK (status <> 'tracked' OR lost_reason IS NULL)
 );
 CREATE INDEX frames_by_status ON frames(status, frame_id);
 CREATE INDEX frames_by_map ON frames(map_id, frame_id);
@@ -194,14 +199,14 @@ CREATE INDEX events_by_frame ON events(frame_id);
 
 -- Frames without a pose, with why.
 CREATE VIEW lost_frames AS
-  SELECT frame_id, timestamp, image_path, status, reason, map_id,
+  SELECT frame_id, timestamp, image_path, status, reason, lost_reason, map_id,
          num_keypoints, num_matched_points, track_ms
   FROM frames WHERE status IN ('lost', 'unrecoverable') ORDER BY frame_id;
 
 -- Frames brought back by the recovery worker, with the change from the rough
 -- pose (translation distance in map units, NULL without a rough pose).
 CREATE VIEW recovered_frames AS
-  SELECT frame_id, timestamp, image_path, map_id, recover_ms, is_keyframe,
+  SELECT frame_id, timestamp, image_path, lost_reason, map_id, recover_ms, is_keyframe,
          num_matched_points,
          CASE WHEN rough_qw IS NULL THEN NULL ELSE
            sqrt((rough_tx - tx) * (rough_tx - tx) + (rough_ty - ty) * (rough_ty - ty) +

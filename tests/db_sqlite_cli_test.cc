@@ -39,6 +39,7 @@ struct FrameTruth {
   std::optional<Rigid3d> pose;
   double recover_ms = 0;
   bool is_keyframe = false;
+  FailureReason lost_reason = FailureReason::kNone;  // The tracker's, kept.
 };
 
 struct Scenario {
@@ -94,7 +95,8 @@ Scenario WriteScenario(const std::string& path) {
     scenario.frames[i] = {r.status,     r.reason,         r.map_id,
                           r.image_path, static_cast<int>(r.keypoints.size()),
                           r.rough_cam_from_world, r.cam_from_world,
-                          0,            r.is_keyframe};
+                          0,            r.is_keyframe,
+                          r.status == FrameStatus::kLost ? r.reason : FailureReason::kNone};
     writer.PushFrame(std::move(r));
     if (i == 3) writer.Push([](Database& d) { d.WriteEvent({EventType::kInit, 3, 0, ""}); });
     if (i == 20) writer.Push([](Database& d) { d.WriteEvent({EventType::kLost, 20, 0, ""}); });
@@ -266,16 +268,17 @@ TEST_F(SqliteCliTest, LostFramesView) {
   for (const auto& [id, t] : scenario_.frames) {
     if (t.status != FrameStatus::kLost && t.status != FrameStatus::kUnrecoverable) continue;
     expected.push_back({std::to_string(id), t.image_path, ToString(t.status),
-                        ToString(t.reason), MapText(t.map_id),
+                        ToString(t.reason), ToString(t.lost_reason), MapText(t.map_id),
                         std::to_string(t.num_keypoints)});
   }
   const auto rows = Rows(result.output);
   ASSERT_EQ(rows.size(), expected.size()) << result.output;
   for (size_t i = 0; i < rows.size(); ++i) {
-    ASSERT_EQ(rows[i].size(), 9u) << result.output;
-    // frame_id, timestamp, image_path, status, reason, map_id, num_keypoints, ...
-    const std::vector<std::string> got = {rows[i][0], rows[i][2], rows[i][3],
-                                          rows[i][4], rows[i][5], rows[i][6]};
+    ASSERT_EQ(rows[i].size(), 10u) << result.output;
+    // frame_id, timestamp, image_path, status, reason, lost_reason, map_id,
+    // num_keypoints, ...
+    const std::vector<std::string> got = {rows[i][0], rows[i][2], rows[i][3], rows[i][4],
+                                          rows[i][5], rows[i][6], rows[i][7]};
     EXPECT_EQ(got, expected[i]);
   }
 }
@@ -289,19 +292,20 @@ TEST_F(SqliteCliTest, RecoveredFramesView) {
     if (t.status != FrameStatus::kRecovered) continue;
     ASSERT_LT(i, rows.size()) << result.output;
     const auto& row = rows[i++];
-    ASSERT_EQ(row.size(), 8u) << result.output;
-    // frame_id, timestamp, image_path, map_id, recover_ms, is_keyframe,
-    // num_matched_points, rough_translation_change.
+    ASSERT_EQ(row.size(), 9u) << result.output;
+    // frame_id, timestamp, image_path, lost_reason, map_id, recover_ms,
+    // is_keyframe, num_matched_points, rough_translation_change.
     EXPECT_EQ(row[0], std::to_string(id));
     EXPECT_EQ(row[2], t.image_path);
-    EXPECT_EQ(row[3], MapText(t.map_id));
-    EXPECT_NEAR(ToDouble(row[4]), t.recover_ms, 1e-9);
-    EXPECT_EQ(row[5], t.is_keyframe ? "1" : "0");
+    EXPECT_EQ(row[3], ToString(t.lost_reason));
+    EXPECT_EQ(row[4], MapText(t.map_id));
+    EXPECT_NEAR(ToDouble(row[5]), t.recover_ms, 1e-9);
+    EXPECT_EQ(row[6], t.is_keyframe ? "1" : "0");
     if (t.rough) {
       const double change = (t.rough->translation - t.pose->translation).norm();
-      EXPECT_NEAR(ToDouble(row[7]), change, 1e-9);
+      EXPECT_NEAR(ToDouble(row[8]), change, 1e-9);
     } else {
-      EXPECT_EQ(row[7], "");  // NULL without a rough pose.
+      EXPECT_EQ(row[8], "");  // NULL without a rough pose.
     }
   }
   EXPECT_EQ(i, rows.size()) << result.output;

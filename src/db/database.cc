@@ -33,7 +33,7 @@ constexpr const char* kSchemaObjects[] = {
   "frame_id, camera_id, timestamp, image_path, status, reason, map_id, "     \
   "rough_qw, rough_qx, rough_qy, rough_qz, rough_tx, rough_ty, rough_tz, "   \
   "qw, qx, qy, qz, tx, ty, tz, num_keypoints, num_matched_points, track_ms, " \
-  "extract_ms, recover_ms, is_keyframe, reference_keyframe_id"
+  "extract_ms, recover_ms, is_keyframe, reference_keyframe_id, lost_reason"
 
 std::string UtcNowIso8601() {
   const std::time_t now = std::time(nullptr);
@@ -110,7 +110,7 @@ struct Database::Statements {
             "INSERT INTO frames (" SLAMDB_FRAME_COLUMNS ", run_id) VALUES "
             "(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, "
             "?15, ?16, ?17, ?18, ?19, ?20, ?21, ?22, ?23, ?24, ?25, ?26, ?27, "
-            "?28, ?29)"),
+            "?28, ?29, ?30)"),
         insert_features(db, path,
                         "INSERT INTO frame_features (frame_id, num_keypoints, "
                         "keypoints, descriptors) VALUES (?1, ?2, ?3, ?4)"),
@@ -128,7 +128,7 @@ struct Database::Statements {
             "status IN ('lost', 'unrecoverable')"),
         update_tracked(
             db, path,
-            "UPDATE frames SET status = 'tracked', reason = NULL, map_id = "
+            "UPDATE frames SET status = 'tracked', reason = NULL, lost_reason = NULL, map_id = "
             "?2, qw = ?3, qx = ?4, qy = ?5, qz = ?6, tx = ?7, ty = ?8, tz = "
             "?9, is_keyframe = ?10 WHERE frame_id = ?1 AND status = 'lost'"),
         replace_matches(db, path,
@@ -306,6 +306,14 @@ FrameRow ReadFrameColumns(const Statement& s, const std::string& path) {
   row.recover_ms = OptionalDouble(s, 25);
   row.is_keyframe = s.ColumnInt64(26) != 0;
   row.reference_keyframe_id = OptionalId(s, 27, kInvalidFrameId);
+  if (!s.IsNull(28)) {
+    const std::string reason = s.ColumnText(28);
+    const std::optional<FailureReason> parsed = FailureReasonFromString(reason);
+    if (!parsed || *parsed == FailureReason::kNone) {
+      throw InputError(what + ": unknown lost_reason '" + reason + "'");
+    }
+    row.lost_reason = *parsed;
+  }
   return row;
 }
 
@@ -507,7 +515,13 @@ void Database::WriteFrame(const FrameRecord& frame, int64_t run_id) {
     s.BindNull(26);  // recover_ms: set when the frame is recovered.
     s.BindInt64(27, frame.is_keyframe ? 1 : 0);
     BindOptionalId(&s, 28, frame.reference_keyframe_id, kInvalidFrameId);
-    s.BindInt64(29, run_id);
+    // lost_reason: the tracker's reason, kept through recovery.
+    if (frame.status == FrameStatus::kTracked || frame.reason == FailureReason::kNone) {
+      s.BindNull(29);
+    } else {
+      s.BindText(29, ToString(frame.reason));
+    }
+    s.BindInt64(30, run_id);
     s.Run();
   }
   {

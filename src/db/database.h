@@ -51,6 +51,9 @@ struct FrameRow {
   std::string image_path;
   FrameStatus status = FrameStatus::kLost;
   FailureReason reason = FailureReason::kNone;  // kNone when it has a pose.
+  // Why the tracker lost the frame, kept when it is recovered or found
+  // unrecoverable (kNone for frames the tracker tracked).
+  FailureReason lost_reason = FailureReason::kNone;
   map_t map_id = kInvalidMapId;
   std::optional<Rigid3d> rough_cam_from_world;
   std::optional<Rigid3d> cam_from_world;
@@ -74,7 +77,7 @@ struct Completeness {
 
 class Database {
  public:
-  static constexpr int kSchemaVersion = 1;
+  static constexpr int kSchemaVersion = 2;
 
   enum class Mode {
     kReadOnly,   // Existing database, read only.

@@ -125,7 +125,7 @@ TEST(Database, SchemaIsTheShippedFile) {
 
 TEST(Database, CreateInMemory) {
   Database db(":memory:", Database::Mode::kCreate);
-  EXPECT_EQ(QueryText(db.handle(), "PRAGMA user_version"), "1");
+  EXPECT_EQ(QueryText(db.handle(), "PRAGMA user_version"), std::to_string(Database::kSchemaVersion));
   EXPECT_EQ(QueryText(db.handle(), "PRAGMA foreign_keys"), "1");
   EXPECT_EQ(db.IntegrityCheck(), "ok");
   const Completeness c = db.ReadCompleteness();
@@ -258,9 +258,11 @@ TEST(Database, UpdatesOfTheLedger) {
   db.UpdateFramePose(0, refined);
   db.UpdateKeyframeFlag(1, true);
 
+  EXPECT_EQ(db.ReadFrameRow(0)->lost_reason, FailureReason::kNone);
   const std::optional<FrameRow> r2 = db.ReadFrameRow(2);
   EXPECT_EQ(r2->status, FrameStatus::kRecovered);
   EXPECT_EQ(r2->reason, FailureReason::kNone);
+  EXPECT_EQ(r2->lost_reason, FailureReason::kTrackingFailed);  // The tracker's, kept.
   EXPECT_EQ(r2->map_id, 1);
   EXPECT_EQ(r2->recover_ms, 42.5);
   EXPECT_TRUE(r2->is_keyframe);
@@ -268,6 +270,7 @@ TEST(Database, UpdatesOfTheLedger) {
   const std::optional<FrameRow> r3 = db.ReadFrameRow(3);
   EXPECT_EQ(r3->status, FrameStatus::kUnrecoverable);
   EXPECT_EQ(r3->reason, FailureReason::kPnpFailed);
+  EXPECT_EQ(r3->lost_reason, FailureReason::kTrackingFailed);
   EXPECT_EQ(r3->recover_ms, 3.25);
   EXPECT_FALSE(r3->cam_from_world.has_value());
   ExpectSamePose(db.ReadFrameRow(0)->cam_from_world, refined);
@@ -283,6 +286,7 @@ TEST(Database, UpdatesOfTheLedger) {
   const std::optional<FrameRow> r4 = db.ReadFrameRow(4);
   EXPECT_EQ(r4->status, FrameStatus::kTracked);
   EXPECT_EQ(r4->reason, FailureReason::kNone);
+  EXPECT_EQ(r4->lost_reason, FailureReason::kNone);  // Tracked after all.
   EXPECT_EQ(r4->map_id, 1);
   EXPECT_TRUE(r4->is_keyframe);
   ExpectSamePose(r4->cam_from_world, refined);
@@ -290,6 +294,7 @@ TEST(Database, UpdatesOfTheLedger) {
   // Recovering an unrecoverable frame later (relaxed thresholds) is allowed.
   db.UpdateFrameRecovered(3, 0, recovered_pose, 9, false);
   EXPECT_EQ(db.ReadFrameRow(3)->status, FrameStatus::kRecovered);
+  EXPECT_EQ(db.ReadFrameRow(3)->lost_reason, FailureReason::kTrackingFailed);
 }
 
 TEST(Database, MapPointsObservationsEvents) {
@@ -525,7 +530,7 @@ TEST(Database, OpenErrorsNameTheFile) {
     sqlite3_close(raw);
   }
   ExpectError<InputError>([&] { Database db(v3.path(), Database::Mode::kReadOnly); },
-                          {v3.path() + ": schema version 3, this slamdb reads version 1"});
+                          {v3.path() + ": schema version 3, this slamdb reads version 2"});
 
   // Creating in a folder that does not exist leaves nothing behind.
   const std::string nowhere = missing.path() + ".d/run.db";
