@@ -59,8 +59,17 @@ std::vector<int> KeypointGrid::FeaturesInArea(double u, double v,
                                               double radius, int min_octave,
                                               int max_octave) const {
   std::vector<int> found;
+  FeaturesInArea(u, v, radius, min_octave, max_octave, &found);
+  return found;
+}
+
+void KeypointGrid::FeaturesInArea(double u, double v, double radius,
+                                  int min_octave, int max_octave,
+                                  std::vector<int>* found_out) const {
+  std::vector<int>& found = *found_out;
+  found.clear();
   if (u_.empty() || !(radius >= 0) || !std::isfinite(u) || !std::isfinite(v)) {
-    return found;
+    return;
   }
   // Cells overlapping the query's bounding square; nothing when it misses
   // the grid altogether.
@@ -68,7 +77,7 @@ std::vector<int> KeypointGrid::FeaturesInArea(double u, double v,
   const double grid_v1 = min_v_ + num_rows_ * cell_size_;
   if (u + radius < min_u_ || u - radius > grid_u1 || v + radius < min_v_ ||
       v - radius > grid_v1) {
-    return found;
+    return;
   }
   const int cx0 = CellX(u - radius), cx1 = CellX(u + radius);
   const int cy0 = CellY(v - radius), cy1 = CellY(v + radius);
@@ -85,7 +94,6 @@ std::vector<int> KeypointGrid::FeaturesInArea(double u, double v,
     }
   }
   std::sort(found.begin(), found.end());
-  return found;
 }
 
 }  // namespace slamdb

@@ -29,6 +29,10 @@ class KeypointGrid {
   std::vector<int> FeaturesInArea(double u, double v, double radius,
                                   int min_octave = -1,
                                   int max_octave = -1) const;
+  // The same into `found` (cleared first), so that a caller querying many
+  // times reuses one buffer instead of allocating per query.
+  void FeaturesInArea(double u, double v, double radius, int min_octave,
+                      int max_octave, std::vector<int>* found) const;
 
   int NumKeypoints() const { return static_cast<int>(u_.size()); }
 

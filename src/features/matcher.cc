@@ -138,6 +138,7 @@ int SearchForInitialization(const std::vector<Keypoint>& ref_keypoints,
   const KeypointGrid grid(cur_keypoints);
   std::vector<int> cur_to_ref(cur_keypoints.size(), -1);
   std::vector<int> cur_distance(cur_keypoints.size(), kNoDistance);
+  std::vector<int> candidates;
 
   for (int i = 0; i < num_ref; ++i) {
     const Keypoint& ref = ref_keypoints[i];
@@ -147,8 +148,8 @@ int SearchForInitialization(const std::vector<Keypoint>& ref_keypoints,
     const int octave = options.same_octave ? ref.octave : -1;
     const uint8_t* d_ref = DescriptorAt(ref_descriptors, i);
     BestTwo best;
-    for (int c : grid.FeaturesInArea(cu, cv, options.window_radius, octave,
-                                     octave)) {
+    grid.FeaturesInArea(cu, cv, options.window_radius, octave, octave, &candidates);
+    for (int c : candidates) {
       const int d = HammingDistance(d_ref, DescriptorAt(cur_descriptors, c));
       // A current keypoint already holding a closer match is not taken.
       if (cur_distance[c] <= d) continue;
@@ -208,6 +209,7 @@ int SearchByProjection(const std::vector<ProjectedPoint>& points,
   std::vector<int> distance(num_points, kNoDistance);
   // Per keypoint: the point holding it so far.
   std::vector<int> owner(keypoints.size(), -1);
+  std::vector<int> candidates;
 
   for (int p = 0; p < num_points; ++p) {
     const ProjectedPoint& point = points[p];
@@ -217,8 +219,8 @@ int SearchByProjection(const std::vector<ProjectedPoint>& points,
     const int min_octave = std::max(0, point.octave - options.octaves_below);
     const int max_octave = point.octave + options.octaves_above;
     BestTwo best;
-    for (int k : grid.FeaturesInArea(point.u, point.v, radius, min_octave,
-                                     max_octave)) {
+    grid.FeaturesInArea(point.u, point.v, radius, min_octave, max_octave, &candidates);
+    for (int k : candidates) {
       if (keypoint_available && !(*keypoint_available)[k]) continue;
       best.Offer(HammingDistance(point.descriptor.data(),
                                  DescriptorAt(descriptors, k)),
