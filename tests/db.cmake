@@ -12,3 +12,11 @@ slamdb_add_test(db_bench_tool_test
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/db_bench_tool_test.cc
   LIBS slamdb_util)
 add_dependencies(db_bench_tool_test slamdb_db_bench_tool)
+
+# The SQL guide (schema/examples.sql) on a real run through the sqlite3 shell.
+slamdb_add_test(sql_examples_test
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/sql_examples_test.cc
+  LIBS slamdb_db)
+target_compile_definitions(sql_examples_test PRIVATE
+    SLAMDB_SQLITE3_CLI="${SLAMDB_SQLITE3_CLI}")
+add_dependencies(sql_examples_test slamdb_run_tool slamdb_perturb_tool)

@@ -179,6 +179,8 @@ TEST_F(RunToolTest, RecoveryBringsBackTheFramesBeforeInitialization) {
     const std::optional<FrameRecord> rec = a.ReadFrameRecord(fa[i].frame_id);
     ASSERT_TRUE(rec.has_value());
     EXPECT_GE(rec->point_matches.size(), 30u) << i;
+    EXPECT_EQ(fa[i].num_matched_points, static_cast<int>(rec->point_matches.size())) << i;
+    EXPECT_EQ(fa[i].lost_reason, fb[i].reason) << "the tracker's reason is kept";
     const auto m = std::find_if(rec->frame_matches.begin(), rec->frame_matches.end(),
                                 [](const FrameMatches& fm) { return fm.kind == "recovery"; });
     ASSERT_NE(m, rec->frame_matches.end()) << i;

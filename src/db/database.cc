@@ -152,6 +152,9 @@ struct Database::Statements {
         update_keyframe(db, path,
                         "UPDATE frames SET is_keyframe = ?2 WHERE frame_id = "
                         "?1"),
+        update_matched_points(db, path,
+                              "UPDATE frames SET num_matched_points = ?2 "
+                              "WHERE frame_id = ?1"),
         upsert_point(
             db, path,
             "INSERT INTO map_points (point_id, map_id, x, y, z, origin, "
@@ -237,6 +240,7 @@ struct Database::Statements {
   Statement update_unrecoverable;
   Statement update_pose;
   Statement update_keyframe;
+  Statement update_matched_points;
   Statement upsert_point;
   Statement insert_observation;
   Statement delete_observation;
@@ -619,6 +623,12 @@ void Database::WriteRecoveryMatches(frame_t frame_id,
   s.Run();
   THROW_CHECK_MSG(sqlite3_changes(db_) == 1,
                   "frame " << frame_id << " has no row in " << path_);
+  // The row's count follows the matches that replaced the tracker's.
+  Statement& count = stmts_->update_matched_points;
+  ScopedReset count_reset(&count);
+  count.BindInt64(1, frame_id);
+  count.BindInt64(2, static_cast<int64_t>(point_matches.size()));
+  count.Run();
 }
 
 void Database::MarkPointCulled(point3d_t point_id) {

@@ -136,7 +136,8 @@ class Database {
   // The recovery worker's matches of a frame it registered: the 2D-2D
   // matches to the neighbour it was registered against (kind "recovery",
   // replacing an earlier attempt's) and its inlier 2D-3D matches, which
-  // replace the tracker's in frame_point_matches.
+  // replace the tracker's in frame_point_matches (and its row's
+  // num_matched_points).
   void WriteRecoveryMatches(frame_t frame_id, const FrameMatches& neighbor_matches,
                             const std::vector<PointMatch>& point_matches);
   // Final pose update of an already posed frame (after bundle adjustment).
