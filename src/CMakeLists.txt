@@ -1,6 +1,7 @@
 # One library target per layer; a layer links only to the layers before it:
 #   util -> geometry -> features -> scene -> db -> estimators
-#        -> {tracking, mapping, recovery} (siblings) -> io -> eval / synth -> app
+#        -> {tracking, mapping, recovery} (siblings) -> io -> export
+#        -> eval / synth -> app
 add_subdirectory(util)
 add_subdirectory(geometry)
 add_subdirectory(features)
@@ -11,6 +12,7 @@ add_subdirectory(tracking)
 add_subdirectory(mapping)
 add_subdirectory(recovery)
 add_subdirectory(io)
+add_subdirectory(export)
 add_subdirectory(eval)
 add_subdirectory(synth)
 add_subdirectory(app)

@@ -9,6 +9,7 @@ endfunction()
 
 slamdb_tool(slamdb_db_bench)
 slamdb_tool(slamdb_eval)
+slamdb_tool(slamdb_export_colmap)
 slamdb_tool(slamdb_perturb)
 slamdb_tool(slamdb_recover)
 slamdb_tool(slamdb_run)

@@ -6,6 +6,7 @@ add_library(slamdb_app
   db_bench_tool.cc
   estimate_io.cc
   eval_tool.cc
+  export_tool.cc
   map_loader.cc
   perturb_tool.cc
   recover_tool.cc
@@ -14,7 +15,7 @@ add_library(slamdb_app
   synth_tool.cc
 )
 target_include_directories(slamdb_app PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(slamdb_app PUBLIC slamdb_db slamdb_eval slamdb_io slamdb_mapping slamdb_recovery
+target_link_libraries(slamdb_app PUBLIC slamdb_db slamdb_eval slamdb_export slamdb_io slamdb_mapping slamdb_recovery
   slamdb_synth slamdb_tracking)
 target_compile_definitions(slamdb_app PRIVATE SLAMDB_VERSION="${PROJECT_VERSION}")
 

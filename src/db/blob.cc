@@ -3,45 +3,19 @@
 #include <cmath>
 #include <cstring>
 
+#include "db/byte_order.h"
 #include "util/check.h"
 
 namespace slamdb {
 namespace {
 
-// Little-endian scalar writers and readers, independent of the host order.
-void PutU32(uint32_t v, std::vector<uint8_t>* out) {
-  for (int i = 0; i < 4; ++i) out->push_back(static_cast<uint8_t>(v >> (8 * i)));
-}
+using db_internal::GetF32;
+using db_internal::GetU32;
+using db_internal::GetU64;
+using db_internal::PutF32;
+using db_internal::PutU32;
+using db_internal::PutU64;
 
-void PutU64(uint64_t v, std::vector<uint8_t>* out) {
-  for (int i = 0; i < 8; ++i) out->push_back(static_cast<uint8_t>(v >> (8 * i)));
-}
-
-void PutF32(float f, std::vector<uint8_t>* out) {
-  uint32_t bits;
-  static_assert(sizeof(bits) == sizeof(f), "float32 expected");
-  std::memcpy(&bits, &f, sizeof(f));
-  PutU32(bits, out);
-}
-
-uint32_t GetU32(const uint8_t* p) {
-  uint32_t v = 0;
-  for (int i = 0; i < 4; ++i) v |= static_cast<uint32_t>(p[i]) << (8 * i);
-  return v;
-}
-
-uint64_t GetU64(const uint8_t* p) {
-  uint64_t v = 0;
-  for (int i = 0; i < 8; ++i) v |= static_cast<uint64_t>(p[i]) << (8 * i);
-  return v;
-}
-
-float GetF32(const uint8_t* p) {
-  const uint32_t bits = GetU32(p);
-  float f;
-  std::memcpy(&f, &bits, sizeof(f));
-  return f;
-}
 
 int32_t GetI32(const uint8_t* p) { return static_cast<int32_t>(GetU32(p)); }
 int64_t GetI64(const uint8_t* p) { return static_cast<int64_t>(GetU64(p)); }

@@ -1,8 +1,13 @@
-# Writes OUTPUT, a C++ source defining slamdb::SchemaSql() that returns the
-# text of INPUT (schema/slamdb.sql) as a raw string literal.
-# Usage: cmake -DINPUT=slamdb.sql -DOUTPUT=schema_sql.cc -P embed_schema.cmake
+# Writes OUTPUT, a C++ source defining slamdb::FUNCTION() (default
+# SchemaSql) that returns the text of INPUT (a file of schema/) as a raw
+# string literal.
+# Usage: cmake -DINPUT=slamdb.sql -DOUTPUT=schema_sql.cc [-DFUNCTION=Name]
+#        -P embed_schema.cmake
 if(NOT INPUT OR NOT OUTPUT)
   message(FATAL_ERROR "embed_schema.cmake needs -DINPUT=... and -DOUTPUT=...")
+endif()
+if(NOT FUNCTION)
+  set(FUNCTION SchemaSql)
 endif()
 file(READ "${INPUT}" content)
 
@@ -19,7 +24,7 @@ endwhile()
 get_filename_component(input_name "${INPUT}" NAME)
 set(text "// Generated from schema/${input_name} by src/db/embed_schema.cmake. Do not edit.\n")
 string(APPEND text "namespace slamdb {\n\n")
-string(APPEND text "const char* SchemaSql() {\n")
+string(APPEND text "const char* ${FUNCTION}() {\n")
 string(APPEND text "  return R\"${delimiter}(${content})${delimiter}\";\n")
 string(APPEND text "}\n\n}  // namespace slamdb\n")
 
