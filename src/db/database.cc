@@ -437,20 +437,11 @@ Database::Transaction::Transaction(Database* db) : db_(db) {
 }
 
 Database::Transaction::~Transaction() {
-  if (done_ || sqlite3_get_autocommit(db_->db_) != 0) return;
-  try {
-    ScopedReset reset(&db_->stmts_->rollback);
-    db_->stmts_->rollback.Run();
-  } catch (...) {
-    // Nothing to report from a destructor; SQLite rolls back on close anyway.
-  }
+  if (!done_) db_internal::RollbackOpenTransaction(db_->db_, &db_->stmts_->rollback);
 }
 
 void Database::Transaction::Commit() {
-  THROW_CHECK_MSG(!done_, "transaction already committed");
-  ScopedReset reset(&db_->stmts_->commit);
-  db_->stmts_->commit.Run();
-  done_ = true;
+  db_internal::CommitTransaction(&db_->stmts_->commit, &done_);
 }
 
 void Database::WriteRun(const RunInfo& run) {

@@ -110,5 +110,22 @@ const uint8_t* Statement::ColumnBlob(int col, size_t* size) const {
   return static_cast<const uint8_t*>(data);
 }
 
+void CommitTransaction(Statement* commit, bool* done) {
+  THROW_CHECK_MSG(!*done, "transaction already committed");
+  ScopedReset reset(commit);
+  commit->Run();
+  *done = true;
+}
+
+void RollbackOpenTransaction(sqlite3* db, Statement* rollback) noexcept {
+  if (sqlite3_get_autocommit(db) != 0) return;
+  try {
+    ScopedReset reset(rollback);
+    rollback->Run();
+  } catch (...) {
+    // Nothing to report from a destructor.
+  }
+}
+
 }  // namespace db_internal
 }  // namespace slamdb

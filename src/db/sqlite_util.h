@@ -78,5 +78,12 @@ class ScopedReset {
   Statement* statement_;
 };
 
+// The ends of the RAII transactions of Database and ColmapDatabase: COMMIT
+// once (CheckError the second time), and, from a destructor, ROLLBACK when
+// `db` is still in a transaction (errors swallowed; SQLite rolls back on
+// close anyway).
+void CommitTransaction(Statement* commit, bool* done);
+void RollbackOpenTransaction(sqlite3* db, Statement* rollback) noexcept;
+
 }  // namespace db_internal
 }  // namespace slamdb
