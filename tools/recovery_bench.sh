@@ -8,7 +8,8 @@
 #
 # --seq    sequence to perturb (default ../shared/data/vamr_desk)
 # --work   folder for the perturbed sequences and the runs (default a temp
-#          folder, removed at the end); perturbed sequences are reused.
+#          folder, removed at the end); a perturbed sequence is reused when
+#          its perturbations.json holds the case's spec, else made again.
 # --cases  comma-separated subset of: plain,standby,rotation,blur,occlusion,object
 # --bin    folder of the slamdb_run and slamdb_perturb binaries (build/tools)
 set -euo pipefail
@@ -52,7 +53,10 @@ for c in ${cases//,/ }; do
     s=$seq
   else
     s=$work/${name}_$c
-    [ -f "$s/rgb.txt" ] || "$bin/slamdb_perturb" --in "$seq" --out "$s" --spec "$(spec "$c")" > /dev/null
+    # Reuse a perturbed sequence only if it was made with this case's spec.
+    if ! grep -qF "\"$(spec "$c")\"" "$s/perturbations.json" 2>/dev/null; then
+      "$bin/slamdb_perturb" --in "$seq" --out "$s" --spec "$(spec "$c")" --overwrite > /dev/null
+    fi
   fi
   for mode in on off; do
     flags=""; [ "$mode" = off ] && flags=--no-recovery
