@@ -218,13 +218,7 @@ ColmapDatabase::ColmapDatabase(const std::string& path, Mode mode) : path_(path)
   }
   const int flags =
       mode == Mode::kCreate ? SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE : SQLITE_OPEN_READONLY;
-  const int rc = sqlite3_open_v2(path.c_str(), &db_, flags, nullptr);
-  if (rc != SQLITE_OK) {
-    const std::string message = db_ != nullptr ? sqlite3_errmsg(db_) : sqlite3_errstr(rc);
-    sqlite3_close(db_);
-    db_ = nullptr;
-    throw InputError(path + ": cannot open database: " + message);
-  }
+  db_ = db_internal::OpenDatabase(path, flags);
   try {
     CheckSqlite(sqlite3_busy_timeout(db_, kBusyTimeoutMs), db_, path_, "busy_timeout");
     if (mode == Mode::kCreate) {

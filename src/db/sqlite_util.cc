@@ -110,6 +110,17 @@ const uint8_t* Statement::ColumnBlob(int col, size_t* size) const {
   return static_cast<const uint8_t*>(data);
 }
 
+sqlite3* OpenDatabase(const std::string& path, int flags) {
+  sqlite3* db = nullptr;
+  const int rc = sqlite3_open_v2(path.c_str(), &db, flags, nullptr);
+  if (rc != SQLITE_OK) {
+    const std::string message = db != nullptr ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
+    sqlite3_close(db);
+    throw InputError(path + ": cannot open database: " + message);
+  }
+  return db;
+}
+
 void CommitTransaction(Statement* commit, bool* done) {
   THROW_CHECK_MSG(!*done, "transaction already committed");
   ScopedReset reset(commit);

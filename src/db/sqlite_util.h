@@ -78,6 +78,11 @@ class ScopedReset {
   Statement* statement_;
 };
 
+// sqlite3_open_v2 of `path` with `flags`; a file that cannot be opened is an
+// InputError "<path>: cannot open database: <sqlite's message>" (nothing is
+// left open then).
+sqlite3* OpenDatabase(const std::string& path, int flags);
+
 // The ends of the RAII transactions of Database and ColmapDatabase: COMMIT
 // once (CheckError the second time), and, from a destructor, ROLLBACK when
 // `db` is still in a transaction (errors swallowed; SQLite rolls back on
