@@ -328,6 +328,49 @@ TEST_F(RunToolTest, StandingStillInitializesNothing) {
   EXPECT_EQ(no_parallax, frames - 1);
 }
 
+// The progress line and the log levels: quiet in a pipe unless asked; events
+// at info, every frame at debug; a wrong level is a usage error.
+TEST_F(RunToolTest, ProgressLineAndLogLevels) {
+  const std::string base = "--dataset " + kSample + " --sequential --max-frames 40 --db ";
+  const CommandResult quiet = RunSlamdbRunTool(base + Path("a.db"));
+  ASSERT_EQ(quiet.exit_code, 0) << quiet.output;
+  EXPECT_EQ(quiet.output.find("frame 40/40"), std::string::npos) << quiet.output;
+  EXPECT_EQ(quiet.output.find(": info: "), std::string::npos) << quiet.output;
+
+  // stderr alone, so the summary on stdout does not mix in.
+  const CommandResult progress = RunCommand(std::string(SLAMDB_TOOLS_DIR) +
+                                            "/slamdb_run " + base + Path("b.db") +
+                                            " --progress --log-level info 2>&1 >/dev/null");
+  ASSERT_EQ(progress.exit_code, 0) << progress.output;
+  // Not a terminal: plain lines, no control codes; the last one shows every
+  // frame done, and the initialization is logged on a line of its own.
+  EXPECT_EQ(progress.output.find('\r'), std::string::npos) << progress.output;
+  EXPECT_EQ(progress.output.find('\033'), std::string::npos) << progress.output;
+  EXPECT_NE(progress.output.find("\nslamdb_run: frame 40/40 "), std::string::npos)
+      << progress.output;
+  EXPECT_NE(progress.output.find("\nslamdb_run: info: frame "), std::string::npos)
+      << progress.output;
+  EXPECT_NE(progress.output.find(": init (map 0)"), std::string::npos) << progress.output;
+  EXPECT_EQ(progress.output.back(), '\n');
+  EXPECT_EQ(progress.output.find(": debug: "), std::string::npos) << progress.output;
+
+  const CommandResult debug =
+      RunSlamdbRunTool(base + Path("c.db") + " --log-level debug");
+  ASSERT_EQ(debug.exit_code, 0) << debug.output;
+  // One line per frame.
+  size_t frame_lines = 0;
+  for (size_t at = debug.output.find(": debug: frame "); at != std::string::npos;
+       at = debug.output.find(": debug: frame ", at + 1)) {
+    ++frame_lines;
+  }
+  EXPECT_EQ(frame_lines, 40u) << debug.output;
+
+  const CommandResult bad = RunSlamdbRunTool(base + Path("d.db") + " --log-level loud");
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--log-level"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(Path("d.db")));
+}
+
 TEST_F(RunToolTest, UserErrorsAreOneLineAndLeaveNoOutput) {
   auto expect_error = [&](const std::string& args, const std::string& names) {
     const CommandResult r = RunSlamdbRunTool(args);

@@ -7,6 +7,7 @@ function(slamdb_tool name)
   target_link_libraries(${name}_tool PRIVATE slamdb_app)
 endfunction()
 
+slamdb_tool(slamdb_bench)
 slamdb_tool(slamdb_db_bench)
 slamdb_tool(slamdb_eval)
 slamdb_tool(slamdb_export_colmap)

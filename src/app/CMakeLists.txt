@@ -1,6 +1,7 @@
 # Wiring for the tools: command-line plumbing, configuration, and each tool's
 # main logic (tools/<name>.cc only calls RunSlamdb<Name>(argc, argv)).
 add_library(slamdb_app
+  bench_tool.cc
   cli.cc
   config.cc
   db_bench_tool.cc
@@ -10,6 +11,8 @@ add_library(slamdb_app
   map_loader.cc
   perturb_tool.cc
   recover_tool.cc
+  run_sequence.cc
+  run_summary.cc
   run_tool.cc
   slam_system.cc
   synth_tool.cc

@@ -1,6 +1,7 @@
 #include "app/slam_system.h"
 
 #include <atomic>
+#include <cstdio>
 #include <condition_variable>
 #include <exception>
 #include <mutex>
@@ -17,11 +18,27 @@
 #include "tracking/tracker.h"
 #include "util/check.h"
 #include "util/job_queue.h"
+#include "util/log.h"
 #include "util/timer.h"
 
 namespace slamdb {
 
 namespace {
+
+std::string FormatMs(double ms) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.1f", ms);
+  return buf;
+}
+
+// Initializations, losses, relocalizations and recoveries, as they happen.
+void LogEvent(const EventRecord& e) {
+  if (!LogEnabled(LogLevel::kInfo)) return;
+  std::string text = "frame " + std::to_string(e.frame_id) + ": " + ToString(e.type);
+  if (e.map_id != kInvalidMapId) text += " (map " + std::to_string(e.map_id) + ")";
+  if (!e.detail.empty()) text += ": " + e.detail;
+  LogInfo(text);
+}
 
 // A tracked non-keyframe and the keyframe its pose is relative to, so its
 // final pose can follow that keyframe after bundle adjustment.
@@ -228,6 +245,7 @@ struct SlamSystem::Impl {
     const RecoveryReport report = recovery->Recover(trigger, map, reader, &sink);
     const EventRecord end{EventType::kRecoveryEnd, trigger.frame_id,
                           trigger.map_id, report.Summary()};
+    LogEvent(end);
     writer.Push([end](Database& db) { db.WriteEvent(end); });
     std::lock_guard<std::mutex> lock(times_mutex);
     ++times.recovery_runs;
@@ -453,13 +471,29 @@ struct SlamSystem::Impl {
                          *record.cam_from_world * kf->Inverse()});
       }
     }
+    const bool frame_tracked = record.status == FrameStatus::kTracked;
+    const map_t frame_map = record.map_id;
+    if (!readable) LogWarning(image_file + ": " + error + " (frame lost)");
+    if (LogEnabled(LogLevel::kDebug)) {
+      LogDebug("frame " + std::to_string(frame_id) + ": " +
+               ToString(record.status) +
+               (frame_tracked ? "" : std::string(" (") + ToString(record.reason) + ")") +
+               ", " + std::to_string(record.num_matched_points) + " map points, " +
+               FormatMs(record_track_ms) + " ms");
+    }
     writer.PushFrame(std::move(record));
     for (const EventRecord& e : out.events) {
+      LogEvent(e);
       writer.Push([e](Database& db) { db.WriteEvent(e); });
     }
     {
       std::lock_guard<std::mutex> lock(times_mutex);
       ++times.frames;
+      ++counts.frames;
+      // The reference frame of a new map turns tracked with this frame.
+      counts.tracked +=
+          frame_tracked + static_cast<int64_t>(out.row_updates.size());
+      if (frame_map != kInvalidMapId) counts.map_id = frame_map;
       times.read_ms += read_ms;
       times.extract_ms += frame.extract_ms;
       times.initialize_ms += out.timings.initialize_ms;
@@ -512,7 +546,17 @@ struct SlamSystem::Impl {
 
   StageTimes Times() {
     std::lock_guard<std::mutex> lock(times_mutex);
-    return times;
+    StageTimes t = times;
+    t.db_write_ms = writer.busy_ms();
+    return t;
+  }
+
+  FrameCounts Counts() {
+    std::lock_guard<std::mutex> lock(times_mutex);
+    FrameCounts c = counts;
+    c.recovered = times.recovered_frames;
+    c.lost = c.frames - c.tracked - c.recovered;
+    return c;
   }
 
   SlamdbConfig config;
@@ -567,6 +611,7 @@ struct SlamSystem::Impl {
   // Stage totals, written by the tracker and the mapper thread.
   std::mutex times_mutex;
   StageTimes times;  // GUARDED_BY(times_mutex)
+  FrameCounts counts;  // GUARDED_BY(times_mutex); recovered and lost unset
 };
 
 SlamSystem::SlamSystem(const SlamdbConfig& config, const Camera& camera,
@@ -585,5 +630,7 @@ void SlamSystem::ProcessFrame(frame_t frame_id, double timestamp,
 void SlamSystem::Finish() { impl_->Finish(); }
 
 StageTimes SlamSystem::Times() const { return impl_->Times(); }
+
+FrameCounts SlamSystem::Counts() const { return impl_->Counts(); }
 
 }  // namespace slamdb

@@ -78,6 +78,18 @@ struct StageTimes {
   double recovery_keyframe_ms = 0, recover_keyframe_ms = 0,
          recover_non_keyframe_ms = 0,
          max_recover_non_keyframe_ms = 0;
+  // The database writer thread's time applying jobs and committing.
+  double db_write_ms = 0;
+};
+
+// Frames processed so far by status, and the map the tracker is in
+// (kInvalidMapId before the first map). Recovered frames were lost first.
+struct FrameCounts {
+  int64_t frames = 0;
+  int64_t tracked = 0;
+  int64_t recovered = 0;
+  int64_t lost = 0;  // Untracked and not (yet) recovered.
+  map_t map_id = kInvalidMapId;
 };
 
 class SlamSystem {
@@ -102,6 +114,10 @@ class SlamSystem {
 
   // Totals so far; call after Finish() for the complete run.
   StageTimes Times() const;
+
+  // For a progress display; recovered counts frames the worker has
+  // reported so far.
+  FrameCounts Counts() const;
 
  private:
   struct Impl;

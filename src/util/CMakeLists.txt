@@ -1,5 +1,6 @@
 add_library(slamdb_util
   json.cc
+  log.cc
   output_path.cc
   string_util.cc
   yaml.cc

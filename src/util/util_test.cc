@@ -8,6 +8,7 @@
 #include "util/check.h"
 #include "util/job_queue.h"
 #include "util/json.h"
+#include "util/log.h"
 #include "util/output_path.h"
 #include "util/string_util.h"
 
@@ -101,6 +102,26 @@ TEST(ScopedOutput, LeavesNothingBehindUnlessCommitted) {
                             ScopedOutput::Kind::kDirectory, false),
                InputError);
   std::filesystem::remove_all(dir);
+}
+
+TEST(Log, LevelsParseAndFilter) {
+  for (LogLevel l : {LogLevel::kError, LogLevel::kWarning, LogLevel::kInfo,
+                     LogLevel::kDebug}) {
+    LogLevel parsed = LogLevel::kError;
+    EXPECT_TRUE(ParseLogLevel(ToString(l), &parsed));
+    EXPECT_EQ(parsed, l);
+  }
+  LogLevel untouched = LogLevel::kInfo;
+  EXPECT_FALSE(ParseLogLevel("verbose", &untouched));
+  EXPECT_FALSE(ParseLogLevel("INFO", &untouched));
+  EXPECT_EQ(untouched, LogLevel::kInfo);
+  EXPECT_TRUE(LogEnabled(LogLevel::kWarning));  // The default level.
+  EXPECT_FALSE(LogEnabled(LogLevel::kInfo));
+  SetLogLevel(LogLevel::kDebug);
+  EXPECT_TRUE(LogEnabled(LogLevel::kDebug));
+  SetLogLevel(LogLevel::kError);
+  EXPECT_FALSE(LogEnabled(LogLevel::kWarning));
+  SetLogLevel(LogLevel::kWarning);
 }
 
 }  // namespace

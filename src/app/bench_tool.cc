@@ -1,0 +1,356 @@
+#include "app/bench_tool.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "app/cli.h"
+#include "app/config.h"
+#include "app/estimate_io.h"
+#include "app/run_sequence.h"
+#include "app/run_summary.h"
+#include "db/database.h"
+#include "io/dataset.h"
+#include "synth/perturb.h"
+#include "util/check.h"
+#include "util/json.h"
+#include "util/log.h"
+#include "util/output_path.h"
+#include "util/string_util.h"
+#include "util/timer.h"
+
+#ifndef SLAMDB_VERSION
+#define SLAMDB_VERSION "unknown"
+#endif
+
+namespace slamdb {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr char kProgram[] = "slamdb_bench";
+
+enum class BenchMode { kSequential, kThreaded, kRealtime };
+
+const char* ToString(BenchMode m) {
+  switch (m) {
+    case BenchMode::kSequential: return "sequential";
+    case BenchMode::kThreaded: return "threaded";
+    case BenchMode::kRealtime: return "realtime";
+  }
+  return "?";
+}
+
+// One sequence of the bench: a dataset folder as it is, or a perturbed copy.
+struct BenchSequence {
+  std::string name;  // "vamr_desk" or "vamr_desk+rotation"
+  std::string dir;
+  std::string groundtruth;  // Empty: no ATE.
+};
+
+struct BenchRun {
+  std::string sequence;
+  bool recovery = false;
+  RunSummary summary;
+};
+
+std::string ReadWholeFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// The sequences of --data: every sub-folder that opens as a dataset, by name.
+std::vector<std::string> DataSequences(const std::string& data_dir) {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (fs::directory_iterator it(data_dir, ec), end; !ec && it != end;
+       it.increment(ec)) {
+    if (!it->is_directory()) continue;
+    if (!PathExists((it->path() / "rgb.txt").string())) continue;
+    names.push_back(it->path().filename().string());
+  }
+  if (ec) throw InputError(data_dir + ": cannot list the folder: " + ec.message());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::string GroundTruthOf(const std::string& dir) {
+  const std::string gt = dir + "/groundtruth.txt";
+  return PathExists(gt) ? gt : std::string();
+}
+
+// "SEQ:KIND:FIRST:COUNT[:PARAM]" -> the perturbed variant, made (or reused)
+// under work/sequences.
+BenchSequence PerturbedSequence(const std::string& arg,
+                                const std::string& data_dir,
+                                const std::string& work_dir) {
+  const size_t colon = arg.find(':');
+  if (colon == std::string::npos || colon == 0) {
+    throw UsageError("--perturb '" + arg + "': expected SEQ:KIND:FIRST:COUNT[:PARAM]");
+  }
+  const std::string seq = arg.substr(0, colon);
+  const std::string spec_text = arg.substr(colon + 1);
+  const PerturbSpec spec = ParsePerturbSpec(spec_text);
+  const std::string input = data_dir + "/" + seq;
+  if (!IsDirectory(input)) {
+    throw InputError("--perturb '" + arg + "': no sequence " + input);
+  }
+  BenchSequence s;
+  s.name = seq + "+" + PerturbKindName(spec.kind);
+  s.dir = work_dir + "/sequences/" + s.name;
+  // perturbations.json records the specs as given.
+  const std::string record = s.dir + "/perturbations.json";
+  const bool reuse = IsRegularFile(record) &&
+                     ReadWholeFile(record).find("\"" + spec_text + "\"") !=
+                         std::string::npos;
+  if (!reuse) {
+    LogInfo("making " + s.dir + " (" + spec_text + ")");
+    PerturbOptions options;
+    options.input_dir = input;
+    options.output_dir = s.dir;
+    options.specs = {spec_text};
+    options.overwrite = true;
+    options.command_line = "slamdb_bench --perturb " + arg;
+    PerturbSequence(options);
+  }
+  s.groundtruth = GroundTruthOf(s.dir);
+  return s;
+}
+
+// Runs one sequence into work/NAME.(no_)recovery.db and summarizes it.
+BenchRun RunOne(const BenchSequence& seq, bool recovery, BenchMode mode,
+                size_t max_frames, const SlamdbConfig& base_config,
+                const std::string& work_dir, const std::string& command_line) {
+  const Dataset dataset = OpenDataset(seq.dir);
+  if (!dataset.camera) {
+    throw InputError(dataset.root + ": no camera file in the dataset");
+  }
+  const Camera camera = dataset.camera->camera;
+  SlamdbConfig config = base_config;
+  PrepareRun(dataset, camera, dataset.camera_path, &config);
+  std::optional<std::vector<GroundTruthPose>> gt;
+  if (!seq.groundtruth.empty()) gt = ReadGroundTruth(seq.groundtruth);
+
+  const std::string db_path =
+      work_dir + "/" + seq.name + (recovery ? ".recovery.db" : ".no_recovery.db");
+  ScopedOutput db_out(db_path, ScopedOutput::Kind::kFile, /*overwrite=*/true);
+  RunInfo run;
+  run.program_version = SLAMDB_VERSION;
+  run.dataset_path = dataset.root;
+  run.command_line = command_line;
+  run.config_yaml = ConfigToYaml(config);
+  SequenceRunOptions options;
+  options.system.sequential = mode == BenchMode::kSequential;
+  options.system.recovery = recovery;
+  options.realtime = mode == BenchMode::kRealtime;
+  options.max_frames = max_frames;
+  const Timer wall;
+  const StageTimes stages =
+      RunSequence(dataset, camera, config, run, db_out.temp_path(), options);
+  const double wall_s = wall.ElapsedSeconds();
+  BenchRun r;
+  r.sequence = seq.name;
+  r.recovery = recovery;
+  {
+    const Database db(db_out.temp_path(), Database::Mode::kReadOnly);
+    r.summary = SummarizeRun(db, db.ReadFrames(), wall_s, stages,
+                             gt ? &*gt : nullptr);
+  }
+  db_out.Commit();
+  return r;
+}
+
+double PerFrame(double ms, int64_t frames) {
+  return frames > 0 ? ms / static_cast<double>(frames) : 0.0;
+}
+
+std::string Pct(std::optional<double> v) {
+  return FormatOptional("%.3f", v);
+}
+
+void PrintComparison(const std::vector<BenchRun>& runs) {
+  std::printf(
+      "\n%-26s %-8s %6s %7s %7s %9s %9s %9s %8s %4s %4s %6s %8s %8s\n",
+      "sequence", "recovery", "frames", "online", "overall", "ate_m", "ate_trk_m",
+      "ate_rec_m", "rpe_m", "maps", "kfs", "points", "track_ms", "rec_ms");
+  for (const BenchRun& r : runs) {
+    const RunSummary& s = r.summary;
+    const StageTimes& t = s.stages;
+    std::optional<double> rec_ms;
+    if (t.recovered_non_keyframes > 0) {
+      rec_ms = t.recover_non_keyframe_ms / t.recovered_non_keyframes;
+    }
+    std::printf(
+        "%-26s %-8s %6lld %7s %7s %9s %9s %9s %8s %4lld %4lld %6lld %8s %8s\n",
+        r.sequence.c_str(), r.recovery ? "on" : "off",
+        static_cast<long long>(s.frames), Pct(s.online_tcr).c_str(),
+        Pct(s.overall_tcr).c_str(), FormatOptional("%.4f", s.ate_rmse_m).c_str(),
+        FormatOptional("%.4f", s.ate_tracked_rmse_m).c_str(),
+        FormatOptional("%.4f", s.ate_recovered_rmse_m).c_str(),
+        FormatOptional("%.4f", s.rpe_trans_rmse_m).c_str(),
+        static_cast<long long>(s.maps), static_cast<long long>(s.keyframes),
+        static_cast<long long>(s.map_points),
+        FormatOptional("%.1f", s.mean_track_ms).c_str(),
+        FormatOptional("%.2f", rec_ms).c_str());
+  }
+}
+
+// Table 1 of the recovery paper: the stages of tracking per frame, of local
+// mapping per keyframe, of recovery per recovered frame; then the growth.
+void PrintStages(const std::vector<BenchRun>& runs) {
+  std::printf(
+      "\nper frame (ms): extract, motion model/reference keyframe, local map "
+      "tracking (build + search), pose optimization, relocalization, keyframe "
+      "decision, database writer (its own thread)\n"
+      "per keyframe (ms): triangulation, fusion, local BA, keyframe culling; "
+      "recovery: per recovered non-keyframe (ms)\n");
+  std::printf("%-26s %-3s %7s %7s %7s %7s %7s %7s %7s | %7s %7s %7s %7s | %7s | %8s %8s\n",
+              "sequence", "rec", "extract", "match", "lmap", "pose", "reloc",
+              "kf_dec", "db_wr", "triang", "fusion", "loc_ba", "kf_cull",
+              "recover", "first10", "last10");
+  for (const BenchRun& r : runs) {
+    const StageTimes& t = r.summary.stages;
+    const int64_t n = t.frames;
+    const int64_t k = t.mapping_keyframes;
+    std::optional<double> rec;
+    if (t.recovered_non_keyframes > 0) {
+      rec = t.recover_non_keyframe_ms / t.recovered_non_keyframes;
+    }
+    std::printf(
+        "%-26s %-3s %7.2f %7.2f %7.2f %7.2f %7.2f %7.2f %7.2f | %7.1f %7.1f "
+        "%7.1f %7.1f | %7s | %8s %8s\n",
+        r.sequence.c_str(), r.recovery ? "on" : "off", PerFrame(t.extract_ms, n),
+        PerFrame(t.frame_ms, n), PerFrame(t.local_map_ms + t.search_ms, n),
+        PerFrame(t.pose_ms, n), PerFrame(t.relocalize_ms, n),
+        PerFrame(t.keyframe_ms, n), PerFrame(t.db_write_ms, n),
+        PerFrame(t.creation_ms, k), PerFrame(t.fusion_ms, k),
+        PerFrame(t.local_ba_ms, k), PerFrame(t.keyframe_culling_ms, k),
+        FormatOptional("%.2f", rec).c_str(),
+        FormatOptional("%.1f", r.summary.first10_track_ms).c_str(),
+        FormatOptional("%.1f", r.summary.last10_track_ms).c_str());
+  }
+}
+
+std::string BenchJson(const std::vector<BenchRun>& runs, BenchMode mode) {
+  JsonWriter w;
+  w.BeginObject().Field("mode", ToString(mode)).Key("runs").BeginArray();
+  for (const BenchRun& r : runs) {
+    const StageTimes& t = r.summary.stages;
+    const int64_t k = t.mapping_keyframes;
+    w.BeginObject().Field("sequence", r.sequence).Field("recovery", r.recovery);
+    WriteRunSummaryFields(r.summary, &w);
+    w.Field("mapping_triangulation_ms_per_keyframe", PerFrame(t.creation_ms, k))
+        .Field("mapping_fusion_ms_per_keyframe", PerFrame(t.fusion_ms, k))
+        .Field("mapping_keyframe_culling_ms_per_keyframe",
+               PerFrame(t.keyframe_culling_ms, k))
+        .EndObject();
+  }
+  w.EndArray().EndObject();
+  return w.str() + "\n";
+}
+
+}  // namespace
+
+int RunSlamdbBench(int argc, char** argv) {
+  return RunTool(kProgram, [&]() {
+    ArgParser args(kProgram,
+                   "--data DIR --work DIR [--sequences A,B] "
+                   "[--perturb SEQ:KIND:FIRST:COUNT[:PARAM]]... "
+                   "[--mode sequential|threaded|realtime] [--config FILE] "
+                   "[--json FILE] [--max-frames N] [--log-level LEVEL]");
+    args.AddOption("data", "folder of sequences (../shared/data layout)");
+    args.AddOption("work", "folder for perturbed sequences and databases");
+    args.AddOption("sequences", "comma-separated sub-folders of --data (default: all)");
+    args.AddOption("perturb",
+                   "add a perturbed variant SEQ+KIND (slamdb_perturb's --spec), "
+                   "repeatable");
+    args.AddOption("mode", "sequential (default, deterministic), threaded or realtime");
+    args.AddOption("config", "parameters (YAML, see config/slamdb.yaml)");
+    args.AddOption("json", "also write the results as JSON");
+    args.AddOption("max-frames", "run only the first N frames of each sequence");
+    args.AddOption("log-level", "error, warning (default), info or debug");
+    if (!args.ParseOrPrintHelp(argc, argv)) return 0;
+    SetLogProgram(kProgram);
+    if (auto level = args.GetOptional("log-level")) {
+      LogLevel parsed;
+      if (!ParseLogLevel(*level, &parsed)) {
+        throw UsageError("--log-level must be error, warning, info or debug, not '" +
+                         *level + "'");
+      }
+      SetLogLevel(parsed);
+    }
+    BenchMode mode = BenchMode::kSequential;
+    if (auto m = args.GetOptional("mode")) {
+      if (*m == "sequential") mode = BenchMode::kSequential;
+      else if (*m == "threaded") mode = BenchMode::kThreaded;
+      else if (*m == "realtime") mode = BenchMode::kRealtime;
+      else throw UsageError("--mode must be sequential, threaded or realtime, not '" + *m + "'");
+    }
+    const int max_frames = args.GetInt("max-frames", 0);
+    if (max_frames < 0) throw UsageError("--max-frames must be >= 0");
+    const std::string data_dir = args.Get("data");
+    const std::string work_dir = args.Get("work");
+    if (!IsDirectory(data_dir)) throw InputError(data_dir + ": no such folder");
+    SlamdbConfig config;
+    if (auto path = args.GetOptional("config")) config = LoadConfig(*path);
+
+    // Every input is checked before the first run.
+    std::vector<std::string> names;
+    if (auto list = args.GetOptional("sequences")) {
+      names = SplitFields(*list, ",");
+      if (names.empty()) throw UsageError("--sequences is empty");
+    } else {
+      names = DataSequences(data_dir);
+      if (names.empty()) throw InputError(data_dir + ": no sequence (no sub-folder with rgb.txt)");
+    }
+    std::vector<BenchSequence> sequences;
+    for (const std::string& name : names) {
+      BenchSequence s;
+      s.name = name;
+      s.dir = data_dir + "/" + name;
+      OpenDataset(s.dir);  // Throws InputError naming the problem.
+      s.groundtruth = GroundTruthOf(s.dir);
+      sequences.push_back(s);
+    }
+    const std::vector<std::string> perturbs = args.GetAll("perturb");
+    for (const std::string& p : perturbs) ParsePerturbSpec(p.substr(p.find(':') + 1));
+    std::optional<ScopedOutput> json_out;
+    if (auto path = args.GetOptional("json")) {
+      json_out.emplace(*path, ScopedOutput::Kind::kFile, /*overwrite=*/true);
+    }
+    std::error_code ec;
+    fs::create_directories(work_dir + "/sequences", ec);
+    if (ec) throw InputError(work_dir + ": cannot create the folder: " + ec.message());
+    for (const std::string& p : perturbs) {
+      sequences.push_back(PerturbedSequence(p, data_dir, work_dir));
+    }
+
+    const Timer total;
+    std::vector<BenchRun> runs;
+    for (const BenchSequence& s : sequences) {
+      for (bool recovery : {true, false}) {
+        std::fprintf(stderr, "%s: %s, recovery %s ...\n", kProgram, s.name.c_str(),
+                     recovery ? "on" : "off");
+        runs.push_back(RunOne(s, recovery, mode, static_cast<size_t>(max_frames),
+                              config, work_dir, args.command_line()));
+      }
+    }
+    std::printf("slamdb_bench: %zu sequences, mode %s, %.0f s in all\n",
+                sequences.size(), ToString(mode), total.ElapsedSeconds());
+    PrintComparison(runs);
+    PrintStages(runs);
+    if (json_out) {
+      WriteFileAtomically(json_out->temp_path(), BenchJson(runs, mode));
+      json_out->Commit();
+    }
+    return 0;
+  });
+}
+
+}  // namespace slamdb

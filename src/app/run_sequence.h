@@ -1,0 +1,61 @@
+// One SLAM run of a dataset into a new database: what slamdb_run does
+// between checking its inputs and summarizing, shared with slamdb_bench.
+//
+//   PrepareRun   checks that the camera fits the dataset's images and fills
+//                the settings that depend on the dataset (keyframe_max_frames
+//                0 becomes the frame rate);
+//   RunSequence  creates the database, writes the run and camera rows, feeds
+//                every frame to a SlamSystem (at its timestamp when
+//                realtime), finishes it and returns where the time went.
+//
+// Thread safety: RunSequence runs the pipeline's threads itself and may be
+// called from any one thread at a time per database path.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <string>
+
+#include "app/config.h"
+#include "app/slam_system.h"
+#include "db/database.h"
+#include "geometry/camera.h"
+#include "io/dataset.h"
+
+namespace slamdb {
+
+// Frames per second from the median timestamp step (30 for a dataset of one
+// frame or with non-increasing timestamps).
+double DatasetFrameRate(const Dataset& dataset);
+
+// Throws InputError naming the first image and `camera_source` when the first
+// image's size is not the camera's; fills config->tracking.keyframes.max_frames
+// when it is 0.
+void PrepareRun(const Dataset& dataset, const Camera& camera,
+                const std::string& camera_source, SlamdbConfig* config);
+
+struct RunProgress {
+  size_t frames_done = 0;
+  size_t frames_total = 0;
+  double elapsed_s = 0;
+  FrameCounts counts;
+};
+
+struct SequenceRunOptions {
+  SlamSystemOptions system;
+  // Feed each frame no earlier than its timestamp (ORB-SLAM3's examples).
+  bool realtime = false;
+  // Process only the first max_frames frames; 0: all.
+  size_t max_frames = 0;
+  // Called in the caller's thread after each frame (progress display).
+  std::function<void(const RunProgress&)> on_frame;
+};
+
+// Runs `dataset` into a new database at `db_path` (which must not exist).
+// Returns the run's stage times (StageTimes::db_write_ms included).
+StageTimes RunSequence(const Dataset& dataset, const Camera& camera,
+                       const SlamdbConfig& config, const RunInfo& run,
+                       const std::string& db_path,
+                       const SequenceRunOptions& options);
+
+}  // namespace slamdb

@@ -1,0 +1,214 @@
+#include "app/run_summary.h"
+
+#include <algorithm>
+#include <cstdio>
+
+#include "app/estimate_io.h"
+#include "util/json.h"
+
+namespace slamdb {
+
+namespace {
+
+// Mean, median and 95th percentile of the track times.
+void TrackTimeStats(std::vector<double> ms, RunSummary* s) {
+  if (ms.empty()) return;
+  std::sort(ms.begin(), ms.end());
+  double sum = 0;
+  for (double v : ms) sum += v;
+  s->mean_track_ms = sum / ms.size();
+  s->median_track_ms = ms[ms.size() / 2];
+  s->p95_track_ms = ms[std::min(ms.size() - 1, static_cast<size_t>(0.95 * ms.size()))];
+}
+
+// Mean of ms[begin, end).
+std::optional<double> MeanOf(const std::vector<double>& ms, size_t begin,
+                             size_t end) {
+  if (end <= begin) return std::nullopt;
+  double sum = 0;
+  for (size_t i = begin; i < end; ++i) sum += ms[i];
+  return sum / static_cast<double>(end - begin);
+}
+
+}  // namespace
+
+RunSummary SummarizeRun(const Database& db, const std::vector<FrameRow>& rows,
+                  double wall_s, const StageTimes& stages,
+                  const std::vector<GroundTruthPose>* gt) {
+  RunSummary s;
+  s.wall_s = wall_s;
+  s.stages = stages;
+  std::vector<double> track_ms;
+  for (const FrameRow& row : rows) {
+    s.keyframes += row.is_keyframe;
+    if (row.track_ms) track_ms.push_back(*row.track_ms);
+  }
+  const Estimate est = EstimateFromFrameRows(rows, db.path());
+  s.frames = est.tcr->frames;
+  s.tracked = est.tcr->tracked;
+  s.recovered = est.tcr->recovered;
+  s.lost = s.frames - s.tracked - s.recovered;
+  s.online_tcr = est.tcr->online_tcr;
+  s.overall_tcr = est.tcr->overall_tcr;
+  s.maps = static_cast<int64_t>(db.ReadMaps().size());
+  for (const MapPointRecord& p : db.ReadMapPoints()) s.map_points += !p.culled;
+  const size_t tenth = track_ms.size() / 10;
+  if (tenth > 0) {
+    s.first10_track_ms = MeanOf(track_ms, 0, tenth);
+    s.last10_track_ms = MeanOf(track_ms, track_ms.size() - tenth, track_ms.size());
+  }
+  TrackTimeStats(track_ms, &s);
+  if (gt) {
+    const TrajectoryEval r = EvaluateTrajectory(est.poses, *gt, {});
+    if (r.ate) s.ate_rmse_m = r.ate->rmse;
+    if (r.ate_tracked) s.ate_tracked_rmse_m = r.ate_tracked->rmse;
+    if (r.ate_recovered) s.ate_recovered_rmse_m = r.ate_recovered->rmse;
+    if (r.rpe) s.rpe_trans_rmse_m = r.rpe->trans_rmse;
+    s.scale = r.scale;
+  }
+  return s;
+}
+
+std::string RunSummaryJson(const RunSummary& s) {
+  JsonWriter w;
+  w.BeginObject();
+  WriteRunSummaryFields(s, &w);
+  w.EndObject();
+  return w.str() + "\n";
+}
+
+void WriteRunSummaryFields(const RunSummary& s, JsonWriter* json) {
+  JsonWriter& w = *json;
+  w.Field("frames", s.frames)
+      .Field("tracked", s.tracked)
+      .Field("recovered", s.recovered)
+      .Field("lost", s.lost)
+      .Field("online_tcr", s.online_tcr)
+      .Field("overall_tcr", s.overall_tcr)
+      .Field("maps", s.maps)
+      .Field("keyframes", s.keyframes)
+      .Field("map_points", s.map_points)
+      .Field("mean_track_ms", s.mean_track_ms)
+      .Field("median_track_ms", s.median_track_ms)
+      .Field("p95_track_ms", s.p95_track_ms)
+      .Field("wall_s", s.wall_s)
+      .Field("ate_rmse_m", s.ate_rmse_m)
+      .Field("rpe_trans_rmse_m", s.rpe_trans_rmse_m)
+      .Field("ate_tracked_rmse_m", s.ate_tracked_rmse_m)
+      .Field("ate_recovered_rmse_m", s.ate_recovered_rmse_m)
+      .Field("first10_track_ms", s.first10_track_ms)
+      .Field("last10_track_ms", s.last10_track_ms);
+  // Mean per frame of each tracking stage (ms), local mapping per keyframe.
+  const StageTimes& t = s.stages;
+  const double n = t.frames > 0 ? static_cast<double>(t.frames) : 1.0;
+  w.Field("stage_read_ms", t.read_ms / n)
+      .Field("stage_extract_ms", t.extract_ms / n)
+      .Field("stage_initialize_ms", t.initialize_ms / n)
+      .Field("stage_frame_ms", t.frame_ms / n)
+      .Field("stage_local_map_ms", t.local_map_ms / n)
+      .Field("stage_search_ms", t.search_ms / n)
+      .Field("stage_pose_ms", t.pose_ms / n)
+      .Field("stage_relocalize_ms", t.relocalize_ms / n)
+      .Field("stage_keyframe_ms", t.keyframe_ms / n)
+      .Field("stage_db_write_ms", t.db_write_ms / n)
+      .Field("mapping_keyframes", t.mapping_keyframes)
+      .Field("mapping_ms_per_keyframe",
+             t.mapping_keyframes > 0 ? t.mapping_ms / t.mapping_keyframes : 0.0)
+      .Field("recovery_runs", t.recovery_runs)
+      .Field("recovery_frames", t.recovery_frames)
+      .Field("mean_recover_ms",
+             t.recovery_frames > 0 ? t.recover_ms / t.recovery_frames : 0.0)
+      .Field("max_recover_ms", t.max_recover_ms)
+      .Field("recovery_keyframes", t.recovery_keyframes)
+      .Field("mean_recover_non_keyframe_ms",
+             t.recovered_non_keyframes > 0
+                 ? t.recover_non_keyframe_ms / t.recovered_non_keyframes
+                 : 0.0)
+      .Field("max_recover_non_keyframe_ms", t.max_recover_non_keyframe_ms)
+      .Field("local_bas_stopped", static_cast<double>(t.local_bas_stopped))
+      .Field("local_ba_ms_per_keyframe",
+             t.mapping_keyframes > 0 ? t.local_ba_ms / t.mapping_keyframes : 0.0);
+}
+
+std::string FormatOptional(const char* format, std::optional<double> v) {
+  if (!v) return "n/a";
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), format, *v);
+  return buf;
+}
+
+void PrintRunSummary(const RunSummary& s) {
+  std::printf("frames         %lld (tracked %lld, recovered %lld, lost %lld)\n",
+              static_cast<long long>(s.frames), static_cast<long long>(s.tracked),
+              static_cast<long long>(s.recovered), static_cast<long long>(s.lost));
+  std::printf("TCR            online %s  overall %s\n",
+              FormatOptional("%.1f%%", s.online_tcr ? std::optional<double>(*s.online_tcr * 100) : std::nullopt).c_str(),
+              FormatOptional("%.1f%%", s.overall_tcr ? std::optional<double>(*s.overall_tcr * 100) : std::nullopt).c_str());
+  std::printf("map            %lld maps, %lld keyframes, %lld map points\n",
+              static_cast<long long>(s.maps), static_cast<long long>(s.keyframes),
+              static_cast<long long>(s.map_points));
+  std::printf("track time     mean %s  median %s  p95 %s ms\n",
+              FormatOptional("%.1f", s.mean_track_ms).c_str(), FormatOptional("%.1f", s.median_track_ms).c_str(),
+              FormatOptional("%.1f", s.p95_track_ms).c_str());
+  std::printf("track time     first 10%% of frames %s, last 10%% %s ms\n",
+              FormatOptional("%.1f", s.first10_track_ms).c_str(),
+              FormatOptional("%.1f", s.last10_track_ms).c_str());
+  const StageTimes& t = s.stages;
+  if (t.frames > 0 && t.track_ms > 0) {
+    const double n = static_cast<double>(t.frames);
+    const auto share = [&](double ms) { return 100.0 * ms / t.track_ms; };
+    std::printf(
+        "stages         per frame: extract %.1f (%.0f%%), initialize %.1f, "
+        "motion/ref kf %.1f, local map %.1f + search %.1f + pose %.1f, "
+        "relocalize %.1f, keyframe %.1f ms; image decoding %.1f ms, database "
+        "writer %.1f ms (not in track time)\n",
+        t.extract_ms / n, share(t.extract_ms), t.initialize_ms / n,
+        t.frame_ms / n, t.local_map_ms / n, t.search_ms / n, t.pose_ms / n,
+        t.relocalize_ms / n, t.keyframe_ms / n, t.read_ms / n,
+        t.db_write_ms / n);
+    const double k = t.mapping_keyframes > 0 ? t.mapping_keyframes : 1.0;
+    std::printf(
+        "local mapping  %lld proposals, %.1f s; per keyframe (%lld): insert "
+        "%.1f, point culling %.1f, triangulation %.1f, fusion %.1f, local BA "
+        "%.1f, keyframe culling %.1f, snapshot %.1f ms\n",
+        static_cast<long long>(t.mapping_jobs), t.mapping_ms / 1000,
+        static_cast<long long>(t.mapping_keyframes), t.insert_ms / k,
+        t.point_culling_ms / k, t.creation_ms / k, t.fusion_ms / k,
+        t.local_ba_ms / k, t.keyframe_culling_ms / k, t.snapshot_ms / k);
+    if (t.local_bas > 0) {
+      const double b = static_cast<double>(t.local_bas);
+      std::printf(
+          "local BA       %lld runs, mean %.0f free + %.0f fixed keyframes, "
+          "%.0f points, %.0f observations; %lld stopped early for the "
+          "tracker\n",
+          static_cast<long long>(t.local_bas), t.ba_free_keyframes / b,
+          t.ba_fixed_keyframes / b, t.ba_points / b, t.ba_observations / b,
+          static_cast<long long>(t.local_bas_stopped));
+    }
+  }
+  if (t.recovery_runs > 0) {
+    const auto per = [](double ms, int64_t n) { return n > 0 ? ms / n : 0.0; };
+    std::printf(
+        "recovery       %lld runs, %lld of %lld frames recovered, %lld made "
+        "keyframes; non-keyframe %.2f ms mean, %.2f ms max; keyframe "
+        "registration + local mapping %.1f ms mean\n",
+        static_cast<long long>(t.recovery_runs),
+        static_cast<long long>(t.recovered_frames),
+        static_cast<long long>(t.recovery_frames),
+        static_cast<long long>(t.recovery_keyframes),
+        per(t.recover_non_keyframe_ms, t.recovered_non_keyframes),
+        t.max_recover_non_keyframe_ms,
+        per(t.recover_keyframe_ms, t.recovery_keyframes) +
+            per(t.recovery_keyframe_ms, t.recovery_keyframes));
+  }
+  std::printf("wall time      %.1f s\n", s.wall_s);
+  if (s.scale || s.ate_rmse_m) {
+    std::printf("ATE            rmse %s m (Sim(3) per map); tracked frames %s, recovered frames %s\n",
+                FormatOptional("%.4f", s.ate_rmse_m).c_str(), FormatOptional("%.4f", s.ate_tracked_rmse_m).c_str(),
+                FormatOptional("%.4f", s.ate_recovered_rmse_m).c_str());
+    std::printf("RPE            trans rmse %s m (delta 1 s)\n",
+                FormatOptional("%.4f", s.rpe_trans_rmse_m).c_str());
+  }
+}
+
+}  // namespace slamdb

@@ -1,0 +1,52 @@
+// The summary of a finished slamdb_run: completeness, map size, track
+// time statistics, where the time went, and ATE/RPE against ground truth.
+// Shared by slamdb_run (printed and --summary-json) and slamdb_bench.
+//
+// Thread safety: plain values and pure functions.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "app/slam_system.h"
+#include "db/database.h"
+#include "eval/trajectory_eval.h"
+#include "util/json.h"
+
+namespace slamdb {
+
+struct RunSummary {
+  int64_t frames = 0, tracked = 0, recovered = 0, lost = 0;
+  std::optional<double> online_tcr, overall_tcr;
+  int64_t maps = 0, keyframes = 0, map_points = 0;
+  std::optional<double> mean_track_ms, median_track_ms, p95_track_ms;
+  // Mean track time over the first and the last tenth of the frames (does
+  // the cost grow with the map?).
+  std::optional<double> first10_track_ms, last10_track_ms;
+  double wall_s = 0;
+  std::optional<double> ate_rmse_m, rpe_trans_rmse_m, scale;
+  // ATE of the tracked and of the recovered frames alone (same alignment).
+  std::optional<double> ate_tracked_rmse_m, ate_recovered_rmse_m;
+  StageTimes stages;
+};
+
+// The summary of a finished run from its database (`rows` are its frames);
+// ATE/RPE when `gt` is given.
+RunSummary SummarizeRun(const Database& db, const std::vector<FrameRow>& rows,
+                        double wall_s, const StageTimes& stages,
+                        const std::vector<GroundTruthPose>* gt);
+
+// slamdb_run's --summary-json document.
+std::string RunSummaryJson(const RunSummary& s);
+// Its fields, into an object `json` has open (slamdb_bench's runs).
+void WriteRunSummaryFields(const RunSummary& s, JsonWriter* json);
+
+// slamdb_run's human summary, to stdout.
+void PrintRunSummary(const RunSummary& s);
+
+// "%.1f"-style text of an optional value, "n/a" when absent.
+std::string FormatOptional(const char* format, std::optional<double> v);
+
+}  // namespace slamdb

@@ -1,0 +1,119 @@
+// slamdb_bench end to end: the shipped sample and a blurred copy of it, with
+// and without recovery; its figures against the databases it wrote; the
+// user errors.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "db/database.h"
+#include "util/output_path.h"
+#include "util/yaml.h"
+
+#include "test_util.h"
+
+namespace slamdb {
+namespace {
+
+namespace fs = std::filesystem;
+
+class BenchToolTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("slamdb_bench_test_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+
+  CommandResult Bench(const std::string& args) const {
+    return RunCommand(std::string(SLAMDB_TOOLS_DIR) + "/slamdb_bench " + args + " 2>&1");
+  }
+
+  fs::path dir_;
+};
+
+const std::string kData = std::string(SLAMDB_SOURCE_DIR) + "/data";
+
+TEST_F(BenchToolTest, ComparesRecoveryOnAndOffAndMatchesTheDatabases) {
+  const CommandResult r =
+      Bench("--data " + kData + " --sequences synth_room --perturb "
+            "synth_room:rotation:0:20:10 --max-frames 60 --work " + Path("work") +
+            " --json " + Path("bench.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  // The human tables: a row per sequence and recovery setting, twice.
+  for (const std::string& row : {"synth_room                 on", "synth_room                 off",
+                                 "synth_room+rotation        on",
+                                 "synth_room+rotation        off"}) {
+    size_t n = 0;
+    for (size_t at = r.output.find(row); at != std::string::npos;
+         at = r.output.find(row, at + 1)) {
+      ++n;
+    }
+    EXPECT_EQ(n, 2u) << row << "\n" << r.output;
+  }
+  EXPECT_NE(r.output.find("first10"), std::string::npos) << r.output;
+
+  const std::string json_path = Path("bench.json");
+  const YamlNode root = ParseYaml(ReadFileToString(json_path), json_path);
+  EXPECT_EQ(root.Get("mode").AsString(), "sequential");
+  const YamlNode& runs = root.Get("runs");
+  ASSERT_EQ(runs.size(), 4u);
+  for (size_t i = 0; i < runs.size(); ++i) {
+    const YamlNode& run = runs[i];
+    const std::string name = run.Get("sequence").AsString();
+    const bool recovery = run.Get("recovery").AsBool();
+    EXPECT_EQ(recovery, i % 2 == 0) << name;
+    // Each figure is the database's.
+    const std::string db_path =
+        Path("work") + "/" + name + (recovery ? ".recovery.db" : ".no_recovery.db");
+    const Database db(db_path, Database::Mode::kReadOnly);
+    int tracked = 0, recovered = 0, keyframes = 0;
+    const std::vector<FrameRow> rows = db.ReadFrames();
+    for (const FrameRow& row : rows) {
+      tracked += row.status == FrameStatus::kTracked;
+      recovered += row.status == FrameStatus::kRecovered;
+      keyframes += row.is_keyframe;
+    }
+    EXPECT_EQ(run.Get("frames").AsInt(), static_cast<int>(rows.size())) << name;
+    EXPECT_EQ(run.Get("frames").AsInt(), 60) << name;
+    EXPECT_EQ(run.Get("tracked").AsInt(), tracked) << name;
+    EXPECT_EQ(run.Get("recovered").AsInt(), recovered) << name;
+    EXPECT_EQ(run.Get("keyframes").AsInt(), keyframes) << name;
+    if (!recovery) EXPECT_EQ(recovered, 0) << name;
+    EXPECT_GT(run.Get("stage_extract_ms").AsDouble(), 0) << name;
+    EXPECT_GT(run.Get("mapping_triangulation_ms_per_keyframe").AsDouble(), 0) << name;
+    EXPECT_TRUE(run.GetOptionalDouble("ate_rmse_m").has_value()) << name;  // Both have ground truth.
+  }
+  // The rotation before the sample is lost online and recovered.
+  EXPECT_EQ(runs[2].Get("sequence").AsString(), "synth_room+rotation");
+  EXPECT_GT(runs[2].Get("recovered").AsInt(), 10) << r.output;
+  EXPECT_EQ(runs[2].Get("tracked").AsInt(), runs[3].Get("tracked").AsInt()) << r.output;
+  EXPECT_TRUE(fs::exists(Path("work") + "/sequences/synth_room+rotation/perturbations.json"));
+}
+
+TEST_F(BenchToolTest, UserErrorsAreOneLineAndWriteNoJson) {
+  auto expect_error = [&](const std::string& args, int code, const std::string& names) {
+    const CommandResult r = Bench(args + " --json " + Path("out.json"));
+    EXPECT_EQ(r.exit_code, code) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(names), std::string::npos) << r.output;
+    if (code == 1) {
+      EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+    }
+    EXPECT_FALSE(fs::exists(Path("out.json"))) << args;
+  };
+  const std::string work = " --work " + Path("work");
+  expect_error("--data " + Path("missing") + work, 1, Path("missing"));
+  expect_error("--data " + kData + " --sequences nothing_here" + work, 1, "nothing_here");
+  expect_error("--data " + kData + " --sequences synth_room --perturb synth_room:melt:0:5" + work,
+               1, "melt");
+  expect_error("--data " + kData + " --mode fast" + work, 2, "--mode");
+}
+
+}  // namespace
+}  // namespace slamdb
