@@ -1,4 +1,4 @@
--- slamdb database schema, version 2 (PRAGMA user_version = 2).
+-- slamdb database schema, version 3 (PRAGMA user_version = 3).
 --
 -- One database holds one slamdb run: the frame ledger (one row per input
 -- frame, tracked or not), the map (map points, observations, keyframes) and
@@ -24,7 +24,7 @@
 -- A schema change bumps user_version; slamdb refuses to open a database of
 -- another version (no silent migration).
 
-PRAGMA user_version = 2;
+PRAGMA user_version = 3;
 
 -- Lookup tables: the codes the columns below may hold, with what they mean.
 CREATE TABLE frame_statuses (
@@ -71,7 +71,10 @@ CREATE TABLE runs (
   started_at      TEXT NOT NULL,         -- ISO 8601, UTC
   dataset_path    TEXT,
   command_line    TEXT,
-  config_yaml     TEXT NOT NULL
+  config_yaml     TEXT NOT NULL,
+  -- ISO 8601 UTC when the run wrote its last frame and final poses; NULL
+  -- while it runs, and after a crash or a stop (slamdb_run --resume goes on).
+  finished_at     TEXT
 );
 
 CREATE TABLE cameras (

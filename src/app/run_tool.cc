@@ -176,7 +176,6 @@ int RunSlamdbRun(int argc, char** argv) {
     if (max_frames < 0) throw UsageError("--max-frames must be >= 0");
     const bool overwrite = args.Has("overwrite");
 
-    ScopedOutput db_out(args.Get("db"), ScopedOutput::Kind::kFile, overwrite);
     std::optional<ScopedOutput> trajectory_out, keyframes_out, json_out;
     if (auto path = args.GetOptional("trajectory")) {
       trajectory_out.emplace(*path, ScopedOutput::Kind::kFile, overwrite);
@@ -185,6 +184,10 @@ int RunSlamdbRun(int argc, char** argv) {
     if (auto path = args.GetOptional("summary-json")) {
       json_out.emplace(*path, ScopedOutput::Kind::kFile, overwrite);
     }
+    // Last: it replaces an old database at once. Written in place, so it can
+    // be read while the run goes on and a crash leaves the committed frames.
+    ScopedOutput db_out(args.Get("db"), ScopedOutput::Kind::kInPlaceDatabase,
+                        overwrite);
 
     const Timer wall;
     RunInfo run;

@@ -540,6 +540,7 @@ struct SlamSystem::Impl {
     }
     writer.Push([updates = std::move(updates)](Database& db) {
       for (const auto& [frame_id, pose] : updates) db.UpdateFramePose(frame_id, pose);
+      db.MarkRunFinished();  // The run is complete with this transaction.
     });
     writer.Close();
   }

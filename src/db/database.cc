@@ -1,5 +1,9 @@
 #include "db/database.h"
 
+#include <unistd.h>
+
+#include <filesystem>
+
 #include <algorithm>
 #include <cstdio>
 #include <ctime>
@@ -175,7 +179,10 @@ struct Database::Statements {
                      "detail) VALUES (?1, ?2, ?3, ?4, ?5)"),
         select_run(db, path,
                    "SELECT run_id, program_version, started_at, dataset_path, "
-                   "command_line, config_yaml FROM runs WHERE run_id = ?1"),
+                   "command_line, config_yaml, finished_at FROM runs WHERE "
+                   "run_id = ?1"),
+        finish_run(db, path,
+                   "UPDATE runs SET finished_at = ?2 WHERE run_id = ?1"),
         select_cameras(db, path,
                        "SELECT camera_id, width, height, fx, fy, cx, cy, k1, "
                        "k2, p1, p2, k3 FROM cameras ORDER BY camera_id"),
@@ -246,6 +253,7 @@ struct Database::Statements {
   Statement delete_observation;
   Statement insert_event;
   Statement select_run;
+  Statement finish_run;
   Statement select_cameras;
   Statement select_maps;
   Statement select_frames;
@@ -348,19 +356,24 @@ Database::Database(const std::string& path, Mode mode) : path_(path) {
     throw InputError(path + ": no such file");
   }
 
+  // A file: the schema is made under a temporary name and renamed into place,
+  // so `path` never holds a database without its schema (not even when the
+  // process is killed meanwhile).
+  if (mode == Mode::kCreate && !in_memory) CreateSchemaFile(path);
   int flags = mode == Mode::kReadOnly ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE;
-  if (mode == Mode::kCreate) flags |= SQLITE_OPEN_CREATE;
+  if (mode == Mode::kCreate && in_memory) flags |= SQLITE_OPEN_CREATE;
   db_ = db_internal::OpenDatabase(path, flags);
 
   try {
     CheckSqlite(sqlite3_busy_timeout(db_, kBusyTimeoutMs), db_, path_, "busy_timeout");
-    if (mode == Mode::kCreate) {
-      // WAL must be chosen outside a transaction, before the schema exists.
-      ExecuteSql(db_, path_, "PRAGMA journal_mode = WAL");
-      ExecuteSql(db_, path_, "PRAGMA synchronous = NORMAL");
+    if (mode == Mode::kCreate && in_memory) {
       ExecuteSql(db_, path_, "BEGIN");
       ExecuteSql(db_, path_, SchemaSql());
       ExecuteSql(db_, path_, "COMMIT");
+    } else if (mode == Mode::kCreate) {
+      // WAL is chosen outside a transaction.
+      ExecuteSql(db_, path_, "PRAGMA journal_mode = WAL");
+      ExecuteSql(db_, path_, "PRAGMA synchronous = NORMAL");
     } else {
       CheckSchema();
       if (mode == Mode::kReadWrite) {
@@ -377,6 +390,29 @@ Database::Database(const std::string& path, Mode mode) : path_(path) {
     // A database that could not be created completely is not left behind.
     if (mode == Mode::kCreate && !in_memory) RemoveDatabaseFiles(path);
     throw;
+  }
+}
+
+void Database::CreateSchemaFile(const std::string& path) {
+  const std::string temp = path + ".creating-" + std::to_string(::getpid());
+  RemoveDatabaseFiles(temp);
+  sqlite3* db = db_internal::OpenDatabase(temp, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
+  try {
+    // The default rollback journal: the schema is in the main file at COMMIT.
+    ExecuteSql(db, temp, "BEGIN");
+    ExecuteSql(db, temp, SchemaSql());
+    ExecuteSql(db, temp, "COMMIT");
+  } catch (...) {
+    sqlite3_close(db);
+    RemoveDatabaseFiles(temp);
+    throw;
+  }
+  sqlite3_close(db);
+  std::error_code ec;
+  std::filesystem::rename(temp, path, ec);
+  if (ec) {
+    RemoveDatabaseFiles(temp);
+    throw InputError(path + ": cannot create the database: " + ec.message());
   }
 }
 
@@ -447,6 +483,14 @@ void Database::WriteRun(const RunInfo& run) {
   BindOptionalText(&s, 4, run.dataset_path);
   BindOptionalText(&s, 5, run.command_line);
   s.BindText(6, run.config_yaml);
+  s.Run();
+}
+
+void Database::MarkRunFinished(int64_t run_id) {
+  Statement& s = stmts_->finish_run;
+  ScopedReset reset(&s);
+  s.BindInt64(1, run_id);
+  s.BindText(2, UtcNowIso8601());
   s.Run();
 }
 
@@ -715,6 +759,7 @@ std::optional<RunInfo> Database::ReadRun(int64_t run_id) const {
   run.dataset_path = s.ColumnText(3);
   run.command_line = s.ColumnText(4);
   run.config_yaml = s.ColumnText(5);
+  run.finished_at = s.ColumnText(6);
   return run;
 }
 

@@ -41,6 +41,7 @@ struct RunInfo {
   std::string dataset_path;
   std::string command_line;
   std::string config_yaml;
+  std::string finished_at;  // Empty while running or after a crash.
 };
 
 // A frames row without its feature payloads.
@@ -77,7 +78,7 @@ struct Completeness {
 
 class Database {
  public:
-  static constexpr int kSchemaVersion = 2;
+  static constexpr int kSchemaVersion = 3;
 
   enum class Mode {
     kReadOnly,   // Existing database, read only.
@@ -113,6 +114,8 @@ class Database {
   // (e.g. a tracked frame without a pose, a duplicate id, a missing parent
   // row) throw CheckError naming the file: they are bugs in the caller.
   void WriteRun(const RunInfo& run);
+  // Sets runs.finished_at to now (UTC): the run is complete.
+  void MarkRunFinished(int64_t run_id = 1);
   camera_t WriteCamera(const Camera& camera);  // Returns the new camera_id.
   void WriteMap(const MapRecord& map, int64_t run_id = 1);
   // The frames row, frame_features, frame_matches and frame_point_matches
@@ -191,6 +194,8 @@ class Database {
  private:
   // Refuses files that are not slamdb databases of kSchemaVersion.
   void CheckSchema();
+  // Makes `path` a database holding the schema (see the constructor).
+  static void CreateSchemaFile(const std::string& path);
 
   std::string path_;
   sqlite3* db_ = nullptr;

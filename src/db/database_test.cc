@@ -525,12 +525,12 @@ TEST(Database, OpenErrorsNameTheFile) {
   {
     sqlite3* raw = nullptr;
     ASSERT_EQ(sqlite3_open(v3.path().c_str(), &raw), SQLITE_OK);
-    ASSERT_EQ(sqlite3_exec(raw, "PRAGMA user_version = 3;", nullptr, nullptr, nullptr),
+    ASSERT_EQ(sqlite3_exec(raw, "PRAGMA user_version = 4;", nullptr, nullptr, nullptr),
               SQLITE_OK);
     sqlite3_close(raw);
   }
   ExpectError<InputError>([&] { Database db(v3.path(), Database::Mode::kReadOnly); },
-                          {v3.path() + ": schema version 3, this slamdb reads version 2"});
+                          {v3.path() + ": schema version 4, this slamdb reads version 3"});
 
   // Creating in a folder that does not exist leaves nothing behind.
   const std::string nowhere = missing.path() + ".d/run.db";

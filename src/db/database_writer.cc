@@ -1,6 +1,7 @@
 #include "db/database_writer.h"
 
 #include <atomic>
+#include <condition_variable>
 #include <chrono>
 #include <exception>
 #include <future>
@@ -123,8 +124,22 @@ struct DatabaseWriter::Impl {
     batch->Commit();
     batch.reset();
     commits.fetch_add(1);
-    frames_written.fetch_add(batch_frames);
+    {
+      std::lock_guard<std::mutex> lock(committed_mutex);
+      frames_written.fetch_add(batch_frames);
+    }
+    committed_cv.notify_all();
     batch_frames = 0;
+  }
+
+  // Threaded mode: a new frame waits while batch_frames frames are pushed
+  // but not committed, so a crash loses at most that many.
+  void WaitForRoom() {
+    std::unique_lock<std::mutex> lock(committed_mutex);
+    committed_cv.wait(lock, [&] {
+      return frames_pushed - frames_written.load() < options.batch_frames || failed;
+    });
+    ++frames_pushed;
   }
 
   void TimedCommit() {
@@ -143,7 +158,11 @@ struct DatabaseWriter::Impl {
       std::lock_guard<std::mutex> lock(error_mutex);
       if (!error) error = e;
     }
-    failed = true;
+    {
+      std::lock_guard<std::mutex> lock(committed_mutex);
+      failed = true;
+    }
+    committed_cv.notify_all();
     queue.Stop();  // Wakes blocked producers; what is queued gets drained.
   }
 
@@ -229,7 +248,10 @@ struct DatabaseWriter::Impl {
   std::atomic<bool> failed{false};
   std::atomic<bool> closed{false};
 
-  std::atomic<int64_t> frames_written{0};
+  std::atomic<int64_t> frames_written{0};  // Written under committed_mutex.
+  std::mutex committed_mutex;
+  std::condition_variable committed_cv;
+  int64_t frames_pushed = 0;  // GUARDED_BY(committed_mutex); threaded mode.
   std::atomic<int64_t> commits{0};
   std::atomic<double> busy_ms{0};
 };
@@ -253,6 +275,7 @@ DatabaseWriter::~DatabaseWriter() {
 }
 
 void DatabaseWriter::PushFrame(FrameRecord record) {
+  if (impl_->threaded) impl_->WaitForRoom();
   Impl::Item item;
   item.is_frame = true;
   item.job = [record = std::move(record)](Database& db) { db.WriteFrame(record); };

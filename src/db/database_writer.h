@@ -3,7 +3,11 @@
 // in small batches (every `batch_frames` frames or `batch_ms` milliseconds,
 // whichever comes first), so a frame's row, features and matches always land
 // in the same transaction and a reader never sees half a frame. Producers
-// only wait when the queue is full (or in Flush/Close), never on disk.
+// wait when the queue is full, in Flush/Close, and in PushFrame while
+// batch_frames frames are pushed but not yet committed: a crash (SIGKILL,
+// power loss with synchronous=NORMAL aside) loses at most the last
+// batch_frames frames, and none committed more than batch_ms before it
+// unless the writer was busy with one job for longer.
 //
 // Sequential mode (threaded = false) applies each job on the caller's thread
 // with the same batching by frames; the age limit is not used, so commit

@@ -15,6 +15,14 @@ namespace fs = std::filesystem;
 namespace slamdb {
 
 namespace {
+// A database file and its SQLite side files.
+void RemoveDatabaseFiles(const std::string& path) {
+  std::error_code ec;
+  for (const char* suffix : {"", "-wal", "-shm", "-journal"}) {
+    fs::remove(path + suffix, ec);
+  }
+}
+
 std::string UniqueSuffix() {
   static std::atomic<unsigned> counter{0};
   std::ostringstream s;
@@ -43,6 +51,14 @@ ScopedOutput::ScopedOutput(const std::string& final_path, Kind kind,
     throw InputError(final_path +
                      ": already exists (refusing to overwrite; pass --overwrite)");
   }
+  if (kind_ == Kind::kInPlaceDatabase) {
+    temp_path_ = final_path;
+    RemoveDatabaseFiles(final_path);
+    if (fs::exists(p, ec)) {
+      throw InputError(final_path + ": cannot replace the old file");
+    }
+    return;
+  }
   temp_path_ = final_path + UniqueSuffix();
   if (kind_ == Kind::kDirectory) {
     if (!fs::create_directory(temp_path_, ec)) {
@@ -54,6 +70,10 @@ ScopedOutput::ScopedOutput(const std::string& final_path, Kind kind,
 
 ScopedOutput::~ScopedOutput() {
   if (committed_) return;
+  if (kind_ == Kind::kInPlaceDatabase) {
+    RemoveDatabaseFiles(temp_path_);
+    return;
+  }
   std::error_code ec;
   fs::remove_all(temp_path_, ec);
   // SQLite side files of a temporary database.
@@ -64,6 +84,10 @@ ScopedOutput::~ScopedOutput() {
 
 void ScopedOutput::Commit() {
   THROW_CHECK(!committed_);
+  if (kind_ == Kind::kInPlaceDatabase) {
+    committed_ = true;
+    return;
+  }
   std::error_code ec;
   if (fs::exists(final_path_, ec)) {
     THROW_CHECK(overwrite_);

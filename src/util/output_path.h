@@ -2,6 +2,13 @@
 // path and Commit()s it into place with rename(2) at the end. If the tool fails
 // first, the destructor deletes the temporary, so no half-written file or
 // folder is left behind.
+//
+// kInPlaceDatabase is the exception, for slamdb_run's database: it is written
+// at its final path from the start, so readers (sqlite3, slamdb_report) can
+// follow a running SLAM and a crash leaves the committed frames for
+// `slamdb_run --resume`. An old file there is deleted when the output is
+// made (with overwrite), and the new one, with its SQLite side files, when
+// the tool fails before Commit(); a killed process deletes nothing.
 #pragma once
 
 #include <string>
@@ -10,7 +17,7 @@ namespace slamdb {
 
 class ScopedOutput {
  public:
-  enum class Kind { kFile, kDirectory };
+  enum class Kind { kFile, kDirectory, kInPlaceDatabase };
 
   // Throws InputError when the parent folder does not exist or is not
   // writable, or when `final_path` exists and `overwrite` is false.

@@ -1,0 +1,5 @@
+# Crash safety: slamdb_run killed with SIGKILL at random moments.
+slamdb_add_test(crash_test
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/crash_test.cc
+  LIBS slamdb_db slamdb_util)
+add_dependencies(crash_test slamdb_run_tool)

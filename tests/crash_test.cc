@@ -1,0 +1,127 @@
+// Crash safety of slamdb_run's database: the tool is killed with SIGKILL at
+// random moments of a threaded run on a real sequence (vamr_desk, skipped
+// when ../shared/data is absent); every time the file must pass
+// PRAGMA integrity_check, hold whole frames only (row, keypoints and
+// descriptors together) numbered from 0 without a gap, and miss at most the
+// frames of the last commit batch (database.batch_frames = 10) behind the
+// last frame the run had logged.
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+#include <regex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "db/database.h"
+#include "util/output_path.h"
+
+#include "test_util.h"
+
+namespace slamdb {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kBatchFrames = 10;  // config/slamdb.yaml database.batch_frames
+
+// Starts `argv` with stderr (and stdout) into `log_path`; returns its pid.
+pid_t Spawn(const std::vector<std::string>& argv, const std::string& log_path) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int fd = open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd < 0) _exit(127);
+    dup2(fd, STDOUT_FILENO);
+    dup2(fd, STDERR_FILENO);
+    std::vector<char*> args;
+    for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    execv(args[0], args.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+// The highest frame id of the "debug: frame N:" lines (logged before the
+// frame is handed to the writer); -1 when none.
+int LastLoggedFrame(const std::string& log) {
+  static const std::regex line(R"(: debug: frame (\d+):)");
+  int last = -1;
+  for (std::sregex_iterator it(log.begin(), log.end(), line), end; it != end; ++it) {
+    last = std::max(last, std::stoi((*it)[1]));
+  }
+  return last;
+}
+
+TEST(CrashTest, KilledRunsLeaveWholeCommittedFramesOnly) {
+  const std::string seq = std::string(SLAMDB_SHARED_DATA_DIR) + "/vamr_desk";
+  if (!fs::exists(seq)) GTEST_SKIP() << seq << " is absent";
+  const fs::path dir = fs::temp_directory_path() /
+                       ("slamdb_crash_test_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  // Fixed seed: the kill moments are the same on every run of the test.
+  std::mt19937 rng(20261213);
+  std::uniform_int_distribution<int> delay_ms(300, 5000);
+  const int kKills = 8;
+  int killed_mid_run = 0;
+  for (int k = 0; k < kKills; ++k) {
+    const std::string db = (dir / ("run" + std::to_string(k) + ".db")).string();
+    const std::string log = (dir / ("run" + std::to_string(k) + ".log")).string();
+    const int ms = delay_ms(rng);
+    const pid_t pid = Spawn({std::string(SLAMDB_TOOLS_DIR) + "/slamdb_run", "--dataset", seq,
+                             "--db", db, "--max-frames", "300", "--log-level", "debug"},
+                            log);
+    ASSERT_GT(pid, 0);
+    std::this_thread::sleep_for(std::chrono::milliseconds(ms));
+    kill(pid, SIGKILL);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    const bool was_killed = WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL;
+    killed_mid_run += was_killed;
+    const int last_logged = LastLoggedFrame(ReadFileToString(log));
+    SCOPED_TRACE("kill " + std::to_string(k) + " after " + std::to_string(ms) +
+                 " ms, last frame logged " + std::to_string(last_logged));
+    if (!fs::exists(db)) {
+      // Killed before the database was made (while checking the inputs).
+      EXPECT_EQ(last_logged, -1);
+      continue;
+    }
+    const Database reader(db, Database::Mode::kReadOnly);
+    EXPECT_EQ(reader.IntegrityCheck(), "ok");
+    const std::vector<FrameRow> rows = reader.ReadFrames();
+    for (size_t i = 0; i < rows.size(); ++i) {
+      ASSERT_EQ(rows[i].frame_id, static_cast<frame_t>(i)) << "a gap in the frames";
+      const std::optional<FrameRecord> record = reader.ReadFrameRecord(rows[i].frame_id);
+      ASSERT_TRUE(record.has_value());
+      EXPECT_EQ(static_cast<int>(record->keypoints.size()), rows[i].num_keypoints);
+      EXPECT_EQ(record->descriptors.size(), record->keypoints.size() * 32);
+    }
+    const int committed = static_cast<int>(rows.size());
+    std::printf("kill %d after %d ms: %s, last frame logged %d, %d frames committed\n", k, ms,
+                was_killed ? "killed" : "had finished", last_logged, committed);
+    // Frames 0 .. last_logged - 1 were handed to the writer before the kill.
+    EXPECT_GE(committed, last_logged - kBatchFrames);
+    const std::optional<RunInfo> run = reader.ReadRun();
+    ASSERT_TRUE(run.has_value());
+    if (was_killed) {
+      EXPECT_TRUE(run->finished_at.empty()) << "a killed run is not finished";
+    } else {
+      EXPECT_EQ(committed, 300);  // It ended before the kill.
+    }
+  }
+  // The kills must land inside runs, or the test tests nothing.
+  EXPECT_GE(killed_mid_run, kKills / 2);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace slamdb
