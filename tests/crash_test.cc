@@ -4,7 +4,8 @@
 // PRAGMA integrity_check, hold whole frames only (row, keypoints and
 // descriptors together) numbered from 0 without a gap, and miss at most the
 // frames of the last commit batch (database.batch_frames = 10) behind the
-// last frame the run had logged.
+// last frame the run had logged. And a killed run resumed with
+// `slamdb_run --resume` ends as the same run left alone.
 #include <gtest/gtest.h>
 
 #include <fcntl.h>
@@ -13,6 +14,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <iostream>
 #include <cstdio>
 #include <filesystem>
 #include <random>
@@ -23,6 +25,7 @@
 
 #include "db/database.h"
 #include "util/output_path.h"
+#include "util/yaml.h"
 
 #include "test_util.h"
 
@@ -120,6 +123,87 @@ TEST(CrashTest, KilledRunsLeaveWholeCommittedFramesOnly) {
   }
   // The kills must land inside runs, or the test tests nothing.
   EXPECT_GE(killed_mid_run, kKills / 2);
+  fs::remove_all(dir);
+}
+
+// The summary figure `key` of a --summary-json file.
+double SummaryValue(const std::string& path, const std::string& key) {
+  return ParseYaml(ReadFileToString(path), path).GetDouble(key);
+}
+
+// A sequential run killed after 100 committed frames and resumed ends with
+// the completeness and ATE of the same run left alone (within 5%).
+TEST(CrashTest, ResumedRunMatchesAnUninterruptedOne) {
+  const std::string seq = std::string(SLAMDB_SHARED_DATA_DIR) + "/vamr_desk";
+  if (!fs::exists(seq)) GTEST_SKIP() << seq << " is absent";
+  const fs::path dir = fs::temp_directory_path() /
+                       ("slamdb_resume_test_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string tool = std::string(SLAMDB_TOOLS_DIR) + "/slamdb_run";
+  const std::string common = " --sequential --max-frames 300 --gt " + seq + "/groundtruth.txt";
+  const std::string full_db = (dir / "full.db").string();
+  const CommandResult full = RunCommand(tool + " --dataset " + seq + " --db " + full_db +
+                                        common + " --summary-json " +
+                                        (dir / "full.json").string() + " 2>&1");
+  ASSERT_EQ(full.exit_code, 0) << full.output;
+
+  const std::string db = (dir / "killed.db").string();
+  const pid_t pid = Spawn({tool, "--dataset", seq, "--db", db, "--sequential",
+                           "--max-frames", "300"},
+                          (dir / "killed.log").string());
+  ASSERT_GT(pid, 0);
+  int committed = 0;
+  for (int i = 0; i < 2400 && committed < 100; ++i) {  // At most 120 s.
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    if (!fs::exists(db)) continue;
+    try {
+      committed = static_cast<int>(Database(db, Database::Mode::kReadOnly).ReadFrames().size());
+    } catch (const std::exception&) {
+      // Busy with the writer; try again.
+    }
+  }
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the run ended before it was killed";
+  ASSERT_GE(committed, 100);
+  const int before = static_cast<int>(Database(db, Database::Mode::kReadOnly).ReadFrames().size());
+  ASSERT_LT(before, 300);
+
+  const CommandResult resumed =
+      RunCommand(tool + " --resume " + db + common + " --log-level info --summary-json " +
+                 (dir / "resumed.json").string() + " 2>&1");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  std::cout << "killed after " << before << " frames; resumed:\n" << resumed.output;
+  EXPECT_NE(resumed.output.find("relocalization"), std::string::npos) << resumed.output;
+  {
+    const Database out(db, Database::Mode::kReadOnly);
+    EXPECT_EQ(out.IntegrityCheck(), "ok");
+    const std::vector<FrameRow> rows = out.ReadFrames();
+    ASSERT_EQ(rows.size(), 300u);
+    for (size_t i = 0; i < rows.size(); ++i) EXPECT_EQ(rows[i].frame_id, static_cast<frame_t>(i));
+    EXPECT_FALSE(out.ReadRun()->finished_at.empty());
+    bool has_resume_event = false;
+    for (const EventRecord& e : out.ReadEvents()) has_resume_event |= e.type == EventType::kResume;
+    EXPECT_TRUE(has_resume_event);
+  }
+  const std::string full_json = (dir / "full.json").string();
+  const std::string resumed_json = (dir / "resumed.json").string();
+  const double full_tcr = SummaryValue(full_json, "overall_tcr");
+  const double full_ate = SummaryValue(full_json, "ate_rmse_m");
+  EXPECT_GE(SummaryValue(resumed_json, "overall_tcr"), 0.95 * full_tcr);
+  EXPECT_GE(SummaryValue(resumed_json, "online_tcr"),
+            0.95 * SummaryValue(full_json, "online_tcr"));
+  EXPECT_LE(SummaryValue(resumed_json, "ate_rmse_m"), 1.05 * full_ate)
+      << "uninterrupted ATE " << full_ate;
+
+  // A finished run is not resumed, and --resume takes no --dataset.
+  const CommandResult again = RunCommand(tool + " --resume " + db + " 2>&1");
+  EXPECT_EQ(again.exit_code, 1) << again.output;
+  EXPECT_NE(again.output.find("nothing to resume"), std::string::npos) << again.output;
+  const CommandResult mixed = RunCommand(tool + " --resume " + db + " --dataset " + seq + " 2>&1");
+  EXPECT_EQ(mixed.exit_code, 2) << mixed.output;
   fs::remove_all(dir);
 }
 

@@ -47,11 +47,16 @@ struct SequenceRunOptions {
   bool realtime = false;
   // Process only the first max_frames frames; 0: all.
   size_t max_frames = 0;
+  // Continue the unfinished run in the database at db_path (kept, written
+  // on) from its first missing frame, in the map of its last tracked frame
+  // (relocalizing there); `run` is then not written.
+  bool resume = false;
   // Called in the caller's thread after each frame (progress display).
   std::function<void(const RunProgress&)> on_frame;
 };
 
-// Runs `dataset` into a new database at `db_path` (which must not exist).
+// Runs `dataset` into a new database at `db_path` (which must not exist), or
+// on into it when options.resume.
 // Returns the run's stage times (StageTimes::db_write_ms included).
 StageTimes RunSequence(const Dataset& dataset, const Camera& camera,
                        const SlamdbConfig& config, const RunInfo& run,

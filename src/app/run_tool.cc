@@ -98,7 +98,7 @@ void WriteTrajectories(const std::vector<FrameRow>& rows,
 int RunSlamdbRun(int argc, char** argv) {
   return RunTool(kProgram, [&]() {
     ArgParser args(kProgram,
-                   "--dataset DIR --db OUT.db [--camera FILE] [--config FILE] "
+                   "(--dataset DIR --db OUT.db | --resume RUN.db) [--camera FILE] [--config FILE] "
                    "[--trajectory OUT.txt] [--gt FILE] [--summary-json FILE] "
                    "[--sequential] [--realtime] [--no-recovery] "
                    "[--recovery-policy N|unlimited] [--overwrite] [--progress] "
@@ -107,6 +107,10 @@ int RunSlamdbRun(int argc, char** argv) {
     args.AddOption("camera", "camera file (default: the dataset's own)");
     args.AddOption("config", "parameters (YAML, see config/slamdb.yaml)");
     args.AddOption("db", "output database (must not exist unless --overwrite)");
+    args.AddOption("resume",
+                   "go on with the unfinished (killed or stopped) run in this "
+                   "database: its dataset, camera and config, from its first "
+                   "missing frame, relocalizing in its map");
     args.AddOption("trajectory", "write a TUM trajectory of every posed frame");
     args.AddOption("gt", "ground truth (TUM) for ATE/RPE in the summary");
     args.AddOption("summary-json", "write the summary as JSON");
@@ -149,6 +153,15 @@ int RunSlamdbRun(int argc, char** argv) {
         recovery_keyframes_per_frame = static_cast<int>(n);
       }
     }
+    const std::optional<std::string> resume_db = args.GetOptional("resume");
+    if (resume_db) {
+      for (const char* flag : {"dataset", "db", "config", "camera", "overwrite"}) {
+        if (args.Has(flag)) {
+          throw UsageError(std::string("--resume takes the dataset, camera and "
+                                       "config from the database, not --") + flag);
+        }
+      }
+    }
     SlamdbConfig config;
     if (auto path = args.GetOptional("config")) config = LoadConfig(*path);
     DatasetOptions dataset_options;
@@ -156,10 +169,29 @@ int RunSlamdbRun(int argc, char** argv) {
       dataset_options.fps = args.GetDouble("fps", 0);
       if (!(*dataset_options.fps > 0)) throw UsageError("--fps must be > 0");
     }
-    const Dataset dataset = OpenDataset(args.Get("dataset"), dataset_options);
+    std::string dataset_dir;
     std::string camera_source;
     Camera camera;
-    if (auto path = args.GetOptional("camera")) {
+    if (resume_db) {
+      const Database db(*resume_db, Database::Mode::kReadOnly);
+      const std::optional<RunInfo> run = db.ReadRun();
+      if (!run) throw InputError(*resume_db + ": holds no run");
+      if (!run->finished_at.empty()) {
+        throw InputError(*resume_db + ": the run finished at " + run->finished_at +
+                         "; nothing to resume");
+      }
+      ApplyConfigYaml(run->config_yaml, *resume_db + " (runs.config_yaml)", &config);
+      const auto cameras = db.ReadCameras();
+      if (cameras.empty()) throw InputError(*resume_db + ": holds no camera");
+      camera = cameras.front().second;
+      camera_source = *resume_db;
+      dataset_dir = run->dataset_path;
+    } else {
+      dataset_dir = args.Get("dataset");
+    }
+    const Dataset dataset = OpenDataset(dataset_dir, dataset_options);
+    if (resume_db) {
+    } else if (auto path = args.GetOptional("camera")) {
       camera = LoadCameraFile(*path).camera;
       camera_source = *path;
     } else if (dataset.camera) {
@@ -186,8 +218,12 @@ int RunSlamdbRun(int argc, char** argv) {
     }
     // Last: it replaces an old database at once. Written in place, so it can
     // be read while the run goes on and a crash leaves the committed frames.
-    ScopedOutput db_out(args.Get("db"), ScopedOutput::Kind::kInPlaceDatabase,
-                        overwrite);
+    // A resumed database is never deleted.
+    std::optional<ScopedOutput> db_out;
+    if (!resume_db) {
+      db_out.emplace(args.Get("db"), ScopedOutput::Kind::kInPlaceDatabase, overwrite);
+    }
+    const std::string db_path = resume_db ? *resume_db : db_out->temp_path();
 
     const Timer wall;
     RunInfo run;
@@ -201,18 +237,19 @@ int RunSlamdbRun(int argc, char** argv) {
     options.system.recovery_keyframes_per_frame = recovery_keyframes_per_frame;
     options.realtime = args.Has("realtime");
     options.max_frames = static_cast<size_t>(max_frames);
+    options.resume = resume_db.has_value();
     std::optional<ProgressLine> progress;
     if (args.Has("progress") || StderrIsTerminal()) {
       progress.emplace();
       options.on_frame = [&](const RunProgress& p) { progress->Update(p); };
     }
     const StageTimes stages =
-        RunSequence(dataset, camera, config, run, db_out.temp_path(), options);
+        RunSequence(dataset, camera, config, run, db_path, options);
     if (progress) progress->Finish();
     const double wall_s = wall.ElapsedSeconds();
     RunSummary summary;
     {
-      const Database db(db_out.temp_path(), Database::Mode::kReadOnly);
+      const Database db(db_path, Database::Mode::kReadOnly);
       const std::vector<FrameRow> rows = db.ReadFrames();
       summary = SummarizeRun(db, rows, wall_s, stages, gt ? &*gt : nullptr);
       if (trajectory_out) {
@@ -223,7 +260,7 @@ int RunSlamdbRun(int argc, char** argv) {
     if (json_out) {
       WriteFileAtomically(json_out->temp_path(), RunSummaryJson(summary));
     }
-    db_out.Commit();
+    if (db_out) db_out->Commit();
     if (trajectory_out) {
       trajectory_out->Commit();
       keyframes_out->Commit();

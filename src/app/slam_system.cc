@@ -403,6 +403,19 @@ struct SlamSystem::Impl {
     return it->second;
   }
 
+  void Resume(Map map, frame_t last_frame_id, point3d_t next_point_id,
+              map_t next_map_id) {
+    ids.Reserve(next_point_id, next_map_id);
+    {
+      std::lock_guard<std::mutex> lock(keyframe_mutex);
+      for (const auto& [id, kf] : map.keyframes()) keyframe_poses[id] = kf.cam_from_world;
+    }
+    // No proposal is queued yet, so the mapper thread is idle: the map owner
+    // is called from here once. Its delta is dropped: the rows exist.
+    mapper.Process(InitialMapProposal{std::move(map), MapReason::kResume});
+    tracker.ResumeLost(mapper.Snapshot(), last_frame_id);
+  }
+
   void ProcessFrame(frame_t frame_id, double timestamp,
                     const std::string& image_path,
                     const std::string& image_file) {
@@ -626,6 +639,11 @@ void SlamSystem::ProcessFrame(frame_t frame_id, double timestamp,
                               const std::string& image_path,
                               const std::string& image_file) {
   impl_->ProcessFrame(frame_id, timestamp, image_path, image_file);
+}
+
+void SlamSystem::Resume(Map map, frame_t last_frame_id, point3d_t next_point_id,
+                        map_t next_map_id) {
+  impl_->Resume(std::move(map), last_frame_id, next_point_id, next_map_id);
 }
 
 void SlamSystem::Finish() { impl_->Finish(); }

@@ -20,6 +20,7 @@
 #include "app/config.h"
 #include "db/database.h"
 #include "geometry/camera.h"
+#include "scene/map.h"
 
 namespace slamdb {
 
@@ -100,6 +101,13 @@ class SlamSystem {
              camera_t camera_id, const SlamSystemOptions& options,
              Database* db);
   ~SlamSystem();
+
+  // A resumed run, before the first frame: `map` (rebuilt from the
+  // database) becomes the active map with the tracker lost in it, so the
+  // first frame relocalizes; ids continue from the database's. Nothing is
+  // written for it (the rows are there).
+  void Resume(Map map, frame_t last_frame_id, point3d_t next_point_id,
+              map_t next_map_id);
 
   // Reads `image_file`, extracts features and tracks the frame. An unreadable
   // image gives a lost row with reason unreadable_image.

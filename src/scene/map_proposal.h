@@ -33,6 +33,12 @@ class IdSource {
       : next_point_(first_point_id), next_map_(first_map_id) {}
   point3d_t NewPointId() { return next_point_++; }
   map_t NewMapId() { return next_map_++; }
+  // Ids from here on are at least these (a resumed run continues the ids
+  // of its database).
+  void Reserve(point3d_t next_point_id, map_t next_map_id) {
+    if (next_point_ < next_point_id) next_point_ = next_point_id;
+    if (next_map_ < next_map_id) next_map_ = next_map_id;
+  }
 
  private:
   std::atomic<point3d_t> next_point_;

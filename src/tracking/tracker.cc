@@ -421,6 +421,26 @@ Tracker::Tracker(const TrackerOptions& options, const Camera& camera,
 
 Tracker::~Tracker() = default;
 
+void Tracker::ResumeLost(const MapSnapshot& map, frame_t last_frame_id) {
+  THROW_CHECK(map != nullptr && map->NumKeyframes() > 0);
+  Impl& t = *impl_;
+  THROW_CHECK_EQ(t.last_input_id, kInvalidFrameId);
+  t.last_input_id = last_frame_id;
+  t.mode = Mode::kLost;
+  t.had_map = true;
+  t.map_id = map->id();
+  t.map_ = map;
+  const std::vector<frame_t> ids = map->KeyframeIds();
+  const frame_t newest = *std::max_element(ids.begin(), ids.end());
+  t.reference_keyframe = map->keyframe(newest);
+  t.reference_pending = false;
+  t.last_keyframe_id = newest;
+  t.keyframes_in_map = static_cast<int>(map->NumKeyframes());
+  t.failed_relocalizations = 0;
+  t.velocity.reset();
+  t.last_frame = TrackedFrame();
+}
+
 TrackOutput Tracker::Track(const Frame& frame, const MapSnapshot& active_map,
                            bool mapping_idle) {
   return impl_->Track(frame, active_map, mapping_idle);

@@ -135,6 +135,11 @@ class Tracker {
   TrackOutput Track(const Frame& frame, const MapSnapshot& active_map,
                     bool mapping_idle);
 
+  // A resumed run: `map` (rebuilt from the database, with keyframes) is the
+  // active map and the tracker is lost in it, so the next frame relocalizes;
+  // frames after `last_frame_id` follow. Before the first Track() only.
+  void ResumeLost(const MapSnapshot& map, frame_t last_frame_id);
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
