@@ -1,7 +1,7 @@
 # One library target per layer; a layer links only to the layers before it:
 #   util -> geometry -> features -> scene -> db -> estimators
 #        -> {tracking, mapping, recovery} (siblings) -> io -> export
-#        -> eval / synth -> app
+#        -> eval / synth -> report -> app
 add_subdirectory(util)
 add_subdirectory(geometry)
 add_subdirectory(features)
@@ -15,4 +15,5 @@ add_subdirectory(io)
 add_subdirectory(export)
 add_subdirectory(eval)
 add_subdirectory(synth)
+add_subdirectory(report)
 add_subdirectory(app)

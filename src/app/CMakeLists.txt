@@ -11,6 +11,7 @@ add_library(slamdb_app
   map_loader.cc
   perturb_tool.cc
   recover_tool.cc
+  report_tool.cc
   run_sequence.cc
   run_summary.cc
   run_tool.cc
@@ -19,7 +20,7 @@ add_library(slamdb_app
 )
 target_include_directories(slamdb_app PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(slamdb_app PUBLIC slamdb_db slamdb_eval slamdb_export slamdb_io slamdb_mapping slamdb_recovery
-  slamdb_synth slamdb_tracking)
+  slamdb_report slamdb_synth slamdb_tracking)
 target_compile_definitions(slamdb_app PRIVATE SLAMDB_VERSION="${PROJECT_VERSION}")
 
 slamdb_add_test(app_test

@@ -1,0 +1,1153 @@
+#include "report/html_report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <iterator>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <utility>
+
+#include "util/check.h"
+#include "util/json.h"
+
+namespace slamdb {
+namespace {
+
+// ---------------------------------------------------------------------------
+// Formatting.
+
+std::string Fixed(double v, int decimals) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.*f", decimals, v);
+  return buf;
+}
+
+// Coordinates in the SVGs: two decimals are sub-pixel.
+std::string Px(double v) { return Fixed(v, 2); }
+
+std::string Fixed(const std::optional<double>& v, int decimals) {
+  return v ? Fixed(*v, decimals) : std::string("n/a");
+}
+
+// Shortest text that reads back exactly (as JsonWriter writes doubles).
+std::string Exact(const std::optional<double>& v) {
+  if (!v || !std::isfinite(*v)) return "";
+  char buf[32];
+  for (int digits = 15; digits <= 17; ++digits) {
+    std::snprintf(buf, sizeof(buf), "%.*g", digits, *v);
+    if (std::strtod(buf, nullptr) == *v) break;
+  }
+  return buf;
+}
+
+std::string Int(int64_t v) { return std::to_string(v); }
+
+// "%g" of a tick value, without "-0".
+std::string TickLabel(double v) {
+  if (std::abs(v) < 1e-12) v = 0;
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%g", v);
+  return buf;
+}
+
+// 1, 2 or 5 times a power of ten, about range / target.
+double NiceStep(double range, int target) {
+  if (!(range > 0)) return 1;
+  const double raw = range / target;
+  const double magnitude = std::pow(10.0, std::floor(std::log10(raw)));
+  const double n = raw / magnitude;
+  const double step = n < 1.5 ? 1 : n < 3 ? 2 : n < 7 ? 5 : 10;
+  return step * magnitude;
+}
+
+// The smallest "nice" value >= v (at least 1).
+double NiceCeil(double v) {
+  if (!(v > 1)) return 1;
+  const double step = NiceStep(v, 4);
+  return std::ceil(v / step - 1e-9) * step;
+}
+
+// ---------------------------------------------------------------------------
+// Colours and names.
+
+const char* StatusName(FrameStatus s) { return ToString(s); }
+
+constexpr const char* kMapPalette[] = {"#a6cee3", "#fdbf6f", "#cab2d6",
+                                       "#b2df8a", "#ffff99", "#fb9a99",
+                                       "#d9d9d9", "#ccebc5"};
+constexpr const char* kNoMapColor = "#f2f2f2";
+constexpr const char* kGroundTruthColor = "#9e9e9e";
+constexpr const char* kTrackTimeColor = "#424242";
+constexpr const char* kPointsCreatedColor = "#9e9e9e";
+constexpr const char* kPointsKeptColor = "#212121";
+
+constexpr FrameStatus kStatuses[] = {FrameStatus::kTracked, FrameStatus::kRecovered,
+                                     FrameStatus::kLost, FrameStatus::kUnrecoverable};
+// Drawing order of the trajectory markers: losses on top.
+constexpr FrameStatus kDrawOrder[] = {FrameStatus::kTracked, FrameStatus::kRecovered,
+                                      FrameStatus::kUnrecoverable, FrameStatus::kLost};
+constexpr FailureReason kReasons[] = {
+    FailureReason::kNotInitialized, FailureReason::kNoParallax,
+    FailureReason::kTooFewFeatures, FailureReason::kTooFewMatches,
+    FailureReason::kTrackingFailed, FailureReason::kRelocalizationFailed,
+    FailureReason::kUnreadableImage, FailureReason::kPnpFailed};
+constexpr EventType kEvents[] = {EventType::kInit,           EventType::kReinit,
+                                 EventType::kRelocalization, EventType::kLost,
+                                 EventType::kRecoveryStart,  EventType::kRecoveryEnd,
+                                 EventType::kResume};
+
+bool IsPosed(FrameStatus s) {
+  return s == FrameStatus::kTracked || s == FrameStatus::kRecovered;
+}
+
+// Events that change what the tracker does (drawn across the timeline).
+bool IsTrackingEvent(EventType t) {
+  return t == EventType::kInit || t == EventType::kReinit ||
+         t == EventType::kRelocalization || t == EventType::kLost;
+}
+
+std::string Swatch(const char* color) {
+  return std::string("<span class=\"sw\" style=\"background:") + color + "\"></span>";
+}
+
+std::string Legend() {
+  std::ostringstream s;
+  s << "<div class=\"legend\"><b>status</b> ";
+  for (FrameStatus st : kStatuses) s << Swatch(StatusColor(st)) << StatusName(st) << " ";
+  s << "&nbsp; <b>tracker's reason</b> ";
+  for (FailureReason r : kReasons) s << Swatch(ReasonColor(r)) << ToString(r) << " ";
+  s << "&nbsp; <b>events</b> ";
+  for (EventType e : kEvents) s << Swatch(EventColor(e)) << ToString(e) << " ";
+  s << "</div>\n";
+  return s.str();
+}
+
+// ---------------------------------------------------------------------------
+// SVG building.
+
+class Svg {
+ public:
+  Svg(double width, double height, const std::string& attributes) {
+    s_ << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << Px(width)
+       << "\" height=\"" << Px(height) << "\" viewBox=\"0 0 " << Px(width) << ' '
+       << Px(height) << "\" " << attributes << ">\n";
+  }
+
+  // `extra`: further attributes, already escaped; `title`: tooltip text.
+  void Rect(double x, double y, double w, double h, const std::string& fill,
+            const std::string& cls, const std::string& extra = "",
+            const std::string& title = "") {
+    s_ << "<rect";
+    if (!cls.empty()) s_ << " class=\"" << cls << '"';
+    s_ << " x=\"" << Px(x) << "\" y=\"" << Px(y) << "\" width=\"" << Px(w)
+       << "\" height=\"" << Px(h) << "\" fill=\"" << fill << '"';
+    if (!extra.empty()) s_ << ' ' << extra;
+    if (title.empty()) {
+      s_ << "/>\n";
+    } else {
+      s_ << "><title>" << HtmlEscape(title) << "</title></rect>\n";
+    }
+  }
+
+  void Line(double x1, double y1, double x2, double y2, const std::string& stroke,
+            double width, const std::string& cls, const std::string& extra = "",
+            const std::string& title = "") {
+    s_ << "<line";
+    if (!cls.empty()) s_ << " class=\"" << cls << '"';
+    s_ << " x1=\"" << Px(x1) << "\" y1=\"" << Px(y1) << "\" x2=\"" << Px(x2)
+       << "\" y2=\"" << Px(y2) << "\" stroke=\"" << stroke << "\" stroke-width=\""
+       << Px(width) << '"';
+    if (!extra.empty()) s_ << ' ' << extra;
+    if (title.empty()) {
+      s_ << "/>\n";
+    } else {
+      s_ << "><title>" << HtmlEscape(title) << "</title></line>\n";
+    }
+  }
+
+  void Polyline(const std::vector<std::pair<double, double>>& points,
+                const std::string& stroke, double width, const std::string& cls) {
+    if (points.size() < 2) return;
+    s_ << "<polyline class=\"" << cls << "\" fill=\"none\" stroke=\"" << stroke
+       << "\" stroke-width=\"" << Px(width) << "\" stroke-linejoin=\"round\" points=\"";
+    for (size_t i = 0; i < points.size(); ++i) {
+      if (i) s_ << ' ';
+      s_ << Px(points[i].first) << ',' << Px(points[i].second);
+    }
+    s_ << "\"/>\n";
+  }
+
+  // A path of vertical bars "M x y0 V y1" (one per entry), e.g. a bar chart.
+  void Bars(const std::vector<std::pair<double, std::pair<double, double>>>& bars,
+            const std::string& stroke, double width, const std::string& cls) {
+    if (bars.empty()) return;
+    s_ << "<path class=\"" << cls << "\" fill=\"none\" stroke=\"" << stroke
+       << "\" stroke-width=\"" << Px(width) << "\" d=\"";
+    for (size_t i = 0; i < bars.size(); ++i) {
+      if (i) s_ << ' ';
+      s_ << 'M' << Px(bars[i].first) << ' ' << Px(bars[i].second.first) << 'V'
+         << Px(bars[i].second.second);
+    }
+    s_ << "\"/>\n";
+  }
+
+  void Circle(double x, double y, double r, const std::string& fill,
+              const std::string& stroke, const std::string& cls,
+              const std::string& extra) {
+    s_ << "<circle class=\"" << cls << "\" cx=\"" << Px(x) << "\" cy=\"" << Px(y)
+       << "\" r=\"" << Px(r) << "\" fill=\"" << fill << '"';
+    if (!stroke.empty()) s_ << " stroke=\"" << stroke << "\" stroke-width=\"1.5\"";
+    if (!extra.empty()) s_ << ' ' << extra;
+    s_ << "/>\n";
+  }
+
+  // anchor: "start", "middle" or "end".
+  void Text(double x, double y, const std::string& text, const char* anchor,
+            const std::string& cls = "", const std::string& extra = "") {
+    s_ << "<text";
+    if (!cls.empty()) s_ << " class=\"" << cls << '"';
+    s_ << " x=\"" << Px(x) << "\" y=\"" << Px(y) << "\" text-anchor=\"" << anchor << '"';
+    if (!extra.empty()) s_ << ' ' << extra;
+    s_ << '>' << HtmlEscape(text) << "</text>\n";
+  }
+
+  void Raw(const std::string& markup) { s_ << markup; }
+
+  std::string Finish() {
+    s_ << "</svg>\n";
+    return s_.str();
+  }
+
+ private:
+  std::ostringstream s_;
+};
+
+// ---------------------------------------------------------------------------
+// The frame axis shared by the overview and the timelines.
+
+struct FrameAxis {
+  double x0 = 0;     // Left edge of frame `first`.
+  double width = 0;  // Of all frames.
+  frame_t first = 0;
+  frame_t count = 1;
+
+  double dx() const { return width / static_cast<double>(count); }
+  double X(frame_t id) const { return x0 + static_cast<double>(id - first) * dx(); }
+  std::string DataAttributes() const {
+    return "data-x0=\"" + Px(x0) + "\" data-dx=\"" + Exact(dx()) + "\"";
+  }
+};
+
+FrameAxis MakeAxis(const std::vector<const ReportRun*>& runs, double x0, double width) {
+  FrameAxis axis;
+  axis.x0 = x0;
+  axis.width = width;
+  bool any = false;
+  frame_t first = 0, last = 0;
+  for (const ReportRun* r : runs) {
+    if (r->frames.empty()) continue;
+    if (!any || r->frames.front().frame_id < first) first = r->frames.front().frame_id;
+    if (!any || r->frames.back().frame_id > last) last = r->frames.back().frame_id;
+    any = true;
+  }
+  if (any) {
+    axis.first = first;
+    axis.count = last - first + 1;
+  }
+  return axis;
+}
+
+// Ticks and labels of the frame axis along y = `y`, grid lines up to `top`.
+void DrawFrameAxis(const FrameAxis& axis, double top, double y, Svg* svg) {
+  const double step = std::max(1.0, NiceStep(static_cast<double>(axis.count), 10));
+  const frame_t istep = static_cast<frame_t>(step);
+  const frame_t start = ((axis.first + istep - 1) / istep) * istep;
+  for (frame_t f = start; f < axis.first + axis.count; f += istep) {
+    const double x = axis.X(f);
+    svg->Line(x, top, x, y, "#e0e0e0", 0.5, "grid");
+    svg->Line(x, y, x, y + 4, "#616161", 1, "tick");
+    svg->Text(x, y + 15, Int(f), "middle", "axis");
+  }
+  svg->Line(axis.x0, y, axis.x0 + axis.width, y, "#616161", 1, "axis");
+  svg->Text(axis.x0 + axis.width, y + 28, "frame", "end", "axis");
+}
+
+// One status band: consecutive frames of equal status and reasons merged
+// into one rect (class "st st-STATUS", tooltip with the frame range).
+void DrawStatusBand(const ReportRun& run, const FrameAxis& axis, double y, double h,
+                    const std::string& label, Svg* svg) {
+  const std::vector<ReportFrame>& frames = run.frames;
+  for (size_t i = 0; i < frames.size();) {
+    size_t j = i + 1;
+    const FailureReason tracker = TrackerReason(frames[i]);
+    while (j < frames.size() && frames[j].status == frames[i].status &&
+           frames[j].reason == frames[i].reason && TrackerReason(frames[j]) == tracker &&
+           frames[j].frame_id == frames[j - 1].frame_id + 1) {
+      ++j;
+    }
+    const ReportFrame& a = frames[i];
+    const ReportFrame& b = frames[j - 1];
+    std::string title = label + (label.empty() ? "" : ": ") +
+                        (a.frame_id == b.frame_id ? "frame " + Int(a.frame_id)
+                                                  : "frames " + Int(a.frame_id) + "-" +
+                                                        Int(b.frame_id)) +
+                        " (" + Int(static_cast<int64_t>(j - i)) + "): " + StatusName(a.status);
+    if (tracker != FailureReason::kNone) title += ", tracker: " + std::string(ToString(tracker));
+    if (a.reason != FailureReason::kNone && a.reason != tracker) {
+      title += ", " + std::string(ToString(a.reason));
+    }
+    svg->Rect(axis.X(a.frame_id), y, axis.dx() * static_cast<double>(j - i), h,
+              StatusColor(a.status), std::string("st st-") + StatusName(a.status),
+              "data-first=\"" + Int(a.frame_id) + "\" data-last=\"" + Int(b.frame_id) + "\"",
+              title);
+    i = j;
+  }
+}
+
+// ---------------------------------------------------------------------------
+// Sections.
+
+constexpr double kTimelineWidth = 1160;
+constexpr double kLabelWidth = 150;
+constexpr double kRightMargin = 16;
+
+std::string OverviewSvg(const std::vector<ReportRun>& runs) {
+  std::vector<const ReportRun*> all;
+  for (const ReportRun& r : runs) all.push_back(&r);
+  const FrameAxis axis =
+      MakeAxis(all, kLabelWidth, kTimelineWidth - kLabelWidth - kRightMargin);
+  const double band = 26, gap = 8, top = 8;
+  const double axis_y = top + static_cast<double>(runs.size()) * (band + gap);
+  const double height = axis_y + 34;
+  Svg svg(kTimelineWidth, height,
+          "class=\"overview\" data-timeline=\"overview\" data-run=\"-1\" " +
+              axis.DataAttributes());
+  DrawFrameAxis(axis, top, axis_y, &svg);
+  for (size_t k = 0; k < runs.size(); ++k) {
+    const double y = top + static_cast<double>(k) * (band + gap);
+    svg.Text(kLabelWidth - 8, y + band * 0.65, runs[k].label, "end", "lane");
+    svg.Rect(axis.x0, y, axis.width, band, kNoMapColor, "bg");
+    DrawStatusBand(runs[k], axis, y, band, runs[k].label, &svg);
+  }
+  svg.Line(axis.x0, top, axis.x0, axis_y, "#000", 1, "cursor",
+           "visibility=\"hidden\" pointer-events=\"none\"");
+  return svg.Finish();
+}
+
+// A trajectory plot; `second` is the row of PlotAxes for the vertical axis
+// (1: top view, 2: side view).
+std::string TrajectorySvg(const ReportRun& run, size_t run_index, const Eigen::Matrix3d& axes,
+                          int second, const std::string& view) {
+  const double width = 560, height = 430;
+  const double left = 56, right = 12, top = 12, bottom = 44;
+  const double pw = width - left - right, ph = height - top - bottom;
+  const auto project = [&](const Eigen::Vector3d& p) {
+    return std::make_pair(axes.row(0).dot(p), axes.row(second).dot(p));
+  };
+  std::vector<std::pair<double, double>> gt;
+  for (const Eigen::Vector3d& p : run.ground_truth_positions) gt.push_back(project(p));
+  double umin = 0, umax = 0, vmin = 0, vmax = 0;
+  bool any = false;
+  const auto extend = [&](const std::pair<double, double>& q) {
+    if (!any) {
+      umin = umax = q.first;
+      vmin = vmax = q.second;
+      any = true;
+      return;
+    }
+    umin = std::min(umin, q.first);
+    umax = std::max(umax, q.first);
+    vmin = std::min(vmin, q.second);
+    vmax = std::max(vmax, q.second);
+  };
+  for (const auto& q : gt) extend(q);
+  for (const ReportFrame& f : run.frames) {
+    if (f.position_source != PlotPosition::kNone) extend(project(f.position));
+  }
+  Svg svg(width, height,
+          "class=\"traj\" data-traj=\"" + view + "\" data-run=\"" +
+              Int(static_cast<int64_t>(run_index)) + "\"");
+  svg.Rect(left, top, pw, ph, "#ffffff", "frame", "stroke=\"#bdbdbd\"");
+  if (!any) {
+    svg.Text(left + pw / 2, top + ph / 2, "no frame to draw", "middle", "note");
+    return svg.Finish();
+  }
+  // Equal scale on both axes, 4% padding.
+  const double du = std::max(umax - umin, 1e-9), dv = std::max(vmax - vmin, 1e-9);
+  const double scale = std::min(pw / (du * 1.08), ph / (dv * 1.08));
+  const double uc = (umin + umax) / 2, vc = (vmin + vmax) / 2;
+  const auto sx = [&](double u) { return left + pw / 2 + (u - uc) * scale; };
+  const auto sy = [&](double v) { return top + ph / 2 - (v - vc) * scale; };
+  const auto to_px = [&](const std::pair<double, double>& q) {
+    return std::make_pair(sx(q.first), sy(q.second));
+  };
+  // Grid and ticks (one step for both axes: equal scale).
+  const double step = NiceStep(std::max(pw, ph) / scale, 8);
+  for (double u = std::ceil((uc - pw / 2 / scale) / step) * step; sx(u) <= left + pw;
+       u += step) {
+    svg.Line(sx(u), top, sx(u), top + ph, "#eeeeee", 1, "grid");
+    svg.Text(sx(u), top + ph + 14, TickLabel(u), "middle", "axis");
+  }
+  for (double v = std::ceil((vc - ph / 2 / scale) / step) * step; sy(v) >= top; v += step) {
+    svg.Line(left, sy(v), left + pw, sy(v), "#eeeeee", 1, "grid");
+    svg.Text(left - 4, sy(v) + 4, TickLabel(v), "end", "axis");
+  }
+  const std::string unit = run.has_ground_truth() ? " [m]" : " [map units]";
+  svg.Text(left + pw, height - 6, "principal axis 1" + unit, "end", "axis");
+  svg.Text(14, top + ph / 2, "principal axis " + Int(second + 1) + unit, "middle", "axis",
+           "transform=\"rotate(-90 14 " + Px(top + ph / 2) + ")\"");
+
+  // Ground truth, then the estimate per map (broken where frames are
+  // missing), then the markers.
+  std::vector<std::pair<double, double>> line;
+  for (const auto& q : gt) line.push_back(to_px(q));
+  svg.Polyline(line, kGroundTruthColor, 1.5, "gt");
+  line.clear();
+  const ReportFrame* previous = nullptr;
+  for (const ReportFrame& f : run.frames) {
+    const bool drawn = IsPosed(f.status) && f.position_source != PlotPosition::kGroundTruth &&
+                       f.position_source != PlotPosition::kNone;
+    if (!drawn) {
+      previous = nullptr;
+      continue;
+    }
+    if (previous == nullptr || previous->map_id != f.map_id ||
+        previous->frame_id + 1 != f.frame_id) {
+      svg.Polyline(line, "#757575", 0.8, "est");
+      line.clear();
+    }
+    line.push_back(to_px(project(f.position)));
+    previous = &f;
+  }
+  svg.Polyline(line, "#757575", 0.8, "est");
+  for (FrameStatus status : kDrawOrder) {
+    for (const ReportFrame& f : run.frames) {
+      if (f.status != status || f.position_source == PlotPosition::kNone) continue;
+      const auto [x, y] = to_px(project(f.position));
+      const bool hollow = f.position_source == PlotPosition::kGroundTruth;
+      const std::string cls = std::string("pt st-") + StatusName(status) + (hollow ? " gtpos" : "");
+      const double r = IsPosed(status) ? 2.4 : 3.2;
+      svg.Circle(x, y, r, hollow ? "none" : StatusColor(status),
+                 hollow ? StatusColor(status) : "", cls, "data-f=\"" + Int(f.frame_id) + "\"");
+    }
+  }
+  return svg.Finish();
+}
+
+// Timeline of one run; lanes top to bottom.
+std::string TimelineSvg(const ReportRun& run, size_t run_index) {
+  const FrameAxis axis =
+      MakeAxis({&run}, kLabelWidth, kTimelineWidth - kLabelWidth - kRightMargin);
+  const double dx = axis.dx();
+  const double bar = std::max(0.6, dx * 0.9);
+
+  double y = 8;
+  const double events_y = y, events_h = 14;
+  y += events_h + 4;
+  const double status_y = y, status_h = 22;
+  y += status_h + 3;
+  const double reason_y = y, reason_h = 12;
+  y += reason_h + 3;
+  const double map_y = y, map_h = 12;
+  y += map_h + 3;
+  const double kf_y = y, kf_h = 10;
+  y += kf_h + 12;
+  const double matched_y = y, matched_h = 80;
+  y += matched_h + 14;
+  const double points_y = y, points_h = 70;
+  y += points_h + 14;
+  const double time_y = y, time_h = 80;
+  y += time_h;
+  const double axis_y = y + 2;
+  const double height = axis_y + 34;
+
+  Svg svg(kTimelineWidth, height,
+          "class=\"timeline\" data-timeline=\"run\" data-run=\"" +
+              Int(static_cast<int64_t>(run_index)) + "\" " + axis.DataAttributes());
+  DrawFrameAxis(axis, events_y, axis_y, &svg);
+  const auto lane_label = [&](double ly, double lh, const std::string& text) {
+    svg.Text(kLabelWidth - 8, ly + lh / 2 + 4, text, "end", "lane");
+  };
+  lane_label(events_y, events_h, "events");
+  lane_label(status_y, status_h, "status");
+  lane_label(reason_y, reason_h, "tracker's reason");
+  lane_label(map_y, map_h, "map");
+  lane_label(kf_y, kf_h, "keyframes");
+
+  // Events: a tick in the events lane; tracking events also as a faint line
+  // across every lane.
+  for (const EventRecord& e : run.events) {
+    if (e.frame_id == kInvalidFrameId) continue;
+    const double x = axis.X(e.frame_id) + dx / 2;
+    std::string title = std::string(ToString(e.type)) + " at frame " + Int(e.frame_id);
+    if (e.map_id != kInvalidMapId) title += ", map " + Int(e.map_id);
+    if (!e.detail.empty()) title += ": " + e.detail;
+    if (IsTrackingEvent(e.type)) {
+      svg.Line(x, events_y, x, axis_y, EventColor(e.type), 0.8, "evline",
+               "stroke-opacity=\"0.35\" stroke-dasharray=\"3,3\"");
+    }
+    svg.Line(x, events_y, x, events_y + events_h, EventColor(e.type), 2.5,
+             std::string("ev ev-") + ToString(e.type), "", title);
+  }
+
+  svg.Rect(axis.x0, status_y, axis.width, status_h, kNoMapColor, "bg");
+  DrawStatusBand(run, axis, status_y, status_h, "", &svg);
+
+  // Tracker's reason and map: runs of equal values.
+  const auto runs_of = [&](const std::function<std::string(const ReportFrame&)>& key,
+                           const std::function<void(const ReportFrame&, const ReportFrame&,
+                                                    size_t)>& draw) {
+    const std::vector<ReportFrame>& frames = run.frames;
+    for (size_t i = 0; i < frames.size();) {
+      size_t j = i + 1;
+      const std::string k = key(frames[i]);
+      while (j < frames.size() && key(frames[j]) == k &&
+             frames[j].frame_id == frames[j - 1].frame_id + 1) {
+        ++j;
+      }
+      draw(frames[i], frames[j - 1], j - i);
+      i = j;
+    }
+  };
+  const auto range_text = [](const ReportFrame& a, const ReportFrame& b) {
+    return a.frame_id == b.frame_id ? "frame " + Int(a.frame_id)
+                                    : "frames " + Int(a.frame_id) + "-" + Int(b.frame_id);
+  };
+  runs_of([](const ReportFrame& f) { return std::string(ToString(TrackerReason(f))); },
+          [&](const ReportFrame& a, const ReportFrame& b, size_t n) {
+            const FailureReason r = TrackerReason(a);
+            if (r == FailureReason::kNone) return;
+            svg.Rect(axis.X(a.frame_id), reason_y, dx * static_cast<double>(n), reason_h,
+                     ReasonColor(r), std::string("rs rs-") + ToString(r), "",
+                     range_text(a, b) + ": tracker: " + ToString(r));
+          });
+  std::map<map_t, size_t> map_index;
+  for (const ReportMap& m : run.maps) map_index.emplace(m.map_id, map_index.size());
+  runs_of([](const ReportFrame& f) { return Int(f.map_id); },
+          [&](const ReportFrame& a, const ReportFrame& b, size_t n) {
+            const double w = dx * static_cast<double>(n);
+            if (a.map_id == kInvalidMapId) return;
+            const auto it = map_index.find(a.map_id);
+            const char* color = it == map_index.end()
+                                    ? kNoMapColor
+                                    : kMapPalette[it->second % std::size(kMapPalette)];
+            svg.Rect(axis.X(a.frame_id), map_y, w, map_h, color, "map", "",
+                     range_text(a, b) + ": map " + Int(a.map_id));
+            if (w > 40) {
+              svg.Text(axis.X(a.frame_id) + 3, map_y + map_h - 2, "map " + Int(a.map_id),
+                       "start", "small");
+            }
+          });
+
+  // Keyframes: a tick each, in the frame's status colour.
+  for (const ReportFrame& f : run.frames) {
+    if (!f.is_keyframe) continue;
+    const double x = axis.X(f.frame_id) + dx / 2;
+    svg.Line(x, kf_y, x, kf_y + kf_h, StatusColor(f.status), 1.2,
+             std::string("kf st-") + StatusName(f.status), "",
+             "keyframe " + Int(f.frame_id) + " (" + StatusName(f.status) + ")");
+  }
+
+  // A chart frame with its label and y range [0, ymax].
+  const auto chart = [&](double cy, double ch, double ymax, const std::string& label,
+                         const std::string& unit) {
+    svg.Rect(axis.x0, cy, axis.width, ch, "#fafafa", "chart", "stroke=\"#e0e0e0\"");
+    svg.Text(kLabelWidth - 8, cy + ch / 2 + 4, label, "end", "lane");
+    svg.Text(axis.x0 - 3, cy + 9, TickLabel(ymax) + unit, "end", "small");
+    svg.Text(axis.x0 - 3, cy + ch, "0", "end", "small");
+  };
+
+  // Matched map points: bars in the status colour.
+  int max_matched = 0;
+  for (const ReportFrame& f : run.frames) max_matched = std::max(max_matched, f.num_matched_points);
+  const double matched_max = NiceCeil(max_matched);
+  chart(matched_y, matched_h, matched_max, "matched map points", "");
+  for (FrameStatus status : kStatuses) {
+    std::vector<std::pair<double, std::pair<double, double>>> bars;
+    for (const ReportFrame& f : run.frames) {
+      if (f.status != status || f.num_matched_points <= 0) continue;
+      const double top_y = matched_y + matched_h -
+                           matched_h * f.num_matched_points / matched_max;
+      bars.push_back({axis.X(f.frame_id) + dx / 2, {matched_y + matched_h, top_y}});
+    }
+    svg.Bars(bars, StatusColor(status), bar, std::string("matched st-") + StatusName(status));
+  }
+
+  // Map points created so far and kept at the end.
+  int64_t max_points = 0;
+  for (const ReportFrame& f : run.frames) max_points = std::max(max_points, f.points_created);
+  const double points_max = NiceCeil(static_cast<double>(max_points));
+  chart(points_y, points_h, points_max, "map points", "");
+  for (int kept = 0; kept < 2; ++kept) {
+    std::vector<std::pair<double, double>> line;
+    for (const ReportFrame& f : run.frames) {
+      const double v = static_cast<double>(kept ? f.points_kept : f.points_created);
+      line.push_back({axis.X(f.frame_id) + dx / 2, points_y + points_h - points_h * v / points_max});
+    }
+    svg.Polyline(line, kept ? kPointsKeptColor : kPointsCreatedColor, kept ? 1.5 : 1.0,
+                 kept ? "points-kept" : "points-created");
+  }
+  svg.Text(axis.x0 + 6, points_y + 12,
+           "grey: created up to the frame; black: of those, kept to the end", "start", "small");
+
+  // Track time (line) and recover time (bars); the range is capped at the
+  // 98th percentile so that a few slow frames do not flatten the rest.
+  std::vector<double> times;
+  for (const ReportFrame& f : run.frames) {
+    if (f.track_ms) times.push_back(*f.track_ms);
+    if (f.recover_ms) times.push_back(*f.recover_ms);
+  }
+  double time_max = 1;
+  bool clipped = false;
+  if (!times.empty()) {
+    std::vector<double> sorted = times;
+    std::sort(sorted.begin(), sorted.end());
+    const double p98 = sorted[std::min(sorted.size() - 1,
+                                       static_cast<size_t>(0.98 * static_cast<double>(sorted.size())))];
+    time_max = NiceCeil(p98 * 1.1);
+    clipped = sorted.back() > time_max;
+  }
+  chart(time_y, time_h, time_max, "time per frame", " ms");
+  const auto time_px = [&](double ms) {
+    return time_y + time_h - time_h * std::min(ms, time_max) / time_max;
+  };
+  std::vector<std::pair<double, std::pair<double, double>>> recover_bars;
+  for (const ReportFrame& f : run.frames) {
+    if (f.recover_ms) {
+      recover_bars.push_back({axis.X(f.frame_id) + dx / 2, {time_y + time_h, time_px(*f.recover_ms)}});
+    }
+  }
+  svg.Bars(recover_bars, StatusColor(FrameStatus::kRecovered), bar, "recover-ms");
+  std::vector<std::pair<double, double>> track_line;
+  for (const ReportFrame& f : run.frames) {
+    if (!f.track_ms) {
+      svg.Polyline(track_line, kTrackTimeColor, 1, "track-ms");
+      track_line.clear();
+      continue;
+    }
+    track_line.push_back({axis.X(f.frame_id) + dx / 2, time_px(*f.track_ms)});
+  }
+  svg.Polyline(track_line, kTrackTimeColor, 1, "track-ms");
+  svg.Text(axis.x0 + 6, time_y + 12,
+           std::string("line: track time; blue bars: recover time") +
+               (clipped ? "; values above " + TickLabel(time_max) + " ms drawn at the top" : ""),
+           "start", "small");
+
+  svg.Line(axis.x0, events_y, axis.x0, axis_y, "#000", 1, "cursor",
+           "visibility=\"hidden\" pointer-events=\"none\"");
+  return svg.Finish();
+}
+
+// The summary table: one row per figure, one column per run.
+std::string SummaryTable(const std::vector<ReportRun>& runs) {
+  struct Row {
+    const char* label;
+    const char* key;  // JSON key (data-key), empty for composite rows.
+    std::function<std::string(const ReportFigures&)> text;
+    std::function<std::optional<double>(const ReportFigures&)> exact;
+  };
+  const auto none = [](const ReportFigures&) -> std::optional<double> { return std::nullopt; };
+  const std::vector<Row> rows = {
+      {"frames", "frames", [](const ReportFigures& f) { return Int(f.frames); },
+       [](const ReportFigures& f) { return std::optional<double>(f.frames); }},
+      {"tracked / recovered / lost", "",
+       [](const ReportFigures& f) {
+         return Int(f.tracked) + " / " + Int(f.recovered) + " / " + Int(f.untracked) +
+                (f.unrecoverable > 0 ? " (" + Int(f.unrecoverable) + " unrecoverable)" : "");
+       },
+       none},
+      {"online TCR", "online_tcr", [](const ReportFigures& f) { return Fixed(f.online_tcr, 4); },
+       [](const ReportFigures& f) { return f.online_tcr; }},
+      {"overall TCR", "overall_tcr",
+       [](const ReportFigures& f) { return Fixed(f.overall_tcr, 4); },
+       [](const ReportFigures& f) { return f.overall_tcr; }},
+      {"RMS ATE [m]", "ate_rmse_m", [](const ReportFigures& f) { return Fixed(f.ate_rmse_m, 4); },
+       [](const ReportFigures& f) { return f.ate_rmse_m; }},
+      {"RMS ATE tracked / recovered [m]", "",
+       [](const ReportFigures& f) {
+         return Fixed(f.ate_tracked_rmse_m, 4) + " / " + Fixed(f.ate_recovered_rmse_m, 4);
+       },
+       none},
+      {"RMS RPE [m]", "rpe_trans_rmse_m",
+       [](const ReportFigures& f) { return Fixed(f.rpe_trans_rmse_m, 4); },
+       [](const ReportFigures& f) { return f.rpe_trans_rmse_m; }},
+      {"RMS RPE rotation [deg]", "rpe_rot_rmse_deg",
+       [](const ReportFigures& f) { return Fixed(f.rpe_rot_rmse_deg, 3); },
+       [](const ReportFigures& f) { return f.rpe_rot_rmse_deg; }},
+      {"poses matched to GT", "matched",
+       [](const ReportFigures& f) { return Int(static_cast<int64_t>(f.matched)); },
+       [](const ReportFigures& f) { return std::optional<double>(f.matched); }},
+      {"maps", "maps", [](const ReportFigures& f) { return Int(f.maps); },
+       [](const ReportFigures& f) { return std::optional<double>(f.maps); }},
+      {"keyframes", "keyframes", [](const ReportFigures& f) { return Int(f.keyframes); },
+       [](const ReportFigures& f) { return std::optional<double>(f.keyframes); }},
+      {"map points", "map_points", [](const ReportFigures& f) { return Int(f.map_points); },
+       [](const ReportFigures& f) { return std::optional<double>(f.map_points); }},
+      {"mean track time [ms]", "mean_track_ms",
+       [](const ReportFigures& f) { return Fixed(f.mean_track_ms, 2); },
+       [](const ReportFigures& f) { return f.mean_track_ms; }},
+      {"mean recover time [ms]", "mean_recover_ms",
+       [](const ReportFigures& f) {
+         return f.mean_recover_ms
+                    ? Fixed(f.mean_recover_ms, 2) + " (" + Int(f.recover_frames) + " frames)"
+                    : std::string("n/a");
+       },
+       [](const ReportFigures& f) { return f.mean_recover_ms; }},
+  };
+  std::ostringstream s;
+  s << "<table class=\"summary\" id=\"summary-table\">\n<thead><tr><th></th>";
+  for (const ReportRun& r : runs) s << "<th>" << HtmlEscape(r.label) << "</th>";
+  s << "</tr></thead>\n<tbody>\n";
+  for (const Row& row : rows) {
+    s << "<tr><th>" << row.label << "</th>";
+    for (const ReportRun& r : runs) {
+      s << "<td";
+      if (row.key[0] != '\0') {
+        s << " data-key=\"" << row.key << "\" data-value=\"" << Exact(row.exact(r.figures))
+          << '"';
+      }
+      s << '>' << HtmlEscape(row.text(r.figures)) << "</td>";
+    }
+    s << "</tr>\n";
+  }
+  s << "</tbody></table>\n";
+  return s.str();
+}
+
+std::string RunInputs(const ReportRun& run) {
+  std::ostringstream s;
+  s << "<p class=\"inputs\">database <code>" << HtmlEscape(run.db_path) << "</code>";
+  if (run.run && !run.run->dataset_path.empty()) {
+    s << ", dataset <code>" << HtmlEscape(run.run->dataset_path) << "</code>";
+  }
+  s << ", ground truth ";
+  if (run.has_ground_truth()) {
+    s << "<code>" << HtmlEscape(run.ground_truth_path) << "</code> ("
+      << (run.options.alignment == AlignmentType::kSim3 ? "Sim(3)" : "SE(3)")
+      << " alignment per map, association max difference "
+      << TickLabel(run.options.max_time_difference) << " s, RPE delta "
+      << TickLabel(run.options.rpe_delta) << " s)";
+  } else {
+    s << "none";
+  }
+  if (run.run) {
+    s << "<br>run of " << HtmlEscape(run.run->started_at) << " by slamdb "
+      << HtmlEscape(run.run->program_version);
+    if (!run.run->command_line.empty()) {
+      s << ": <code>" << HtmlEscape(run.run->command_line) << "</code>";
+    }
+    if (run.run->finished_at.empty()) {
+      s << "<br><b>The run did not finish</b> (no finished_at: still running, stopped or "
+           "crashed); the report shows the frames written so far.";
+    } else {
+      s << ", finished " << HtmlEscape(run.run->finished_at);
+    }
+  }
+  s << "</p>\n";
+  return s.str();
+}
+
+std::string TrajectorySection(const ReportRun& run, size_t run_index) {
+  std::vector<Eigen::Vector3d> basis = run.ground_truth_positions;
+  if (basis.empty()) {
+    for (const ReportFrame& f : run.frames) {
+      if (f.position_source != PlotPosition::kNone) basis.push_back(f.position);
+    }
+  }
+  const Eigen::Matrix3d axes = PlotAxes(basis);
+  size_t aligned = 0;
+  for (const ReportMap& m : run.maps) aligned += m.aligned;
+  std::ostringstream s;
+  s << "<div class=\"plots\">\n<figure>" << TrajectorySvg(run, run_index, axes, 1, "top")
+    << "<figcaption>Top view (principal axes 1 and 2)</figcaption></figure>\n<figure>"
+    << TrajectorySvg(run, run_index, axes, 2, "side")
+    << "<figcaption>Side view (principal axes 1 and 3)</figcaption></figure>\n</div>\n";
+  s << "<p class=\"note\">";
+  if (run.has_ground_truth()) {
+    s << "Grey line: ground truth. Filled markers: the estimate of each posed frame after its "
+         "map's alignment onto the ground truth (slamdb_eval's, "
+      << aligned << " of " << run.maps.size()
+      << " maps aligned). Hollow markers: frames without an aligned pose (lost, unrecoverable, "
+         "or in a map that could not be aligned), at their ground-truth position.";
+  } else {
+    s << "No ground truth: each map is drawn in its own coordinates (not aligned); frames "
+         "without a pose are shown on the timeline only.";
+  }
+  s << " Axes: the principal directions of the "
+    << (run.has_ground_truth() ? "ground truth" : "estimate") << ".</p>\n";
+  return s.str();
+}
+
+std::string StretchTable(const ReportRun& run) {
+  std::ostringstream s;
+  if (run.loss_stretches.empty()) {
+    return "<p>The tracker tracked every frame.</p>\n";
+  }
+  s << "<table class=\"list stretches\">\n<thead><tr><th>first</th><th>last</th><th>frames</th>"
+       "<th>recovered</th><th>unrecoverable</th><th>still lost</th><th>tracker's reasons</th>"
+       "<th>ended by</th></tr></thead>\n<tbody>\n";
+  for (const LossStretch& l : run.loss_stretches) {
+    std::string reasons;
+    for (FailureReason r : l.tracker_reasons) {
+      reasons += (reasons.empty() ? "" : ", ") + Swatch(ReasonColor(r)) + ToString(r);
+    }
+    s << "<tr><td>" << l.first << "</td><td>" << l.last << "</td><td>" << l.frames
+      << "</td><td>" << l.recovered << "</td><td>" << l.unrecoverable << "</td><td>" << l.lost
+      << "</td><td>" << reasons << "</td><td>" << HtmlEscape(l.ended_by) << "</td></tr>\n";
+  }
+  s << "</tbody></table>\n";
+  return s.str();
+}
+
+std::string MapTable(const ReportRun& run) {
+  std::ostringstream s;
+  if (run.maps.empty()) return "<p>No map was made.</p>\n";
+  s << "<table class=\"list maps\">\n<thead><tr><th>map</th><th>created at frame</th>"
+       "<th>reason</th><th>posed frames</th><th>keyframes</th><th>map points</th>"
+       "<th>aligned</th><th>scale</th><th>RMS ATE [m]</th></tr></thead>\n<tbody>\n";
+  std::map<map_t, size_t> index;
+  for (const ReportMap& m : run.maps) {
+    const size_t k = index.size();
+    index[m.map_id] = k;
+    s << "<tr><td>" << Swatch(kMapPalette[k % std::size(kMapPalette)]) << m.map_id
+      << "</td><td>" << m.created_frame_id << "</td><td>" << ToString(m.reason) << "</td><td>"
+      << m.posed_frames << "</td><td>" << m.keyframes << "</td><td>" << m.points << "</td><td>"
+      << (run.has_ground_truth() ? (m.aligned ? "yes" : "no") : "n/a") << "</td><td>"
+      << Fixed(m.scale, 4) << "</td><td>" << Fixed(m.ate_rmse_m, 4) << "</td></tr>\n";
+  }
+  s << "</tbody></table>\n";
+  return s.str();
+}
+
+std::string EventTable(const ReportRun& run) {
+  if (run.events.empty()) return "<p>No events.</p>\n";
+  std::ostringstream s;
+  s << "<table class=\"list events\">\n<thead><tr><th>#</th><th>frame</th><th>event</th>"
+       "<th>map</th><th>detail</th></tr></thead>\n<tbody>\n";
+  for (size_t i = 0; i < run.events.size(); ++i) {
+    const EventRecord& e = run.events[i];
+    s << "<tr class=\"event ev-" << ToString(e.type) << "\"><td>" << i + 1 << "</td><td>"
+      << (e.frame_id == kInvalidFrameId ? std::string() : Int(e.frame_id)) << "</td><td>"
+      << Swatch(EventColor(e.type)) << ToString(e.type) << "</td><td>"
+      << (e.map_id == kInvalidMapId ? std::string() : Int(e.map_id)) << "</td><td>"
+      << HtmlEscape(e.detail) << "</td></tr>\n";
+  }
+  s << "</tbody></table>\n";
+  return s.str();
+}
+
+// The embedded data: figures (slamdb_eval's keys) and per-frame columns.
+std::string DataJson(const std::vector<ReportRun>& runs) {
+  JsonWriter w(0);
+  w.BeginObject();
+  w.Key("runs").BeginArray();
+  for (const ReportRun& r : runs) {
+    const ReportFigures& f = r.figures;
+    w.BeginObject();
+    w.Field("label", r.label);
+    w.Field("db", r.db_path);
+    w.Field("ground_truth", r.has_ground_truth() ? std::optional<std::string>(r.ground_truth_path)
+                                                 : std::nullopt);
+    w.Key("figures").BeginObject();
+    w.Field("frames", f.frames);
+    w.Field("tracked", f.tracked);
+    w.Field("recovered", f.recovered);
+    w.Field("untracked", f.untracked);
+    w.Field("unrecoverable", f.unrecoverable);
+    w.Field("online_tcr", f.online_tcr);
+    w.Field("overall_tcr", f.overall_tcr);
+    w.Field("matched", f.matched);
+    w.Field("ate_rmse_m", f.ate_rmse_m);
+    w.Field("ate_tracked_rmse_m", f.ate_tracked_rmse_m);
+    w.Field("ate_recovered_rmse_m", f.ate_recovered_rmse_m);
+    w.Field("rpe_trans_rmse_m", f.rpe_trans_rmse_m);
+    w.Field("rpe_rot_rmse_deg", f.rpe_rot_rmse_deg);
+    w.Field("scale", f.scale);
+    w.Field("maps", f.maps);
+    w.Field("keyframes", f.keyframes);
+    w.Field("map_points", f.map_points);
+    w.Field("mean_track_ms", f.mean_track_ms);
+    w.Field("mean_recover_ms", f.mean_recover_ms);
+    w.Field("recover_frames", f.recover_frames);
+    w.EndObject();
+    w.Key("frames").BeginObject();
+    const auto column = [&](const char* key, const std::function<void(const ReportFrame&)>& v) {
+      w.Key(key).BeginArray();
+      for (const ReportFrame& fr : r.frames) v(fr);
+      w.EndArray();
+    };
+    column("frame_id", [&](const ReportFrame& fr) { w.Value(fr.frame_id); });
+    column("status", [&](const ReportFrame& fr) { w.Value(StatusName(fr.status)); });
+    column("tracker_reason", [&](const ReportFrame& fr) {
+      const FailureReason t = TrackerReason(fr);
+      if (t == FailureReason::kNone) {
+        w.Null();
+      } else {
+        w.Value(ToString(t));
+      }
+    });
+    column("reason", [&](const ReportFrame& fr) {
+      if (fr.reason == FailureReason::kNone) {
+        w.Null();
+      } else {
+        w.Value(ToString(fr.reason));
+      }
+    });
+    column("map_id", [&](const ReportFrame& fr) { w.Value(fr.map_id); });
+    column("keyframe", [&](const ReportFrame& fr) { w.Value(fr.is_keyframe); });
+    column("matched", [&](const ReportFrame& fr) { w.Value(fr.num_matched_points); });
+    column("map_points", [&](const ReportFrame& fr) { w.Value(fr.points_kept); });
+    column("track_ms", [&](const ReportFrame& fr) { w.Value(fr.track_ms); });
+    column("recover_ms", [&](const ReportFrame& fr) { w.Value(fr.recover_ms); });
+    column("ate_m", [&](const ReportFrame& fr) { w.Value(fr.ate_error); });
+    w.EndObject();
+    w.EndObject();
+  }
+  w.EndArray();
+  w.EndObject();
+  // No '<' inside the script element ("</script" would end it): the JSON
+  // escape \u003c reads back as the same text.
+  const std::string json = w.str();
+  std::string out;
+  out.reserve(json.size());
+  for (char c : json) {
+    if (c == '<') {
+      out += "\\u003c";
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+constexpr char kStyle[] = R"css(
+body { font-family: sans-serif; font-size: 14px; color: #212121; margin: 16px 24px; }
+h1 { font-size: 22px; margin: 0 0 8px; }
+h2 { font-size: 18px; margin: 28px 0 8px; border-bottom: 1px solid #e0e0e0; }
+h3 { font-size: 15px; margin: 18px 0 6px; }
+code { font-size: 12px; }
+table { border-collapse: collapse; margin: 6px 0; }
+th, td { border: 1px solid #e0e0e0; padding: 3px 8px; text-align: right; }
+th { background: #f5f5f5; }
+table.summary tbody th, table.list td:last-child { text-align: left; }
+.sw { display: inline-block; width: 10px; height: 10px; margin: 0 3px 0 6px; border: 1px solid #9e9e9e; vertical-align: middle; }
+.legend { font-size: 12px; margin: 4px 0 8px; line-height: 20px; }
+.note { font-size: 12px; color: #616161; max-width: 1160px; }
+.plots { display: flex; flex-wrap: wrap; gap: 12px; }
+figure { margin: 0; }
+figcaption { font-size: 12px; color: #616161; text-align: center; }
+svg text { font-family: sans-serif; font-size: 11px; fill: #424242; }
+svg text.small { font-size: 10px; }
+svg text.lane { font-size: 12px; fill: #212121; }
+#tip { position: absolute; display: none; white-space: pre; background: #ffffe0; border: 1px solid #9e9e9e; padding: 4px 6px; font-size: 12px; pointer-events: none; }
+)css";
+
+// Tooltips: the frame under the mouse on the timelines (all runs on the
+// overview) and the frame of a trajectory marker.
+constexpr char kScript[] = R"js(
+(function () {
+  'use strict';
+  var source = document.getElementById('slamdb-report-data');
+  var tip = document.getElementById('tip');
+  if (!source || !tip) return;
+  var data = JSON.parse(source.textContent);
+  var index = data.runs.map(function (run) {
+    var m = {};
+    run.frames.frame_id.forEach(function (id, i) { m[id] = i; });
+    return m;
+  });
+  function fmt(v, d) { return v === null || v === undefined ? 'n/a' : v.toFixed(d); }
+  function describe(k, id, full) {
+    var f = data.runs[k].frames, i = index[k][id];
+    var s = data.runs.length > 1 ? data.runs[k].label + ': ' : '';
+    if (i === undefined) return s + 'no frame ' + id;
+    s += 'frame ' + id + ': ' + f.status[i];
+    if (f.tracker_reason[i] !== null) s += ' (tracker: ' + f.tracker_reason[i] + ')';
+    if (f.reason[i] !== null && f.reason[i] !== f.tracker_reason[i]) s += ', ' + f.reason[i];
+    if (!full) return s;
+    s += '\nmap ' + (f.map_id[i] < 0 ? 'none' : f.map_id[i]) + (f.keyframe[i] ? ', keyframe' : '');
+    s += '\nmatched map points ' + f.matched[i] + ', map points ' + f.map_points[i];
+    s += '\ntrack ' + fmt(f.track_ms[i], 2) + ' ms, recover ' + fmt(f.recover_ms[i], 2) + ' ms';
+    if (f.ate_m[i] !== null) s += '\nATE ' + fmt(f.ate_m[i], 4) + ' m';
+    return s;
+  }
+  function show(e, text) {
+    tip.textContent = text;
+    tip.style.display = 'block';
+    tip.style.left = (e.pageX + 14) + 'px';
+    tip.style.top = (e.pageY + 14) + 'px';
+  }
+  function hide() { tip.style.display = 'none'; }
+  Array.prototype.forEach.call(document.querySelectorAll('svg[data-timeline]'), function (svg) {
+    var k = Number(svg.getAttribute('data-run'));
+    var x0 = Number(svg.getAttribute('data-x0')), dx = Number(svg.getAttribute('data-dx'));
+    var first = Infinity;
+    data.runs.forEach(function (run, j) {
+      if ((k < 0 || j === k) && run.frames.frame_id.length > 0) first = Math.min(first, run.frames.frame_id[0]);
+    });
+    var cursor = svg.querySelector('.cursor');
+    svg.addEventListener('mousemove', function (e) {
+      var ctm = svg.getScreenCTM();
+      if (!ctm || !isFinite(first)) return;
+      var p = svg.createSVGPoint();
+      p.x = e.clientX; p.y = e.clientY;
+      p = p.matrixTransform(ctm.inverse());
+      var id = first + Math.floor((p.x - x0) / dx);
+      if (p.x < x0) { hide(); return; }
+      var lines = [];
+      data.runs.forEach(function (run, j) { if (k < 0 || j === k) lines.push(describe(j, id, k >= 0)); });
+      show(e, lines.join('\n'));
+      if (cursor) {
+        var x = x0 + (id - first + 0.5) * dx;
+        cursor.setAttribute('x1', x); cursor.setAttribute('x2', x);
+        cursor.setAttribute('visibility', 'visible');
+      }
+    });
+    svg.addEventListener('mouseleave', function () {
+      hide();
+      if (cursor) cursor.setAttribute('visibility', 'hidden');
+    });
+  });
+  Array.prototype.forEach.call(document.querySelectorAll('svg[data-traj]'), function (svg) {
+    var k = Number(svg.getAttribute('data-run'));
+    svg.addEventListener('mouseover', function (e) {
+      var f = e.target.getAttribute && e.target.getAttribute('data-f');
+      if (f === null || f === undefined) return;
+      show(e, describe(k, Number(f), true));
+    });
+    svg.addEventListener('mouseout', hide);
+  });
+})();
+)js";
+
+}  // namespace
+
+std::string HtmlEscape(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (char c : text) {
+    switch (c) {
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&#39;";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+const char* StatusColor(FrameStatus status) {
+  switch (status) {
+    case FrameStatus::kTracked:
+      return "#2ca02c";
+    case FrameStatus::kRecovered:
+      return "#1f77b4";
+    case FrameStatus::kLost:
+      return "#d62728";
+    case FrameStatus::kUnrecoverable:
+      return "#9467bd";
+  }
+  return "#000000";
+}
+
+const char* ReasonColor(FailureReason reason) {
+  switch (reason) {
+    case FailureReason::kNone:
+      return "#ffffff";
+    case FailureReason::kNotInitialized:
+      return "#bdbdbd";
+    case FailureReason::kNoParallax:
+      return "#ff7f0e";
+    case FailureReason::kTooFewFeatures:
+      return "#8c564b";
+    case FailureReason::kTooFewMatches:
+      return "#e377c2";
+    case FailureReason::kTrackingFailed:
+      return "#bcbd22";
+    case FailureReason::kRelocalizationFailed:
+      return "#17becf";
+    case FailureReason::kUnreadableImage:
+      return "#616161";
+    case FailureReason::kPnpFailed:
+      return "#393b79";
+  }
+  return "#000000";
+}
+
+const char* EventColor(EventType type) {
+  switch (type) {
+    case EventType::kInit:
+      return "#000000";
+    case EventType::kReinit:
+      return "#8c564b";
+    case EventType::kRelocalization:
+      return "#17becf";
+    case EventType::kLost:
+      return "#ff7f0e";
+    case EventType::kRecoveryStart:
+      return "#9ecae1";
+    case EventType::kRecoveryEnd:
+      return "#08519c";
+    case EventType::kResume:
+      return "#969696";
+  }
+  return "#000000";
+}
+
+std::string RenderHtmlReport(const std::vector<ReportRun>& runs,
+                             const HtmlReportOptions& options) {
+  THROW_CHECK(!runs.empty());
+  THROW_CHECK(options.Check());
+  std::ostringstream s;
+  s << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>"
+    << HtmlEscape(options.title) << "</title>\n<style>" << kStyle << "</style>\n</head>\n<body>\n";
+  s << "<h1>" << HtmlEscape(options.title) << "</h1>\n";
+  for (const ReportRun& r : runs) {
+    s << "<div><b>" << HtmlEscape(r.label) << "</b></div>\n" << RunInputs(r);
+  }
+
+  s << "<h2 id=\"summary\">Summary</h2>\n" << SummaryTable(runs);
+  s << "<p class=\"note\">TCR: trajectory completeness (online: tracked / frames; overall: "
+       "(tracked + recovered) / frames). ATE and RPE after per-map alignment against the "
+       "ground truth, as slamdb_eval computes them. Maps, keyframes, map points (not culled) and "
+       "mean track time as slamdb_run's summary; mean recover time over the frames the "
+       "recovery worker processed. n/a: the figure does not apply (no ground truth, no "
+       "aligned map, no recovered frame).</p>\n";
+
+  s << "<h2 id=\"status\">Frame status</h2>\n" << Legend() << OverviewSvg(runs);
+
+  for (size_t k = 0; k < runs.size(); ++k) {
+    const ReportRun& r = runs[k];
+    s << "<section class=\"run\" id=\"run-" << k << "\">\n<h2>" << HtmlEscape(r.label)
+      << "</h2>\n";
+    s << "<h3>Trajectory</h3>\n" << TrajectorySection(r, k);
+    s << "<h3>Timeline</h3>\n" << TimelineSvg(r, k);
+    s << "<h3>Loss stretches</h3>\n" << StretchTable(r);
+    s << "<h3>Maps</h3>\n" << MapTable(r);
+    s << "<h3>Events</h3>\n" << EventTable(r);
+    s << "</section>\n";
+  }
+  s << "<div id=\"tip\"></div>\n";
+  s << "<script type=\"application/json\" id=\"slamdb-report-data\">" << DataJson(runs)
+    << "</script>\n";
+  s << "<script>" << kScript << "</script>\n</body>\n</html>\n";
+  return s.str();
+}
+
+}  // namespace slamdb

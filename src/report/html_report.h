@@ -1,0 +1,52 @@
+// The slamdb_report page: one self-contained HTML file (inline CSS, inline SVG
+// and a small inline script for tooltips; no network, no external resource)
+// showing one or more runs (report/report_model.h):
+//
+// - the summary table, one column per run (the recovery paper's Table 2:
+//   online / overall TCR, RMS ATE, RMS RPE, maps, keyframes, map points,
+//   mean track and recover time, and a few more);
+// - the frame status of every run on one frame axis (where the losses were,
+//   which frames recovery brought back);
+// - per run: top and side view of the trajectory (the estimate after its
+//   per-map alignment against the ground truth, each frame a marker in its
+//   status colour; frames without an aligned pose are hollow markers at their
+//   ground-truth position), the per-frame timeline (events, status, the
+//   tracker's reason, map, keyframes, matched map points, map points, track
+//   and recover time), the loss stretches, the maps and the events.
+//
+// Every text from the inputs (paths, details) is HTML-escaped. The output is
+// a pure function of the runs and options (no date, no randomness), so equal
+// inputs give byte-identical pages. The figures are also embedded as JSON in
+// <script type="application/json" id="slamdb-report-data"> (keys as in
+// slamdb_eval --json and slamdb_run --summary-json) with per-frame columns.
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "report/report_model.h"
+#include "scene/types.h"
+
+namespace slamdb {
+
+struct HtmlReportOptions {
+  std::string title = "slamdb report";
+
+  bool Check() const { return !title.empty(); }
+};
+
+// Precondition: !runs.empty(), options.Check().
+std::string RenderHtmlReport(const std::vector<ReportRun>& runs,
+                             const HtmlReportOptions& options);
+
+// `text` escaped for HTML text and double- or single-quoted attributes.
+std::string HtmlEscape(std::string_view text);
+
+// The colours of the page, "#rrggbb": status fills (markers, bands, bars),
+// the tracker's reasons and the event types.
+const char* StatusColor(FrameStatus status);
+const char* ReasonColor(FailureReason reason);
+const char* EventColor(EventType type);
+
+}  // namespace slamdb

@@ -1,0 +1,160 @@
+#include "report/html_report.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <regex>
+#include <string>
+
+#include "report/report_test_util.h"
+#include "util/check.h"
+
+namespace slamdb {
+namespace {
+
+using test::MakeEvaluation;
+using test::MakeSource;
+
+const std::string kPattern = "LLLTTTTTTTTTTRRRLLTTTTTTTTTTUUTTTTTTTTTTL";
+
+size_t Occurrences(const std::string& text, const std::string& needle) {
+  size_t n = 0;
+  for (size_t at = text.find(needle); at != std::string::npos; at = text.find(needle, at + 1)) {
+    ++n;
+  }
+  return n;
+}
+
+ReportRun MakeRun(const std::string& pattern, bool ground_truth, const std::string& label) {
+  const ReportSource source = MakeSource(pattern);
+  return BuildReportRun(source, MakeEvaluation(source, ground_truth), label);
+}
+
+// The data-value of the summary cell `key` in column `column` (0-based).
+std::string SummaryValue(const std::string& html, const std::string& key, size_t column) {
+  const std::string needle = "data-key=\"" + key + "\" data-value=\"";
+  size_t at = html.find(needle);
+  for (size_t k = 0; k < column && at != std::string::npos; ++k) {
+    at = html.find(needle, at + 1);
+  }
+  if (at == std::string::npos) return "<missing>";
+  const size_t begin = at + needle.size();
+  return html.substr(begin, html.find('"', begin) - begin);
+}
+
+TEST(HtmlEscape, EscapesMarkupAndQuotes) {
+  EXPECT_EQ(HtmlEscape("a<b>&\"c\"'d'"), "a&lt;b&gt;&amp;&quot;c&quot;&#39;d&#39;");
+  EXPECT_EQ(HtmlEscape("plain/path_1.db"), "plain/path_1.db");
+}
+
+TEST(RenderHtmlReport, IsSelfContainedAndDeterministic) {
+  const std::vector<ReportRun> runs = {MakeRun(kPattern, true, "A: with.db"),
+                                       MakeRun(kPattern, false, "B: without.db")};
+  const std::string html = RenderHtmlReport(runs, {});
+  EXPECT_EQ(html.rfind("<!DOCTYPE html>", 0), 0u);
+  EXPECT_NE(html.find("</html>"), std::string::npos);
+  EXPECT_EQ(html, RenderHtmlReport(runs, {}));
+  // No resource from elsewhere: the only URL is the SVG namespace.
+  const std::string without_ns =
+      std::regex_replace(html, std::regex("xmlns=\"http://www.w3.org/2000/svg\""), "");
+  EXPECT_EQ(without_ns.find("http:"), std::string::npos);
+  EXPECT_EQ(without_ns.find("https:"), std::string::npos);
+  EXPECT_EQ(html.find(" src="), std::string::npos);
+  EXPECT_EQ(html.find("<link"), std::string::npos);
+  EXPECT_EQ(html.find("@import"), std::string::npos);
+}
+
+TEST(RenderHtmlReport, EscapesEveryInputText) {
+  ReportSource source = MakeSource(kPattern);
+  source.db_path = "runs/<b>x&y</b>.db";
+  source.events.push_back({EventType::kLost, 16, 0, "</script><script>alert(1)</script>"});
+  const ReportRun run = BuildReportRun(source, MakeEvaluation(source, false), "<i>label</i>");
+  HtmlReportOptions options;
+  options.title = "T & <u>";
+  const std::string html = RenderHtmlReport({run}, options);
+  EXPECT_EQ(html.find("<b>x"), std::string::npos);
+  EXPECT_NE(html.find("runs/&lt;b&gt;x&amp;y&lt;/b&gt;.db"), std::string::npos);
+  EXPECT_EQ(html.find("<i>label"), std::string::npos);
+  EXPECT_EQ(html.find("<u>"), std::string::npos);
+  EXPECT_NE(html.find("<title>T &amp; &lt;u&gt;</title>"), std::string::npos);
+  // Exactly the page's own two scripts, whatever the details say.
+  EXPECT_EQ(Occurrences(html, "<script"), 2u);
+  EXPECT_EQ(Occurrences(html, "</script>"), 2u);
+  EXPECT_NE(html.find("\\u003cb>x&y\\u003c/b>.db"), std::string::npos);  // In the JSON.
+}
+
+TEST(RenderHtmlReport, DrawsEveryFrameInItsStatusColour) {
+  const ReportRun run = MakeRun(kPattern, true, "run");
+  const std::string html = RenderHtmlReport({run}, {});
+  for (const auto& [status, c] :
+       std::vector<std::pair<std::string, char>>{{"tracked", 'T'}, {"recovered", 'R'},
+                                                 {"lost", 'L'}, {"unrecoverable", 'U'}}) {
+    const size_t n = std::count(kPattern.begin(), kPattern.end(), c);
+    // Top and side view: one marker per frame (all have a ground-truth pose).
+    EXPECT_EQ(Occurrences(html, "<circle class=\"pt st-" + status), 2 * n) << status;
+  }
+  // Frames without a pose are hollow, at their ground-truth position.
+  EXPECT_EQ(Occurrences(html, "gtpos\""), 2u * (std::count(kPattern.begin(), kPattern.end(), 'L') +
+                                                std::count(kPattern.begin(), kPattern.end(), 'U')));
+  // Status bands (overview and timeline): one rect per run of equal status
+  // and reasons: L T R L T U T L -> 8 each.
+  EXPECT_EQ(Occurrences(html, "<rect class=\"st st-"), 2u * 8);
+  EXPECT_EQ(Occurrences(html, "<rect class=\"st st-lost\""), 2u * 3);
+  EXPECT_NE(html.find("fill=\"" + std::string(StatusColor(FrameStatus::kRecovered)) + "\""),
+            std::string::npos);
+  // A keyframe tick per keyframe, an event tick per event.
+  EXPECT_EQ(Occurrences(html, "<line class=\"kf "), static_cast<size_t>(run.figures.keyframes));
+  EXPECT_EQ(Occurrences(html, "<line class=\"ev ev-"), run.events.size());
+  EXPECT_EQ(Occurrences(html, "<polyline class=\"gt\""), 2u);
+  EXPECT_EQ(Occurrences(html, "<polyline class=\"track-ms\""), 1u);
+  // The loss stretches and the events are listed.
+  EXPECT_EQ(Occurrences(html, "<td>init at frame 3</td>"), 1u);
+  EXPECT_EQ(Occurrences(html, "<tr class=\"event ev-init\">"), 1u);
+}
+
+TEST(RenderHtmlReport, SummaryTableHasOneColumnPerRunWithTheExactFigures) {
+  const ReportRun a = MakeRun(kPattern, true, "A: with.db");
+  const ReportRun b = MakeRun("LLLLLTTTTTTTTTTTTTTTTTTTTTTTTTTTTTTTTTTTT", true, "B: without.db");
+  const std::string html = RenderHtmlReport({a, b}, {});
+  EXPECT_NE(html.find("<th>A: with.db</th><th>B: without.db</th>"), std::string::npos);
+  const auto exact = [](double v) {
+    char buf[32];
+    for (int digits = 15; digits <= 17; ++digits) {
+      std::snprintf(buf, sizeof(buf), "%.*g", digits, v);
+      if (std::strtod(buf, nullptr) == v) break;
+    }
+    return std::string(buf);
+  };
+  for (size_t k = 0; k < 2; ++k) {
+    const ReportFigures& f = (k == 0 ? a : b).figures;
+    EXPECT_EQ(SummaryValue(html, "online_tcr", k), exact(*f.online_tcr)) << k;
+    EXPECT_EQ(SummaryValue(html, "overall_tcr", k), exact(*f.overall_tcr)) << k;
+    EXPECT_EQ(SummaryValue(html, "ate_rmse_m", k), exact(*f.ate_rmse_m)) << k;
+    EXPECT_EQ(SummaryValue(html, "rpe_trans_rmse_m", k), exact(*f.rpe_trans_rmse_m)) << k;
+    EXPECT_EQ(SummaryValue(html, "keyframes", k), std::to_string(f.keyframes)) << k;
+    EXPECT_EQ(SummaryValue(html, "map_points", k), std::to_string(f.map_points)) << k;
+    EXPECT_EQ(SummaryValue(html, "mean_track_ms", k), exact(*f.mean_track_ms)) << k;
+  }
+  // B has no recovered frame: n/a, and an empty data-value.
+  EXPECT_EQ(SummaryValue(html, "mean_recover_ms", 1), "");
+  // Both runs' figures are in the embedded JSON.
+  EXPECT_EQ(Occurrences(html, "\"figures\":"), 2u);
+}
+
+TEST(RenderHtmlReport, RunsWithoutFramesOrGroundTruth) {
+  const ReportSource empty;
+  ReportEvaluation eval;
+  const ReportRun run = BuildReportRun(empty, eval, "empty");
+  const std::string html = RenderHtmlReport({run}, {});
+  EXPECT_NE(html.find("no frame to draw"), std::string::npos);
+  EXPECT_NE(html.find("The tracker tracked every frame."), std::string::npos);
+  const std::string no_gt = RenderHtmlReport({MakeRun(kPattern, false, "run")}, {});
+  EXPECT_NE(no_gt.find("No ground truth"), std::string::npos);
+  EXPECT_EQ(Occurrences(no_gt, "gtpos\""), 0u);
+  EXPECT_THROW(RenderHtmlReport({}, {}), CheckError);
+}
+
+}  // namespace
+}  // namespace slamdb

@@ -1,0 +1,226 @@
+#include "report/report_model.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "report/report_test_util.h"
+#include "util/check.h"
+
+namespace slamdb {
+namespace {
+
+using test::MakeEvaluation;
+using test::MakeSource;
+using test::TruePosition;
+
+// 3 lost before the init, 3 recovered and 2 lost mid-run, 2 unrecoverable,
+// 1 lost at the end.
+const std::string kPattern = "LLLTTTTTTTTTTRRRLLTTTTTTTTTTUUTTTTTTTTTTL";
+
+int Count(char c) { return static_cast<int>(std::count(kPattern.begin(), kPattern.end(), c)); }
+
+TEST(BuildReportRun, FiguresAreTheEvaluationsAndTheRowsWithoutGroundTruth) {
+  const ReportSource source = MakeSource(kPattern);
+  const ReportEvaluation eval = MakeEvaluation(source, false);
+  const ReportRun run = BuildReportRun(source, eval, "A: run.db");
+  const ReportFigures& f = run.figures;
+  EXPECT_EQ(run.label, "A: run.db");
+  EXPECT_FALSE(run.has_ground_truth());
+  EXPECT_EQ(f.frames, static_cast<int64_t>(kPattern.size()));
+  EXPECT_EQ(f.tracked, Count('T'));
+  EXPECT_EQ(f.recovered, Count('R'));
+  EXPECT_EQ(f.untracked, Count('L') + Count('U'));
+  EXPECT_EQ(f.unrecoverable, Count('U'));
+  EXPECT_EQ(f.online_tcr, eval.tcr.online_tcr);
+  EXPECT_EQ(f.overall_tcr, eval.tcr.overall_tcr);
+  EXPECT_FALSE(f.ate_rmse_m.has_value());
+  EXPECT_FALSE(f.rpe_trans_rmse_m.has_value());
+  EXPECT_EQ(f.maps, eval.summary.maps);
+  EXPECT_EQ(f.keyframes, eval.summary.keyframes);
+  EXPECT_EQ(f.map_points, eval.summary.map_points);
+  EXPECT_EQ(f.mean_track_ms, eval.summary.mean_track_ms);
+
+  int64_t keyframes = 0, kept = 0;
+  double recover_sum = 0;
+  int recover_n = 0;
+  for (const FrameRow& row : source.frames) {
+    keyframes += row.is_keyframe;
+    if (row.recover_ms) {
+      recover_sum += *row.recover_ms;
+      ++recover_n;
+    }
+  }
+  for (const MapPointRecord& p : source.points) kept += !p.culled;
+  EXPECT_GT(keyframes, 0);
+  EXPECT_EQ(recover_n, Count('R') + Count('U'));
+  EXPECT_EQ(f.recover_frames, recover_n);
+  EXPECT_DOUBLE_EQ(*f.mean_recover_ms, recover_sum / recover_n);
+
+  // Without ground truth: posed frames at their estimate, the others not drawn.
+  ASSERT_EQ(run.frames.size(), kPattern.size());
+  for (size_t i = 0; i < kPattern.size(); ++i) {
+    const ReportFrame& fr = run.frames[i];
+    const bool posed = kPattern[i] == 'T' || kPattern[i] == 'R';
+    EXPECT_EQ(fr.position_source, posed ? PlotPosition::kEstimate : PlotPosition::kNone) << i;
+    if (posed) {
+      EXPECT_TRUE(fr.position.isApprox(test::MapFromWorld() * TruePosition(static_cast<int>(i)),
+                                       1e-9))
+          << i;
+    }
+    EXPECT_FALSE(fr.ate_error.has_value());
+  }
+  EXPECT_TRUE(run.ground_truth_positions.empty());
+  ASSERT_EQ(run.maps.size(), 1u);
+  EXPECT_EQ(run.maps[0].posed_frames, Count('T') + Count('R'));
+  EXPECT_EQ(run.maps[0].keyframes, keyframes);
+  EXPECT_EQ(run.maps[0].points, kept);
+  EXPECT_FALSE(run.maps[0].aligned);
+}
+
+TEST(BuildReportRun, WithGroundTruthTheEstimateIsDrawnAlignedAndLossesOnTheGroundTruth) {
+  const ReportSource source = MakeSource(kPattern);
+  const ReportEvaluation eval = MakeEvaluation(source, true);
+  const ReportRun run = BuildReportRun(source, eval, "run");
+  ASSERT_TRUE(eval.trajectory->ate.has_value());
+  EXPECT_EQ(run.figures.ate_rmse_m, eval.trajectory->ate->rmse);
+  EXPECT_EQ(run.figures.ate_recovered_rmse_m, eval.trajectory->ate_recovered->rmse);
+  EXPECT_EQ(run.figures.ate_tracked_rmse_m, eval.trajectory->ate_tracked->rmse);
+  EXPECT_EQ(run.figures.rpe_trans_rmse_m, eval.trajectory->rpe->trans_rmse);
+  EXPECT_EQ(run.figures.rpe_rot_rmse_deg, eval.trajectory->rpe->rot_rmse_deg);
+  EXPECT_EQ(run.figures.scale, eval.trajectory->scale);
+  EXPECT_EQ(run.figures.matched, static_cast<size_t>(Count('T') + Count('R')));
+  EXPECT_LT(*run.figures.ate_rmse_m, 1e-9);  // Exact poses up to a Sim(3).
+  EXPECT_TRUE(run.maps[0].aligned);
+  EXPECT_NEAR(*run.maps[0].scale, 1 / 0.4, 1e-9);
+  for (size_t i = 0; i < kPattern.size(); ++i) {
+    const ReportFrame& fr = run.frames[i];
+    const bool posed = kPattern[i] == 'T' || kPattern[i] == 'R';
+    EXPECT_EQ(fr.position_source, posed ? PlotPosition::kAligned : PlotPosition::kGroundTruth)
+        << i;
+    // Aligned estimate and ground truth coincide here.
+    EXPECT_LT((fr.position - TruePosition(static_cast<int>(i))).norm(), 1e-9) << i;
+    EXPECT_EQ(fr.ate_error.has_value(), posed) << i;
+  }
+  // The ground truth within the run's span only (it is 10 poses longer on
+  // both ends).
+  ASSERT_EQ(run.ground_truth_positions.size(), kPattern.size());
+  EXPECT_LT((run.ground_truth_positions.front() - TruePosition(0)).norm(), 1e-12);
+}
+
+TEST(BuildReportRun, PointsPerFrameAreCumulative) {
+  const ReportSource source = MakeSource(kPattern);
+  const ReportRun run = BuildReportRun(source, MakeEvaluation(source, false), "run");
+  int64_t created = 0, kept = 0;
+  for (size_t i = 0; i < run.frames.size(); ++i) {
+    for (const MapPointRecord& p : source.points) {
+      if (p.created_frame_id == static_cast<frame_t>(i)) {
+        ++created;
+        kept += !p.culled;
+      }
+    }
+    EXPECT_EQ(run.frames[i].points_created, created) << i;
+    EXPECT_EQ(run.frames[i].points_kept, kept) << i;
+  }
+  EXPECT_EQ(run.frames.back().points_kept, run.figures.map_points);
+}
+
+TEST(BuildReportRun, RejectsAnEvaluationOfOtherRows) {
+  const ReportSource source = MakeSource(kPattern);
+  ReportEvaluation eval = MakeEvaluation(source, false);
+  eval.poses.pop_back();
+  EXPECT_THROW(BuildReportRun(source, eval, "run"), CheckError);
+  eval = MakeEvaluation(source, false);
+  eval.poses[3].timestamp += 1;
+  EXPECT_THROW(BuildReportRun(source, eval, "run"), CheckError);
+  eval = MakeEvaluation(source, false);
+  eval.tcr.frames += 1;
+  EXPECT_THROW(BuildReportRun(source, eval, "run"), CheckError);
+}
+
+TEST(FindLossStretches, StretchesWithTheirCountsReasonsAndEnds) {
+  ReportSource source = MakeSource(kPattern);
+  source.events.push_back({EventType::kLost, 16, 0, ""});
+  source.events.push_back({EventType::kRelocalization, 18, 0, "keyframe 10"});
+  const ReportRun run = BuildReportRun(source, MakeEvaluation(source, false), "run");
+  const std::vector<LossStretch>& s = run.loss_stretches;
+  ASSERT_EQ(s.size(), 4u);
+  EXPECT_EQ(s[0].first, 0);
+  EXPECT_EQ(s[0].last, 2);
+  EXPECT_EQ(s[0].lost, 3);
+  EXPECT_EQ(s[0].ended_by, "init at frame 3");
+  EXPECT_EQ(s[1].first, 13);
+  EXPECT_EQ(s[1].last, 17);
+  EXPECT_EQ(s[1].frames, 5);
+  EXPECT_EQ(s[1].recovered, 3);
+  EXPECT_EQ(s[1].lost, 2);
+  EXPECT_EQ(s[1].tracker_reasons, std::vector<FailureReason>{FailureReason::kTooFewMatches});
+  EXPECT_EQ(s[1].ended_by, "relocalization at frame 18");
+  EXPECT_EQ(s[2].first, 28);
+  EXPECT_EQ(s[2].unrecoverable, 2);
+  // The tracker's reason, not the recovery worker's.
+  EXPECT_EQ(s[2].tracker_reasons, std::vector<FailureReason>{FailureReason::kTrackingFailed});
+  EXPECT_EQ(s[2].ended_by, "tracked again at frame 30");
+  EXPECT_EQ(s[3].first, static_cast<frame_t>(kPattern.size() - 1));
+  EXPECT_EQ(s[3].ended_by, "end of run");
+}
+
+TEST(FindLossStretches, TheReferenceFrameOfALaterReinitializationEndsAStretch) {
+  // Frames 6-7 lost; frame 8 is the reference of map 1, made at frame 10.
+  ReportSource source = MakeSource("TTTTTTLLTLTTTT");
+  source.frames[8].map_id = 1;
+  source.frames[10].map_id = 1;
+  source.maps.push_back({1, 10, MapReason::kReinit});
+  source.events.push_back({EventType::kReinit, 10, 1, "reference frame 8"});
+  ReportEvaluation eval = MakeEvaluation(source, false);
+  for (EvalPose& p : eval.poses) {
+    if (p.timestamp == source.frames[8].timestamp || p.timestamp == source.frames[10].timestamp)
+      p.map_id = 1;
+  }
+  const ReportRun run = BuildReportRun(source, eval, "run");
+  ASSERT_EQ(run.loss_stretches.size(), 2u);
+  EXPECT_EQ(run.loss_stretches[0].ended_by, "reinit at frame 10 (frame 8 its reference frame)");
+  EXPECT_EQ(run.loss_stretches[1].ended_by, "reinit at frame 10");
+}
+
+TEST(FindLossStretches, NoneWhenEverythingIsTracked) {
+  const ReportSource source = MakeSource("TTTTTTTT");
+  EXPECT_TRUE(BuildReportRun(source, MakeEvaluation(source, false), "run").loss_stretches.empty());
+}
+
+TEST(TrackerReason, IsTheLostReasonOnceRecoveredOrGivenUp) {
+  ReportFrame f;
+  f.status = FrameStatus::kLost;
+  f.reason = FailureReason::kTooFewFeatures;
+  EXPECT_EQ(TrackerReason(f), FailureReason::kTooFewFeatures);
+  f.status = FrameStatus::kUnrecoverable;
+  f.reason = FailureReason::kPnpFailed;
+  f.lost_reason = FailureReason::kTrackingFailed;
+  EXPECT_EQ(TrackerReason(f), FailureReason::kTrackingFailed);
+  f.status = FrameStatus::kTracked;
+  EXPECT_EQ(TrackerReason(f), FailureReason::kNone);
+}
+
+TEST(PlotAxes, PrincipalDirectionsBySpreadWithPositiveLargestComponent) {
+  // Spread 5 along -y, 2 along x, 0.5 along z.
+  std::vector<Eigen::Vector3d> points;
+  for (int i = 0; i < 50; ++i) {
+    const double a = 0.13 * i;
+    points.push_back({2 * std::cos(a), -5 * std::sin(1.7 * a), 0.5 * std::sin(5.1 * a)});
+  }
+  const Eigen::Matrix3d axes = PlotAxes(points);
+  EXPECT_TRUE((axes * axes.transpose()).isApprox(Eigen::Matrix3d::Identity(), 1e-9));
+  EXPECT_NEAR(std::abs(axes(0, 1)), 1, 0.05);
+  EXPECT_NEAR(std::abs(axes(1, 0)), 1, 0.05);
+  EXPECT_NEAR(std::abs(axes(2, 2)), 1, 0.05);
+  for (int k = 0; k < 3; ++k) {
+    Eigen::Index largest = 0;
+    axes.row(k).cwiseAbs().maxCoeff(&largest);
+    EXPECT_GT(axes(k, largest), 0) << k;
+  }
+  EXPECT_TRUE(PlotAxes({}).isIdentity());
+  EXPECT_TRUE(PlotAxes({Eigen::Vector3d(1, 2, 3)}).isIdentity());
+}
+
+}  // namespace
+}  // namespace slamdb
