@@ -126,6 +126,46 @@ TEST(CrashTest, KilledRunsLeaveWholeCommittedFramesOnly) {
   fs::remove_all(dir);
 }
 
+// While slamdb_run writes (threaded, WAL), the sqlite3 CLI and slamdb_report
+// read the same file: the frame count grows, no reader is refused.
+TEST(CrashTest, ReadersFollowARunningSlam) {
+  const std::string seq = std::string(SLAMDB_SHARED_DATA_DIR) + "/vamr_desk";
+  if (!fs::exists(seq)) GTEST_SKIP() << seq << " is absent";
+  const fs::path dir = fs::temp_directory_path() /
+                       ("slamdb_readers_test_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string db = (dir / "run.db").string();
+  const pid_t pid = Spawn({std::string(SLAMDB_TOOLS_DIR) + "/slamdb_run", "--dataset", seq,
+                           "--db", db, "--max-frames", "400"},
+                          (dir / "run.log").string());
+  ASSERT_GT(pid, 0);
+  std::vector<int> counts;
+  bool report_made = false;
+  for (int i = 0; i < 600 && (counts.size() < 6 || !report_made); ++i) {  // <= 60 s.
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    if (waitpid(pid, nullptr, WNOHANG) == pid) break;
+    if (!fs::exists(db)) continue;
+    const CommandResult r = RunCommand(std::string(SLAMDB_SQLITE3_CLI) + " " + db +
+                                       " 'SELECT count(*) FROM frames' 2>&1");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const int n = std::stoi(r.output);
+    if (n > 0 && (counts.empty() || n > counts.back())) counts.push_back(n);
+    if (!report_made && n > 50) {
+      const CommandResult rep = RunCommand(std::string(SLAMDB_TOOLS_DIR) + "/slamdb_report --db " +
+                                           db + " --out " + (dir / "live.html").string() + " 2>&1");
+      ASSERT_EQ(rep.exit_code, 0) << rep.output;
+      report_made = true;
+    }
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, nullptr, 0);
+  EXPECT_GE(counts.size(), 3u) << "the readers saw the run grow";
+  EXPECT_TRUE(report_made);
+  EXPECT_TRUE(fs::exists(dir / "live.html"));
+  fs::remove_all(dir);
+}
+
 // The summary figure `key` of a --summary-json file.
 double SummaryValue(const std::string& path, const std::string& key) {
   return ParseYaml(ReadFileToString(path), path).GetDouble(key);
