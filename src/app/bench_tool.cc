@@ -276,15 +276,7 @@ int RunSlamdbBench(int argc, char** argv) {
     args.AddOption("max-frames", "run only the first N frames of each sequence");
     args.AddOption("log-level", "error, warning (default), info or debug");
     if (!args.ParseOrPrintHelp(argc, argv)) return 0;
-    SetLogProgram(kProgram);
-    if (auto level = args.GetOptional("log-level")) {
-      LogLevel parsed;
-      if (!ParseLogLevel(*level, &parsed)) {
-        throw UsageError("--log-level must be error, warning, info or debug, not '" +
-                         *level + "'");
-      }
-      SetLogLevel(parsed);
-    }
+    ApplyLogOptions(kProgram, args);
     BenchMode mode = BenchMode::kSequential;
     if (auto m = args.GetOptional("mode")) {
       if (*m == "sequential") mode = BenchMode::kSequential;

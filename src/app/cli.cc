@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "util/check.h"
+#include "util/log.h"
 #include "util/string_util.h"
 
 namespace slamdb {
@@ -134,6 +135,18 @@ int RunTool(const std::string& program, const std::function<int()>& body) {
   } catch (const std::exception& e) {
     std::cerr << program << ": error: " << e.what() << "\n";
     return 1;
+  }
+}
+
+void ApplyLogOptions(const std::string& program, const ArgParser& args) {
+  SetLogProgram(program);
+  if (auto level = args.GetOptional("log-level")) {
+    LogLevel parsed;
+    if (!ParseLogLevel(*level, &parsed)) {
+      throw UsageError("--log-level must be error, warning, info or debug, not '" +
+                       *level + "'");
+    }
+    SetLogLevel(parsed);
   }
 }
 

@@ -51,6 +51,10 @@ class ArgParser {
   std::string command_line_;
 };
 
+// Names log messages after `program` and sets the level of a --log-level
+// option if given (UsageError for an unknown level).
+void ApplyLogOptions(const std::string& program, const ArgParser& args);
+
 // Runs `body`; returns its exit code, or prints "PROGRAM: error: MESSAGE" and
 // returns 1 (InputError, runtime errors), 2 (UsageError) or 3 (CheckError:
 // a bug in slamdb).

@@ -129,15 +129,7 @@ int RunSlamdbRun(int argc, char** argv) {
                    "error, warning (default), info (events as they happen) or "
                    "debug (every frame)");
     if (!args.ParseOrPrintHelp(argc, argv)) return 0;
-    SetLogProgram(kProgram);
-    if (auto level = args.GetOptional("log-level")) {
-      LogLevel parsed;
-      if (!ParseLogLevel(*level, &parsed)) {
-        throw UsageError("--log-level must be error, warning, info or debug, not '" +
-                         *level + "'");
-      }
-      SetLogLevel(parsed);
-    }
+    ApplyLogOptions(kProgram, args);
     // Check every input before creating any output.
     int recovery_keyframes_per_frame = 1;
     if (auto policy = args.GetOptional("recovery-policy")) {
