@@ -47,7 +47,7 @@ TEST_F(BenchToolTest, ComparesRecoveryOnAndOffAndMatchesTheDatabases) {
             " --json " + Path("bench.json"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   // The human tables: a row per sequence and recovery setting, twice.
-  for (const std::string& row : {"synth_room                 on", "synth_room                 off",
+  for (const char* row : {"synth_room                 on", "synth_room                 off",
                                  "synth_room+rotation        on",
                                  "synth_room+rotation        off"}) {
     size_t n = 0;
@@ -85,7 +85,9 @@ TEST_F(BenchToolTest, ComparesRecoveryOnAndOffAndMatchesTheDatabases) {
     EXPECT_EQ(run.Get("tracked").AsInt(), tracked) << name;
     EXPECT_EQ(run.Get("recovered").AsInt(), recovered) << name;
     EXPECT_EQ(run.Get("keyframes").AsInt(), keyframes) << name;
-    if (!recovery) EXPECT_EQ(recovered, 0) << name;
+    if (!recovery) {
+      EXPECT_EQ(recovered, 0) << name;
+    }
     EXPECT_GT(run.Get("stage_extract_ms").AsDouble(), 0) << name;
     EXPECT_GT(run.Get("mapping_triangulation_ms_per_keyframe").AsDouble(), 0) << name;
     EXPECT_TRUE(run.GetOptionalDouble("ate_rmse_m").has_value()) << name;  // Both have ground truth.
