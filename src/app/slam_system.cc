@@ -428,7 +428,14 @@ struct SlamSystem::Impl {
     cv::Mat grey;
     std::string error;
     const Timer read;
-    const bool readable = ReadGreyImage(image_file, &grey, &error);
+    bool readable = ReadGreyImage(image_file, &grey, &error);
+    if (readable && (grey.cols != camera.width || grey.rows != camera.height)) {
+      // One odd image mid-sequence costs that frame, not the run.
+      readable = false;
+      error = "image is " + std::to_string(grey.cols) + "x" + std::to_string(grey.rows) +
+              ", the camera " + std::to_string(camera.width) + "x" +
+              std::to_string(camera.height);
+    }
     const double read_ms = read.ElapsedMs();
     const Timer total;
     if (readable) {

@@ -1,0 +1,3 @@
+width: 480
+height: [360
+fx: 300

@@ -1,0 +1,6 @@
+width: 480
+height: 360
+fx: nan
+fy: 300.0
+cx: 240.0
+cy: 180.0
