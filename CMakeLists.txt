@@ -10,6 +10,14 @@ endif()
 add_compile_options(-Wall -Wextra)
 
 option(SLAMDB_BUILD_TESTS "Build the unit and integration tests" ON)
+# -DSLAMDB_SANITIZE=address,undefined (or thread) builds everything with those
+# sanitizers, for tools/test.sh's sanitizer pass (its own build folder).
+set(SLAMDB_SANITIZE "" CACHE STRING "Sanitizers to build with (-fsanitize=...)")
+if(SLAMDB_SANITIZE)
+  add_compile_options(-fsanitize=${SLAMDB_SANITIZE} -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${SLAMDB_SANITIZE})
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d)
@@ -48,4 +56,10 @@ add_subdirectory(src)
 add_subdirectory(tools)
 if(SLAMDB_BUILD_TESTS)
   add_subdirectory(tests)
+endif()
+# libFuzzer targets (clang; configure with
+# -DSLAMDB_SANITIZE=address,undefined,fuzzer-no-link): tools/fuzz.sh.
+option(SLAMDB_FUZZ "Build the libFuzzer targets in tests/fuzz" OFF)
+if(SLAMDB_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

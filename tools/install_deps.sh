@@ -12,4 +12,4 @@ $SUDO apt-get install "${APT_OPTS[@]}" \
   libopencv-dev libeigen3-dev libceres-dev libsuitesparse-dev \
   libsqlite3-dev sqlite3 \
   libgtest-dev libgmock-dev \
-  colmap chromium
+  colmap chromium clang libclang-rt-14-dev

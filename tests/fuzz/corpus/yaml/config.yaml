@@ -1,0 +1,79 @@
+# slamdb default parameters.
+#
+# `slamdb_* --config FILE` reads a file of this shape; every key is optional
+# and a missing key keeps the default shown here. Unknown keys, non-numeric or
+# out-of-range values are errors naming the file and line. The effective
+# configuration of a run is stored in its database (runs.config_yaml).
+# A test checks that this file equals the compiled-in defaults.
+
+features:
+  # ORB features wanted per frame over the whole pyramid (ORB-SLAM: 1000-2000).
+  num_features: 1500
+  # Pyramid levels; level l is the image scaled down by scale_factor^l.
+  num_levels: 8
+  # Scale between consecutive pyramid levels (> 1).
+  scale_factor: 1.2
+  # FAST threshold tried first in every cell of the image ...
+  fast_threshold: 20
+  # ... and the lower one tried again in a cell that gave no corner.
+  min_fast_threshold: 7
+  # No keypoint closer than this to a level's border (pixels, >= 19).
+  edge_threshold: 19
+  # FAST runs in square cells of about this size (pixels).
+  cell_size: 30
+
+database:
+  # Jobs the writer queue holds before the SLAM thread has to wait.
+  max_queue_jobs: 256
+  # A commit every this many frames ...
+  batch_frames: 10
+  # ... or when the open batch is this old (milliseconds), whichever is first.
+  # A crash loses at most the uncommitted batch.
+  batch_ms: 200
+
+tracking:
+  # A frame is tracked when local-map tracking keeps at least this many
+  # inlier matches (ORB-SLAM: 30) ...
+  min_inliers: 30
+  # ... or this many within a second after a relocalization (ORB-SLAM: 50).
+  min_inliers_after_relocalization: 50
+  # A map with fewer keyframes than this is given up when tracking fails, and
+  # a new initialization starts at once (ORB-SLAM resets such a map).
+  min_keyframes_to_keep_map: 5
+  # After this many consecutive failed relocalizations a new map is
+  # initialized (0: never give up on the lost map).
+  reinit_after_frames: 30
+  # A keyframe is due after more than this many frames (ORB-SLAM: the frame
+  # rate; 0 takes the sequence's frame rate) ...
+  keyframe_max_frames: 0
+  # ... when the frame tracks fewer than this share of the reference
+  # keyframe's points (ORB-SLAM monocular: 0.9).
+  keyframe_ref_ratio: 0.9
+
+mapping:
+  # Covisible keyframes each new keyframe is triangulated with (ORB-SLAM: 20).
+  triangulation_neighbors: 20
+  # Free keyframes in local bundle adjustment, best covisible first (0: all
+  # covisible keyframes, as ORB-SLAM).
+  local_ba_max_keyframes: 0
+  # Remove redundant keyframes (90% of their points seen by 3 others).
+  cull_keyframes: true
+
+recovery:
+  # A frame is recovered with at least this many inlier 2D-3D matches (as
+  # tracking.min_inliers).
+  min_inliers: 30
+  # Window of the search of the neighbour's points around the predicted pose
+  # (pixels at octave 0; doubled when too few match).
+  neighbor_radius_px: 15.0
+  # The walk back from a (re)initialization or relocalization ends after
+  # this many unrecoverable frames in a row.
+  max_consecutive_failures: 30
+  # Novel recovered frames become keyframes: they see less than
+  # keyframe_ref_ratio of their best keyframe's points and lie at least
+  # keyframe_min_gap frames from every keyframe. Off: so far they made
+  # forward tracking worse in some runs (see the recovery issue's note);
+  # without them forward tracking is identical to --no-recovery.
+  insert_keyframes: false
+  keyframe_ref_ratio: 0.9
+  keyframe_min_gap: 5
