@@ -11,7 +11,7 @@ add_compile_options(-Wall -Wextra)
 
 option(SLAMDB_BUILD_TESTS "Build the unit and integration tests" ON)
 # -DSLAMDB_SANITIZE=address,undefined (or thread) builds everything with those
-# sanitizers, for tools/test.sh's sanitizer pass (its own build folder).
+# sanitizers (tools/fuzz.sh uses it; any such build goes in its own folder).
 set(SLAMDB_SANITIZE "" CACHE STRING "Sanitizers to build with (-fsanitize=...)")
 if(SLAMDB_SANITIZE)
   add_compile_options(-fsanitize=${SLAMDB_SANITIZE} -fno-omit-frame-pointer

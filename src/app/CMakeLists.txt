@@ -3,6 +3,7 @@
 add_library(slamdb_app
   bench_tool.cc
   cli.cc
+  colmap_check_tool.cc
   config.cc
   db_bench_tool.cc
   estimate_io.cc

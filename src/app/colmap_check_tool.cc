@@ -1,0 +1,689 @@
+#include "app/colmap_check_tool.h"
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "app/cli.h"
+#include "app/config.h"
+#include "db/colmap_database.h"
+#include "db/database.h"
+#include "export/colmap_check.h"
+#include "export/colmap_export.h"
+#include "export/colmap_model.h"
+#include "util/check.h"
+#include "util/json.h"
+#include "util/output_path.h"
+#include "util/string_util.h"
+#include "util/timer.h"
+
+extern char** environ;
+
+namespace slamdb {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr char kProgram[] = "slamdb_colmap_check";
+
+// What the tool writes into WORK; --overwrite removes these and nothing else.
+const char* const kWorkEntries[] = {"export", "mapped", "full", "colmap.log", "check.json"};
+
+// The calibrated camera stays fixed in COLMAP's bundle adjustments.
+const std::vector<std::string> kFixedCameraFlags = {
+    "--Mapper.ba_refine_focal_length",   "0", "--Mapper.ba_refine_principal_point", "0",
+    "--Mapper.ba_refine_extra_params", "0"};
+
+std::string WithoutTrailingSlashes(std::string path) {
+  while (path.size() > 1 && path.back() == '/') path.pop_back();
+  return path;
+}
+
+// `name` itself when it holds a slash, else the first match in PATH.
+std::string FindExecutable(const std::string& name) {
+  if (name.find('/') != std::string::npos) {
+    if (IsRegularFile(name) && ::access(name.c_str(), X_OK) == 0) return name;
+    throw InputError(name + ": no such executable (pass --colmap with COLMAP 3.8's binary)");
+  }
+  const char* path = std::getenv("PATH");
+  for (const std::string& dir : SplitFields(path == nullptr ? "" : path, ":")) {
+    const std::string candidate = dir + "/" + name;
+    if (IsRegularFile(candidate) && ::access(candidate.c_str(), X_OK) == 0) return candidate;
+  }
+  throw InputError(name + ": not found in PATH (install COLMAP 3.8 or pass --colmap PATH)");
+}
+
+// Runs COLMAP commands with their output appended to one log file.
+class ColmapRunner {
+ public:
+  ColmapRunner(std::string colmap, std::string log_path)
+      : colmap_(std::move(colmap)), log_path_(std::move(log_path)) {}
+
+  const std::string& log_path() const { return log_path_; }
+
+  // `colmap command args...`; throws InputError naming the log when COLMAP
+  // cannot be started or does not exit with 0.
+  void Run(const std::string& command, const std::vector<std::string>& args) const {
+    std::vector<std::string> words = {colmap_, command};
+    words.insert(words.end(), args.begin(), args.end());
+    std::string line;
+    for (const std::string& w : words) line += (line.empty() ? "" : " ") + w;
+    {
+      std::ofstream log(log_path_, std::ios::app);
+      log << "$ " << line << "\n";
+      if (!log) throw InputError(log_path_ + ": cannot write");
+    }
+    std::vector<char*> argv;
+    for (std::string& w : words) argv.push_back(w.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+    posix_spawn_file_actions_addopen(&actions, 1, log_path_.c_str(),
+                                     O_WRONLY | O_CREAT | O_APPEND, 0644);
+    posix_spawn_file_actions_adddup2(&actions, 1, 2);
+    pid_t pid = 0;
+    const int rc = posix_spawn(&pid, colmap_.c_str(), &actions, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    if (rc != 0) throw InputError(colmap_ + ": cannot run: " + std::strerror(rc));
+    int status = 0;
+    while (::waitpid(pid, &status, 0) < 0) {
+      if (errno != EINTR) throw InputError(colmap_ + ": waitpid: " + std::strerror(errno));
+    }
+    if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return;
+    const std::string how = WIFEXITED(status)
+                                ? "exit code " + std::to_string(WEXITSTATUS(status))
+                                : WIFSIGNALED(status) ? "signal " + std::to_string(WTERMSIG(status))
+                                                      : "abnormal end";
+    throw InputError("colmap " + command + " failed (" + how + "); see " + log_path_);
+  }
+
+ private:
+  std::string colmap_;
+  std::string log_path_;
+};
+
+void Progress(const std::string& message) { std::cerr << kProgram << ": " << message << "\n"; }
+
+// WORK ready for the steps: made when missing; see the header for the rest.
+void PrepareWork(const std::string& work, bool reuse, bool overwrite) {
+  std::error_code ec;
+  if (PathExists(work) && !IsDirectory(work)) throw InputError(work + ": exists and is not a folder");
+  if (!PathExists(work)) {
+    fs::create_directories(work, ec);
+    if (ec) throw InputError(work + ": cannot make the folder: " + ec.message());
+    return;
+  }
+  if (fs::is_empty(work, ec) || reuse) return;
+  if (!overwrite) {
+    throw InputError(work +
+                     ": exists and is not empty (pass --reuse to keep its COLMAP results or "
+                     "--overwrite to replace them)");
+  }
+  for (const char* entry : kWorkEntries) {
+    fs::remove_all(fs::path(work) / entry, ec);
+    if (ec) throw InputError(work + "/" + entry + ": cannot remove: " + ec.message());
+  }
+}
+
+// The run's ORB scale factor for the export's keypoint scales (the default
+// for databases without a run row).
+double RunScaleFactor(const Database& db) {
+  SlamdbConfig config;
+  if (const std::optional<RunInfo> run = db.ReadRun()) {
+    ApplyConfigYaml(run->config_yaml, db.path() + " (runs.config_yaml)", &config);
+  }
+  return config.features.scale_factor;
+}
+
+void ExportStep(const Database& db, const std::string& dir) {
+  ColmapExportOptions options;
+  options.scale_factor = RunScaleFactor(db);
+  if (!options.Check()) {
+    throw InputError(db.path() + ": the run's features.scale_factor is below 1");
+  }
+  ScopedOutput out(dir, ScopedOutput::Kind::kDirectory, /*overwrite=*/false);
+  ExportColmap(db, out.temp_path(), options);
+  out.Commit();
+}
+
+// A reused export must be this run's.
+void CheckReusedExport(const std::string& database, const std::vector<FrameRow>& frames,
+                       const std::string& db_path) {
+  std::set<std::string> theirs, ours;
+  for (const ColmapImageRow& image :
+       ColmapDatabase(database, ColmapDatabase::Mode::kReadOnly).ReadImages()) {
+    theirs.insert(image.name);
+  }
+  for (const FrameRow& f : frames) ours.insert(f.image_path);
+  if (theirs != ours) {
+    throw InputError(database + ": its images are not the frames of " + db_path +
+                     " (made from another run? drop --reuse or pass --overwrite)");
+  }
+}
+
+// --mapper-option NAME=VALUE as COLMAP's "--NAME VALUE".
+std::vector<std::string> MapperOptionFlags(const std::vector<std::string>& options) {
+  std::vector<std::string> flags;
+  for (const std::string& o : options) {
+    const size_t eq = o.find('=');
+    if (eq == 0 || eq == std::string::npos || eq + 1 == o.size() || StartsWith(o, "-")) {
+      throw UsageError("--mapper-option needs NAME=VALUE (e.g. Mapper.init_max_forward_motion=1), "
+                       "got '" + o + "'");
+    }
+    flags.push_back("--" + o.substr(0, eq));
+    flags.push_back(o.substr(eq + 1));
+  }
+  return flags;
+}
+
+void MapperStep(const ColmapRunner& colmap, const std::string& database,
+                const std::string& images, const std::vector<std::string>& extra_flags,
+                const std::string& out_dir) {
+  std::vector<std::string> args = {"--database_path", database, "--image_path", images,
+                                   "--output_path", out_dir};
+  args.insert(args.end(), kFixedCameraFlags.begin(), kFixedCameraFlags.end());
+  args.insert(args.end(), extra_flags.begin(), extra_flags.end());
+  try {
+    colmap.Run("mapper", args);
+  } catch (const InputError&) {
+    // COLMAP 3.8 ends with this line and exit code 1 when no initial pair
+    // (or nothing at all) could be reconstructed.
+    const std::string log = ReadFileToString(colmap.log_path());
+    if (log.find("failed to create sparse model", log.size() > 4096 ? log.size() - 4096 : 0) ==
+        std::string::npos) {
+      throw;
+    }
+    throw InputError(database +
+                     ": colmap mapper made no model (no good initial image pair; for forward "
+                     "motion try --mapper-option Mapper.init_max_forward_motion=1); see " +
+                     colmap.log_path());
+  }
+}
+
+std::string JoinParams(const std::vector<double>& params) {
+  std::string s;
+  for (const double p : params) {
+    char buf[40];
+    std::snprintf(buf, sizeof(buf), "%.17g", p);
+    s += (s.empty() ? "" : ",") + std::string(buf);
+  }
+  return s;
+}
+
+// COLMAP's own pipeline into `dir` (see the header).
+void FullPipelineStep(const ColmapRunner& colmap, const Database& db,
+                      const std::vector<FrameRow>& frames, const std::string& images,
+                      const std::vector<std::string>& mapper_flags, const std::string& dir) {
+  const std::vector<std::pair<camera_t, Camera>> cameras = db.ReadCameras();
+  if (cameras.size() != 1) {
+    throw InputError(db.path() + ": --full-pipeline needs a run with one camera (it has " +
+                     std::to_string(cameras.size()) + ")");
+  }
+  const ColmapCamera camera =
+      ToColmapCamera(cameras[0].second, 1, ColmapExportOptions::Coordinates::kDetected);
+  const ColmapCameraModelInfo* model = FindColmapCameraModel(camera.model_id);
+  THROW_CHECK(model != nullptr);
+
+  ScopedOutput out(dir, ScopedOutput::Kind::kDirectory, /*overwrite=*/false);
+  const std::string tmp = out.temp_path();
+  std::string list;
+  for (const FrameRow& f : frames) list += f.image_path + "\n";
+  WriteFileAtomically(tmp + "/image_list.txt", list);
+  const std::string database = tmp + "/database.db";
+  colmap.Run("feature_extractor",
+             {"--database_path", database, "--image_path", images, "--image_list_path",
+              tmp + "/image_list.txt", "--ImageReader.single_camera", "1",
+              "--ImageReader.camera_model", model->name, "--ImageReader.camera_params",
+              JoinParams(camera.params), "--SiftExtraction.use_gpu", "0"});
+  colmap.Run("sequential_matcher",
+             {"--database_path", database, "--SiftMatching.use_gpu", "0"});
+  fs::create_directories(tmp + "/sparse");
+  MapperStep(colmap, database, images, mapper_flags, tmp + "/sparse");
+  out.Commit();
+}
+
+// The models COLMAP wrote into `dir` (sub-folders 0, 1, ...), named
+// "LABEL/N". No model is an InputError naming the log.
+std::vector<NamedColmapModel> ReadModels(const std::string& dir, const std::string& label,
+                                         const std::string& log_path) {
+  std::vector<std::pair<long long, std::string>> numbered;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::optional<long long> n = ParseInt(e.path().filename().string());
+    if (n && e.is_directory()) numbered.emplace_back(*n, e.path().filename().string());
+  }
+  std::sort(numbered.begin(), numbered.end());
+  std::vector<NamedColmapModel> models;
+  for (const auto& [n, name] : numbered) {
+    models.push_back({label + "/" + name, ReadColmapModel(dir + "/" + name)});
+  }
+  if (models.empty()) {
+    throw InputError(dir + ": colmap mapper made no model (see " + log_path + ")");
+  }
+  return models;
+}
+
+struct Reconstruction {
+  std::string name;         // "slamdb_matches" or "colmap_full".
+  std::string description;  // For the table.
+  std::string path;         // Where the models are.
+  std::optional<double> colmap_s;
+  std::vector<NamedColmapModel> models;
+  ColmapCheckResult result;
+};
+
+std::string Fmt(const char* format, std::optional<double> v) {
+  if (!v) return "n/a";
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), format, *v);
+  return buf;
+}
+
+template <typename F>
+std::optional<double> Get(const std::optional<DisagreementStats>& s, F f) {
+  if (!s) return std::nullopt;
+  return f(*s);
+}
+
+std::vector<frame_t> FramesWhere(const ColmapCheckResult& r, bool posed, bool registered) {
+  std::vector<frame_t> ids;
+  for (const FrameComparison& c : r.frames) {
+    if (c.posed_by_slamdb == posed && (c.model_index >= 0) == registered) ids.push_back(c.frame_id);
+  }
+  return ids;
+}
+
+void WriteStats(JsonWriter* w, const char* key, const std::optional<DisagreementStats>& s) {
+  w->Key(key);
+  if (!s) {
+    w->Null();
+    return;
+  }
+  w->BeginObject();
+  w->Field("count", s->count);
+  w->Field("median", s->median);
+  w->Field("mean", s->mean);
+  w->Field("max", s->max);
+  w->EndObject();
+}
+
+std::string JsonReport(const std::string& db_path, const std::string& images,
+                       const std::string& work, const ColmapCheckOptions& options,
+                       const std::vector<std::string>& mapper_options, int maps,
+                       const std::vector<Reconstruction>& reconstructions) {
+  JsonWriter w;
+  w.BeginObject();
+  w.Field("db", db_path);
+  w.Field("images", images);
+  w.Field("work", work);
+  w.Field("max_rotation_deg", options.max_rotation_deg);
+  w.Field("max_position_rel", options.max_position_rel);
+  w.Field("min_common_frames", options.min_common_frames);
+  w.Key("mapper_options").BeginArray();
+  for (const std::string& o : mapper_options) w.Value(o);
+  w.EndArray();
+  const StatusCounts& all = reconstructions.front().result.slamdb;
+  w.Field("frames", all.total());
+  w.Field("tracked", all.tracked);
+  w.Field("recovered", all.recovered);
+  w.Field("lost", all.lost);
+  w.Field("unrecoverable", all.unrecoverable);
+  w.Field("maps", maps);
+  w.Key("reconstructions").BeginArray();
+  for (const Reconstruction& rec : reconstructions) {
+    const ColmapCheckResult& r = rec.result;
+    w.BeginObject();
+    w.Field("name", rec.name);
+    w.Field("path", rec.path);
+    w.Field("colmap_s", rec.colmap_s);
+    w.Field("registered", r.colmap_registered);
+    w.Field("unknown_images", r.unknown_images);
+    w.Key("models").BeginArray();
+    for (const ModelComparison& m : r.models) {
+      w.BeginObject();
+      w.Field("path", m.name);
+      w.Field("images", m.images);
+      w.Field("unknown_images", m.unknown_images);
+      w.Field("slamdb_unposed", m.slamdb_unposed);
+      w.Key("alignments").BeginArray();
+      for (const MapAlignment& a : m.alignments) {
+        w.BeginObject();
+        w.Field("map_id", a.map_id);
+        w.Field("common_frames", a.common_frames);
+        w.Field("inliers", a.inliers);
+        w.Field("trajectory_length", a.trajectory_length);
+        w.Key("scale");
+        if (a.slamdb_from_colmap) {
+          w.Value(a.slamdb_from_colmap->scale);
+        } else {
+          w.Null();
+        }
+        w.Field("rotation_median_deg", Get(a.rotation_deg, [](auto& s) { return s.median; }));
+        w.Field("rotation_max_deg", Get(a.rotation_deg, [](auto& s) { return s.max; }));
+        w.Field("position_rel_median", Get(a.position_rel, [](auto& s) { return s.median; }));
+        w.Field("position_rel_max", Get(a.position_rel, [](auto& s) { return s.max; }));
+        w.EndObject();
+      }
+      w.EndArray();
+      w.EndObject();
+    }
+    w.EndArray();
+    const auto posed_counts = [&w](const char* key, const StatusCounts& c) {
+      w.Key(key).BeginObject();
+      w.Field("total", c.total());
+      w.Field("tracked", c.tracked);
+      w.Field("recovered", c.recovered);
+      w.EndObject();
+    };
+    const auto unposed_counts = [&w](const char* key, const StatusCounts& c) {
+      w.Key(key).BeginObject();
+      w.Field("total", c.total());
+      w.Field("lost", c.lost);
+      w.Field("unrecoverable", c.unrecoverable);
+      w.EndObject();
+    };
+    posed_counts("both", r.both);
+    posed_counts("only_slamdb", r.only_slamdb);
+    unposed_counts("only_colmap", r.only_colmap);
+    unposed_counts("neither", r.neither);
+    w.Field("only_slamdb_frames", FormatIdRanges(FramesWhere(r, true, false)));
+    w.Field("only_colmap_frames", FormatIdRanges(FramesWhere(r, false, true)));
+    WriteStats(&w, "rotation_deg", r.rotation_deg);
+    WriteStats(&w, "position", r.position);
+    WriteStats(&w, "position_rel", r.position_rel);
+    w.Field("agree", r.agree);
+    w.Field("disagree", r.disagree);
+    w.Key("recovered").BeginObject();
+    w.Field("total", r.slamdb.recovered);
+    w.Field("agrees", r.recovered_agree);
+    w.Field("disagrees", r.recovered_disagree);
+    w.Field("not_registered", r.recovered_not_registered);
+    w.Field("not_aligned", r.recovered_not_aligned);
+    w.EndObject();
+    w.Key("frames").BeginArray();
+    for (const FrameComparison& c : r.frames) {
+      w.BeginObject();
+      w.Field("frame_id", c.frame_id);
+      w.Field("image", c.image_path);
+      w.Field("status", ToString(c.status));
+      w.Key("map_id");
+      if (c.map_id == kInvalidMapId) {
+        w.Null();
+      } else {
+        w.Value(c.map_id);
+      }
+      w.Key("model");
+      if (c.model_index < 0) {
+        w.Null();
+      } else {
+        w.Value(r.models[c.model_index].name);
+      }
+      w.Field("rotation_deg", c.rotation_deg);
+      w.Field("position", c.position);
+      w.Field("position_rel", c.position_rel);
+      w.Field("alignment_inlier", c.alignment_inlier);
+      w.Field("verdict", ToString(c.verdict));
+      w.EndObject();
+    }
+    w.EndArray();
+    w.EndObject();
+  }
+  w.EndArray();
+  w.EndObject();
+  return w.str() + "\n";
+}
+
+std::string TableReport(const std::string& db_path, const std::string& images,
+                        const std::string& work, const ColmapCheckOptions& options, int maps,
+                        const std::vector<Reconstruction>& reconstructions) {
+  std::ostringstream s;
+  char buf[512];
+  const auto row = [&s, &buf](const char* label, const std::string& text) {
+    std::snprintf(buf, sizeof(buf), "%-14s ", label);
+    s << buf << text << "\n";
+  };
+  const StatusCounts& all = reconstructions.front().result.slamdb;
+  row("database", db_path + ": " + std::to_string(all.total()) + " frames (tracked " +
+                      std::to_string(all.tracked) + ", recovered " + std::to_string(all.recovered) +
+                      ", lost " + std::to_string(all.lost) + ", unrecoverable " +
+                      std::to_string(all.unrecoverable) + "), " + std::to_string(maps) +
+                      (maps == 1 ? " map" : " maps"));
+  row("images", images);
+  row("work", work + " (COLMAP's output in " + work + "/colmap.log, this report as JSON in " +
+                  work + "/check.json)");
+  row("alignment", "Sim(3) from COLMAP to slamdb per COLMAP model and slamdb map: rotation "
+                   "from the orientations, scale and offset from the camera centres, refitted "
+                   "on the frames that agree");
+  row("disagrees", "rotation > " + Fmt("%g", options.max_rotation_deg) + " deg or position > " +
+                       Fmt("%g", 100 * options.max_position_rel) +
+                       " % of the slamdb map's trajectory length");
+  for (const Reconstruction& rec : reconstructions) {
+    const ColmapCheckResult& r = rec.result;
+    s << "\n" << rec.description << " (" << rec.path;
+    if (rec.colmap_s) {
+      s << ", COLMAP " << Fmt("%.1f", rec.colmap_s) << " s";
+    } else {
+      s << ", reused";
+    }
+    s << ")\n";
+    for (const ModelComparison& m : r.models) {
+      std::string text = std::to_string(m.images) + " images";
+      if (m.unknown_images > 0) text += " (" + std::to_string(m.unknown_images) + " not slamdb's)";
+      for (const MapAlignment& a : m.alignments) {
+        text += "; map " + std::to_string(a.map_id) + ": " + std::to_string(a.common_frames) +
+                " posed by both, ";
+        if (a.slamdb_from_colmap) {
+          text += "aligned on " + std::to_string(a.inliers) + ", scale " +
+                  Fmt("%.6g", a.slamdb_from_colmap->scale) + ", trajectory length " +
+                  Fmt("%.4g", a.trajectory_length);
+        } else {
+          text += "not aligned";
+        }
+      }
+      row(("  " + m.name).c_str(), text);
+    }
+    row("  registered",
+        "both " + std::to_string(r.both.total()) + " (tracked " + std::to_string(r.both.tracked) +
+            ", recovered " + std::to_string(r.both.recovered) + "), only slamdb " +
+            std::to_string(r.only_slamdb.total()) + " (tracked " +
+            std::to_string(r.only_slamdb.tracked) + ", recovered " +
+            std::to_string(r.only_slamdb.recovered) + "), only COLMAP " +
+            std::to_string(r.only_colmap.total()) + " (lost " + std::to_string(r.only_colmap.lost) +
+            ", unrecoverable " + std::to_string(r.only_colmap.unrecoverable) + "), neither " +
+            std::to_string(r.neither.total()));
+    const std::vector<frame_t> only_slamdb = FramesWhere(r, true, false);
+    const std::vector<frame_t> only_colmap = FramesWhere(r, false, true);
+    if (!only_slamdb.empty()) row("  only slamdb", "frames " + FormatIdRanges(only_slamdb));
+    if (!only_colmap.empty()) row("  only COLMAP", "frames " + FormatIdRanges(only_colmap));
+    if (r.rotation_deg) {
+      row("  rotation", "median " + Fmt("%.3f", r.rotation_deg->median) + " deg, max " +
+                            Fmt("%.3f", r.rotation_deg->max) + " deg (" +
+                            std::to_string(r.rotation_deg->count) + " frames)");
+      row("  position", "median " + Fmt("%.4g", r.position->median) + ", max " +
+                            Fmt("%.4g", r.position->max) + " (slamdb units); median " +
+                            Fmt("%.3f", 100 * r.position_rel->median) + " %, max " +
+                            Fmt("%.3f", 100 * r.position_rel->max) +
+                            " % of the trajectory length");
+    } else {
+      row("  disagreement", "n/a (no frame posed by both in an aligned model)");
+    }
+    row("  verdicts", std::to_string(r.agree) + " agree, " + std::to_string(r.disagree) +
+                          " disagree; recovered " + std::to_string(r.slamdb.recovered) + ": " +
+                          std::to_string(r.recovered_agree) + " agree, " +
+                          std::to_string(r.recovered_disagree) + " disagree, " +
+                          std::to_string(r.recovered_not_registered) +
+                          " not registered by COLMAP, " +
+                          std::to_string(r.recovered_not_aligned) + " not aligned");
+    // Every recovered frame, and every other frame that disagrees.
+    bool header = false;
+    for (const FrameComparison& c : r.frames) {
+      if (c.status != FrameStatus::kRecovered && c.verdict != ColmapVerdict::kDisagrees) continue;
+      if (!header) {
+        std::snprintf(buf, sizeof(buf), "  %7s  %-10s %4s  %-12s %9s %11s %8s  %s\n", "frame",
+                      "status", "map", "model", "rot_deg", "position", "pos_%", "verdict");
+        s << "\n" << buf;
+        header = true;
+      }
+      const std::string model = c.model_index < 0 ? "-" : r.models[c.model_index].name;
+      const std::string map = c.map_id == kInvalidMapId ? "-" : std::to_string(c.map_id);
+      std::snprintf(buf, sizeof(buf), "  %7lld  %-10s %4s  %-12s %9s %11s %8s  %s\n",
+                    static_cast<long long>(c.frame_id), ToString(c.status), map.c_str(),
+                    model.c_str(), Fmt("%.3f", c.rotation_deg).c_str(),
+                    Fmt("%.4g", c.position).c_str(),
+                    Fmt("%.3f", c.position_rel ? std::optional<double>(100 * *c.position_rel)
+                                               : std::nullopt)
+                        .c_str(),
+                    ToString(c.verdict));
+      s << buf;
+    }
+  }
+  return s.str();
+}
+
+}  // namespace
+
+int RunSlamdbColmapCheck(int argc, char** argv) {
+  return RunTool(kProgram, [&]() {
+    ArgParser args(kProgram,
+                   "--db RUN.db --work DIR [--images DATASET] [--full-pipeline] [--json] "
+                   "[--colmap PATH] [--mapper-option NAME=VALUE ...] [--max-rotation-deg D] "
+                   "[--max-position-rel F] [--min-common-frames N] [--reuse | --overwrite]");
+    args.AddOption("db", "database of a slamdb run (not changed)");
+    args.AddOption("work",
+                   "folder for COLMAP's files: export/, mapped/N, full/, colmap.log, check.json "
+                   "(made when missing)");
+    args.AddOption("images", "the run's dataset folder, where the frames' image paths lead "
+                             "(default: the folder the run recorded)");
+    args.AddFlag("full-pipeline",
+                 "also run COLMAP's own SIFT extraction, sequential matching and mapper on the "
+                 "images (into WORK/full)");
+    args.AddFlag("json", "print the JSON report (also in WORK/check.json) instead of the table");
+    args.AddOption("colmap", "COLMAP 3.8 executable (default: colmap in PATH)");
+    args.AddOption("max-rotation-deg",
+                   "a frame disagrees when its rotation differs by more than this, degrees (3)");
+    args.AddOption("max-position-rel",
+                   "a frame disagrees when its position differs by more than this fraction of "
+                   "the trajectory length of its slamdb map (0.02)");
+    args.AddOption("min-common-frames",
+                   "frames posed by both that aligning a COLMAP model to a slamdb map needs (5)");
+    args.AddOption("mapper-option",
+                   "NAME=VALUE passed to every colmap mapper as --NAME VALUE, repeatable (e.g. "
+                   "Mapper.init_max_forward_motion=1 for a car driving forward)");
+    args.AddFlag("reuse",
+                 "keep the COLMAP results already in WORK and run only the missing steps");
+    args.AddFlag("overwrite", "replace the tool's earlier results in WORK");
+    if (!args.ParseOrPrintHelp(argc, argv)) return 0;
+    if (args.Has("reuse") && args.Has("overwrite")) {
+      throw UsageError("--reuse and --overwrite exclude each other");
+    }
+    const std::vector<std::string> mapper_flags = MapperOptionFlags(args.GetAll("mapper-option"));
+    ColmapCheckOptions options;
+    options.max_rotation_deg = args.GetDouble("max-rotation-deg", options.max_rotation_deg);
+    options.max_position_rel = args.GetDouble("max-position-rel", options.max_position_rel);
+    options.min_common_frames = args.GetInt("min-common-frames", options.min_common_frames);
+    if (!options.Check()) {
+      throw UsageError(
+          "--max-rotation-deg and --max-position-rel must be > 0, --min-common-frames >= 3");
+    }
+
+    // Every input is checked before anything is written.
+    const Database db(args.Get("db"), Database::Mode::kReadOnly);
+    const std::vector<FrameRow> frames = db.ReadFrames();
+    if (frames.empty()) throw InputError(db.path() + ": the run has no frames");
+    std::string images;
+    if (const std::optional<std::string> given = args.GetOptional("images")) {
+      images = WithoutTrailingSlashes(*given);
+    } else {
+      const std::optional<RunInfo> run = db.ReadRun();
+      if (!run || run->dataset_path.empty()) {
+        throw UsageError(db.path() + " records no dataset folder; --images is required");
+      }
+      images = run->dataset_path;
+    }
+    if (!IsDirectory(images)) throw InputError(images + ": no such folder");
+    for (const FrameRow& f : frames) {
+      if (!IsRegularFile(JoinPath(images, f.image_path))) {
+        throw InputError(images + ": no image " + f.image_path + " (frame " +
+                         std::to_string(f.frame_id) + "); --images must be the run's dataset");
+      }
+    }
+    const std::string colmap = FindExecutable(args.GetOptional("colmap").value_or("colmap"));
+    const std::string work = WithoutTrailingSlashes(args.Get("work"));
+    const bool reuse = args.Has("reuse");
+    PrepareWork(work, reuse, args.Has("overwrite"));
+    const ColmapRunner runner(colmap, work + "/colmap.log");
+    const int maps = static_cast<int>(db.ReadMaps().size());
+
+    std::vector<Reconstruction> reconstructions;
+    {
+      const std::string export_dir = work + "/export";
+      if (reuse && IsDirectory(export_dir)) {
+        CheckReusedExport(export_dir + "/database.db", frames, db.path());
+      } else {
+        Progress("exporting the run to " + export_dir);
+        ExportStep(db, export_dir);
+      }
+      Reconstruction rec;
+      rec.name = "slamdb_matches";
+      rec.description = "colmap mapper on slamdb's features and matches";
+      rec.path = work + "/mapped";
+      if (!(reuse && IsDirectory(rec.path))) {
+        Progress("running colmap mapper on slamdb's matches (log: " + runner.log_path() + ")");
+        const Timer timer;
+        ScopedOutput out(rec.path, ScopedOutput::Kind::kDirectory, /*overwrite=*/false);
+        MapperStep(runner, export_dir + "/database.db", images, mapper_flags, out.temp_path());
+        out.Commit();
+        rec.colmap_s = timer.ElapsedSeconds();
+      }
+      rec.models = ReadModels(rec.path, "mapped", runner.log_path());
+      reconstructions.push_back(std::move(rec));
+    }
+    if (args.Has("full-pipeline")) {
+      Reconstruction rec;
+      rec.name = "colmap_full";
+      rec.description =
+          "COLMAP's own pipeline: SIFT, sequential matching, mapper (calibrated camera)";
+      const std::string dir = work + "/full";
+      rec.path = dir + "/sparse";
+      if (!(reuse && IsDirectory(dir))) {
+        Progress("running COLMAP's own pipeline on " + images + " (log: " + runner.log_path() +
+                 ")");
+        const Timer timer;
+        FullPipelineStep(runner, db, frames, images, mapper_flags, dir);
+        rec.colmap_s = timer.ElapsedSeconds();
+      }
+      rec.models = ReadModels(rec.path, "full/sparse", runner.log_path());
+      reconstructions.push_back(std::move(rec));
+    }
+    for (Reconstruction& rec : reconstructions) {
+      rec.result = CompareWithColmap(frames, rec.models, options);
+    }
+
+    const std::string json =
+        JsonReport(db.path(), images, work, options, args.GetAll("mapper-option"), maps,
+                   reconstructions);
+    WriteFileAtomically(work + "/check.json", json);
+    std::cout << (args.Has("json")
+                      ? json
+                      : TableReport(db.path(), images, work, options, maps, reconstructions));
+    return 0;
+  });
+}
+
+}  // namespace slamdb
