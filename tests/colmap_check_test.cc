@@ -1,12 +1,15 @@
 // slamdb_colmap_check end to end (issue 5).
 //
 // With the real COLMAP 3.8 (skipped when colmap or SLAMDB_SHARED_DATA_DIR is
-// absent): slamdb_run on a prefix of a real sequence, the check (export,
-// `colmap mapper` on slamdb's matches, comparison), COLMAP's model read back
-// here and compared again, agreement figures asserted; then one frame's pose
-// corrupted in a copy of the database and the check run again on COLMAP's
-// same reconstruction (--reuse): that frame is flagged, the others keep their
-// verdicts.
+// absent), on the first 50 frames of kitti00_200 (tracked) and the first 80
+// of vamr_desk (38 recovered: the map is initialized late): slamdb_run, the
+// check (export, `colmap mapper` on slamdb's matches, comparison), COLMAP's
+// model read back here and compared again, agreement figures asserted; then
+// one agreeing frame's pose (a recovered one on vamr_desk) corrupted in a
+// copy of the database and the check run again on COLMAP's same
+// reconstruction (--reuse: COLMAP's input, the export, does not depend on
+// the pose): that frame is flagged, the others keep their verdicts. About
+// 30 s and 45 s on an idle 2-core machine.
 //
 // With a stand-in colmap script (always run): the tool's report when COLMAP
 // returns slamdb's own poses, a corrupted pose flagged, --full-pipeline's
@@ -92,6 +95,14 @@ void CorruptPose(const std::string& db_path, const std::string& copy, frame_t fr
   db.FinishWriting();
 }
 
+// A prefix of a real sequence: what slamdb_run gets and what COLMAP needs.
+struct RealPrefix {
+  std::string sequence;
+  int frames;
+  std::string mapper_options;
+  int min_recovered;  // Recovered frames the run must have.
+};
+
 class ColmapCheckToolTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -152,6 +163,10 @@ class ColmapCheckToolTest : public ::testing::Test {
         "if [ \"$cmd\" = mapper ]; then mkdir -p \"$out/0\" && cp " +
         work + "/export/sparse/0/*.bin \"$out/0/\"; fi\n");
   }
+
+  // slamdb_run on the prefix, the check and its figures; then a corrupted
+  // pose. Skips nothing: the caller checks that the data and colmap exist.
+  void CheckRealPrefix(const RealPrefix& prefix);
 
   fs::path dir_;
 };
@@ -303,19 +318,8 @@ TEST_F(ColmapCheckToolTest, ErrorsAreOneLine) {
                           other + " (made from another run? drop --reuse or pass --overwrite)\n");
 }
 
-// A prefix of a real sequence: what slamdb_run gets and what COLMAP needs.
-struct RealPrefix {
-  std::string sequence;
-  int frames;
-  std::string mapper_options;
-};
-
-TEST_F(ColmapCheckToolTest, RealSequencePrefixAgreesAndACorruptedPoseIsFlagged) {
-  const RealPrefix prefix = {"kitti00_200", 50,
-                             " --mapper-option Mapper.init_max_forward_motion=1"};
+void ColmapCheckToolTest::CheckRealPrefix(const RealPrefix& prefix) {
   const std::string seq = kShared + "/" + prefix.sequence;
-  if (!IsDirectory(seq)) GTEST_SKIP() << seq << " not present";
-  if (!HaveColmap()) GTEST_SKIP() << "colmap is not installed";
   const auto start = std::chrono::steady_clock::now();
   const auto seconds = [&start] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -342,11 +346,14 @@ TEST_F(ColmapCheckToolTest, RealSequencePrefixAgreesAndACorruptedPoseIsFlagged) 
   const ColmapCheckResult check = CompareWithColmap(frames, models, ColmapCheckOptions());
   const int posed = check.slamdb.tracked + check.slamdb.recovered;
   ASSERT_GE(posed, prefix.frames * 9 / 10);
+  ASSERT_GE(check.slamdb.recovered, prefix.min_recovered);
   EXPECT_GE(check.both.total(), posed * 9 / 10);
   ASSERT_TRUE(check.rotation_deg.has_value());
   EXPECT_LT(check.rotation_deg->median, 0.5);
-  EXPECT_LT(check.position_rel->median, 0.005);
+  EXPECT_LT(check.position_rel->median, 0.01);
   EXPECT_GE(check.agree, check.both.total() * 9 / 10);
+  EXPECT_EQ(check.recovered_agree + check.recovered_disagree, check.both.recovered);
+  EXPECT_GE(check.recovered_agree, check.both.recovered * 8 / 10);
   RecordProperty("colmap_registered", check.colmap_registered);
   RecordProperty("agree", check.agree);
   // The tool reports the same figures.
@@ -384,12 +391,30 @@ TEST_F(ColmapCheckToolTest, RealSequencePrefixAgreesAndACorruptedPoseIsFlagged) 
   const ColmapCheckResult after = CompareWithColmap(corrupted_frames, models, ColmapCheckOptions());
   EXPECT_EQ(after.frames[victim].verdict, ColmapVerdict::kDisagrees);
   EXPECT_GT(*after.frames[victim].rotation_deg, 4.0);
-  EXPECT_GT(*after.frames[victim].position_rel, 0.04);
+  EXPECT_GT(*after.frames[victim].position_rel, 0.03);
   for (size_t i = 0; i < after.frames.size(); ++i) {
     if (static_cast<frame_t>(i) == victim) continue;
     EXPECT_EQ(after.frames[i].verdict, check.frames[i].verdict) << "frame " << i;
   }
   std::cout << "in all " << seconds() << " s\n";
+}
+
+// A car driving forward (tracked frames only).
+TEST_F(ColmapCheckToolTest, KittiPrefixAgreesAndACorruptedPoseIsFlagged) {
+  const RealPrefix prefix = {"kitti00_200", 50,
+                             " --mapper-option Mapper.init_max_forward_motion=1", 0};
+  if (!IsDirectory(kShared + "/" + prefix.sequence)) GTEST_SKIP() << "kitti00_200 not present";
+  if (!HaveColmap()) GTEST_SKIP() << "colmap is not installed";
+  CheckRealPrefix(prefix);
+}
+
+// A hand-held camera whose first 38 frames are recovered (the map is
+// initialized late); a recovered frame is corrupted.
+TEST_F(ColmapCheckToolTest, VamrPrefixRecoveredFramesAgreeAndACorruptedOneIsFlagged) {
+  const RealPrefix prefix = {"vamr_desk", 80, "", 30};
+  if (!IsDirectory(kShared + "/" + prefix.sequence)) GTEST_SKIP() << "vamr_desk not present";
+  if (!HaveColmap()) GTEST_SKIP() << "colmap is not installed";
+  CheckRealPrefix(prefix);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 # Export of a run to other tools' formats: COLMAP's database.db (through the
-# db layer) and sparse model files.
+# db layer) and sparse model files; the comparison of a run with COLMAP's
+# models (colmap_check).
 add_library(slamdb_export
   colmap_check.cc
   colmap_export.cc

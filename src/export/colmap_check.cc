@@ -30,7 +30,7 @@ Eigen::Vector3d CenterOf(const Rigid3d& cam_from_world) {
 
 // A frame posed by both in one (model, map) pair.
 struct CommonFrame {
-  size_t frame_index = 0;  // Into the frames passed in.
+  size_t frame_index = 0;  // Into the frames sorted by frame id.
   Eigen::Vector3d slamdb_center;
   Eigen::Quaterniond slamdb_world_from_cam;
   Eigen::Vector3d colmap_center;

@@ -20,12 +20,11 @@
 // contradict the orientations: a broken reconstruction), the Sim(3) is
 // Umeyama's on the centres alone (geometry/align.h). The pair is not aligned
 // (nullopt) when either set of centres is all equal or Umeyama's problem is
-// degenerate. It is
-// robust to a few wrong poses: after the fit on all common frames it is
-// fitted again on the frames that agree (both thresholds below), until that
-// set stops changing (at most kMaxRealignments times); when fewer than
-// `min_common_frames` frames (or less than half) would remain, the last fit
-// is kept.
+// degenerate. The fit is robust to a few wrong poses: after the fit on all
+// common frames it is fitted again on the frames that agree (both thresholds
+// below), until that set stops changing (at most kMaxRealignments times);
+// when fewer than `min_common_frames` frames (or less than half) would
+// remain, the last fit is kept.
 //
 // Disagreement of a frame posed by both, under its pair's alignment:
 // - rotation: the angle between slamdb's camera orientation and COLMAP's
