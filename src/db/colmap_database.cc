@@ -123,12 +123,6 @@ Eigen::Matrix<double, kRows, kCols> ReadFixedBlob(const Statement& s, int col,
   return m;
 }
 
-void RemoveDatabaseFiles(const std::string& path) {
-  for (const char* suffix : {"", "-wal", "-shm", "-journal"}) {
-    std::remove((path + suffix).c_str());
-  }
-}
-
 }  // namespace
 
 uint64_t ColmapPairId(uint32_t image_id1, uint32_t image_id2) {

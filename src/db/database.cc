@@ -335,12 +335,6 @@ std::vector<FrameRow> ReadFrameRows(Statement* s, const std::string& path) {
   return rows;
 }
 
-void RemoveDatabaseFiles(const std::string& path) {
-  for (const char* suffix : {"", "-wal", "-shm", "-journal"}) {
-    std::remove((path + suffix).c_str());
-  }
-}
-
 }  // namespace
 
 Database::Database(const std::string& path, Mode mode) : path_(path) {

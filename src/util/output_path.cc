@@ -14,8 +14,6 @@ namespace fs = std::filesystem;
 
 namespace slamdb {
 
-namespace {
-// A database file and its SQLite side files.
 void RemoveDatabaseFiles(const std::string& path) {
   std::error_code ec;
   for (const char* suffix : {"", "-wal", "-shm", "-journal"}) {
@@ -23,6 +21,7 @@ void RemoveDatabaseFiles(const std::string& path) {
   }
 }
 
+namespace {
 std::string UniqueSuffix() {
   static std::atomic<unsigned> counter{0};
   std::ostringstream s;

@@ -41,6 +41,9 @@ class ScopedOutput {
   bool committed_ = false;
 };
 
+// Deletes an SQLite database file and its side files (-wal, -shm,
+// -journal); missing ones are no error.
+void RemoveDatabaseFiles(const std::string& path);
 bool PathExists(const std::string& path);
 bool IsDirectory(const std::string& path);
 bool IsRegularFile(const std::string& path);
