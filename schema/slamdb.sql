@@ -1,8 +1,11 @@
--- slamdb database schema, version 3 (PRAGMA user_version = 3).
+-- slamdb database schema, version 4 (PRAGMA user_version = 4).
 --
 -- One database holds one slamdb run: the frame ledger (one row per input
 -- frame, tracked or not), the map (map points, observations, keyframes) and
--- the events of the run. Poses are cam_from_world: a world point X maps to
+-- the events of the run. `slamdb_run --map BASE.db` starts its database as a
+-- copy of BASE.db and adds its run after BASE's runs (frame ids go on after
+-- theirs), so the loaded map's keyframes, points and observations keep their
+-- rows; the views below and slamdb's tools show the last run. Poses are cam_from_world: a world point X maps to
 -- the camera frame as R(q) X + t, q = (qw, qx, qy, qz) a unit quaternion.
 --
 -- Blob layouts (little-endian, packed, no header):
@@ -24,7 +27,7 @@
 -- A schema change bumps user_version; slamdb refuses to open a database of
 -- another version (no silent migration).
 
-PRAGMA user_version = 3;
+PRAGMA user_version = 4;
 
 -- Lookup tables: the codes the columns below may hold, with what they mean.
 CREATE TABLE frame_statuses (
@@ -62,7 +65,8 @@ INSERT INTO event_types VALUES
   ('lost',           'tracking lost'),
   ('recovery_start', 'recovery worker started on a range of untracked frames'),
   ('recovery_end',   'recovery worker finished that range'),
-  ('resume',         'a stopped run was resumed');
+  ('resume',         'a stopped run was resumed'),
+  ('map_loaded',     'a map of an earlier run was loaded to localize in (slamdb_run --map)');
 
 -- The run: program version and the configuration used (YAML text).
 CREATE TABLE runs (
@@ -104,7 +108,8 @@ CREATE TABLE maps (
 -- The frame ledger: one row per input frame, inserted once when the frame is
 -- processed, updated when it is recovered.
 CREATE TABLE frames (
-  frame_id     INTEGER PRIMARY KEY,      -- input index, 0-based
+  frame_id     INTEGER PRIMARY KEY,      -- input index, 0-based (after --map:
+                                         -- + the first id of the run)
   run_id       INTEGER NOT NULL REFERENCES runs(run_id),
   camera_id    INTEGER NOT NULL REFERENCES cameras(camera_id),
   timestamp    REAL NOT NULL,            -- seconds
@@ -198,13 +203,14 @@ CREATE TABLE events (
 );
 CREATE INDEX events_by_frame ON events(frame_id);
 
--- Views for users of the sqlite3 CLI.
+-- Views for users of the sqlite3 CLI (of the last run, see above).
 
 -- Frames without a pose, with why.
 CREATE VIEW lost_frames AS
   SELECT frame_id, timestamp, image_path, status, reason, lost_reason, map_id,
          num_keypoints, num_matched_points, track_ms
-  FROM frames WHERE status IN ('lost', 'unrecoverable') ORDER BY frame_id;
+  FROM frames WHERE status IN ('lost', 'unrecoverable')
+    AND run_id = (SELECT max(run_id) FROM runs) ORDER BY frame_id;
 
 -- Frames brought back by the recovery worker, with the change from the rough
 -- pose (translation distance in map units, NULL without a rough pose).
@@ -214,11 +220,13 @@ CREATE VIEW recovered_frames AS
          CASE WHEN rough_qw IS NULL THEN NULL ELSE
            sqrt((rough_tx - tx) * (rough_tx - tx) + (rough_ty - ty) * (rough_ty - ty) +
                 (rough_tz - tz) * (rough_tz - tz)) END AS rough_translation_change
-  FROM frames WHERE status = 'recovered' ORDER BY frame_id;
+  FROM frames WHERE status = 'recovered'
+    AND run_id = (SELECT max(run_id) FROM runs) ORDER BY frame_id;
 
 CREATE VIEW frame_status_counts AS
   SELECT map_id, status, count(*) AS frames
-  FROM frames GROUP BY map_id, status ORDER BY map_id, status;
+  FROM frames WHERE run_id = (SELECT max(run_id) FROM runs)
+  GROUP BY map_id, status ORDER BY map_id, status;
 
 -- Trajectory completeness (TCR) as defined by Dou et al. 2024: online =
 -- frames with a pose determined when processed / input frames; overall adds
@@ -232,4 +240,4 @@ CREATE VIEW completeness AS
               ELSE 1.0 * sum(status = 'tracked') / count(*) END AS online_tcr,
          CASE WHEN count(*) = 0 THEN NULL
               ELSE 1.0 * sum(status IN ('tracked', 'recovered')) / count(*) END AS overall_tcr
-  FROM frames;
+  FROM frames WHERE run_id = (SELECT max(run_id) FROM runs);

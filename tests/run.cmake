@@ -3,3 +3,9 @@ slamdb_add_test(run_test
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/run_test.cc
   LIBS slamdb_db)
 add_dependencies(run_test slamdb_run_tool slamdb_recover_tool slamdb_perturb_tool)
+
+# slamdb_run --map: localizing a new sequence in an earlier run's map.
+slamdb_add_test(map_reuse_test
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/map_reuse_test.cc
+  LIBS slamdb_app)
+add_dependencies(map_reuse_test slamdb_run_tool slamdb_export_colmap_tool)

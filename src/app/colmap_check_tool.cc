@@ -606,6 +606,11 @@ int RunSlamdbColmapCheck(int argc, char** argv) {
     const Database db(args.Get("db"), Database::Mode::kReadOnly);
     const std::vector<FrameRow> frames = db.ReadFrames();
     if (frames.empty()) throw InputError(db.path() + ": the run has no frames");
+    if (db.run_id() != 1) {
+      throw InputError(db.path() + ": holds " + std::to_string(db.run_id()) +
+                       " runs (made by slamdb_run --map); the check takes a "
+                       "database of one run");
+    }
     std::string images;
     if (const std::optional<std::string> given = args.GetOptional("images")) {
       images = WithoutTrailingSlashes(*given);

@@ -10,7 +10,7 @@ namespace slamdb {
 Map LoadMap(const Database& db, map_t map_id,
             const std::vector<double>& scale_factors) {
   Map map(map_id);
-  for (const FrameRow& row : db.ReadFrames()) {
+  for (const FrameRow& row : db.ReadFramesOfAllRuns()) {
     if (!row.is_keyframe || row.map_id != map_id || !row.cam_from_world) continue;
     std::optional<FrameRecord> record = db.ReadFrameRecord(row.frame_id);
     THROW_CHECK(record.has_value());

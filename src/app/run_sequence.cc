@@ -3,11 +3,16 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
+#include <map>
+#include <sstream>
+#include <unistd.h>
 #include <optional>
 #include <thread>
 #include <vector>
 
 #include "app/map_loader.h"
+#include "util/output_path.h"
 #include "io/image.h"
 #include "util/check.h"
 #include "util/timer.h"
@@ -47,31 +52,16 @@ void PrepareRun(const Dataset& dataset, const Camera& camera,
 namespace {
 
 struct ResumePoint {
-  size_t next_frame = 0;
-  std::optional<Map> map;  // Of the last tracked frame; none before a map.
+  size_t next_frame = 0;  // Dataset index.
+  std::optional<Map> map;  // To relocalize in; none before a map.
   point3d_t next_point_id = 0;
   map_t next_map_id = 0;
 };
 
-// Where an unfinished run in `db` goes on. Throws InputError for a finished
-// run or a run with no frames to continue from.
-ResumePoint FindResumePoint(Database& db, const SlamdbConfig& config) {
-  const std::optional<RunInfo> run = db.ReadRun();
-  if (!run) throw InputError(db.path() + ": holds no run");
-  if (!run->finished_at.empty()) {
-    throw InputError(db.path() + ": the run finished at " + run->finished_at +
-                     "; nothing to resume");
-  }
+// The ids after every map and point in `db`, and map `map_id` rebuilt from
+// its rows (none for kInvalidMapId or a map without keyframes).
+ResumePoint StartInMap(const Database& db, map_t map_id, const SlamdbConfig& config) {
   ResumePoint r;
-  const std::vector<FrameRow> rows = db.ReadFrames();
-  r.next_frame = rows.size();
-  map_t map_id = kInvalidMapId;
-  for (auto it = rows.rbegin(); it != rows.rend(); ++it) {
-    if (it->status == FrameStatus::kTracked && it->map_id != kInvalidMapId) {
-      map_id = it->map_id;
-      break;
-    }
-  }
   for (const MapRecord& m : db.ReadMaps()) {
     r.next_map_id = std::max<map_t>(r.next_map_id, m.map_id + 1);
   }
@@ -86,6 +76,34 @@ ResumePoint FindResumePoint(Database& db, const SlamdbConfig& config) {
     Map map = LoadMap(db, map_id, scale_factors);
     if (map.NumKeyframes() > 0) r.map = std::move(map);
   }
+  return r;
+}
+
+// Where an unfinished run in `db` goes on: in the map of its last tracked
+// frame, or (a --map run that never tracked) in the map it loaded. Throws
+// InputError for a finished run.
+ResumePoint FindResumePoint(Database& db, const SlamdbConfig& config) {
+  const std::optional<RunInfo> run = db.ReadRun();
+  if (!run) throw InputError(db.path() + ": holds no run");
+  if (!run->finished_at.empty()) {
+    throw InputError(db.path() + ": the run finished at " + run->finished_at +
+                     "; nothing to resume");
+  }
+  const std::vector<FrameRow> rows = db.ReadFrames();
+  map_t map_id = kInvalidMapId;
+  for (auto it = rows.rbegin(); it != rows.rend(); ++it) {
+    if (it->status == FrameStatus::kTracked && it->map_id != kInvalidMapId) {
+      map_id = it->map_id;
+      break;
+    }
+  }
+  if (map_id == kInvalidMapId) {
+    for (const EventRecord& e : db.ReadEvents()) {
+      if (e.type == EventType::kMapLoaded) map_id = e.map_id;
+    }
+  }
+  ResumePoint r = StartInMap(db, map_id, config);
+  r.next_frame = rows.size();
   EventRecord e;
   e.type = EventType::kResume;
   e.frame_id = rows.empty() ? kInvalidFrameId : rows.back().frame_id;
@@ -96,29 +114,141 @@ ResumePoint FindResumePoint(Database& db, const SlamdbConfig& config) {
   return r;
 }
 
+// Copies the database at `from` to `to` under a temporary name renamed into
+// place, so `to` never holds half a copy.
+void CopyDatabase(const std::string& from, const std::string& to) {
+  const std::string temp = to + ".copying-" + std::to_string(::getpid());
+  RemoveDatabaseFiles(temp);
+  try {
+    const Database source(from, Database::Mode::kReadOnly);
+    source.CopyTo(temp);
+  } catch (...) {
+    RemoveDatabaseFiles(temp);
+    throw;
+  }
+  std::error_code ec;
+  std::filesystem::rename(temp, to, ec);
+  if (ec) {
+    RemoveDatabaseFiles(temp);
+    throw InputError(to + ": cannot create the database: " + ec.message());
+  }
+}
+
+bool SameCamera(const Camera& a, const Camera& b) {
+  return a.ModelName() == b.ModelName() && a.width == b.width && a.height == b.height &&
+         a.fx == b.fx && a.fy == b.fy && a.cx == b.cx && a.cy == b.cy && a.k1 == b.k1 &&
+         a.k2 == b.k2 && a.p1 == b.p1 && a.p2 == b.p2 && a.k3 == b.k3;
+}
+
+std::string Describe(const Camera& c) {
+  std::ostringstream out;
+  out << c.ModelName() << " " << c.width << "x" << c.height << " fx " << c.fx << " fy "
+      << c.fy << " cx " << c.cx << " cy " << c.cy;
+  return out.str();
+}
+
+// The camera of `db` equal to `camera`.
+std::optional<camera_t> FindCamera(const Database& db, const Camera& camera) {
+  for (const auto& [id, c] : db.ReadCameras()) {
+    if (SameCamera(c, camera)) return id;
+  }
+  return std::nullopt;
+}
+
 }  // namespace
+
+map_t CheckBaseMap(const Database& base, map_t map_id, const Camera& camera,
+                   const std::string& camera_source, const SlamdbConfig& config) {
+  const std::optional<RunInfo> run = base.ReadRun();
+  if (!run) throw InputError(base.path() + ": holds no run");
+  if (run->finished_at.empty()) {
+    throw InputError(base.path() + ": its run has not finished (finish it with "
+                     "slamdb_run --resume first)");
+  }
+  SlamdbConfig base_config;
+  ApplyConfigYaml(run->config_yaml, base.path() + " (runs.config_yaml)", &base_config);
+  if (base_config.features.num_levels != config.features.num_levels ||
+      base_config.features.scale_factor != config.features.scale_factor) {
+    std::ostringstream out;
+    out << base.path() << ": its map has " << base_config.features.num_levels
+        << " pyramid levels at scale " << base_config.features.scale_factor
+        << ", the run's config " << config.features.num_levels << " at "
+        << config.features.scale_factor;
+    throw InputError(out.str());
+  }
+  if (!FindCamera(base, camera)) {
+    const auto cameras = base.ReadCameras();
+    throw InputError(base.path() + ": its camera (" +
+                     (cameras.empty() ? std::string("none") : Describe(cameras.front().second)) +
+                     ") is not the run's (" + Describe(camera) + ", " + camera_source + ")");
+  }
+  std::map<map_t, int> keyframes;
+  for (const MapRecord& m : base.ReadMaps()) keyframes[m.map_id] = 0;
+  for (const FrameRow& row : base.ReadFramesOfAllRuns()) {
+    if (row.is_keyframe && row.map_id != kInvalidMapId) ++keyframes[row.map_id];
+  }
+  if (map_id == kInvalidMapId) {
+    for (const auto& [id, n] : keyframes) {
+      if (n > 0 && (map_id == kInvalidMapId || n > keyframes[map_id])) map_id = id;
+    }
+    if (map_id == kInvalidMapId) throw InputError(base.path() + ": holds no map with keyframes");
+    return map_id;
+  }
+  const auto it = keyframes.find(map_id);
+  if (it == keyframes.end()) {
+    throw InputError(base.path() + ": holds no map " + std::to_string(map_id));
+  }
+  if (it->second == 0) {
+    throw InputError(base.path() + ": map " + std::to_string(map_id) + " has no keyframes");
+  }
+  return map_id;
+}
 
 StageTimes RunSequence(const Dataset& dataset, const Camera& camera,
                        const SlamdbConfig& config, const RunInfo& run,
                        const std::string& db_path,
                        const SequenceRunOptions& options) {
-  Database db(db_path, options.resume ? Database::Mode::kReadWrite
-                                      : Database::Mode::kCreate);
+  const bool base_map = !options.base_map.empty();
+  THROW_CHECK(!(base_map && options.resume));
+  if (base_map) CopyDatabase(options.base_map, db_path);
+  Database db(db_path, options.resume || base_map ? Database::Mode::kReadWrite
+                                                  : Database::Mode::kCreate);
   camera_t camera_id = 1;
   size_t first = 0;
   std::optional<ResumePoint> resume;
   if (options.resume) {
     resume = FindResumePoint(db, config);
     first = resume->next_frame;
+    const std::optional<camera_t> id = FindCamera(db, camera);
+    THROW_CHECK(id.has_value());
+    camera_id = *id;
+  } else if (base_map) {
+    RunInfo next = run;
+    next.run_id = db.run_id() + 1;
+    db.WriteRun(next);
+    const std::optional<camera_t> id = FindCamera(db, camera);
+    THROW_CHECK_MSG(id.has_value(), "CheckBaseMap was not called");
+    camera_id = *id;
+    resume = StartInMap(db, options.base_map_id, config);
+    THROW_CHECK(resume->map.has_value());
+    EventRecord e;
+    e.type = EventType::kMapLoaded;
+    e.map_id = options.base_map_id;
+    e.detail = "map " + std::to_string(options.base_map_id) + " of " + options.base_map +
+               " (" + std::to_string(resume->map->NumKeyframes()) + " keyframes, " +
+               std::to_string(resume->map->NumPoints()) + " points)";
+    db.WriteEvent(e);
   } else {
     db.WriteRun(run);
     camera_id = db.WriteCamera(camera);
   }
+  // Frame ids go on after an earlier run's (slamdb_run --map).
+  const frame_t first_id = db.FirstFrameId();
   StageTimes stages;
   {
     SlamSystem slam(config, camera, camera_id, options.system, &db);
     if (resume && resume->map) {
-      slam.Resume(std::move(*resume->map), static_cast<frame_t>(first) - 1,
+      slam.Resume(std::move(*resume->map), first_id + static_cast<frame_t>(first) - 1,
                   resume->next_point_id, resume->next_map_id);
     }
     const size_t n = options.max_frames > 0
@@ -135,7 +265,7 @@ StageTimes RunSequence(const Dataset& dataset, const Camera& camera,
                                                       dataset.frames[first].timestamp));
         std::this_thread::sleep_until(due);
       }
-      slam.ProcessFrame(static_cast<frame_t>(i), f.timestamp, f.image_path,
+      slam.ProcessFrame(first_id + static_cast<frame_t>(i), f.timestamp, f.image_path,
                         dataset.ImagePath(i));
       if (options.on_frame) {
         RunProgress p;

@@ -51,9 +51,23 @@ struct SequenceRunOptions {
   // on) from its first missing frame, in the map of its last tracked frame
   // (relocalizing there); `run` is then not written.
   bool resume = false;
+  // Localize in map base_map_id of the database at base_map (slamdb_run
+  // --map; checked by CheckBaseMap): the new database starts as a copy of
+  // it, `run` goes after its runs with frame ids after its frames', and the
+  // tracker starts lost in that map, so the first frame relocalizes.
+  std::string base_map;
+  map_t base_map_id = kInvalidMapId;
   // Called in the caller's thread after each frame (progress display).
   std::function<void(const RunProgress&)> on_frame;
 };
+
+// The map of `base` that `slamdb_run --map` localizes in: `map_id`, or when
+// kInvalidMapId the one with the most keyframes. Throws InputError naming
+// the file when the run there has not finished, has no such map or a map
+// without keyframes, when its camera is not `camera` (from
+// `camera_source`) or its feature pyramid is not the one of `config`.
+map_t CheckBaseMap(const Database& base, map_t map_id, const Camera& camera,
+                   const std::string& camera_source, const SlamdbConfig& config);
 
 // Runs `dataset` into a new database at `db_path` (which must not exist), or
 // on into it when options.resume.

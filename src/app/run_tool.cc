@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <thread>
@@ -98,7 +99,8 @@ void WriteTrajectories(const std::vector<FrameRow>& rows,
 int RunSlamdbRun(int argc, char** argv) {
   return RunTool(kProgram, [&]() {
     ArgParser args(kProgram,
-                   "(--dataset DIR --db OUT.db | --resume RUN.db) [--camera FILE] [--config FILE] "
+                   "(--dataset DIR --db OUT.db [--map BASE.db [--map-id N]] | --resume RUN.db) "
+                   "[--camera FILE] [--config FILE] "
                    "[--trajectory OUT.txt] [--gt FILE] [--summary-json FILE] "
                    "[--sequential] [--realtime] [--no-recovery] "
                    "[--recovery-policy N|unlimited] [--overwrite] [--progress] "
@@ -111,6 +113,11 @@ int RunSlamdbRun(int argc, char** argv) {
                    "go on with the unfinished (killed or stopped) run in this "
                    "database: its dataset, camera and config, from its first "
                    "missing frame, relocalizing in its map");
+    args.AddOption("map",
+                   "localize in the map of this finished run's database and go on "
+                   "mapping in it; OUT.db starts as its copy");
+    args.AddOption("map-id", "the map of --map to load (default: the one with the "
+                             "most keyframes)");
     args.AddOption("trajectory", "write a TUM trajectory of every posed frame");
     args.AddOption("gt", "ground truth (TUM) for ATE/RPE in the summary");
     args.AddOption("summary-json", "write the summary as JSON");
@@ -147,7 +154,8 @@ int RunSlamdbRun(int argc, char** argv) {
     }
     const std::optional<std::string> resume_db = args.GetOptional("resume");
     if (resume_db) {
-      for (const char* flag : {"dataset", "db", "config", "camera", "overwrite"}) {
+      for (const char* flag : {"dataset", "db", "config", "camera", "overwrite", "map",
+                               "map-id"}) {
         if (args.Has(flag)) {
           throw UsageError(std::string("--resume takes the dataset, camera and "
                                        "config from the database, not --") + flag);
@@ -194,6 +202,22 @@ int RunSlamdbRun(int argc, char** argv) {
                        ": no camera file in the dataset; pass --camera FILE");
     }
     PrepareRun(dataset, camera, camera_source, &config);
+    const std::optional<std::string> base_map = args.GetOptional("map");
+    map_t base_map_id = kInvalidMapId;
+    if (args.Has("map-id")) {
+      if (!base_map) throw UsageError("--map-id needs --map");
+      base_map_id = args.GetInt("map-id", 0);
+      if (base_map_id < 0) throw UsageError("--map-id must be >= 0");
+    }
+    if (base_map) {
+      std::error_code ec;
+      if (std::filesystem::weakly_canonical(*base_map, ec) ==
+          std::filesystem::weakly_canonical(args.Get("db"), ec)) {
+        throw UsageError("--map and --db name the same file; the new run needs its own database");
+      }
+      const Database base(*base_map, Database::Mode::kReadOnly);
+      base_map_id = CheckBaseMap(base, base_map_id, camera, camera_source, config);
+    }
     std::optional<std::vector<GroundTruthPose>> gt;
     if (auto path = args.GetOptional("gt")) gt = ReadGroundTruth(*path);
     const int max_frames = args.GetInt("max-frames", 0);
@@ -230,6 +254,10 @@ int RunSlamdbRun(int argc, char** argv) {
     options.realtime = args.Has("realtime");
     options.max_frames = static_cast<size_t>(max_frames);
     options.resume = resume_db.has_value();
+    if (base_map) {
+      options.base_map = *base_map;
+      options.base_map_id = base_map_id;
+    }
     std::optional<ProgressLine> progress;
     if (args.Has("progress") || StderrIsTerminal()) {
       progress.emplace();

@@ -191,14 +191,20 @@ struct Database::Statements {
                     "BY map_id"),
         select_frames(db, path,
                       "SELECT " SLAMDB_FRAME_COLUMNS
-                      " FROM frames ORDER BY frame_id"),
+                      ", run_id FROM frames WHERE ?1 IS NULL OR run_id = ?1 "
+                      "ORDER BY frame_id"),
         select_frame(db, path,
                      "SELECT " SLAMDB_FRAME_COLUMNS
-                     " FROM frames WHERE frame_id = ?1"),
+                     ", run_id FROM frames WHERE frame_id = ?1"),
         select_frames_with_status(db, path,
                                   "SELECT " SLAMDB_FRAME_COLUMNS
-                                  " FROM frames WHERE status IN (?1, ?2, ?3, "
-                                  "?4) ORDER BY frame_id"),
+                                  ", run_id FROM frames WHERE run_id = ?5 AND "
+                                  "status IN (?1, ?2, ?3, ?4) ORDER BY frame_id"),
+        select_first_frame(db, path,
+                           "SELECT coalesce((SELECT min(frame_id) FROM frames "
+                           "WHERE run_id = ?1), (SELECT max(frame_id) + 1 FROM "
+                           "frames), 0)"),
+        select_last_run(db, path, "SELECT coalesce(max(run_id), 1) FROM runs"),
         select_features(db, path,
                         "SELECT num_keypoints, keypoints, descriptors FROM "
                         "frame_features WHERE frame_id = ?1"),
@@ -222,7 +228,7 @@ struct Database::Statements {
                                      "ORDER BY point_id"),
         select_events(db, path,
                       "SELECT type, frame_id, map_id, detail FROM events "
-                      "ORDER BY event_id"),
+                      "WHERE run_id = ?1 ORDER BY event_id"),
         select_completeness(db, path,
                             "SELECT frames, tracked, recovered, untracked, "
                             "online_tcr, overall_tcr FROM completeness"),
@@ -259,6 +265,8 @@ struct Database::Statements {
   Statement select_frames;
   Statement select_frame;
   Statement select_frames_with_status;
+  Statement select_first_frame;
+  Statement select_last_run;
   Statement select_features;
   Statement select_matches;
   Statement select_point_matches;
@@ -326,6 +334,7 @@ FrameRow ReadFrameColumns(const Statement& s, const std::string& path) {
     }
     row.lost_reason = *parsed;
   }
+  row.run_id = s.ColumnInt64(29);
   return row;
 }
 
@@ -377,6 +386,9 @@ Database::Database(const std::string& path, Mode mode) : path_(path) {
     }
     ExecuteSql(db_, path_, "PRAGMA foreign_keys = ON");
     stmts_ = std::make_unique<Statements>(db_, path_);
+    ScopedReset reset(&stmts_->select_last_run);
+    THROW_CHECK(stmts_->select_last_run.Step());
+    run_id_ = stmts_->select_last_run.ColumnInt64(0);
   } catch (...) {
     stmts_.reset();
     sqlite3_close(db_);
@@ -469,6 +481,14 @@ void Database::Transaction::Commit() {
 }
 
 void Database::WriteRun(const RunInfo& run) {
+  {
+    ScopedReset last(&stmts_->select_last_run);
+    THROW_CHECK(stmts_->select_last_run.Step());
+    const int64_t last_run = stmts_->select_last_run.ColumnInt64(0);
+    THROW_CHECK_MSG(run.run_id >= last_run, "run " + std::to_string(run.run_id) +
+                                                " is not after run " +
+                                                std::to_string(last_run));
+  }
   Statement& s = stmts_->insert_run;
   ScopedReset reset(&s);
   s.BindInt64(1, run.run_id);
@@ -478,9 +498,11 @@ void Database::WriteRun(const RunInfo& run) {
   BindOptionalText(&s, 5, run.command_line);
   s.BindText(6, run.config_yaml);
   s.Run();
+  run_id_ = run.run_id;
 }
 
-void Database::MarkRunFinished(int64_t run_id) {
+void Database::MarkRunFinished(int64_t run_id_arg) {
+  const int64_t run_id = run_id_arg == kCurrentRun ? run_id_ : run_id_arg;
   Statement& s = stmts_->finish_run;
   ScopedReset reset(&s);
   s.BindInt64(1, run_id);
@@ -503,7 +525,8 @@ camera_t Database::WriteCamera(const Camera& camera) {
   return sqlite3_last_insert_rowid(db_);
 }
 
-void Database::WriteMap(const MapRecord& map, int64_t run_id) {
+void Database::WriteMap(const MapRecord& map, int64_t run_id_arg) {
+  const int64_t run_id = run_id_arg == kCurrentRun ? run_id_ : run_id_arg;
   Statement& s = stmts_->insert_map;
   ScopedReset reset(&s);
   s.BindInt64(1, map.map_id);
@@ -513,7 +536,8 @@ void Database::WriteMap(const MapRecord& map, int64_t run_id) {
   s.Run();
 }
 
-void Database::WriteFrame(const FrameRecord& frame, int64_t run_id) {
+void Database::WriteFrame(const FrameRecord& frame, int64_t run_id_arg) {
+  const int64_t run_id = run_id_arg == kCurrentRun ? run_id_ : run_id_arg;
   const size_t num_keypoints = frame.keypoints.size();
   THROW_CHECK_EQ(frame.descriptors.size(), num_keypoints * kDescriptorBytes);
   const bool has_pose = HasPose(frame.status);
@@ -730,7 +754,8 @@ void Database::DeleteObservation(point3d_t point_id, frame_t frame_id) {
   s.Run();
 }
 
-void Database::WriteEvent(const EventRecord& event, int64_t run_id) {
+void Database::WriteEvent(const EventRecord& event, int64_t run_id_arg) {
+  const int64_t run_id = run_id_arg == kCurrentRun ? run_id_ : run_id_arg;
   Statement& s = stmts_->insert_event;
   ScopedReset reset(&s);
   s.BindInt64(1, run_id);
@@ -744,7 +769,7 @@ void Database::WriteEvent(const EventRecord& event, int64_t run_id) {
 std::optional<RunInfo> Database::ReadRun(int64_t run_id) const {
   Statement& s = stmts_->select_run;
   ScopedReset reset(&s);
-  s.BindInt64(1, run_id);
+  s.BindInt64(1, run_id == kCurrentRun ? run_id_ : run_id);
   if (!s.Step()) return std::nullopt;
   RunInfo run;
   run.run_id = s.ColumnInt64(0);
@@ -801,7 +826,23 @@ std::vector<MapRecord> Database::ReadMaps() const {
 std::vector<FrameRow> Database::ReadFrames() const {
   Statement& s = stmts_->select_frames;
   ScopedReset reset(&s);
+  s.BindInt64(1, run_id_);
   return ReadFrameRows(&s, path_);
+}
+
+std::vector<FrameRow> Database::ReadFramesOfAllRuns() const {
+  Statement& s = stmts_->select_frames;
+  ScopedReset reset(&s);
+  s.BindNull(1);
+  return ReadFrameRows(&s, path_);
+}
+
+frame_t Database::FirstFrameId() const {
+  Statement& s = stmts_->select_first_frame;
+  ScopedReset reset(&s);
+  s.BindInt64(1, run_id_);
+  THROW_CHECK(s.Step());
+  return s.ColumnInt64(0);
 }
 
 std::optional<FrameRow> Database::ReadFrameRow(frame_t frame_id) const {
@@ -822,6 +863,7 @@ std::vector<FrameRow> Database::ReadFramesWithStatus(
   for (int i = 0; i < 4; ++i) {
     s.BindText(i + 1, ToString(statuses[std::min<size_t>(i, statuses.size() - 1)]));
   }
+  s.BindInt64(5, run_id_);
   return ReadFrameRows(&s, path_);
 }
 
@@ -974,6 +1016,7 @@ std::vector<Observation> Database::ReadObservationsOfFrame(frame_t frame_id) con
 std::vector<EventRecord> Database::ReadEvents() const {
   Statement& s = stmts_->select_events;
   ScopedReset reset(&s);
+  s.BindInt64(1, run_id_);
   std::vector<EventRecord> events;
   while (s.Step()) {
     EventRecord e;

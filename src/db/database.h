@@ -1,4 +1,8 @@
 // The slamdb database: one SQLite file per run, schema in schema/slamdb.sql.
+// A database made by `slamdb_run --map BASE.db` starts as a copy of BASE.db
+// and adds the new run after its runs; a connection reads and writes the
+// last run (run_id()) and sees the earlier runs' frames only through the
+// *AllRuns readers and the frame-id lookups (the loaded map's keyframes).
 // The only code in slamdb that includes sqlite3.h lives in this folder.
 //
 // Contract:
@@ -47,6 +51,7 @@ struct RunInfo {
 // A frames row without its feature payloads.
 struct FrameRow {
   frame_t frame_id = kInvalidFrameId;
+  int64_t run_id = 1;
   camera_t camera_id = 1;
   double timestamp = 0;
   std::string image_path;
@@ -78,7 +83,9 @@ struct Completeness {
 
 class Database {
  public:
-  static constexpr int kSchemaVersion = 3;
+  static constexpr int kSchemaVersion = 4;
+  // The run_id default of the writers: the connection's run_id().
+  static constexpr int64_t kCurrentRun = -1;
 
   enum class Mode {
     kReadOnly,   // Existing database, read only.
@@ -95,6 +102,9 @@ class Database {
   Database& operator=(const Database&) = delete;
 
   const std::string& path() const { return path_; }
+  // The run this connection reads and writes: the last one of the runs
+  // table when opened (1 when it has none), then the one WriteRun wrote.
+  int64_t run_id() const { return run_id_; }
 
   // RAII transaction: BEGIN on construction, ROLLBACK in the destructor unless
   // Commit() was called. Not nestable.
@@ -113,16 +123,17 @@ class Database {
   // make them atomic (the DatabaseWriter does). Rows that violate the schema
   // (e.g. a tracked frame without a pose, a duplicate id, a missing parent
   // row) throw CheckError naming the file: they are bugs in the caller.
+  // run.run_id must be above every run in the file; it becomes run_id().
   void WriteRun(const RunInfo& run);
   // Sets runs.finished_at to now (UTC): the run is complete.
-  void MarkRunFinished(int64_t run_id = 1);
+  void MarkRunFinished(int64_t run_id = kCurrentRun);
   camera_t WriteCamera(const Camera& camera);  // Returns the new camera_id.
-  void WriteMap(const MapRecord& map, int64_t run_id = 1);
+  void WriteMap(const MapRecord& map, int64_t run_id = kCurrentRun);
   // The frames row, frame_features, frame_matches and frame_point_matches
   // (the latter two rows are written even when empty). The reason column is
   // NULL for tracked and recovered frames, whatever frame.reason holds; an
   // untracked frame needs a reason other than kNone.
-  void WriteFrame(const FrameRecord& frame, int64_t run_id = 1);
+  void WriteFrame(const FrameRecord& frame, int64_t run_id = kCurrentRun);
   // Marks a frame recovered (status, pose, recover_ms, keyframe flag, map).
   // The Update* calls check their precondition (the frame exists and is
   // untracked, resp. posed) and throw CheckError otherwise.
@@ -152,15 +163,21 @@ class Database {
   void MarkPointCulled(point3d_t point_id);
   void WriteObservations(const std::vector<Observation>& observations);
   void DeleteObservation(point3d_t point_id, frame_t frame_id);
-  void WriteEvent(const EventRecord& event, int64_t run_id = 1);
+  void WriteEvent(const EventRecord& event, int64_t run_id = kCurrentRun);
 
   // Reading.
-  std::optional<RunInfo> ReadRun(int64_t run_id = 1) const;
+  std::optional<RunInfo> ReadRun(int64_t run_id = kCurrentRun) const;
   std::vector<std::pair<camera_t, Camera>> ReadCameras() const;
   std::vector<MapRecord> ReadMaps() const;
-  std::vector<FrameRow> ReadFrames() const;  // Ordered by frame_id.
+  // The run's frames, ordered by frame_id (their ids follow the earlier
+  // runs'); ReadFramesOfAllRuns adds the earlier runs' frames.
+  std::vector<FrameRow> ReadFrames() const;
+  std::vector<FrameRow> ReadFramesOfAllRuns() const;
+  // The id of the run's first frame: the lowest of its frames, or one past
+  // every frame in the file when it has none yet (0 in an empty file).
+  frame_t FirstFrameId() const;
   std::optional<FrameRow> ReadFrameRow(frame_t frame_id) const;
-  // Frames with a status in `statuses`, ordered by frame_id.
+  // The run's frames with a status in `statuses`, ordered by frame_id.
   std::vector<FrameRow> ReadFramesWithStatus(
       const std::vector<FrameStatus>& statuses) const;
   // The whole record including keypoints, descriptors and matches (frame
@@ -173,8 +190,8 @@ class Database {
       std::optional<map_t> map_id = std::nullopt) const;
   std::vector<Observation> ReadObservations() const;
   std::vector<Observation> ReadObservationsOfFrame(frame_t frame_id) const;
-  std::vector<EventRecord> ReadEvents() const;
-  Completeness ReadCompleteness() const;
+  std::vector<EventRecord> ReadEvents() const;  // The run's, in order.
+  Completeness ReadCompleteness() const;        // Of the run's frames.
 
   // Runs PRAGMA integrity_check; returns "ok" or SQLite's report.
   std::string IntegrityCheck() const;
@@ -198,6 +215,7 @@ class Database {
   static void CreateSchemaFile(const std::string& path);
 
   std::string path_;
+  int64_t run_id_ = 1;
   sqlite3* db_ = nullptr;
   struct Statements;
   std::unique_ptr<Statements> stmts_;  // Prepared statements, reused.

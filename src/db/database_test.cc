@@ -520,17 +520,21 @@ TEST(Database, OpenErrorsNameTheFile) {
                           {foreign.path() + ": not a slamdb database"});
 
   // A slamdb database of another schema version.
-  TempPath v3("version");
-  { Database db(v3.path(), Database::Mode::kCreate); }
+  TempPath other("version");
+  { Database db(other.path(), Database::Mode::kCreate); }
   {
     sqlite3* raw = nullptr;
-    ASSERT_EQ(sqlite3_open(v3.path().c_str(), &raw), SQLITE_OK);
-    ASSERT_EQ(sqlite3_exec(raw, "PRAGMA user_version = 4;", nullptr, nullptr, nullptr),
-              SQLITE_OK);
+    ASSERT_EQ(sqlite3_open(other.path().c_str(), &raw), SQLITE_OK);
+    const std::string pragma =
+        "PRAGMA user_version = " + std::to_string(Database::kSchemaVersion + 1) + ";";
+    ASSERT_EQ(sqlite3_exec(raw, pragma.c_str(), nullptr, nullptr, nullptr), SQLITE_OK);
     sqlite3_close(raw);
   }
-  ExpectError<InputError>([&] { Database db(v3.path(), Database::Mode::kReadOnly); },
-                          {v3.path() + ": schema version 4, this slamdb reads version 3"});
+  ExpectError<InputError>([&] { Database db(other.path(), Database::Mode::kReadOnly); },
+                          {other.path() + ": schema version " +
+                           std::to_string(Database::kSchemaVersion + 1) +
+                           ", this slamdb reads version " +
+                           std::to_string(Database::kSchemaVersion)});
 
   // Creating in a folder that does not exist leaves nothing behind.
   const std::string nowhere = missing.path() + ".d/run.db";

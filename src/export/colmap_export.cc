@@ -403,7 +403,15 @@ ColmapExportSummary ExportColmap(const Database& db, const std::string& dir,
                                  const ColmapExportOptions& options) {
   THROW_CHECK(options.Check());
   const std::map<camera_t, ExportCamera> cameras = ExportCameras(db, options.coordinates);
-  const std::vector<FrameRow> rows = db.ReadFrames();
+  // Every run's frames: after slamdb_run --map the loaded map's keyframes
+  // are an earlier run's rows. Those images are named runK/IMAGE_PATH, so
+  // the last run's names stay the dataset's own.
+  std::vector<FrameRow> rows = db.ReadFramesOfAllRuns();
+  for (FrameRow& row : rows) {
+    if (row.run_id != db.run_id()) {
+      row.image_path = "run" + std::to_string(row.run_id) + "/" + row.image_path;
+    }
+  }
   CheckFrames(db, rows, cameras);
   const std::vector<map_t> maps = SelectedMaps(db, options.map_id);
 

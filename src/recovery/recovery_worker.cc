@@ -106,7 +106,9 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
   int consecutive_failures = 0;
   for (frame_t id = trigger.frame_id - 1; id >= 0; --id) {
     const std::optional<FrameRow> row = db.ReadFrameRow(id);
-    if (!row) break;
+    // The run's first frame ends the walk (an earlier run's frames, kept
+    // by slamdb_run --map, are not this run's to recover).
+    if (!row || row->run_id != db.run_id()) break;
     const bool untracked =
         row->status == FrameStatus::kLost ||
         (options_.retry_unrecoverable &&

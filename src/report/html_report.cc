@@ -97,7 +97,7 @@ constexpr FailureReason kReasons[] = {
 constexpr EventType kEvents[] = {EventType::kInit,           EventType::kReinit,
                                  EventType::kRelocalization, EventType::kLost,
                                  EventType::kRecoveryStart,  EventType::kRecoveryEnd,
-                                 EventType::kResume};
+                                 EventType::kResume,         EventType::kMapLoaded};
 
 bool IsPosed(FrameStatus s) {
   return s == FrameStatus::kTracked || s == FrameStatus::kRecovered;
@@ -1106,6 +1106,8 @@ const char* EventColor(EventType type) {
       return "#08519c";
     case EventType::kResume:
       return "#969696";
+    case EventType::kMapLoaded:
+      return "#6a3d9a";
   }
   return "#000000";
 }

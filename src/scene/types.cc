@@ -55,6 +55,7 @@ constexpr std::pair<EventType, const char*> kEvent[] = {
     {EventType::kRecoveryStart, "recovery_start"},
     {EventType::kRecoveryEnd, "recovery_end"},
     {EventType::kResume, "resume"},
+    {EventType::kMapLoaded, "map_loaded"},
 };
 
 constexpr std::pair<MapReason, const char*> kMapReason[] = {

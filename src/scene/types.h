@@ -43,6 +43,7 @@ enum class EventType {
   kRecoveryStart,
   kRecoveryEnd,
   kResume,
+  kMapLoaded,
 };
 
 enum class MapReason { kInit, kReinit, kResume, kLoaded };
