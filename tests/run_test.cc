@@ -289,6 +289,57 @@ TEST_F(RunToolTest, RecoverToolRecoversAFinishedRunFromItsRows) {
   EXPECT_FALSE(fs::exists(Path("x.db")));
 }
 
+// slamdb_recover with recovery keyframes: novel recovered frames become
+// keyframes through local mapping run by the tool, whose points (origin
+// recovery) and map changes are written with them, as slamdb_run does.
+TEST_F(RunToolTest, RecoverToolMakesKeyframesWhenAsked) {
+  ASSERT_TRUE(MakeRotatedSampleAndKeyframeConfig());
+  CommandResult r = RunSlamdbRunTool("--dataset " + Path("rot") + " --db " + Path("in.db") +
+                                     " --sequential --no-recovery");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string recover = std::string(SLAMDB_TOOLS_DIR) + "/slamdb_recover ";
+  r = RunCommand(recover + "--db " + Path("in.db") + " --out " + Path("out.db") + " --gt " +
+                 Path("rot") + "/groundtruth.txt --config " + Path("kf.yaml") +
+                 " --summary-json " + Path("s.json") + " 2>&1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto s = Summary(Path("s.json"));
+  EXPECT_GE(std::stoi(s.at("recovery_keyframes")), 1) << r.output;
+  EXPECT_GE(std::stod(s.at("overall_tcr")), 0.99) << r.output;
+  EXPECT_LT(std::stod(s.at("ate_recovered_rmse_m")), 0.02) << r.output;
+
+  const Database in(Path("in.db"), Database::Mode::kReadOnly);
+  const Database out(Path("out.db"), Database::Mode::kReadOnly);
+  EXPECT_EQ(out.IntegrityCheck(), "ok");
+  int recovery_points = 0;
+  for (const MapPointRecord& p : out.ReadMapPoints()) {
+    recovery_points += p.origin == PointOrigin::kRecovery && !p.culled;
+  }
+  EXPECT_GT(recovery_points, 0);
+  std::map<frame_t, FrameRow> rows;
+  int recovered_keyframes = 0;
+  for (const FrameRow& row : out.ReadFrames()) {
+    rows[row.frame_id] = row;
+    recovered_keyframes += row.status == FrameStatus::kRecovered && row.is_keyframe;
+  }
+  // Keyframe culling may later drop some of them as redundant.
+  EXPECT_GE(recovered_keyframes, 1);
+  EXPECT_LE(recovered_keyframes, std::stoi(s.at("recovery_keyframes")));
+  std::cout << r.output;
+  // Every observation is by a keyframe with a pose, of a live point; and the
+  // map gained observations.
+  std::map<point3d_t, bool> culled;
+  for (const MapPointRecord& p : out.ReadMapPoints()) culled[p.point_id] = p.culled;
+  const std::vector<Observation> obs = out.ReadObservations();
+  for (const Observation& o : obs) {
+    ASSERT_TRUE(rows.count(o.frame_id));
+    if (!culled.at(o.point_id)) {
+      EXPECT_TRUE(rows.at(o.frame_id).is_keyframe) << o.frame_id;
+      EXPECT_TRUE(rows.at(o.frame_id).cam_from_world.has_value()) << o.frame_id;
+    }
+  }
+  EXPECT_GT(obs.size(), in.ReadObservations().size());
+}
+
 // Forward-SLAM acceptance on the real sequences (issue figures: vamr_desk
 // online TCR >= 85% and ATE <= 2.5 cm; kitti00_200 online TCR >= 99%;
 // euroc_v101_static initializes no map and reports no_parallax).

@@ -59,4 +59,18 @@ Map LoadMap(const Database& db, map_t map_id,
   return map;
 }
 
+void WriteMapDelta(const MapDelta& delta, Database* db) {
+  for (const MapPointRecord& p : delta.upserted_points) db->WriteMapPoint(p);
+  db->WriteObservations(delta.added_observations);
+  for (const auto& [point_id, frame_id] : delta.erased_observations) {
+    db->DeleteObservation(point_id, frame_id);
+  }
+  for (point3d_t id : delta.culled_points) db->MarkPointCulled(id);
+  for (frame_t id : delta.new_keyframes) db->UpdateKeyframeFlag(id, true);
+  for (frame_t id : delta.erased_keyframes) db->UpdateKeyframeFlag(id, false);
+  for (const auto& [frame_id, pose] : delta.keyframe_poses) {
+    db->UpdateFramePose(frame_id, pose);
+  }
+}
+
 }  // namespace slamdb

@@ -1,11 +1,13 @@
-// Rebuilds a map from the database rows (keyframes, live points,
-// observations), for tools that work on a finished run (slamdb_recover).
+// A map and its rows: LoadMap rebuilds a map from the database (keyframes,
+// live points, observations) for a resumed run, slamdb_run --map and
+// slamdb_recover; WriteMapDelta writes one change of local mapping back.
 #pragma once
 
 #include <vector>
 
 #include "db/database.h"
 #include "scene/map.h"
+#include "scene/map_proposal.h"
 
 namespace slamdb {
 
@@ -17,5 +19,10 @@ namespace slamdb {
 // database for an observation of a keypoint the frame does not have.
 Map LoadMap(const Database& db, map_t map_id,
             const std::vector<double>& scale_factors);
+
+// The rows of one map change: points upserted and culled, observations
+// added and erased, keyframe flags and moved keyframe poses (the caller
+// wraps it in a transaction).
+void WriteMapDelta(const MapDelta& delta, Database* db);
 
 }  // namespace slamdb

@@ -1,8 +1,10 @@
 #include "app/recover_tool.h"
 
 #include <cstdio>
-#include <map>
+#include <algorithm>
+#include <memory>
 #include <optional>
+#include <set>
 #include <string>
 
 #include "app/cli.h"
@@ -12,6 +14,7 @@
 #include "db/database.h"
 #include "eval/trajectory_eval.h"
 #include "features/orb_extractor.h"
+#include "mapping/local_mapper.h"
 #include "recovery/recovery_worker.h"
 #include "util/check.h"
 #include "util/json.h"
@@ -24,16 +27,19 @@ namespace {
 constexpr char kProgram[] = "slamdb_recover";
 
 struct RecoveryStats {
-  int frames = 0, recovered = 0;
+  int frames = 0, recovered = 0, keyframes = 0;
   double recover_ms = 0, max_recover_ms = 0, read_ms = 0;
   // Neighbour search, PnP, PnP refinement, local search, final refinement.
   double steps_ms[5] = {0, 0, 0, 0, 0};
 };
 
-// Writes each outcome straight into the output database.
+// Writes each outcome straight into the output database; a keyframe from
+// recovery (recovery.insert_keyframes) goes through `mapper`, the maps'
+// owner, and its map change is written too.
 class DatabaseSink : public RecoverySink {
  public:
-  DatabaseSink(Database* db, RecoveryStats* stats) : db_(db), stats_(stats) {}
+  DatabaseSink(Database* db, LocalMapper* mapper, RecoveryStats* stats)
+      : db_(db), mapper_(mapper), stats_(stats) {}
 
   void FrameDone(const RecoveryTrigger& trigger,
                  const FrameRecovery& f) override {
@@ -50,12 +56,15 @@ class DatabaseSink : public RecoverySink {
     stats_->max_recover_ms = std::max(stats_->max_recover_ms, f.recover_ms);
   }
 
-  MapSnapshot AddKeyframe(const RecoveryTrigger&, Keyframe) override {
-    return nullptr;  // insert_keyframes is off in this tool.
+  MapSnapshot AddKeyframe(const RecoveryTrigger& trigger, Keyframe keyframe) override {
+    ++stats_->keyframes;
+    WriteMapDelta(mapper_->Process(KeyframeProposal{trigger.map_id, std::move(keyframe)}), db_);
+    return std::make_shared<const Map>(mapper_->map(trigger.map_id));
   }
 
  private:
   Database* const db_;
+  LocalMapper* const mapper_;
   RecoveryStats* const stats_;
 };
 
@@ -85,7 +94,6 @@ int RunSlamdbRecover(int argc, char** argv) {
       const SlamdbConfig user = LoadConfig(*path);
       config.recovery = user.recovery;
     }
-    config.recovery.insert_keyframes = false;
     config.recovery.retry_unrecoverable = true;
     const auto cameras = in.ReadCameras();
     if (cameras.empty()) throw InputError(in.path() + ": no camera row");
@@ -104,27 +112,43 @@ int RunSlamdbRecover(int argc, char** argv) {
     const std::vector<double> scales = PyramidScaleFactors(
         config.features.num_levels, config.features.scale_factor);
     const RecoveryWorker worker(config.recovery, cameras.front().second, scales);
+    // Local mapping for the keyframes from recovery, with ids after the
+    // database's.
+    IdSource ids;
+    {
+      point3d_t next_point = 0;
+      map_t next_map = 0;
+      for (const MapPointRecord& p : in.ReadMapPoints()) {
+        next_point = std::max<point3d_t>(next_point, p.point_id + 1);
+      }
+      for (const MapRecord& m : in.ReadMaps()) next_map = std::max<map_t>(next_map, m.map_id + 1);
+      ids.Reserve(next_point, next_map);
+    }
+    LocalMapper mapper(config.mapping, cameras.front().second, scales, &ids);
     int runs = 0;
     RecoveryStats stats;
     Completeness after;
     std::optional<TrajectoryEval> eval;
     {
       Database out(out_file.temp_path(), Database::Mode::kReadWrite);
-      DatabaseSink sink(&out, &stats);
-      std::map<map_t, MapSnapshot> maps;
+      DatabaseSink sink(&out, &mapper, &stats);
+      std::set<map_t> loaded;
       for (const EventRecord& e : out.ReadEvents()) {
         if (e.type != EventType::kInit && e.type != EventType::kReinit &&
             e.type != EventType::kRelocalization) {
           continue;
         }
         if (e.map_id == kInvalidMapId || e.frame_id == kInvalidFrameId) continue;
-        auto it = maps.find(e.map_id);
-        if (it == maps.end()) {
-          it = maps.emplace(e.map_id, std::make_shared<const Map>(
-                                          LoadMap(out, e.map_id, scales)))
-                   .first;
+        if (!loaded.count(e.map_id)) {
+          Map rows = LoadMap(out, e.map_id, scales);
+          if (rows.NumKeyframes() == 0) continue;
+          // The map owner takes the map as the rows hold it (nothing to
+          // write: its delta is dropped).
+          mapper.Process(InitialMapProposal{std::move(rows), MapReason::kResume});
+          loaded.insert(e.map_id);
         }
-        const MapSnapshot& map = it->second;
+        // As it is now: keyframes from earlier triggers included.
+        const MapSnapshot map = std::make_shared<const Map>(mapper.map(e.map_id));
         RecoveryTrigger t;
         t.cause = e.type;
         t.frame_id = e.frame_id;
@@ -177,6 +201,7 @@ int RunSlamdbRecover(int argc, char** argv) {
           .Field("recovery_runs", runs)
           .Field("recovery_frames", stats.frames)
           .Field("recovered_frames", stats.recovered)
+          .Field("recovery_keyframes", stats.keyframes)
           .Field("mean_recover_ms", stats.frames > 0
                                         ? stats.recover_ms / stats.frames
                                         : 0.0)
@@ -200,9 +225,9 @@ int RunSlamdbRecover(int argc, char** argv) {
     std::printf("TCR            online %s  overall %s (was %s)\n", pct(after.online_tcr).c_str(),
                 pct(after.overall_tcr).c_str(), pct(before.overall_tcr).c_str());
     const double n = stats.frames > 0 ? stats.frames : 1;
-    std::printf("recovery       %d runs, %d of %d frames recovered; per frame mean %.2f ms "
-                "(reading the row %.2f ms), max %.2f ms\n",
-                runs, stats.recovered, stats.frames,
+    std::printf("recovery       %d runs, %d of %d frames recovered, %d made keyframes; per "
+                "frame mean %.2f ms (reading the row %.2f ms), max %.2f ms\n",
+                runs, stats.recovered, stats.frames, stats.keyframes,
                 stats.recover_ms / n, stats.read_ms / n,
                 stats.max_recover_ms);
     std::printf("per frame      neighbour search %.2f, PnP %.2f + refine %.2f, local search "

@@ -9,6 +9,7 @@
 #include <thread>
 #include <unordered_map>
 
+#include "app/map_loader.h"
 #include "db/database_writer.h"
 #include "features/orb_extractor.h"
 #include "io/image.h"
@@ -380,19 +381,7 @@ struct SlamSystem::Impl {
         keyframe_poses[frame_id] = pose;
       }
     }
-    writer.Push([delta = std::move(delta)](Database& db) {
-      for (const MapPointRecord& p : delta.upserted_points) db.WriteMapPoint(p);
-      db.WriteObservations(delta.added_observations);
-      for (const auto& [point_id, frame_id] : delta.erased_observations) {
-        db.DeleteObservation(point_id, frame_id);
-      }
-      for (point3d_t id : delta.culled_points) db.MarkPointCulled(id);
-      for (frame_t id : delta.new_keyframes) db.UpdateKeyframeFlag(id, true);
-      for (frame_t id : delta.erased_keyframes) db.UpdateKeyframeFlag(id, false);
-      for (const auto& [frame_id, pose] : delta.keyframe_poses) {
-        db.UpdateFramePose(frame_id, pose);
-      }
-    });
+    writer.Push([delta = std::move(delta)](Database& db) { WriteMapDelta(delta, &db); });
   }
 
   std::optional<Rigid3d> KeyframePose(frame_t id, const MapSnapshot& map) {
