@@ -18,6 +18,7 @@
 #include "db/database.h"
 #include "util/output_path.h"
 
+#include "temp_dir_test.h"
 #include "test_util.h"
 
 namespace slamdb {
@@ -29,17 +30,9 @@ const std::string kSample = std::string(SLAMDB_SOURCE_DIR) + "/data/synth_room";
 const std::string kCorpus = std::string(SLAMDB_SOURCE_DIR) + "/tests/bad_inputs";
 constexpr int kFrames = 40;
 
-class BadInputTest : public ::testing::Test {
+class BadInputTest : public TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("slamdb_bad_input_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+  BadInputTest() : TempDirTest("slamdb_bad_input_") {}
 
   // The first kFrames frames of the sample in `name`/, images copied, with
   // frame i's image replaced by the file replacements[i].
@@ -82,7 +75,6 @@ class BadInputTest : public ::testing::Test {
     EXPECT_EQ(before.size(), after.size()) << tool << " left output behind:\n" << r.output;
   }
 
-  fs::path dir_;
 };
 
 TEST_F(BadInputTest, ABadFrameCostsThatFrameOnly) {

@@ -12,6 +12,7 @@
 #include "util/output_path.h"
 #include "util/yaml.h"
 
+#include "temp_dir_test.h"
 #include "test_util.h"
 
 namespace slamdb {
@@ -19,23 +20,14 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class BenchToolTest : public ::testing::Test {
+class BenchToolTest : public TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("slamdb_bench_test_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+  BenchToolTest() : TempDirTest("slamdb_bench_test_") {}
 
   CommandResult Bench(const std::string& args) const {
     return RunCommand(std::string(SLAMDB_TOOLS_DIR) + "/slamdb_bench " + args + " 2>&1");
   }
 
-  fs::path dir_;
 };
 
 const std::string kData = std::string(SLAMDB_SOURCE_DIR) + "/data";

@@ -32,6 +32,7 @@
 #include "db/db_test_util.h"
 #include "export/colmap_check.h"
 #include "export/colmap_model.h"
+#include "temp_dir_test.h"
 #include "test_util.h"
 #include "util/output_path.h"
 
@@ -103,17 +104,9 @@ struct RealPrefix {
   int min_recovered;  // Recovered frames the run must have.
 };
 
-class ColmapCheckToolTest : public ::testing::Test {
+class ColmapCheckToolTest : public TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("slamdb_colmap_check_test_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+  ColmapCheckToolTest() : TempDirTest("slamdb_colmap_check_test_") {}
 
   // A hand-made run of frames 0-9 in map 0 (0-2 recovered, 6 lost, the
   // others tracked), and a dataset folder with its (empty) image files.
@@ -168,7 +161,6 @@ class ColmapCheckToolTest : public ::testing::Test {
   // pose. Skips nothing: the caller checks that the data and colmap exist.
   void CheckRealPrefix(const RealPrefix& prefix);
 
-  fs::path dir_;
 };
 
 TEST_F(ColmapCheckToolTest, OwnPosesAgreeAndACorruptedOneIsFlagged) {

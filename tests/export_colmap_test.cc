@@ -20,6 +20,7 @@
 #include "db/database.h"
 #include "db/db_test_util.h"
 #include "export/colmap_model.h"
+#include "temp_dir_test.h"
 #include "test_util.h"
 #include "util/output_path.h"
 
@@ -45,17 +46,9 @@ CommandResult RunColmap(const std::string& args) {
   return RunCommand(kColmap + " " + args + " 2>&1");
 }
 
-class ExportColmapTest : public ::testing::Test {
+class ExportColmapTest : public TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("slamdb_export_colmap_test_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+  ExportColmapTest() : TempDirTest("slamdb_export_colmap_test_") {}
 
   // Names in the test folder, to see that failures leave nothing behind.
   std::vector<std::string> Entries() const {
@@ -90,7 +83,6 @@ class ExportColmapTest : public ::testing::Test {
     return path;
   }
 
-  fs::path dir_;
 };
 
 // The largest number of registered images among the models in `dir`.

@@ -17,6 +17,7 @@
 #include "eval/trajectory_eval.h"
 #include "util/output_path.h"
 
+#include "temp_dir_test.h"
 #include "test_util.h"
 
 namespace slamdb {
@@ -31,17 +32,9 @@ CommandResult Tool(const std::string& name, const std::string& args) {
   return RunCommand(kTools + "/" + name + " " + args + " 2>&1");
 }
 
-class MapReuseTest : public ::testing::Test {
+class MapReuseTest : public TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("slamdb_map_reuse_test_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+  MapReuseTest() : TempDirTest("slamdb_map_reuse_test_") {}
 
   // A dataset folder holding frames [first, first + count) of `seq`'s
   // rgb.txt, with its images (linked) and camera file.
@@ -62,7 +55,6 @@ class MapReuseTest : public ::testing::Test {
     return out;
   }
 
-  fs::path dir_;
 };
 
 std::string FileBytes(const std::string& path) {

@@ -24,6 +24,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "report/html_report.h"
+#include "temp_dir_test.h"
 #include "test_util.h"
 #include "util/output_path.h"
 
@@ -124,17 +125,9 @@ int CountColor(const cv::Mat& image, const std::string& hex, int tolerance = 12)
   return n;
 }
 
-class ReportToolTest : public ::testing::Test {
+class ReportToolTest : public TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("slamdb_report_test_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+  ReportToolTest() : TempDirTest("slamdb_report_test_") {}
 
   std::vector<std::string> Entries() const {
     std::vector<std::string> names;
@@ -240,7 +233,6 @@ class ReportToolTest : public ::testing::Test {
     fs::remove(bad);
   }
 
-  fs::path dir_;
 };
 
 // The shipped sample with 30 frames of pure rotation in front: without

@@ -16,6 +16,7 @@
 #include "util/output_path.h"
 #include "util/yaml.h"
 
+#include "temp_dir_test.h"
 #include "test_util.h"
 
 namespace slamdb {
@@ -27,17 +28,9 @@ CommandResult RunSlamdbRunTool(const std::string& args) {
   return RunCommand(std::string(SLAMDB_TOOLS_DIR) + "/slamdb_run " + args + " 2>&1");
 }
 
-class RunToolTest : public ::testing::Test {
+class RunToolTest : public TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("slamdb_run_test_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+  RunToolTest() : TempDirTest("slamdb_run_test_") {}
 
   // The --summary-json object (flat: numbers or null), read with the YAML
   // reader (JSON's flow mapping is YAML).
@@ -73,7 +66,6 @@ class RunToolTest : public ::testing::Test {
     return r.exit_code == 0;
   }
 
-  fs::path dir_;
 };
 
 const std::string kSample = std::string(SLAMDB_SOURCE_DIR) + "/data/synth_room";
