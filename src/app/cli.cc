@@ -2,6 +2,7 @@
 
 #include <glog/logging.h>
 
+#include <cstdio>
 #include <iostream>
 #include <sstream>
 
@@ -115,15 +116,17 @@ std::string ArgParser::Usage() const {
 int RunTool(const std::string& program, const std::function<int()>& body) {
   // Ceres reports through glog; its warnings (e.g. a rejected LM step that
   // it retries) are not the user's business: errors only, to stderr.
-  // glog keeps the name's pointer: it must outlive the process.
-  static const std::string* const glog_name = [&program] {
+  // glog keeps the name's pointer: it must outlive the process (static
+  // storage without a destructor; no heap block for the leak checker).
+  static char glog_name[64];
+  static const bool glog_started = [&program] {
     FLAGS_logtostderr = true;
     FLAGS_minloglevel = google::GLOG_ERROR;
-    auto* name = new std::string(program);
-    google::InitGoogleLogging(name->c_str());
-    return name;
+    std::snprintf(glog_name, sizeof(glog_name), "%s", program.c_str());
+    google::InitGoogleLogging(glog_name);
+    return true;
   }();
-  (void)glog_name;
+  (void)glog_started;
   try {
     return body();
   } catch (const UsageError& e) {

@@ -50,8 +50,10 @@ bool PassesRatio(int best, int second, double ratio) {
 
 // The baseline x86-64 target has no popcount instruction and the software
 // fallback is five times slower; build a popcnt clone picked at load time.
+// Not under ThreadSanitizer: the clones' ifunc resolver runs during
+// relocation, before the TSan runtime is up, and crashes the program.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__POPCNT__) && \
-    defined(__linux__)
+    defined(__linux__) && !defined(__SANITIZE_THREAD__)
 #define SLAMDB_POPCOUNT_CLONES __attribute__((target_clones("popcnt", "default")))
 #else
 #define SLAMDB_POPCOUNT_CLONES

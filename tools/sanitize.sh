@@ -1,0 +1,63 @@
+#!/usr/bin/env bash
+# The test suite under sanitizers, each build in its own folder:
+#   build-asan  everything with AddressSanitizer + UndefinedBehaviorSanitizer
+#               (-O1); the ctest suite runs on it, tools included, and any
+#               report (leaks too) fails the test that triggered it. Left out
+#               unless SLAMDB_ASAN_ALL=1: five runs over long stretches of
+#               real sequences and the sample re-render. Under ASan they take
+#               20 of the suite's 24 minutes here; they run the code that the
+#               shorter real-data tests kept here run too (crash, report, bad
+#               input, map reuse, recovery); and their accuracy bounds are
+#               for the Release build's floating point (vamr_desk ATE 2.03 cm
+#               in Release, 2.53 cm in this -O1 build);
+#   build-tsan  slamdb_run with ThreadSanitizer; a threaded run (tracking,
+#               local mapping, recovery worker and database writer in their
+#               own threads) on the first SLAMDB_TSAN_FRAMES (default 300)
+#               frames of ../shared/data/vamr_desk, skipped when it is absent.
+# Called by tools/test.sh after the plain build's tests; SANITIZE=asan or
+# SANITIZE=tsan runs one part only.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PART="${SANITIZE:-all}"
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:detect_stack_use_after_return=0"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$PWD/tools/tsan.supp"
+
+if [ "$PART" = all ] || [ "$PART" = asan ]; then
+  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" \
+    -DSLAMDB_SANITIZE=address,undefined > /dev/null
+  cmake --build build-asan -j2
+  long='^(RunToolTest\.(VamrDeskInitializesEarlyAndTracksAccurately|KittiIsTrackedThroughout)'
+  long+='|DataSample\.ShippedSequenceIsWhatSlamdbSynthRenders'
+  long+='|MapReuseTest\.LocalizesALaterStretchInTheMapOfAnEarlierRun'
+  long+='|ColmapCheckToolTest\.(KittiPrefix|VamrPrefix).*)$'
+  if [ "${SLAMDB_ASAN_ALL:-0}" = 1 ]; then long='^$'; fi
+  ctest --test-dir build-asan --output-on-failure -j2 --timeout 1800 -E "$long"
+  echo "asan+ubsan: the test suite passed"
+fi
+
+if [ "$PART" = all ] || [ "$PART" = tsan ]; then
+  seq=../shared/data/vamr_desk
+  if [ ! -d "$seq" ]; then
+    echo "tsan: $seq is absent, threaded run skipped"
+    exit 0
+  fi
+  cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" \
+    -DSLAMDB_SANITIZE=thread -DSLAMDB_BUILD_TESTS=OFF > /dev/null
+  cmake --build build-tsan -j2 --target slamdb_run_tool
+  out=$(mktemp -d)
+  trap 'rm -rf "$out"' EXIT
+  # Threaded (no --sequential), recovery on with its keyframes (handed to
+  # local mapping, one per live frame); the run must end normally and TSan
+  # must report nothing.
+  printf 'recovery:\n  insert_keyframes: true\n' > "$out/config.yaml"
+  if ! build-tsan/tools/slamdb_run --dataset "$seq" --db "$out/run.db" \
+      --config "$out/config.yaml" --max-frames "${SLAMDB_TSAN_FRAMES:-300}" \
+      --gt "$seq/groundtruth.txt" > "$out/log" 2>&1; then
+    cat "$out/log"
+    echo "tsan: the threaded run failed (report above)"
+    exit 1
+  fi
+  tail -n 12 "$out/log"
+  echo "tsan: threaded run on $seq passed"
+fi
