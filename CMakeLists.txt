@@ -36,20 +36,29 @@ if(SLAMDB_BUILD_TESTS)
   include(GoogleTest)
 endif()
 
-# slamdb_add_test(name SOURCES... LIBS...): a GoogleTest binary registered with ctest.
+# slamdb_add_test(name [ONE_PROCESS] SOURCES... LIBS...): a GoogleTest binary
+# registered with ctest, one ctest test per GoogleTest test; ONE_PROCESS
+# registers the binary as one test instead (for suites that share one
+# expensive SetUpTestSuite).
 function(slamdb_add_test name)
   if(NOT SLAMDB_BUILD_TESTS)
     return()
   endif()
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "ONE_PROCESS" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
   target_compile_definitions(${name} PRIVATE
       SLAMDB_SOURCE_DIR="${SLAMDB_SOURCE_DIR}"
       SLAMDB_SHARED_DATA_DIR="${SLAMDB_SHARED_DATA_DIR}"
       SLAMDB_TOOLS_DIR="${CMAKE_BINARY_DIR}/tools")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-      PROPERTIES ENVIRONMENT "SLAMDB_TOOLS_DIR=${CMAKE_BINARY_DIR}/tools")
+  if(T_ONE_PROCESS)
+    add_test(NAME ${name} COMMAND ${name})
+    set_tests_properties(${name} PROPERTIES
+        ENVIRONMENT "SLAMDB_TOOLS_DIR=${CMAKE_BINARY_DIR}/tools")
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+        PROPERTIES ENVIRONMENT "SLAMDB_TOOLS_DIR=${CMAKE_BINARY_DIR}/tools")
+  endif()
 endfunction()
 
 add_subdirectory(src)

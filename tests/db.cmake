@@ -14,7 +14,8 @@ slamdb_add_test(db_bench_tool_test
 add_dependencies(db_bench_tool_test slamdb_db_bench_tool)
 
 # The SQL guide (schema/examples.sql) on a real run through the sqlite3 shell.
-slamdb_add_test(sql_examples_test
+# One process: its four tests share the SetUpTestSuite run of the sample.
+slamdb_add_test(sql_examples_test ONE_PROCESS
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/sql_examples_test.cc
   LIBS slamdb_db)
 target_compile_definitions(sql_examples_test PRIVATE

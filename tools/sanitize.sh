@@ -3,11 +3,11 @@
 #   build-asan  everything with AddressSanitizer + UndefinedBehaviorSanitizer
 #               (-O1); the ctest suite runs on it, tools included, and any
 #               report (leaks too) fails the test that triggered it. Left out
-#               unless SLAMDB_ASAN_ALL=1: five runs over long stretches of
-#               real sequences and the sample re-render. Under ASan they take
-#               20 of the suite's 24 minutes here; they run the code that the
-#               shorter real-data tests kept here run too (crash, report, bad
-#               input, map reuse, recovery); and their accuracy bounds are
+#               unless SLAMDB_ASAN_ALL=1: six runs over long stretches of
+#               real sequences and the sample re-render: the slowest under
+#               ASan (the whole suite took 23.5 min of ctest here); the
+#               shorter real-data tests kept here run the same code (crash,
+#               report, bad input, map reuse, recovery); and their bounds are
 #               for the Release build's floating point (vamr_desk ATE 2.03 cm
 #               in Release, 2.53 cm in this -O1 build);
 #   build-tsan  slamdb_run with ThreadSanitizer; a threaded run (tracking,
@@ -30,6 +30,7 @@ if [ "$PART" = all ] || [ "$PART" = asan ]; then
   long='^(RunToolTest\.(VamrDeskInitializesEarlyAndTracksAccurately|KittiIsTrackedThroughout)'
   long+='|DataSample\.ShippedSequenceIsWhatSlamdbSynthRenders'
   long+='|MapReuseTest\.LocalizesALaterStretchInTheMapOfAnEarlierRun'
+  long+='|CrashTest\.ResumedRunMatchesAnUninterruptedOne'
   long+='|ColmapCheckToolTest\.(KittiPrefix|VamrPrefix).*)$'
   if [ "${SLAMDB_ASAN_ALL:-0}" = 1 ]; then long='^$'; fi
   ctest --test-dir build-asan --output-on-failure -j2 --timeout 1800 -E "$long"
