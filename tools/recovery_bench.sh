@@ -4,7 +4,7 @@
 # the recovery worker (sequential mode, so both runs see identical frames),
 # then prints one table. Needs a built tree (build/).
 #
-#   bash tools/recovery_bench.sh [--seq DIR] [--work DIR] [--cases LIST] [--bin DIR]
+#   bash tools/recovery_bench.sh [--seq DIR] [--work DIR] [--cases LIST] [--bin DIR] [--seed S]
 #
 # --seq    sequence to perturb (default ../shared/data/vamr_desk)
 # --work   folder for the perturbed sequences and the runs (default a temp
@@ -12,18 +12,22 @@
 #          its perturbations.json holds the case's spec, else made again.
 # --cases  comma-separated subset of: plain,standby,rotation,blur,occlusion,object
 # --bin    folder of the slamdb_run and slamdb_perturb binaries (build/tools)
+# --seed   slamdb_perturb's seed (default 0): it draws the standby jitter and
+#          the moving object's texture (rotation, blur, occlusion are fixed)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seq=$root/../shared/data/vamr_desk
 work=""
 cases=plain,standby,rotation,blur,occlusion,object
 bin=$root/build/tools
+seed=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --seq) seq=$2; shift 2 ;;
     --work) work=$2; shift 2 ;;
     --cases) cases=$2; shift 2 ;;
     --bin) bin=$2; shift 2 ;;
+    --seed) seed=$2; shift 2 ;;
     *) echo "recovery_bench.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -54,8 +58,10 @@ for c in ${cases//,/ }; do
   else
     s=$work/${name}_$c
     # Reuse a perturbed sequence only if it was made with this case's spec.
-    if ! grep -qF "\"$(spec "$c")\"" "$s/perturbations.json" 2>/dev/null; then
-      "$bin/slamdb_perturb" --in "$seq" --out "$s" --spec "$(spec "$c")" --overwrite > /dev/null
+    if ! grep -qF "\"$(spec "$c")\"" "$s/perturbations.json" 2>/dev/null ||
+       ! grep -qF "\"seed\": $seed," "$s/perturbations.json"; then
+      "$bin/slamdb_perturb" --in "$seq" --out "$s" --spec "$(spec "$c")" --seed "$seed" \
+        --overwrite > /dev/null
     fi
   fi
   for mode in on off; do
