@@ -52,7 +52,8 @@ bool TrackerOptions::Check() const {
          min_inliers_after_relocalization >= 0 &&
          recent_relocalization_s >= 0 && pose_optimization.Check() &&
          keyframes.Check() && relocalization.Check() &&
-         min_keyframes_to_keep_map >= 0 && reinit_after_frames >= 0;
+         min_keyframes_to_keep_map >= 0 && reinit_after_frames >= 0 &&
+         initialize_from_frame >= 0;
 }
 
 struct Tracker::Impl {
@@ -100,6 +101,7 @@ struct Tracker::Impl {
   Relocalizer relocalizer;
 
   frame_t last_input_id = kInvalidFrameId;
+  int64_t frames_seen = 0;  // Frames given to Track, this one included.
   Mode mode = Mode::kInitializing;
   bool had_map = false;  // A later map is a re-initialization.
 
@@ -128,6 +130,7 @@ TrackOutput Tracker::Impl::Track(const Frame& frame,
   const Timer timer;
   THROW_CHECK_GT(frame.id, last_input_id);
   last_input_id = frame.id;
+  ++frames_seen;
   TrackOutput out;
   out.record = StartRecord(frame);
   if (frame.features != nullptr) {
@@ -160,6 +163,10 @@ TrackOutput Tracker::Impl::Track(const Frame& frame,
 
 void Tracker::Impl::Initialize(const Frame& frame, TrackOutput* out) {
   FrameRecord& record = out->record;
+  if (!had_map && frames_seen <= options.initialize_from_frame) {
+    MarkLost(FailureReason::kNotInitialized, &record);
+    return;
+  }
   InitializationAttempt attempt = initializer.Process(frame, ids);
   if (attempt.reference_matches.other_frame_id != kInvalidFrameId) {
     record.frame_matches.push_back(attempt.reference_matches);

@@ -81,6 +81,12 @@ struct TrackerOptions {
   // After this many consecutive failed relocalizations a new map is
   // initialized (MapReason::kReinit); 0 never gives up on the lost map.
   int reinit_after_frames = 30;
+  // The first map is not initialized before the tracker's frame number
+  // `initialize_from_frame` (counted from 0); earlier frames are lost with
+  // reason not_initialized. For benchmarks of the recovery worker: a late
+  // initialization, such as ORB-SLAM3's at frame 142 of vamr_desk, on
+  // frames whose content is not degraded. 0: from the first frame.
+  int initialize_from_frame = 0;
 
   bool Check() const;
 };
