@@ -43,6 +43,11 @@ tracking:
   # After this many consecutive failed relocalizations a new map is
   # initialized (0: never give up on the lost map).
   reinit_after_frames: 30
+  # The first map is not initialized before this frame of the run (counted
+  # from 0); the frames before it are lost as not_initialized. For
+  # benchmarks of recovery: a late initialization on undegraded frames, as
+  # ORB-SLAM3's at frame 142 of vamr_desk. 0: from the first frame.
+  initialize_from_frame: 0
   # A keyframe is due after more than this many frames (ORB-SLAM: the frame
   # rate; 0 takes the sequence's frame rate) ...
   keyframe_max_frames: 0
@@ -75,5 +80,10 @@ recovery:
   # forward tracking worse in some runs (see the recovery issue's note);
   # without them forward tracking is identical to --no-recovery.
   insert_keyframes: false
+  # A frame that cannot be registered against its neighbour's points is
+  # tried again with new points triangulated between the neighbour and the
+  # frame after it (local mapping's tests). They serve one walk and do not
+  # enter the map.
+  triangulate_points: true
   keyframe_ref_ratio: 0.9
   keyframe_min_gap: 5

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <set>
 #include <string>
 
 #include "db/database.h"
@@ -351,6 +352,68 @@ TEST_F(RunToolTest, KittiIsTrackedThroughout) {
   const auto s = RunSharedSequence("kitti00_200");
   if (s.empty()) GTEST_SKIP() << "kitti00_200 not present";
   EXPECT_GE(std::stod(s.at("online_tcr")), 0.99);
+}
+
+// A car moving forward, initialized late (tracking.initialize_from_frame):
+// walking back from the first map, each earlier frame sees less of it. With
+// walk points (recovery.triangulate_points) the walk goes on to the start;
+// without, it ends after a few frames. Forward tracking is the same.
+TEST_F(RunToolTest, WalkPointsCarryRecoveryBackBeforeALateKittiInitialization) {
+  const std::string seq = kShared + "/kitti00_200";
+  if (!fs::exists(seq)) GTEST_SKIP() << "kitti00_200 not present";
+  for (const char* name : {"walk", "nowalk"}) {
+    std::ofstream(Path(std::string(name) + ".yaml"))
+        << "tracking:\n  initialize_from_frame: 30\nrecovery:\n  triangulate_points: "
+        << (std::string(name) == "walk" ? "true" : "false") << "\n";
+    const CommandResult r = RunSlamdbRunTool(
+        "--dataset " + seq + " --max-frames 60 --sequential --gt " + seq +
+        "/groundtruth.txt --config " + Path(std::string(name) + ".yaml") + " --db " +
+        Path(std::string(name) + ".db") + " --summary-json " +
+        Path(std::string(name) + ".json"));
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    std::cout << name << ":\n" << r.output;
+  }
+  const auto walk = Summary(Path("walk.json"));
+  const auto nowalk = Summary(Path("nowalk.json"));
+  EXPECT_EQ(walk.at("online_tcr"), "0.5");
+  EXPECT_EQ(nowalk.at("online_tcr"), "0.5");
+  // Measured: 30 of 30 with walk points, 4 of 30 without.
+  EXPECT_GE(std::stoi(walk.at("recovered")), 27);
+  EXPECT_GE(std::stoi(walk.at("recovered")), std::stoi(nowalk.at("recovered")) + 15);
+
+  const Database a(Path("walk.db"), Database::Mode::kReadOnly);
+  const Database b(Path("nowalk.db"), Database::Mode::kReadOnly);
+  const auto fa = a.ReadFrames(), fb = b.ReadFrames();
+  ASSERT_EQ(fa.size(), 60u);
+  ASSERT_EQ(fb.size(), 60u);
+  for (size_t i = 0; i < fa.size(); ++i) {
+    if (i < 30) {
+      EXPECT_EQ(fa[i].lost_reason, FailureReason::kNotInitialized) << i;
+      continue;
+    }
+    ASSERT_EQ(fa[i].status, FrameStatus::kTracked) << i;
+    EXPECT_EQ(fa[i].cam_from_world->translation, fb[i].cam_from_world->translation) << i;
+  }
+  // The recovered frames' stored matches name map points only.
+  std::set<point3d_t> point_ids;
+  for (const MapPointRecord& p : a.ReadMapPoints()) point_ids.insert(p.point_id);
+  for (size_t i = 0; i < 30; ++i) {
+    if (fa[i].status != FrameStatus::kRecovered) continue;
+    const std::optional<FrameRecord> rec = a.ReadFrameRecord(fa[i].frame_id);
+    ASSERT_TRUE(rec.has_value());
+    for (const PointMatch& m : rec->point_matches) {
+      EXPECT_TRUE(point_ids.count(m.point_id)) << i << " " << m.point_id;
+    }
+  }
+  const auto end = a.ReadEvents();
+  bool found = false;
+  for (const EventRecord& e : end) {
+    if (e.type == EventType::kRecoveryEnd) {
+      found = e.detail.find("points triangulated for the walk") != std::string::npos;
+    }
+  }
+  EXPECT_TRUE(found);
+  EXPECT_EQ(a.IntegrityCheck(), "ok");
 }
 
 TEST_F(RunToolTest, StandingStillInitializesNothing) {

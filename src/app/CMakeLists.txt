@@ -18,6 +18,7 @@ add_library(slamdb_app
   run_tool.cc
   slam_system.cc
   synth_tool.cc
+  walk_triangulator.cc
 )
 target_include_directories(slamdb_app PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(slamdb_app PUBLIC slamdb_db slamdb_eval slamdb_export slamdb_io slamdb_mapping slamdb_recovery

@@ -39,6 +39,8 @@ std::vector<Binding> Bindings(SlamdbConfig* c) {
       {"tracking", "min_keyframes_to_keep_map",
        &c->tracking.min_keyframes_to_keep_map},
       {"tracking", "reinit_after_frames", &c->tracking.reinit_after_frames},
+      {"tracking", "initialize_from_frame",
+       &c->tracking.initialize_from_frame},
       {"tracking", "keyframe_max_frames", &c->tracking.keyframes.max_frames},
       {"tracking", "keyframe_ref_ratio", &c->tracking.keyframes.ref_ratio},
       {"mapping", "triangulation_neighbors",
@@ -51,6 +53,7 @@ std::vector<Binding> Bindings(SlamdbConfig* c) {
       {"recovery", "max_consecutive_failures",
        &c->recovery.max_consecutive_failures},
       {"recovery", "insert_keyframes", &c->recovery.insert_keyframes},
+      {"recovery", "triangulate_points", &c->recovery.triangulate_points},
       {"recovery", "keyframe_ref_ratio", &c->recovery.keyframe_ref_ratio},
       {"recovery", "keyframe_min_gap", &c->recovery.keyframe_min_gap},
   };

@@ -11,6 +11,7 @@
 #include "app/config.h"
 #include "app/estimate_io.h"
 #include "app/map_loader.h"
+#include "app/walk_triangulator.h"
 #include "db/database.h"
 #include "eval/trajectory_eval.h"
 #include "features/orb_extractor.h"
@@ -111,7 +112,9 @@ int RunSlamdbRecover(int argc, char** argv) {
     const Timer wall;
     const std::vector<double> scales = PyramidScaleFactors(
         config.features.num_levels, config.features.scale_factor);
-    const RecoveryWorker worker(config.recovery, cameras.front().second, scales);
+    const RecoveryWorker worker(
+        config.recovery, cameras.front().second, scales,
+        MakeWalkTriangulator(cameras.front().second, scales, config.mapping));
     // Local mapping for the keyframes from recovery, with ids after the
     // database's.
     IdSource ids;

@@ -10,6 +10,7 @@
 #include <unordered_map>
 
 #include "app/map_loader.h"
+#include "app/walk_triangulator.h"
 #include "db/database_writer.h"
 #include "features/orb_extractor.h"
 #include "io/image.h"
@@ -64,7 +65,9 @@ struct SlamSystem::Impl {
         writer(db, config.database, /*threaded=*/!options.sequential),
         db_path(db->path()) {
     if (options.recovery) {
-      recovery.emplace(config.recovery, camera, extractor.ScaleFactors());
+      recovery.emplace(config.recovery, camera, extractor.ScaleFactors(),
+                       MakeWalkTriangulator(camera, extractor.ScaleFactors(),
+                                            config.mapping));
     }
     if (!options.sequential) {
       proposals = std::make_unique<JobQueue<MapProposal>>(64);

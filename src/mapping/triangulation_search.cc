@@ -45,11 +45,20 @@ class StripIndex {
   }
 
   // Calls visit(j) for every point j whose `across` lies within `margin` of
-  // slope * along + intercept (and maybe a few more), once each.
+  // slope * along + intercept (and maybe a few more), once each, among the
+  // strips that reach [along_lo, along_hi].
   template <typename Visit>
   void ForEachNearLine(double slope, double intercept, double margin,
-                       Visit visit) const {
-    for (size_t k = 0; k < strips_.size(); ++k) {
+                       double along_lo, double along_hi, Visit visit) const {
+    if (strips_.empty() || along_hi < origin_) return;
+    const double n = static_cast<double>(strips_.size());
+    const double lo_k = (along_lo - origin_) / width_;
+    const double hi_k = (along_hi - origin_) / width_;
+    if (lo_k >= n) return;
+    const size_t first = lo_k <= 0 ? 0 : static_cast<size_t>(lo_k);
+    const size_t last =
+        hi_k >= n - 1 ? strips_.size() - 1 : static_cast<size_t>(hi_k);
+    for (size_t k = first; k <= last; ++k) {
       const auto& strip = strips_[k];
       if (strip.empty()) continue;
       const double lo_along = origin_ + width_ * static_cast<double>(k);
@@ -95,7 +104,8 @@ Candidates UnmatchedKeypoints(const Keyframe& kf, const MappingContext& context,
 
 bool TriangulationSearchOptions::Check() const {
   return max_distance >= 0 && nn_ratio > 0 && nn_ratio <= 1 &&
-         epipolar_chi2 > 0 && epipole_min_distance2 >= 0 && histogram_bins >= 1;
+         epipolar_chi2 > 0 && epipole_min_distance2 >= 0 &&
+         histogram_bins >= 1 && max_disparity_px >= 0;
 }
 
 Eigen::Matrix3d FundamentalFromPoses(const Rigid3d& cam1_from_world,
@@ -139,6 +149,9 @@ std::vector<KeypointPair> SearchForTriangulation(
     max_line_threshold = std::max(max_line_threshold, t);
   }
   const double max_band = std::sqrt(max_line_threshold) + 1e-6;
+  const bool window = options.max_disparity_px > 0;
+  const double max_disparity2 = options.max_disparity_px * options.max_disparity_px;
+  constexpr double kUnbounded = std::numeric_limits<double>::infinity();
 
   // Best candidate of every unmatched keypoint of kf1.
   std::vector<KeypointPair> best_of_1;
@@ -150,7 +163,12 @@ std::vector<KeypointPair> SearchForTriangulation(
     if (!(den > 0)) continue;
     const uint8_t* d1 = kf1.DescriptorOf(static_cast<int>(i1));
     int best = kNone, second = kNone, best_j = -1;
+    const double u1 = kps1[i1].u, v1 = kps1[i1].v;
     auto visit = [&](int j) {
+      if (window) {
+        const double du = cand.u[j] - u1, dv = cand.v[j] - v1;
+        if (du * du + dv * dv > max_disparity2) return;
+      }
       const double num = a * cand.u[j] + b * cand.v[j] + c;
       if (!(num * num < cand.line_threshold[j] * den)) return;
       if (has_epipole) {
@@ -168,14 +186,17 @@ std::vector<KeypointPair> SearchForTriangulation(
       }
     };
     // |across - line(along)| = distance * sqrt(1 + slope^2).
+    const double r = window ? options.max_disparity_px : kUnbounded;
     if (std::abs(b) >= std::abs(a)) {
       const double slope = -a / b;
       by_u.ForEachNearLine(slope, -c / b,
-                           max_band * std::sqrt(1 + slope * slope), visit);
+                           max_band * std::sqrt(1 + slope * slope), u1 - r,
+                           u1 + r, visit);
     } else {
       const double slope = -b / a;
       by_v.ForEachNearLine(slope, -c / a,
-                           max_band * std::sqrt(1 + slope * slope), visit);
+                           max_band * std::sqrt(1 + slope * slope), v1 - r,
+                           v1 + r, visit);
     }
     if (best_j < 0 || best > options.max_distance) continue;
     if (second != kNone && options.nn_ratio < 1 &&

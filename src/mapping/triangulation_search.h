@@ -37,6 +37,9 @@ struct TriangulationSearchOptions {
   // Keep only matches of consistent rotation (RotationConsistencyMask).
   bool check_orientation = true;
   int histogram_bins = kRotationHistogramBins;
+  // When > 0, a candidate must also lie within this many pixels of the
+  // first keyframe's keypoint (views close in time; 0: anywhere on the line).
+  double max_disparity_px = 0;
 
   bool Check() const;
 };

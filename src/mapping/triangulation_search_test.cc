@@ -1,5 +1,7 @@
 #include "mapping/triangulation_search.h"
 
+#include <algorithm>
+#include <cmath>
 #include <set>
 
 #include <gtest/gtest.h>
@@ -111,6 +113,46 @@ TEST_F(TriangulationSearchTest, WrongRelativePoseFindsLittle) {
   EXPECT_LT(bad, good / 10);
 }
 
+TEST_F(TriangulationSearchTest, DisparityBoundKeepsTheNearPairsOnly) {
+  const std::vector<KeypointPair> all =
+      SearchForTriangulation(kf1_.keyframe, kf2_.keyframe, context_);
+  auto disparity = [&](const KeypointPair& p) {
+    const Keypoint& a = kf1_.keyframe.keypoints()[p.idx1];
+    const Keypoint& b = kf2_.keyframe.keypoints()[p.idx2];
+    return std::hypot(a.u - b.u, a.v - b.v);
+  };
+  std::vector<double> d;
+  for (const KeypointPair& p : all) d.push_back(disparity(p));
+  ASSERT_GT(d.size(), 10u);
+  std::sort(d.begin(), d.end());
+  // A bound between the shortest and the longest disparity found.
+  TriangulationSearchOptions bounded;
+  bounded.max_disparity_px = d[d.size() / 2];
+  const std::vector<KeypointPair> near =
+      SearchForTriangulation(kf1_.keyframe, kf2_.keyframe, context_, bounded);
+  size_t expected_near = 0;
+  for (double x : d) expected_near += x <= bounded.max_disparity_px;
+  ASSERT_LT(expected_near, all.size());
+  // Every pair kept is within the bound and was found without it (fewer
+  // candidates may let a ratio test pass that failed before, so the
+  // bounded search can also find pairs the unbounded one did not).
+  std::set<std::pair<int, int>> unbounded;
+  for (const KeypointPair& p : all) unbounded.insert({p.idx1, p.idx2});
+  size_t kept = 0;
+  for (const KeypointPair& p : near) {
+    EXPECT_LE(disparity(p), bounded.max_disparity_px);
+    EXPECT_EQ(kf1_.truth[p.idx1], kf2_.truth[p.idx2]) << "wrong match";
+    kept += unbounded.count({p.idx1, p.idx2});
+  }
+  EXPECT_GE(kept, expected_near * 9 / 10);
+  // A zero bound is no bound.
+  TriangulationSearchOptions zero;
+  zero.max_disparity_px = 0;
+  EXPECT_EQ(SearchForTriangulation(kf1_.keyframe, kf2_.keyframe, context_, zero)
+                .size(),
+            all.size());
+}
+
 TEST(TriangulationSearchOptions, Check) {
   TriangulationSearchOptions o;
   EXPECT_TRUE(o.Check());
@@ -118,6 +160,9 @@ TEST(TriangulationSearchOptions, Check) {
   EXPECT_FALSE(o.Check());
   o = TriangulationSearchOptions();
   o.epipolar_chi2 = -1;
+  EXPECT_FALSE(o.Check());
+  o = TriangulationSearchOptions();
+  o.max_disparity_px = -1;
   EXPECT_FALSE(o.Check());
 }
 

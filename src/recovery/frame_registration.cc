@@ -13,10 +13,30 @@ namespace {
 // Per keypoint of the frame being registered: the map point it matched.
 using PointOfKeypoint = std::vector<point3d_t>;
 
+// The map's points and the walk's.
+class Points {
+ public:
+  Points(const Map& map, const WalkPoints* walk) : map_(map), walk_(walk) {}
+  bool Has(point3d_t id) const {
+    return map_.HasPoint(id) || (walk_ != nullptr && walk_->count(id) > 0);
+  }
+  const MapPoint& Get(point3d_t id) const {
+    if (walk_ != nullptr) {
+      auto it = walk_->find(id);
+      if (it != walk_->end()) return it->second;
+    }
+    return map_.point(id);
+  }
+
+ private:
+  const Map& map_;
+  const WalkPoints* walk_;
+};
+
 // Optimizes `pose` on the frame's matches and drops the outliers from
 // `matched`. Returns the inlier count (0 when the optimizer failed, with
 // `matched` left alone).
-int OptimizeOnMatches(const FrameFeatures& features, const Map& map,
+int OptimizeOnMatches(const FrameFeatures& features, const Points& points,
                       const TrackingCamera& camera,
                       const PoseOptimizationOptions& options,
                       PointOfKeypoint* matched, Rigid3d* pose) {
@@ -27,7 +47,7 @@ int OptimizeOnMatches(const FrameFeatures& features, const Map& map,
     if (id == kInvalidPoint3dId) continue;
     const Keypoint& kp = features.keypoints[i];
     observations.push_back(
-        {Eigen::Vector2d(kp.u, kp.v), map.point(id).position, kp.octave});
+        {Eigen::Vector2d(kp.u, kp.v), points.Get(id).position, kp.octave});
     keypoint_of.push_back(static_cast<int>(i));
   }
   PoseOptimizationOptions opts = options;
@@ -46,7 +66,7 @@ int OptimizeOnMatches(const FrameFeatures& features, const Map& map,
 // Searches `point_ids` (not matched yet) around their projections under
 // `pose` and records the matches in `matched`. Returns how many.
 int SearchPoints(const std::vector<point3d_t>& point_ids,
-                 const std::vector<float>& angles, const Map& map,
+                 const std::vector<float>& angles, const Points& points,
                  const FrameFeatures& features, const KeypointGrid& grid,
                  const Rigid3d& pose, const TrackingCamera& camera,
                  const VisibilityOptions* visibility,
@@ -56,7 +76,7 @@ int SearchPoints(const std::vector<point3d_t>& point_ids,
   std::vector<ProjectedPoint> projected;
   std::vector<point3d_t> projected_ids;
   for (size_t k = 0; k < point_ids.size(); ++k) {
-    const MapPoint& point = map.point(point_ids[k]);
+    const MapPoint& point = points.Get(point_ids[k]);
     ProjectedPoint p;
     if (visibility != nullptr) {
       const std::optional<PointInView> view =
@@ -102,13 +122,13 @@ int SearchPoints(const std::vector<point3d_t>& point_ids,
 
 // Keyframes observing the matched points, most shared first (ties to the
 // later keyframe), at most `max_count`.
-std::vector<frame_t> SharingKeyframes(const Map& map,
+std::vector<frame_t> SharingKeyframes(const Points& points,
                                       const PointOfKeypoint& matched,
                                       int max_count) {
   std::unordered_map<frame_t, int> shared;
   for (point3d_t id : matched) {
     if (id == kInvalidPoint3dId) continue;
-    for (const auto& [kf, kp] : map.point(id).observations) ++shared[kf];
+    for (const auto& [kf, kp] : points.Get(id).observations) ++shared[kf];
   }
   std::vector<std::pair<frame_t, int>> ranked(shared.begin(), shared.end());
   std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) {
@@ -151,8 +171,10 @@ FrameRegistrationResult RegisterFrame(const FrameFeatures& features,
                                       const RegistrationNeighbor& neighbor,
                                       const Rigid3d& predicted_cam_from_world,
                                       const TrackingCamera& camera,
-                                      const FrameRegistrationOptions& options) {
+                                      const FrameRegistrationOptions& options,
+                                      const WalkPoints* walk_points) {
   THROW_CHECK(options.Check());
+  const Points points(map, walk_points);
   THROW_CHECK(neighbor.features != nullptr);
   FrameRegistrationResult result;
   result.reason = FailureReason::kTooFewMatches;
@@ -164,7 +186,7 @@ FrameRegistrationResult RegisterFrame(const FrameFeatures& features,
   std::vector<float> neighbor_angles;
   std::unordered_map<point3d_t, int32_t> neighbor_keypoint_of;
   for (const PointMatch& m : neighbor.point_matches) {
-    if (!map.HasPoint(m.point_id) ||
+    if (!points.Has(m.point_id) ||
         !neighbor_keypoint_of.emplace(m.point_id, m.keypoint_idx).second) {
       continue;
     }
@@ -181,13 +203,13 @@ FrameRegistrationResult RegisterFrame(const FrameFeatures& features,
   matching.nn_ratio = options.nn_ratio;
   matching.max_distance = options.neighbor_max_distance;
   matching.check_orientation = options.check_orientation;
-  int n = SearchPoints(neighbor_points, neighbor_angles, map, features, grid,
+  int n = SearchPoints(neighbor_points, neighbor_angles, points, features, grid,
                        predicted_cam_from_world, camera, nullptr, matching,
                        &matched);
   if (n < options.min_neighbor_matches) {
     std::fill(matched.begin(), matched.end(), kInvalidPoint3dId);
     matching.radius_factor = 2 * options.neighbor_radius_px;
-    n = SearchPoints(neighbor_points, neighbor_angles, map, features, grid,
+    n = SearchPoints(neighbor_points, neighbor_angles, points, features, grid,
                      predicted_cam_from_world, camera, nullptr, matching,
                      &matched);
   }
@@ -203,7 +225,7 @@ FrameRegistrationResult RegisterFrame(const FrameFeatures& features,
   for (int i = 0; i < num_keypoints; ++i) {
     if (matched[i] == kInvalidPoint3dId) continue;
     points2d.emplace_back(features.keypoints[i].u, features.keypoints[i].v);
-    points3d.push_back(map.point(matched[i]).position);
+    points3d.push_back(points.Get(matched[i]).position);
     keypoint_of.push_back(i);
   }
   const PnpResult pnp = EstimatePosePnpRansac(
@@ -217,7 +239,7 @@ FrameRegistrationResult RegisterFrame(const FrameFeatures& features,
   result.pnp_ms = timer.ElapsedMs();
   timer.Restart();
   result.num_pnp_inliers =
-      OptimizeOnMatches(features, map, camera, options.pose, &matched, &pose);
+      OptimizeOnMatches(features, points, camera, options.pose, &matched, &pose);
   result.pnp_refine_ms = timer.ElapsedMs();
   timer.Restart();
   if (result.num_pnp_inliers < options.pnp.min_inliers) return result;
@@ -226,7 +248,8 @@ FrameRegistrationResult RegisterFrame(const FrameFeatures& features,
   std::vector<point3d_t> local_points;
   {
     std::unordered_set<point3d_t> seen(matched.begin(), matched.end());
-    for (frame_t kf : SharingKeyframes(map, matched, options.max_local_keyframes)) {
+    for (frame_t kf :
+         SharingKeyframes(points, matched, options.max_local_keyframes)) {
       for (point3d_t id : map.keyframe(kf).point_ids) {
         if (id != kInvalidPoint3dId && seen.insert(id).second) {
           local_points.push_back(id);
@@ -240,12 +263,12 @@ FrameRegistrationResult RegisterFrame(const FrameFeatures& features,
   matching.nn_ratio = 0.8;
   matching.max_distance = options.local_max_distance;
   matching.check_orientation = false;
-  SearchPoints(local_points, {}, map, features, grid, pose, camera,
+  SearchPoints(local_points, {}, points, features, grid, pose, camera,
                &options.visibility, matching, &matched);
   result.local_search_ms = timer.ElapsedMs();
   timer.Restart();
   result.num_inliers =
-      OptimizeOnMatches(features, map, camera, options.pose, &matched, &pose);
+      OptimizeOnMatches(features, points, camera, options.pose, &matched, &pose);
   result.final_refine_ms = timer.ElapsedMs();
   if (result.num_inliers < options.min_inliers) return result;
 
@@ -260,7 +283,7 @@ FrameRegistrationResult RegisterFrame(const FrameFeatures& features,
       result.neighbor_pairs.emplace_back(i, it->second);
     }
   }
-  const std::vector<frame_t> best = SharingKeyframes(map, matched, 1);
+  const std::vector<frame_t> best = SharingKeyframes(points, matched, 1);
   if (!best.empty()) result.best_keyframe = best.front();
   return result;
 }

@@ -17,6 +17,7 @@
 #pragma once
 
 #include <memory>
+#include <unordered_map>
 #include <vector>
 
 #include "estimators/bundle_adjustment.h"
@@ -62,12 +63,17 @@ struct FrameRegistrationOptions {
   bool Check() const;
 };
 
+// Points of a recovery walk that are not in the map (their ids are not the
+// map's): triangulated between recovered frames, for the frames before them.
+// They have no observations.
+using WalkPoints = std::unordered_map<point3d_t, MapPoint>;
+
 // The posed frame a frame is registered against.
 struct RegistrationNeighbor {
   frame_t frame_id = kInvalidFrameId;
   Rigid3d cam_from_world;
   std::shared_ptr<const FrameFeatures> features;
-  // Its keypoints' map points (in the map registered against).
+  // Its keypoints' points (in the map registered against, or walk points).
   std::vector<PointMatch> point_matches;
 };
 
@@ -97,13 +103,15 @@ struct FrameRegistrationResult {
 };
 
 // Registers `features` (with its grid) against `map` through `neighbor`,
-// starting from `predicted_cam_from_world`. Throws CheckError if
-// !options.Check().
+// starting from `predicted_cam_from_world`. The neighbour's matches may name
+// points of `walk_points` (step 1 searches them as the map's; the result's
+// point_matches may hold them). Throws CheckError if !options.Check().
 FrameRegistrationResult RegisterFrame(const FrameFeatures& features,
                                       const KeypointGrid& grid, const Map& map,
                                       const RegistrationNeighbor& neighbor,
                                       const Rigid3d& predicted_cam_from_world,
                                       const TrackingCamera& camera,
-                                      const FrameRegistrationOptions& options);
+                                      const FrameRegistrationOptions& options,
+                                      const WalkPoints* walk_points = nullptr);
 
 }  // namespace slamdb

@@ -1,6 +1,7 @@
 #include "recovery/recovery_worker.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <sstream>
 
@@ -38,6 +39,61 @@ frame_t GapToNearestKeyframe(const Map& map, frame_t id) {
   return gap;
 }
 
+// Walk point ids start here, far above any map's (IdSource counts from 0).
+constexpr point3d_t kFirstWalkPointId = point3d_t{1} << 62;
+
+// A posed view as the triangulator takes it: point_ids from `matches`.
+Keyframe ViewOf(frame_t id, const Rigid3d& cam_from_world,
+                std::shared_ptr<const FrameFeatures> features,
+                const std::vector<PointMatch>& matches) {
+  Keyframe view;
+  view.frame_id = id;
+  view.cam_from_world = cam_from_world;
+  view.point_ids.assign(features->size(), kInvalidPoint3dId);
+  for (const PointMatch& m : matches) view.point_ids[m.keypoint_idx] = m.point_id;
+  view.features = std::move(features);
+  return view;
+}
+
+// How far apart new pairs of two neighbouring frames may lie: a margin over
+// the largest image displacement of the pairs they already share (0, no
+// bound, when they share too few to tell).
+double MaxDisparity(const FrameFeatures& a, const FrameFeatures& b,
+                    const std::vector<std::pair<int32_t, int32_t>>& pairs) {
+  constexpr size_t kMinPairs = 20;
+  constexpr double kFactor = 1.5, kMarginPx = 20;
+  if (pairs.size() < kMinPairs) return 0;
+  double max_d2 = 0;
+  for (const auto& [ia, ib] : pairs) {
+    const double du = a.keypoints[ia].u - b.keypoints[ib].u;
+    const double dv = a.keypoints[ia].v - b.keypoints[ib].v;
+    max_d2 = std::max(max_d2, du * du + dv * dv);
+  }
+  return kFactor * std::sqrt(max_d2) + kMarginPx;
+}
+
+// A walk point seen by keypoint `idx` of `view` (ORB-SLAM's
+// UpdateNormalAndDepth with one observation).
+MapPoint WalkPointOf(point3d_t id, const Eigen::Vector3d& position,
+                     const Keyframe& view, int idx,
+                     const TrackingCamera& camera) {
+  MapPoint p;
+  p.id = id;
+  p.position = position;
+  const uint8_t* d = view.DescriptorOf(idx);
+  std::copy(d, d + kDescriptorBytes, p.descriptor.begin());
+  const Eigen::Vector3d ray = position - view.Center();
+  const double distance = ray.norm();
+  p.normal = ray / distance;
+  const std::vector<double>& scales = camera.ScaleFactors();
+  const int octave = std::clamp(view.keypoints()[idx].octave, 0,
+                                camera.NumLevels() - 1);
+  p.max_distance = distance * scales[octave];
+  p.min_distance = p.max_distance / scales.back();
+  p.origin = PointOrigin::kRecovery;
+  return p;
+}
+
 }  // namespace
 
 bool RecoveryOptions::Check() const {
@@ -62,14 +118,20 @@ std::string RecoveryReport::Summary() const {
     << frames.size() << " frames before frame " << trigger.frame_id << " ("
     << ToString(trigger.cause) << ")";
   if (num_keyframes > 0) s << ", " << num_keyframes << " made keyframes";
+  if (num_walk_points > 0) {
+    s << ", " << num_walk_points << " points triangulated for the walk";
+  }
   if (stopped_after_failures) s << ", stopped after consecutive failures";
   return s.str();
 }
 
-RecoveryWorker::RecoveryWorker(const RecoveryOptions& options,
-                               const Camera& camera,
-                               const std::vector<double>& scale_factors)
-    : options_(options), camera_(camera, scale_factors) {
+RecoveryWorker::RecoveryWorker(
+    const RecoveryOptions& options, const Camera& camera,
+    const std::vector<double>& scale_factors,
+    std::shared_ptr<const PairTriangulator> triangulator)
+    : options_(options),
+      camera_(camera, scale_factors),
+      triangulator_(std::move(triangulator)) {
   THROW_CHECK(options_.Check());
 }
 
@@ -100,8 +162,42 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
     neighbor.features = FeaturesOf(&*record);
   }
   // The neighbour before the current one (in processing order), for the
-  // constant-velocity prediction.
+  // constant-velocity prediction and the walk points, with the keypoint
+  // pairs the current neighbour shares with it.
   std::optional<Rigid3d> previous_pose;
+  std::optional<RegistrationNeighbor> previous;
+  std::vector<std::pair<int32_t, int32_t>> pairs_with_previous;
+  const bool triangulate =
+      options_.triangulate_points && triangulator_ != nullptr;
+  WalkPoints walk_points;
+  point3d_t next_walk_point = kFirstWalkPointId;
+  bool neighbor_triangulated = false;
+  // Walk points of the neighbour with the frame before it; returns how many.
+  auto add_walk_points = [&]() {
+    neighbor_triangulated = true;
+    const Keyframe a = ViewOf(neighbor.frame_id, neighbor.cam_from_world,
+                              neighbor.features, neighbor.point_matches);
+    const Keyframe b = ViewOf(previous->frame_id, previous->cam_from_world,
+                              previous->features, previous->point_matches);
+    int n = 0;
+    for (const TriangulatedPair& t : triangulator_->Triangulate(
+             a, b, MaxDisparity(*a.features, *b.features, pairs_with_previous))) {
+      const point3d_t pid = next_walk_point++;
+      walk_points.emplace(pid, WalkPointOf(pid, t.position, a, t.idx1, camera_));
+      neighbor.point_matches.push_back({t.idx1, pid});
+      ++n;
+    }
+    return n;
+  };
+  // The neighbour becomes the previous one and `next` the neighbour.
+  auto advance = [&](RegistrationNeighbor next,
+                     std::vector<std::pair<int32_t, int32_t>> pairs) {
+    previous_pose = neighbor.cam_from_world;
+    previous = std::move(neighbor);
+    pairs_with_previous = std::move(pairs);
+    neighbor = std::move(next);
+    neighbor_triangulated = false;
+  };
 
   int consecutive_failures = 0;
   for (frame_t id = trigger.frame_id - 1; id >= 0; --id) {
@@ -115,8 +211,7 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
          row->status == FrameStatus::kUnrecoverable);
     if (!untracked) {
       if (id == trigger.reference_frame_id && map->HasKeyframe(id)) {
-        previous_pose = neighbor.cam_from_world;
-        neighbor = NeighborFromKeyframe(*map, id);
+        advance(NeighborFromKeyframe(*map, id), {});
         continue;
       }
       break;
@@ -143,9 +238,20 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
               ? neighbor.cam_from_world * previous_pose->Inverse() *
                     neighbor.cam_from_world
               : neighbor.cam_from_world;
-      const FrameRegistrationResult r =
+      FrameRegistrationResult r =
           RegisterFrame(*features, grid, *map, neighbor, predicted, camera_,
-                        options_.registration);
+                        options_.registration, &walk_points);
+      // Too few of the neighbour's points: give it walk points and try again.
+      if (!r.success && triangulate && previous && !neighbor_triangulated) {
+        const Timer triangulation;
+        out.num_walk_points = add_walk_points();
+        out.triangulate_ms = triangulation.ElapsedMs();
+        report.num_walk_points += out.num_walk_points;
+        if (out.num_walk_points > 0) {
+          r = RegisterFrame(*features, grid, *map, neighbor, predicted, camera_,
+                            options_.registration, &walk_points);
+        }
+      }
       out.neighbor_search_ms = r.neighbor_search_ms;
       out.pnp_ms = r.pnp_ms;
       out.pnp_refine_ms = r.pnp_refine_ms;
@@ -154,14 +260,17 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
       if (r.success) {
         out.recovered = true;
         out.cam_from_world = r.cam_from_world;
-        out.point_matches = r.point_matches;
+        for (const PointMatch& m : r.point_matches) {
+          if (map->HasPoint(m.point_id)) out.point_matches.push_back(m);
+        }
         out.neighbor_matches.pairs = r.neighbor_pairs;
         out.best_keyframe = r.best_keyframe;
-        previous_pose = neighbor.cam_from_world;
-        neighbor.frame_id = id;
-        neighbor.cam_from_world = r.cam_from_world;
-        neighbor.features = features;
-        neighbor.point_matches = r.point_matches;
+        RegistrationNeighbor next;
+        next.frame_id = id;
+        next.cam_from_world = r.cam_from_world;
+        next.features = features;
+        next.point_matches = r.point_matches;
+        advance(std::move(next), r.neighbor_pairs);
         if (options_.insert_keyframes && r.best_keyframe != kInvalidFrameId &&
             GapToNearestKeyframe(*map, id) >= options_.keyframe_min_gap) {
           const int reference_points =
@@ -202,6 +311,7 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
         // and its adjusted pose).
         map = std::move(updated);
         neighbor = NeighborFromKeyframe(*map, id);
+        neighbor_triangulated = false;
       }
     }
     report.frames.push_back(std::move(out));

@@ -20,6 +20,20 @@
 // its new points (origin recovery) and bundle-adjusts it; the frames before
 // it are then registered against the map snapshot that holds it.
 //
+// New points (step 3) for the frames that are not made keyframes: when a
+// frame cannot be registered against its neighbour's points, the
+// neighbour's keypoints that matched no point are paired with those of the
+// frame after it (the previous neighbour) under the epipolar constraint and
+// triangulated, with the map owner's own tests (a PairTriangulator, which
+// app implements with mapping's functions), and the frame is tried again
+// with these walk points too. So a walk goes on where the camera saw what
+// the map never held (a car moving forward before a late initialization),
+// and a frame that registers without them is registered as before. Walk
+// points found in a frame serve the frames before it. They live for one walk and do not
+// enter the map; points from recovery enter it through recovery keyframes
+// (origin recovery). A recovered frame's written point matches name map
+// points only; its matches with the neighbour include the walk points'.
+//
 // The worker changes nothing itself: it reads the database and the map
 // snapshots, and hands every outcome to its sink (which writes it and owns
 // the map changes).
@@ -58,6 +72,8 @@ struct RecoveryOptions {
   // Points of the best keyframe counted for the ratio: those with at least
   // this many observations (ORB-SLAM's nMinObs).
   int keyframe_min_observations = 2;
+  // Walk points (see above), when the worker has a PairTriangulator.
+  bool triangulate_points = true;
 
   bool Check() const;
 };
@@ -82,6 +98,8 @@ struct FrameRecovery {
   double neighbor_search_ms = 0, pnp_ms = 0, pnp_refine_ms = 0,
          local_search_ms = 0, final_refine_ms = 0;
   bool is_keyframe = false;  // Handed to the map owner as a keyframe.
+  int num_walk_points = 0;     // Triangulated with the neighbour ...
+  double triangulate_ms = 0;   // ... in this long (part of recover_ms).
   std::vector<PointMatch> point_matches;  // Inliers, when recovered.
   FrameMatches neighbor_matches;          // kind "recovery".
   frame_t best_keyframe = kInvalidFrameId;
@@ -93,11 +111,29 @@ struct RecoveryReport {
   int num_recovered = 0;
   int num_failed = 0;
   int num_keyframes = 0;
+  int num_walk_points = 0;
   bool stopped_after_failures = false;
   double total_ms = 0;
 
   // One line for the recovery_end event.
   std::string Summary() const;
+};
+
+// A keypoint pair of two posed views and its triangulated world point.
+struct TriangulatedPair {
+  int32_t idx1 = -1;
+  int32_t idx2 = -1;
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+};
+
+// Step 3's triangulation between two posed views (as Keyframe values).
+class PairTriangulator {
+ public:
+  virtual ~PairTriangulator() = default;
+  // New points from keypoints of `a` and `b` whose point_ids are unset,
+  // pairs at most `max_disparity_px` apart in the image (0: no bound).
+  virtual std::vector<TriangulatedPair> Triangulate(
+      const Keyframe& a, const Keyframe& b, double max_disparity_px) const = 0;
 };
 
 // Where the worker's results go, frame by frame, in processing order.
@@ -122,8 +158,10 @@ void WriteFrameRecovery(const FrameRecovery& frame, map_t map_id, Database* db);
 class RecoveryWorker {
  public:
   // Throws CheckError unless options.Check() and the camera is valid.
+  // Without a triangulator there are no walk points.
   RecoveryWorker(const RecoveryOptions& options, const Camera& camera,
-                 const std::vector<double>& scale_factors);
+                 const std::vector<double>& scale_factors,
+                 std::shared_ptr<const PairTriangulator> triangulator = nullptr);
 
   // Recovers the frames before trigger.frame_id in `map` (a snapshot of the
   // trigger's map, which must hold its points) from the rows committed in
@@ -134,6 +172,7 @@ class RecoveryWorker {
  private:
   const RecoveryOptions options_;
   const TrackingCamera camera_;
+  const std::shared_ptr<const PairTriangulator> triangulator_;
 };
 
 }  // namespace slamdb
