@@ -115,18 +115,7 @@ class ColmapCheckToolTest : public TempDirTest {
     fs::create_directories(*dataset + "/images");
     const std::string path = Path("small.db");
     Database db(path, Database::Mode::kCreate);
-    RunInfo run;
-    run.program_version = "test";
-    run.dataset_path = *dataset;
-    db.WriteRun(run);
-    Camera camera;
-    camera.width = 640;
-    camera.height = 480;
-    camera.fx = camera.fy = 500;
-    camera.cx = 319.5;
-    camera.cy = 239.5;
-    db.WriteCamera(camera);
-    db.WriteMap({0, 0, MapReason::kInit});
+    test::WriteSmallRunHeader(&db, *dataset);
     for (frame_t f = 0; f < 10; ++f) {
       const FrameStatus status = f < 3    ? FrameStatus::kRecovered
                                  : f == 6 ? FrameStatus::kLost

@@ -63,18 +63,7 @@ class ExportColmapTest : public TempDirTest {
   std::string MakeSmallRun() const {
     const std::string path = Path("small.db");
     Database db(path, Database::Mode::kCreate);
-    RunInfo run;
-    run.program_version = "test";
-    run.config_yaml = "";
-    db.WriteRun(run);
-    Camera camera;
-    camera.width = 640;
-    camera.height = 480;
-    camera.fx = camera.fy = 500;
-    camera.cx = 319.5;
-    camera.cy = 239.5;
-    db.WriteCamera(camera);
-    db.WriteMap({0, 0, MapReason::kInit});
+    test::WriteSmallRunHeader(&db);
     for (frame_t f = 0; f < 4; ++f) {
       db.WriteFrame(
           test::MakeFrameRecord(f, f == 2 ? FrameStatus::kLost : FrameStatus::kTracked, 40, 0));

@@ -141,19 +141,9 @@ void PrepareWork(const std::string& work, bool reuse, bool overwrite) {
   }
 }
 
-// The run's ORB scale factor for the export's keypoint scales (the default
-// for databases without a run row).
-double RunScaleFactor(const Database& db) {
-  SlamdbConfig config;
-  if (const std::optional<RunInfo> run = db.ReadRun()) {
-    ApplyConfigYaml(run->config_yaml, db.path() + " (runs.config_yaml)", &config);
-  }
-  return config.features.scale_factor;
-}
-
 void ExportStep(const Database& db, const std::string& dir) {
   ColmapExportOptions options;
-  options.scale_factor = RunScaleFactor(db);
+  options.scale_factor = RunConfigOf(db).features.scale_factor;
   if (!options.Check()) {
     throw InputError(db.path() + ": the run's features.scale_factor is below 1");
   }

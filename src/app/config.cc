@@ -148,6 +148,14 @@ SlamdbConfig LoadConfig(const std::string& path) {
   return config;
 }
 
+SlamdbConfig RunConfigOf(const Database& db) {
+  SlamdbConfig config;
+  if (const std::optional<RunInfo> run = db.ReadRun()) {
+    ApplyConfigYaml(run->config_yaml, db.path() + " (runs.config_yaml)", &config);
+  }
+  return config;
+}
+
 std::string ConfigToYaml(const SlamdbConfig& config) {
   SlamdbConfig copy = config;
   std::ostringstream out;

@@ -31,6 +31,11 @@ SlamdbConfig LoadConfig(const std::string& path);
 void ApplyConfigYaml(const std::string& text, const std::string& source,
                      SlamdbConfig* config);
 
+// The configuration a database's run was made with (runs.config_yaml over
+// the defaults); the defaults when there is no run row (old or hand-made
+// databases). Errors as ApplyConfigYaml's, naming the database.
+SlamdbConfig RunConfigOf(const Database& db);
+
 // The effective configuration as YAML, loadable by LoadConfig.
 std::string ConfigToYaml(const SlamdbConfig& config);
 

@@ -34,16 +34,6 @@ bool MayReplace(const std::string& out, bool overwrite) {
   throw InputError(out + ": exists and is not empty (refusing to overwrite; pass --overwrite)");
 }
 
-// The run's ORB scale factor, for the keypoint scales (the default when the
-// run row or its configuration is missing: old or hand-made databases).
-double RunScaleFactor(const Database& db) {
-  SlamdbConfig config;
-  if (const std::optional<RunInfo> run = db.ReadRun()) {
-    ApplyConfigYaml(run->config_yaml, db.path() + " (runs.config_yaml)", &config);
-  }
-  return config.features.scale_factor;
-}
-
 void PrintSummary(const ColmapExportSummary& s, const std::string& out,
                   const std::optional<RunInfo>& run, double wall_s) {
   std::printf(
@@ -105,7 +95,7 @@ int RunSlamdbExportColmap(int argc, char** argv) {
     if (args.Has("undistorted")) {
       options.coordinates = ColmapExportOptions::Coordinates::kUndistorted;
     }
-    options.scale_factor = RunScaleFactor(db);
+    options.scale_factor = RunConfigOf(db).features.scale_factor;
     if (!options.Check()) {
       throw InputError(db.path() + ": the run's features.scale_factor is below 1");
     }

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "db/database.h"
 #include "scene/frame_record.h"
 #include "scene/map_point.h"
 
@@ -162,6 +163,24 @@ inline std::string DumpDatabase(sqlite3* db) {
     sqlite3_finalize(s);
   }
   return out.str();
+}
+
+// The opening of a small hand-made run in `db`: the run row (version
+// "test", `dataset_path`), a 640x480 pinhole camera with f = 500 and the
+// principal point at the centre, and map 0 (an initialization at frame 0).
+inline void WriteSmallRunHeader(Database* db, const std::string& dataset_path = "") {
+  RunInfo run;
+  run.program_version = "test";
+  run.dataset_path = dataset_path;
+  db->WriteRun(run);
+  Camera camera;
+  camera.width = 640;
+  camera.height = 480;
+  camera.fx = camera.fy = 500;
+  camera.cx = 319.5;
+  camera.cy = 239.5;
+  db->WriteCamera(camera);
+  db->WriteMap({0, 0, MapReason::kInit});
 }
 
 }  // namespace test
