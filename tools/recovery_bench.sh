@@ -5,15 +5,21 @@
 # then prints one table. Needs a built tree (build/).
 #
 #   bash tools/recovery_bench.sh [--seq DIR] [--work DIR] [--cases LIST] [--bin DIR] [--seed S]
+#                                [--late-frame N]
 #
 # --seq    sequence to perturb (default ../shared/data/vamr_desk)
 # --work   folder for the perturbed sequences and the runs (default a temp
 #          folder, removed at the end); a perturbed sequence is reused when
 #          its perturbations.json holds the case's spec, else made again.
-# --cases  comma-separated subset of: plain,standby,rotation,blur,occlusion,object
+# --cases  comma-separated subset of: plain,standby,rotation,blur,dark,noise,
+#          occlusion,object,late (default all but dark, noise and late)
 # --bin    folder of the slamdb_run and slamdb_perturb binaries (build/tools)
 # --seed   slamdb_perturb's seed (default 0): it draws the standby jitter and
-#          the moving object's texture (rotation, blur, occlusion are fixed)
+#          the moving object's texture and the noise of dark and noise
+#          (rotation, blur, occlusion are fixed)
+# --late-frame  the late case: the unperturbed sequence with no map before
+#          this frame (tracking.initialize_from_frame; default 142, where
+#          ORB-SLAM3 first initializes vamr_desk)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seq=$root/../shared/data/vamr_desk
@@ -21,6 +27,7 @@ work=""
 cases=plain,standby,rotation,blur,occlusion,object
 bin=$root/build/tools
 seed=0
+late_frame=142
 while [ $# -gt 0 ]; do
   case "$1" in
     --seq) seq=$2; shift 2 ;;
@@ -28,6 +35,7 @@ while [ $# -gt 0 ]; do
     --cases) cases=$2; shift 2 ;;
     --bin) bin=$2; shift 2 ;;
     --seed) seed=$2; shift 2 ;;
+    --late-frame) late_frame=$2; shift 2 ;;
     *) echo "recovery_bench.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -44,6 +52,8 @@ spec() {
     standby) echo "standby:0:60" ;;            # 2 s standing (with jitter) first
     rotation) echo "rotation:0:45:15" ;;       # 1.5 s of pure rotation first
     blur) echo "blur:300:45:12" ;;             # 1.5 s strongly blurred mid-sequence
+    dark) echo "dark:300:45:0.08" ;;           # 1.5 s at 8% of the brightness
+    noise) echo "noise:300:45:40" ;;           # 1.5 s of strong sensor noise
     occlusion) echo "occlusion:300:60:0.97" ;; # 2 s, 97% of the view covered
     object) echo "object:300:90:0.6" ;;        # 3 s of a large moving textured object
   esac
@@ -53,8 +63,13 @@ name=$(basename "$seq")
 printf '%-10s %-8s %6s %7s %7s %9s %9s %9s %9s %5s %7s %7s %8s %8s\n' \
   case recovery frames online overall ate_all_m ate_trk_m ate_rec_m rpe_m kfs points track_ms rec_ms rec_max
 for c in ${cases//,/ }; do
+  config=()
   if [ "$c" = plain ]; then
     s=$seq
+  elif [ "$c" = late ]; then
+    s=$seq
+    printf 'tracking:\n  initialize_from_frame: %d\n' "$late_frame" > "$work/late.yaml"
+    config=(--config "$work/late.yaml")
   else
     s=$work/${name}_$c
     # Reuse a perturbed sequence only if it was made with this case's spec.
@@ -68,7 +83,7 @@ for c in ${cases//,/ }; do
     flags=""; [ "$mode" = off ] && flags=--no-recovery
     out=$work/${c}_$mode
     "$bin/slamdb_run" --dataset "$s" --gt "$s/groundtruth.txt" --db "$out.db" --sequential \
-      --overwrite --summary-json "$out.json" $flags > "$out.log"
+      --overwrite --summary-json "$out.json" "${config[@]}" $flags > "$out.log"
     python3 - "$c" "$mode" "$out.json" <<'PY'
 import json, sys
 c, mode, path = sys.argv[1:]
