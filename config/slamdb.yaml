@@ -81,9 +81,10 @@ recovery:
   # without them forward tracking is identical to --no-recovery.
   insert_keyframes: false
   # A frame that cannot be registered against its neighbour's points is
-  # tried again with new points triangulated between the neighbour and the
-  # frame after it (local mapping's tests). They serve one walk and do not
-  # enter the map.
+  # tried again with new points triangulated between the neighbour and a
+  # recovered frame up to three frames after it (local mapping's tests);
+  # from then on every recovered frame of the walk gets such points. They
+  # serve one walk and do not enter the map.
   triangulate_points: true
   keyframe_ref_ratio: 0.9
   keyframe_min_gap: 5

@@ -380,6 +380,10 @@ TEST_F(RunToolTest, WalkPointsCarryRecoveryBackBeforeALateKittiInitialization) {
   // Measured: 30 of 30 with walk points, 4 of 30 without.
   EXPECT_GE(std::stoi(walk.at("recovered")), 27);
   EXPECT_GE(std::stoi(walk.at("recovered")), std::stoi(nowalk.at("recovered")) + 15);
+  // The walk back covers about 21 m. Measured: ATE of the recovered frames
+  // 0.25 m (the tracked ones 0.07 m, same alignment); pairing each frame
+  // with its direct neighbour instead gave 0.35 m.
+  EXPECT_LE(std::stod(walk.at("ate_recovered_rmse_m")), 0.30);
 
   const Database a(Path("walk.db"), Database::Mode::kReadOnly);
   const Database b(Path("nowalk.db"), Database::Mode::kReadOnly);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <deque>
 
 #include "util/check.h"
 #include "util/timer.h"
@@ -38,6 +39,14 @@ frame_t GapToNearestKeyframe(const Map& map, frame_t id) {
   }
   return gap;
 }
+
+// Walk points of a frame are triangulated with the recovered frame this many
+// frames after it (or the farthest there is): two neighbouring frames have
+// so little parallax that most of their points would be rejected or too
+// uncertain in depth, and the walk's scale drifted with them (KITTI
+// initialized at frame 60: recovered-frame ATE 2.7 m pairing neighbours,
+// 0.8 m pairing every third frame; four frames apart share too few).
+constexpr size_t kWalkBaselineFrames = 3;
 
 // Walk point ids start here, far above any map's (IdSource counts from 0).
 constexpr point3d_t kFirstWalkPointId = point3d_t{1} << 62;
@@ -162,26 +171,32 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
     neighbor.features = FeaturesOf(&*record);
   }
   // The neighbour before the current one (in processing order), for the
-  // constant-velocity prediction and the walk points, with the keypoint
-  // pairs the current neighbour shares with it.
+  // constant-velocity prediction; the posed frames after the neighbour
+  // (nearest first, at most kWalkBaselineFrames), for the walk points, and
+  // the keypoint pairs the neighbour shares with the nearest of them.
   std::optional<Rigid3d> previous_pose;
-  std::optional<RegistrationNeighbor> previous;
+  std::deque<RegistrationNeighbor> later;
   std::vector<std::pair<int32_t, int32_t>> pairs_with_previous;
   const bool triangulate =
       options_.triangulate_points && triangulator_ != nullptr;
   WalkPoints walk_points;
   point3d_t next_walk_point = kFirstWalkPointId;
   bool neighbor_triangulated = false;
-  // Walk points of the neighbour with the frame before it; returns how many.
+  // Walk points of the neighbour with the farthest of `later` (the pairs'
+  // image distance bounded by the gap times the nearest one's); returns how
+  // many.
   auto add_walk_points = [&]() {
     neighbor_triangulated = true;
     const Keyframe a = ViewOf(neighbor.frame_id, neighbor.cam_from_world,
                               neighbor.features, neighbor.point_matches);
-    const Keyframe b = ViewOf(previous->frame_id, previous->cam_from_world,
-                              previous->features, previous->point_matches);
+    const size_t gap = std::min(kWalkBaselineFrames, later.size());
+    const RegistrationNeighbor& other = later[gap - 1];
+    const Keyframe b = ViewOf(other.frame_id, other.cam_from_world,
+                              other.features, other.point_matches);
     int n = 0;
     for (const TriangulatedPair& t : triangulator_->Triangulate(
-             a, b, MaxDisparity(*a.features, *b.features, pairs_with_previous))) {
+             a, b, gap * MaxDisparity(*a.features, *later.front().features,
+                                      pairs_with_previous))) {
       const point3d_t pid = next_walk_point++;
       walk_points.emplace(pid, WalkPointOf(pid, t.position, a, t.idx1, camera_));
       neighbor.point_matches.push_back({t.idx1, pid});
@@ -193,7 +208,8 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
   auto advance = [&](RegistrationNeighbor next,
                      std::vector<std::pair<int32_t, int32_t>> pairs) {
     previous_pose = neighbor.cam_from_world;
-    previous = std::move(neighbor);
+    later.push_front(std::move(neighbor));
+    if (later.size() > kWalkBaselineFrames) later.pop_back();
     pairs_with_previous = std::move(pairs);
     neighbor = std::move(next);
     neighbor_triangulated = false;
@@ -242,7 +258,7 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
           RegisterFrame(*features, grid, *map, neighbor, predicted, camera_,
                         options_.registration, &walk_points);
       // Too few of the neighbour's points: give it walk points and try again.
-      if (!r.success && triangulate && previous && !neighbor_triangulated) {
+      if (!r.success && triangulate && !later.empty() && !neighbor_triangulated) {
         const Timer triangulation;
         out.num_walk_points = add_walk_points();
         out.triangulate_ms = triangulation.ElapsedMs();
@@ -271,6 +287,16 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
         next.features = features;
         next.point_matches = r.point_matches;
         advance(std::move(next), r.neighbor_pairs);
+        // Once the walk needed walk points, the map's are running out: every
+        // recovered frame gets its own at once, so the frame before it finds
+        // them however few map points it sees.
+        if (triangulate && !walk_points.empty()) {
+          const Timer triangulation;
+          const int n = add_walk_points();
+          out.num_walk_points += n;
+          report.num_walk_points += n;
+          out.triangulate_ms += triangulation.ElapsedMs();
+        }
         if (options_.insert_keyframes && r.best_keyframe != kInvalidFrameId &&
             GapToNearestKeyframe(*map, id) >= options_.keyframe_min_gap) {
           const int reference_points =

@@ -22,17 +22,20 @@
 //
 // New points (step 3) for the frames that are not made keyframes: when a
 // frame cannot be registered against its neighbour's points, the
-// neighbour's keypoints that matched no point are paired with those of the
-// frame after it (the previous neighbour) under the epipolar constraint and
-// triangulated, with the map owner's own tests (a PairTriangulator, which
-// app implements with mapping's functions), and the frame is tried again
-// with these walk points too. So a walk goes on where the camera saw what
-// the map never held (a car moving forward before a late initialization),
-// and a frame that registers without them is registered as before. Walk
-// points found in a frame serve the frames before it. They live for one walk and do not
-// enter the map; points from recovery enter it through recovery keyframes
-// (origin recovery). A recovered frame's written point matches name map
-// points only; its matches with the neighbour include the walk points'.
+// neighbour's keypoints that matched no point are paired with those of a
+// recovered frame up to three frames after it (for parallax) under the
+// epipolar constraint and triangulated, with the map owner's own tests (a
+// PairTriangulator, which app implements with mapping's functions), and
+// the frame is tried again with these walk points too. So a walk goes on
+// where the camera saw what the map never held (a car moving forward before
+// a late initialization), and a frame that registers without them is
+// registered as before. From the first time a walk needed them, every
+// recovered frame of that walk gets its walk points at once. Walk points
+// found in a frame serve the frames before it. They live for one walk and
+// do not enter the map; points from recovery enter it through recovery
+// keyframes (origin recovery). A recovered frame's written point matches
+// name map points only; its matches with the neighbour include the walk
+// points'.
 //
 // The worker changes nothing itself: it reads the database and the map
 // snapshots, and hands every outcome to its sink (which writes it and owns

@@ -82,8 +82,9 @@ struct TrackerOptions {
   // initialized (MapReason::kReinit); 0 never gives up on the lost map.
   int reinit_after_frames = 30;
   // The first map is not initialized before the tracker's frame number
-  // `initialize_from_frame` (counted from 0); earlier frames are lost with
-  // reason not_initialized. For benchmarks of the recovery worker: a late
+  // `initialize_from_frame` (counted from 0 over the frames this tracker is
+  // given, so a resumed run without a map counts from where it resumed);
+  // earlier frames are lost with reason not_initialized. For benchmarks of the recovery worker: a late
   // initialization, such as ORB-SLAM3's at frame 142 of vamr_desk, on
   // frames whose content is not degraded. 0: from the first frame.
   int initialize_from_frame = 0;
