@@ -30,8 +30,10 @@ constexpr char kProgram[] = "slamdb_recover";
 struct RecoveryStats {
   int frames = 0, recovered = 0, keyframes = 0;
   double recover_ms = 0, max_recover_ms = 0, read_ms = 0;
-  // Neighbour search, PnP, PnP refinement, local search, final refinement.
-  double steps_ms[5] = {0, 0, 0, 0, 0};
+  // Neighbour search, PnP, PnP refinement, local search, final refinement,
+  // walk-point triangulation.
+  double steps_ms[6] = {0, 0, 0, 0, 0, 0};
+  int walk_points = 0;
 };
 
 // Writes each outcome straight into the output database; a keyframe from
@@ -54,6 +56,8 @@ class DatabaseSink : public RecoverySink {
     stats_->steps_ms[2] += f.pnp_refine_ms;
     stats_->steps_ms[3] += f.local_search_ms;
     stats_->steps_ms[4] += f.final_refine_ms;
+    stats_->steps_ms[5] += f.triangulate_ms;
+    stats_->walk_points += f.num_walk_points;
     stats_->max_recover_ms = std::max(stats_->max_recover_ms, f.recover_ms);
   }
 
@@ -234,10 +238,10 @@ int RunSlamdbRecover(int argc, char** argv) {
                 stats.recover_ms / n, stats.read_ms / n,
                 stats.max_recover_ms);
     std::printf("per frame      neighbour search %.2f, PnP %.2f + refine %.2f, local search "
-                "%.2f, final refine %.2f ms\n",
+                "%.2f, final refine %.2f, walk points %.2f ms (%d points)\n",
                 stats.steps_ms[0] / n, stats.steps_ms[1] / n,
                 stats.steps_ms[2] / n, stats.steps_ms[3] / n,
-                stats.steps_ms[4] / n);
+                stats.steps_ms[4] / n, stats.steps_ms[5] / n, stats.walk_points);
     if (eval && eval->ate) {
       std::printf("ATE            rmse %.4f m; recovered frames %s\n", eval->ate->rmse,
                   eval->ate_recovered

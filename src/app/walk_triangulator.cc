@@ -12,9 +12,10 @@ MappingPairTriangulator::MappingPairTriangulator(
 }
 
 std::vector<TriangulatedPair> MappingPairTriangulator::Triangulate(
-    const Keyframe& a, const Keyframe& b, double max_disparity_px) const {
+    const Keyframe& a, const Keyframe& b, const PairBounds& bounds) const {
   TriangulationSearchOptions search = options_.search;
-  search.max_disparity_px = max_disparity_px;
+  search.max_disparity_px = bounds.max_disparity_px;
+  search.min_depth = bounds.min_depth;
   std::vector<TriangulatedPair> out;
   for (const KeypointPair& pair : SearchForTriangulation(a, b, context_, search)) {
     const std::optional<Eigen::Vector3d> x = TriangulateKeypointPair(

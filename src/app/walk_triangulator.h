@@ -26,7 +26,7 @@ class MappingPairTriangulator : public PairTriangulator {
 
   std::vector<TriangulatedPair> Triangulate(
       const Keyframe& a, const Keyframe& b,
-      double max_disparity_px) const override;
+      const PairBounds& bounds) const override;
 
  private:
   const MappingContext context_;

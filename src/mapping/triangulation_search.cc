@@ -105,7 +105,7 @@ Candidates UnmatchedKeypoints(const Keyframe& kf, const MappingContext& context,
 bool TriangulationSearchOptions::Check() const {
   return max_distance >= 0 && nn_ratio > 0 && nn_ratio <= 1 &&
          epipolar_chi2 > 0 && epipole_min_distance2 >= 0 &&
-         histogram_bins >= 1 && max_disparity_px >= 0;
+         histogram_bins >= 1 && max_disparity_px >= 0 && min_depth >= 0;
 }
 
 Eigen::Matrix3d FundamentalFromPoses(const Rigid3d& cam1_from_world,
@@ -128,6 +128,9 @@ std::vector<KeypointPair> SearchForTriangulation(
               kf2.point_ids.size() == kf2.keypoints().size());
   const Eigen::Matrix3d F21 =
       FundamentalFromPoses(kf1.cam_from_world, kf2.cam_from_world, context.K);
+  const Rigid3d cam2_from_cam1 = kf2.cam_from_world * kf1.cam_from_world.Inverse();
+  const Eigen::Matrix3d R21 = cam2_from_cam1.rotation.toRotationMatrix();
+  const Eigen::Matrix3d K_inv = context.K.inverse();
   // The epipole in view 2: where kf1's center projects.
   const Eigen::Vector3d c1_in_2 = kf2.cam_from_world * kf1.Center();
   const bool has_epipole = c1_in_2.z() > 0;
@@ -164,10 +167,30 @@ std::vector<KeypointPair> SearchForTriangulation(
     const uint8_t* d1 = kf1.DescriptorOf(static_cast<int>(i1));
     int best = kNone, second = kNone, best_j = -1;
     const double u1 = kps1[i1].u, v1 = kps1[i1].v;
+    // The depth segment: from x_far (infinity) to x_near (min_depth).
+    bool segment = false;
+    Eigen::Vector2d x_far, dir;
+    double length = 0;
+    if (options.min_depth > 0) {
+      const Eigen::Vector3d ray = R21 * (K_inv * Eigen::Vector3d(u1, v1, 1));
+      const Eigen::Vector3d near = ray * options.min_depth + cam2_from_cam1.translation;
+      if (ray.z() > 0 && near.z() > 0) {
+        segment = true;
+        x_far = (context.K * ray).hnormalized();
+        dir = (context.K * near).hnormalized() - x_far;
+        length = dir.norm();
+        if (length > 0) dir /= length;
+      }
+    }
     auto visit = [&](int j) {
       if (window) {
         const double du = cand.u[j] - u1, dv = cand.v[j] - v1;
         if (du * du + dv * dv > max_disparity2) return;
+      }
+      if (segment) {
+        const double s = (cand.u[j] - x_far.x()) * dir.x() +
+                         (cand.v[j] - x_far.y()) * dir.y();
+        if (s < -max_band || s > length + max_band) return;
       }
       const double num = a * cand.u[j] + b * cand.v[j] + c;
       if (!(num * num < cand.line_threshold[j] * den)) return;
@@ -186,17 +209,31 @@ std::vector<KeypointPair> SearchForTriangulation(
       }
     };
     // |across - line(along)| = distance * sqrt(1 + slope^2).
+    // The along range: the window around the keypoint, cut to the segment.
     const double r = window ? options.max_disparity_px : kUnbounded;
+    auto along_range = [&](int axis, double at) {
+      double lo = at - r, hi = at + r;
+      if (segment) {
+        const double end = x_far[axis] + dir[axis] * length;
+        lo = std::max(lo, std::min(x_far[axis], end) - max_band);
+        hi = std::min(hi, std::max(x_far[axis], end) + max_band);
+      }
+      return std::make_pair(lo, hi);
+    };
     if (std::abs(b) >= std::abs(a)) {
       const double slope = -a / b;
-      by_u.ForEachNearLine(slope, -c / b,
-                           max_band * std::sqrt(1 + slope * slope), u1 - r,
-                           u1 + r, visit);
+      const auto [lo, hi] = along_range(0, u1);
+      if (lo <= hi) {
+        by_u.ForEachNearLine(slope, -c / b, max_band * std::sqrt(1 + slope * slope),
+                             lo, hi, visit);
+      }
     } else {
       const double slope = -b / a;
-      by_v.ForEachNearLine(slope, -c / a,
-                           max_band * std::sqrt(1 + slope * slope), v1 - r,
-                           v1 + r, visit);
+      const auto [lo, hi] = along_range(1, v1);
+      if (lo <= hi) {
+        by_v.ForEachNearLine(slope, -c / a, max_band * std::sqrt(1 + slope * slope),
+                             lo, hi, visit);
+      }
     }
     if (best_j < 0 || best > options.max_distance) continue;
     if (second != kNone && options.nn_ratio < 1 &&

@@ -40,6 +40,13 @@ struct TriangulationSearchOptions {
   // When > 0, a candidate must also lie within this many pixels of the
   // first keyframe's keypoint (views close in time; 0: anywhere on the line).
   double max_disparity_px = 0;
+  // When > 0, a candidate must lie on the part of the epipolar line where
+  // the first keyframe's ray projects at depths of at least min_depth (from
+  // that depth's projection to the point at infinity, give or take the
+  // epipolar band): the candidates of nearer or negative depths, which
+  // triangulation would reject or which are wrong, leave the ratio test.
+  // Applied where both ends project in front of the second keyframe.
+  double min_depth = 0;
 
   bool Check() const;
 };

@@ -153,6 +153,37 @@ TEST_F(TriangulationSearchTest, DisparityBoundKeepsTheNearPairsOnly) {
             all.size());
 }
 
+TEST_F(TriangulationSearchTest, DepthBoundKeepsTheFarPairsOnly) {
+  const std::vector<KeypointPair> all =
+      SearchForTriangulation(kf1_.keyframe, kf2_.keyframe, context_);
+  // The depth in kf1 of the true point of a pair.
+  auto depth = [&](const KeypointPair& p) {
+    return (kf1_.keyframe.cam_from_world * world_.points[kf1_.truth[p.idx1]]).z();
+  };
+  std::vector<double> z;
+  for (const KeypointPair& p : all) z.push_back(depth(p));
+  ASSERT_GT(z.size(), 10u);
+  std::sort(z.begin(), z.end());
+  ASSERT_GT(z[z.size() / 2], 1.2 * z.front());
+  TriangulationSearchOptions bounded;
+  bounded.min_depth = z[z.size() / 2];
+  const std::vector<KeypointPair> far =
+      SearchForTriangulation(kf1_.keyframe, kf2_.keyframe, context_, bounded);
+  std::set<std::pair<int, int>> unbounded;
+  for (const KeypointPair& p : all) unbounded.insert({p.idx1, p.idx2});
+  size_t kept = 0, well_beyond = 0;
+  for (const KeypointPair& p : far) {
+    EXPECT_EQ(kf1_.truth[p.idx1], kf2_.truth[p.idx2]) << "wrong match";
+    // Nearer points pass only within the epipolar band's slack.
+    EXPECT_GT(depth(p), 0.8 * bounded.min_depth);
+    if (depth(p) >= 1.1 * bounded.min_depth) kept += unbounded.count({p.idx1, p.idx2});
+  }
+  for (double x : z) well_beyond += x >= 1.1 * bounded.min_depth;
+  ASSERT_GT(well_beyond, 0u);
+  EXPECT_GE(kept, well_beyond * 9 / 10);
+  EXPECT_LT(far.size(), all.size());
+}
+
 TEST(TriangulationSearchOptions, Check) {
   TriangulationSearchOptions o;
   EXPECT_TRUE(o.Check());
@@ -163,6 +194,9 @@ TEST(TriangulationSearchOptions, Check) {
   EXPECT_FALSE(o.Check());
   o = TriangulationSearchOptions();
   o.max_disparity_px = -1;
+  EXPECT_FALSE(o.Check());
+  o = TriangulationSearchOptions();
+  o.min_depth = -1;
   EXPECT_FALSE(o.Check());
 }
 

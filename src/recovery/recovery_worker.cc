@@ -81,6 +81,29 @@ double MaxDisparity(const FrameFeatures& a, const FrameFeatures& b,
   return kFactor * std::sqrt(max_d2) + kMarginPx;
 }
 
+// New walk points of a view lie no nearer than this share of the nearest
+// point it already sees: the search then skips the part of each epipolar
+// line where only nearer (or negative) depths project.
+constexpr double kNearDepthFactor = 0.5;
+
+// The depth in `cam_from_world` of the nearest point of `matches` (map or
+// walk points) in front of it, times kNearDepthFactor; 0 if none.
+double NearDepth(const Rigid3d& cam_from_world,
+                 const std::vector<PointMatch>& matches, const Map& map,
+                 const WalkPoints& walk_points) {
+  double nearest = std::numeric_limits<double>::infinity();
+  for (const PointMatch& m : matches) {
+    const auto walk = walk_points.find(m.point_id);
+    if (walk == walk_points.end() && !map.HasPoint(m.point_id)) continue;
+    const Eigen::Vector3d& x = walk != walk_points.end()
+                                   ? walk->second.position
+                                   : map.point(m.point_id).position;
+    const double z = (cam_from_world * x).z();
+    if (z > 0) nearest = std::min(nearest, z);
+  }
+  return std::isfinite(nearest) ? kNearDepthFactor * nearest : 0.0;
+}
+
 // A walk point seen by keypoint `idx` of `view` (ORB-SLAM's
 // UpdateNormalAndDepth with one observation).
 MapPoint WalkPointOf(point3d_t id, const Eigen::Vector3d& position,
@@ -91,16 +114,18 @@ MapPoint WalkPointOf(point3d_t id, const Eigen::Vector3d& position,
   p.position = position;
   const uint8_t* d = view.DescriptorOf(idx);
   std::copy(d, d + kDescriptorBytes, p.descriptor.begin());
-  const Eigen::Vector3d ray = position - view.Center();
-  const double distance = ray.norm();
-  p.normal = ray / distance;
-  const std::vector<double>& scales = camera.ScaleFactors();
-  const int octave = std::clamp(view.keypoints()[idx].octave, 0,
-                                camera.NumLevels() - 1);
-  p.max_distance = distance * scales[octave];
-  p.min_distance = p.max_distance / scales.back();
+  p.normal = (position - view.Center()).normalized();
+  p.SetDistanceRange(view, idx, camera.ScaleFactors());
   p.origin = PointOrigin::kRecovery;
   return p;
+}
+
+void AddStepTimes(const FrameRegistrationResult& r, FrameRecovery* out) {
+  out->neighbor_search_ms += r.neighbor_search_ms;
+  out->pnp_ms += r.pnp_ms;
+  out->pnp_refine_ms += r.pnp_refine_ms;
+  out->local_search_ms += r.local_search_ms;
+  out->final_refine_ms += r.final_refine_ms;
 }
 
 }  // namespace
@@ -193,10 +218,13 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
     const RegistrationNeighbor& other = later[gap - 1];
     const Keyframe b = ViewOf(other.frame_id, other.cam_from_world,
                               other.features, other.point_matches);
+    PairBounds bounds;
+    bounds.max_disparity_px =
+        gap * MaxDisparity(*a.features, *later.front().features, pairs_with_previous);
+    bounds.min_depth =
+        NearDepth(neighbor.cam_from_world, neighbor.point_matches, *map, walk_points);
     int n = 0;
-    for (const TriangulatedPair& t : triangulator_->Triangulate(
-             a, b, gap * MaxDisparity(*a.features, *later.front().features,
-                                      pairs_with_previous))) {
+    for (const TriangulatedPair& t : triangulator_->Triangulate(a, b, bounds)) {
       const point3d_t pid = next_walk_point++;
       walk_points.emplace(pid, WalkPointOf(pid, t.position, a, t.idx1, camera_));
       neighbor.point_matches.push_back({t.idx1, pid});
@@ -264,15 +292,12 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
         out.triangulate_ms = triangulation.ElapsedMs();
         report.num_walk_points += out.num_walk_points;
         if (out.num_walk_points > 0) {
+          AddStepTimes(r, &out);  // The failed attempt's times count too.
           r = RegisterFrame(*features, grid, *map, neighbor, predicted, camera_,
                             options_.registration, &walk_points);
         }
       }
-      out.neighbor_search_ms = r.neighbor_search_ms;
-      out.pnp_ms = r.pnp_ms;
-      out.pnp_refine_ms = r.pnp_refine_ms;
-      out.local_search_ms = r.local_search_ms;
-      out.final_refine_ms = r.final_refine_ms;
+      AddStepTimes(r, &out);
       if (r.success) {
         out.recovered = true;
         out.cam_from_world = r.cam_from_world;

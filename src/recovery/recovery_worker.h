@@ -97,7 +97,8 @@ struct FrameRecovery {
   FailureReason reason = FailureReason::kNone;  // When not.
   double recover_ms = 0;  // All of it, reading the row included ...
   double read_ms = 0;     // ... which took this long.
-  // RegisterFrame's step times (see FrameRegistrationResult).
+  // RegisterFrame's step times (see FrameRegistrationResult), summed over
+  // both attempts when the frame was tried again with walk points.
   double neighbor_search_ms = 0, pnp_ms = 0, pnp_refine_ms = 0,
          local_search_ms = 0, final_refine_ms = 0;
   bool is_keyframe = false;  // Handed to the map owner as a keyframe.
@@ -129,14 +130,20 @@ struct TriangulatedPair {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
 };
 
+// Where the pairs of two views close in time can be (0: no bound).
+struct PairBounds {
+  double max_disparity_px = 0;  // Image distance of the two keypoints.
+  double min_depth = 0;         // Depth of the point in view `a`.
+};
+
 // Step 3's triangulation between two posed views (as Keyframe values).
 class PairTriangulator {
  public:
   virtual ~PairTriangulator() = default;
   // New points from keypoints of `a` and `b` whose point_ids are unset,
-  // pairs at most `max_disparity_px` apart in the image (0: no bound).
+  // within `bounds`.
   virtual std::vector<TriangulatedPair> Triangulate(
-      const Keyframe& a, const Keyframe& b, double max_disparity_px) const = 0;
+      const Keyframe& a, const Keyframe& b, const PairBounds& bounds) const = 0;
 };
 
 // Where the worker's results go, frame by frame, in processing order.

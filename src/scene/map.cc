@@ -247,12 +247,17 @@ void Map::UpdateNormalAndDepth(point3d_t point_id,
   p.normal = normal.normalized();
   // The reference is the first keyframe that observes it (ORB-SLAM).
   const auto& [ref_id, ref_kp] = *p.observations.begin();
-  const Keyframe& ref = keyframe(ref_id);
-  const double dist = (p.position - ref.Center()).norm();
-  const int level = std::clamp(ref.keypoints()[ref_kp].octave, 0,
+  p.SetDistanceRange(keyframe(ref_id), ref_kp, scale_factors);
+}
+
+void MapPoint::SetDistanceRange(const Keyframe& ref, int keypoint_idx,
+                                const std::vector<double>& scale_factors) {
+  if (scale_factors.empty()) return;
+  const double dist = (position - ref.Center()).norm();
+  const int level = std::clamp(ref.keypoints()[keypoint_idx].octave, 0,
                                static_cast<int>(scale_factors.size()) - 1);
-  p.max_distance = dist * scale_factors[level];
-  p.min_distance = p.max_distance / scale_factors.back();
+  max_distance = dist * scale_factors[level];
+  min_distance = max_distance / scale_factors.back();
 }
 
 }  // namespace slamdb

@@ -78,6 +78,11 @@ struct MapPoint {
   double FoundRatio() const {
     return visible > 0 ? static_cast<double>(found) / visible : 0.0;
   }
+  // Sets min/max_distance from the point's distance to `ref`'s centre and
+  // the pyramid level of `ref`'s keypoint `keypoint_idx` (ORB-SLAM).
+  // `scale_factors[l]` = scale_factor^l; does nothing when it is empty.
+  void SetDistanceRange(const Keyframe& ref, int keypoint_idx,
+                        const std::vector<double>& scale_factors);
 };
 
 class Map {
