@@ -52,7 +52,7 @@ spec() {
     standby) echo "standby:0:60" ;;            # 2 s standing (with jitter) first
     rotation) echo "rotation:0:45:15" ;;       # 1.5 s of pure rotation first
     blur) echo "blur:300:45:12" ;;             # 1.5 s strongly blurred mid-sequence
-    dark) echo "dark:300:45:0.08" ;;           # 1.5 s at 8% of the brightness
+    dark) echo "dark:300:45:0.03" ;;           # 1.5 s at 3% of the brightness (8% loses no frame)
     noise) echo "noise:300:45:40" ;;           # 1.5 s of strong sensor noise
     occlusion) echo "occlusion:300:60:0.97" ;; # 2 s, 97% of the view covered
     object) echo "object:300:90:0.6" ;;        # 3 s of a large moving textured object

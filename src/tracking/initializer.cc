@@ -78,7 +78,8 @@ Keyframe MakeKeyframe(frame_t id, double timestamp, const Rigid3d& pose,
 }  // namespace
 
 bool InitializerOptions::Check() const {
-  return min_features >= 0 && min_matches >= 8 && matching.Check() &&
+  return min_features >= 0 && min_matches >= 8 && min_model_inliers >= 0 &&
+         matching.Check() &&
          standby_disparity_px >= 0 && two_view.Check() && bundle_adjustment.Check() && min_points >= 1;
 }
 
@@ -244,6 +245,11 @@ InitializationAttempt MonocularInitializer::Process(const Frame& frame,
   const TwoViewResult& two_view = *attempt.two_view;
   if (!two_view.success) {
     attempt.reason = ReasonOf(two_view, camera_->K(), options_.two_view);
+    if (two_view.model != TwoViewModel::kNone &&
+        std::max(two_view.num_homography_inliers, two_view.num_fundamental_inliers) <
+            options_.min_model_inliers) {
+      SetReference(frame);
+    }
     return attempt;
   }
 

@@ -31,6 +31,13 @@ struct InitializerOptions {
   // Fewer matches to the reference than this make the frame the new
   // reference (ORB-SLAM: 100).
   int min_matches = 100;
+  // So do matches of which fewer than this are inliers of the homography and
+  // fewer of the fundamental matrix (a failed two-view attempt): the
+  // matcher's windows follow the earlier matches, so a reference seen from
+  // far off keeps hundreds of matches that are mostly wrong, and it would
+  // be kept for good (vamr_desk after 1.5 s of darkness: ~400 matches with
+  // 60-130 inliers, and no new map in the 390 frames left).
+  int min_model_inliers = 100;
   // ORB-SLAM's matcher(0.9, true) with a 100 px window, over every octave:
   // ORB-SLAM matches octave 0 only, but of an initialization extractor with
   // 2x (ORB-SLAM2) or 5x (ORB-SLAM3) the features; with the tracking

@@ -1,6 +1,8 @@
 #include "tracking/initializer.h"
 
 #include <algorithm>
+#include <memory>
+#include <random>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -175,6 +177,41 @@ TEST_F(InitializerTest, FrameReasons) {
   // No ids were drawn by failures.
   EXPECT_EQ(ids_.NewMapId(), 0);
   EXPECT_EQ(ids_.NewPointId(), 0);
+}
+
+TEST_F(InitializerTest, MatchesThatFitNoModelReplaceTheReference) {
+  MonocularInitializer initializer(InitializerOptions(), &camera_);
+  const test::SyntheticFrame ref = Render(test::LookingForward({0, 0, 0}), 0);
+  initializer.Process(ref.frame, &ids_);
+  ASSERT_EQ(initializer.ReferenceId(), 0);
+  // The reference's keypoints, each moved at random by up to 80 px (inside
+  // the matcher's window): their descriptors still match, their geometry
+  // fits neither a homography nor a fundamental matrix.
+  auto moved = std::make_shared<FrameFeatures>(*ref.frame.features);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> offset(-80, 80);
+  for (Keypoint& kp : moved->keypoints) {
+    kp.u += offset(rng);
+    kp.v += offset(rng);
+  }
+  Frame scrambled = ref.frame;
+  scrambled.id = 1;
+  scrambled.features = moved;
+  const InitializationAttempt attempt = initializer.Process(scrambled, &ids_);
+  EXPECT_FALSE(attempt.success);
+  EXPECT_GE(attempt.reference_matches.pairs.size(), 100u);  // Enough matches ...
+  ASSERT_TRUE(attempt.two_view.has_value());
+  EXPECT_LT(std::max(attempt.two_view->num_homography_inliers,
+                     attempt.two_view->num_fundamental_inliers),
+            100);                                           // ... that fit nothing.
+  EXPECT_EQ(initializer.ReferenceId(), 1);
+  // Without the rule the stale reference stays.
+  InitializerOptions keep;
+  keep.min_model_inliers = 0;
+  MonocularInitializer kept(keep, &camera_);
+  kept.Process(ref.frame, &ids_);
+  kept.Process(scrambled, &ids_);
+  EXPECT_EQ(kept.ReferenceId(), 0);
 }
 
 TEST_F(InitializerTest, BuildInitialMapNeedsEnoughPoints) {
