@@ -12,7 +12,7 @@
 #          folder, removed at the end); a perturbed sequence is reused when
 #          its perturbations.json holds the case's spec, else made again.
 # --cases  comma-separated subset of: plain,standby,rotation,blur,dark,noise,
-#          occlusion,object,late (default all but dark, noise and late)
+#          occlusion,object,late (default all but noise and late)
 # --bin    folder of the slamdb_run and slamdb_perturb binaries (build/tools)
 # --seed   slamdb_perturb's seed (default 0): it draws the standby jitter and
 #          the moving object's texture and the noise of dark and noise
@@ -24,7 +24,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seq=$root/../shared/data/vamr_desk
 work=""
-cases=plain,standby,rotation,blur,occlusion,object
+cases=plain,standby,rotation,blur,dark,occlusion,object
 bin=$root/build/tools
 seed=0
 late_frame=142
