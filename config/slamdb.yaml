@@ -43,6 +43,9 @@ tracking:
   # After this many consecutive failed relocalizations a new map is
   # initialized (0: never give up on the lost map).
   reinit_after_frames: 30
+  # Until that new map is made, each frame is first relocalized in the lost
+  # map, and tracking goes on there when it works.
+  relocalize_while_initializing: true
   # The first map is not initialized before this frame of the run (counted
   # from 0); the frames before it are lost as not_initialized. For
   # benchmarks of recovery: a late initialization on undegraded frames, as

@@ -39,6 +39,8 @@ std::vector<Binding> Bindings(SlamdbConfig* c) {
       {"tracking", "min_keyframes_to_keep_map",
        &c->tracking.min_keyframes_to_keep_map},
       {"tracking", "reinit_after_frames", &c->tracking.reinit_after_frames},
+      {"tracking", "relocalize_while_initializing",
+       &c->tracking.relocalize_while_initializing},
       {"tracking", "initialize_from_frame",
        &c->tracking.initialize_from_frame},
       {"tracking", "keyframe_max_frames", &c->tracking.keyframes.max_frames},

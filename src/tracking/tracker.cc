@@ -88,6 +88,8 @@ struct Tracker::Impl {
                     FailureReason reason, TrackOutput* out);
   // Gives up the active map: `frame` is the new initialization reference.
   void StartNewInitialization(const Frame& frame);
+  // Relocalization in map_; on success tracking goes on in it.
+  bool TryRelocalize(const Frame& frame, bool mapping_idle, TrackOutput* out);
   // The reference keyframe as of the current map: the snapshot's copy once
   // the owner applied it.
   void RefreshReferenceKeyframe();
@@ -122,6 +124,10 @@ struct Tracker::Impl {
   frame_t last_relocalization_id = kInvalidFrameId;
   double last_relocalization_time = 0;
   int failed_relocalizations = 0;
+  // Initializing after failed relocalizations: map_ is the lost map, tried
+  // first on every frame (relocalize_while_initializing).
+  bool relocalize_in_lost_map = false;
+  Rigid3d lost_pose;  // The lost map's last tracked pose, a PnP hypothesis.
 };
 
 TrackOutput Tracker::Impl::Track(const Frame& frame,
@@ -134,12 +140,19 @@ TrackOutput Tracker::Impl::Track(const Frame& frame,
   TrackOutput out;
   out.record = StartRecord(frame);
   if (frame.features != nullptr) {
-    if (mode != Mode::kInitializing && active_map != nullptr &&
-        active_map->id() == map_id) {
+    if ((mode != Mode::kInitializing || relocalize_in_lost_map) &&
+        active_map != nullptr && active_map->id() == map_id) {
       map_ = active_map;
     }
     switch (mode) {
       case Mode::kInitializing: {
+        if (relocalize_in_lost_map) {
+          const Timer stage;
+          const bool relocalized = TryRelocalize(frame, mapping_idle, &out);
+          out.timings.relocalize_ms = stage.ElapsedMs() - out.timings.keyframe_ms;
+          if (relocalized) break;
+          ++failed_relocalizations;
+        }
         const Timer stage;
         Initialize(frame, &out);
         out.timings.initialize_ms = stage.ElapsedMs();
@@ -210,6 +223,7 @@ void Tracker::Impl::Initialize(const Frame& frame, TrackOutput* out) {
   keyframes_in_map = 2;
   last_relocalization_id = kInvalidFrameId;
   failed_relocalizations = 0;
+  relocalize_in_lost_map = false;
   had_map = true;
   mode = Mode::kTracking;
   last_frame = std::move(tracked);
@@ -289,19 +303,30 @@ void Tracker::Impl::TrackFrame(const Frame& frame, bool mapping_idle,
 
 void Tracker::Impl::Relocalize(const Frame& frame, bool mapping_idle,
                                TrackOutput* out) {
+  if (TryRelocalize(frame, mapping_idle, out)) return;
+  MarkLost(FailureReason::kRelocalizationFailed, &out->record);
+  ++failed_relocalizations;
+  if (options.reinit_after_frames > 0 &&
+      failed_relocalizations >= options.reinit_after_frames) {
+    const Rigid3d pose = last_frame.cam_from_world;
+    StartNewInitialization(frame);
+    relocalize_in_lost_map = options.relocalize_while_initializing;
+    lost_pose = pose;
+  }
+}
+
+bool Tracker::Impl::TryRelocalize(const Frame& frame, bool mapping_idle,
+                                  TrackOutput* out) {
   TrackedFrame tracked = TrackedFrame::FromFrame(frame);
   RelocalizationResult result = relocalizer.Relocalize(
       map_, camera, options.local_map, options.pose_optimization,
-      last_frame.cam_from_world, &tracked);
+      relocalize_in_lost_map ? lost_pose : last_frame.cam_from_world, &tracked);
   out->record.rough_cam_from_world = result.pnp_cam_from_world;
-  if (!result.success) {
-    MarkLost(FailureReason::kRelocalizationFailed, &out->record);
-    ++failed_relocalizations;
-    if (options.reinit_after_frames > 0 &&
-        failed_relocalizations >= options.reinit_after_frames) {
-      StartNewInitialization(frame);
-    }
-    return;
+  if (!result.success) return false;
+  if (relocalize_in_lost_map) {
+    // The new map's initialization is dropped: nothing of it was proposed.
+    initializer.Reset();
+    relocalize_in_lost_map = false;
   }
   std::ostringstream detail;
   detail << result.num_inliers << " inliers after "
@@ -316,6 +341,7 @@ void Tracker::Impl::Relocalize(const Frame& frame, bool mapping_idle,
   AcceptFrame(std::move(tracked), result.local_map.best_keyframe,
               std::move(result.visible), mapping_idle,
               /*update_velocity=*/false, out);
+  return true;
 }
 
 void Tracker::Impl::AcceptFrame(TrackedFrame frame, frame_t best_keyframe,
@@ -415,6 +441,7 @@ void Tracker::Impl::LoseTracking(const Frame& frame, const TrackedFrame& tracked
 
 void Tracker::Impl::StartNewInitialization(const Frame& frame) {
   mode = Mode::kInitializing;
+  relocalize_in_lost_map = false;
   initializer.Reset();
   initializer.SetReference(frame);
   last_frame = TrackedFrame();

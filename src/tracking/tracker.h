@@ -24,7 +24,8 @@
 //    keyframes.
 //  - lost: relocalization every frame (relocalization_failed until it works:
 //    event relocalization); after reinit_after_frames failures, a new
-//    initialization (MapReason::kReinit).
+//    initialization (MapReason::kReinit), during which the lost map is still
+//    tried first (relocalize_while_initializing).
 // Unreadable frames (no features) are lost with unreadable_image and change
 // nothing; the motion model spans the gap.
 //
@@ -81,6 +82,13 @@ struct TrackerOptions {
   // After this many consecutive failed relocalizations a new map is
   // initialized (MapReason::kReinit); 0 never gives up on the lost map.
   int reinit_after_frames = 30;
+  // While that new map is not yet initialized, every frame is first
+  // relocalized in the lost map, and tracking goes on there when it works:
+  // a camera that comes back to the mapped scene after a long blackout
+  // (vamr_desk after 1.5 s of darkness or of a covered lens) returns to its
+  // map instead of starting a second one. (ORB-SLAM3 starts the new map at
+  // once and merges the two when place recognition finds the overlap.)
+  bool relocalize_while_initializing = true;
   // The first map is not initialized before the tracker's frame number
   // `initialize_from_frame` (counted from 0 over the frames this tracker is
   // given, so a resumed run without a map counts from where it resumed);

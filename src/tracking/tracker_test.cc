@@ -332,6 +332,52 @@ TEST_F(TrackerTest, ReinitializesAfterFailedRelocalizations) {
   EXPECT_EQ(again.back().record.status, FrameStatus::kTracked);
 }
 
+// Ten garbage frames, five failed relocalizations allowed: a new map is
+// being initialized when the camera is back on the mapped path.
+TEST_F(TrackerTest, ReturnsToTheLostMapWhileInitializingANewOne) {
+  TrackerOptions options;
+  options.min_keyframes_to_keep_map = 0;
+  options.reinit_after_frames = 5;
+  auto tracker = MakeTracker(options);
+  test::RunSequence(tracker.get(), &owner_, PathFrames(0, 30));
+  std::vector<Frame> garbage;
+  for (frame_t id = 30; id < 40; ++id) {
+    garbage.push_back(test::GarbageFrame(id, id * kDt).frame);
+  }
+  test::RunSequence(tracker.get(), &owner_, garbage);
+  // The first frame back relocalizes in the old map; no second map.
+  const std::vector<TrackOutput> back =
+      test::RunSequence(tracker.get(), &owner_, PathFrames(40, 70));
+  EXPECT_EQ(CountEvents(back, EventType::kReinit), 0);
+  ASSERT_EQ(CountEvents(back, EventType::kRelocalization), 1);
+  EXPECT_EQ(FirstEventFrame(back, EventType::kRelocalization), 40);
+  EXPECT_EQ(owner_.num_maps, 1);
+  for (const TrackOutput& out : back) {
+    EXPECT_EQ(out.record.status, FrameStatus::kTracked) << out.record.frame_id;
+    EXPECT_EQ(out.record.map_id, 0) << out.record.frame_id;
+  }
+}
+
+TEST_F(TrackerTest, WithoutRelocalizingWhileInitializingTheSameFramesMakeANewMap) {
+  TrackerOptions options;
+  options.min_keyframes_to_keep_map = 0;
+  options.reinit_after_frames = 5;
+  options.relocalize_while_initializing = false;
+  auto tracker = MakeTracker(options);
+  test::RunSequence(tracker.get(), &owner_, PathFrames(0, 30));
+  std::vector<Frame> garbage;
+  for (frame_t id = 30; id < 40; ++id) {
+    garbage.push_back(test::GarbageFrame(id, id * kDt).frame);
+  }
+  test::RunSequence(tracker.get(), &owner_, garbage);
+  const std::vector<TrackOutput> back =
+      test::RunSequence(tracker.get(), &owner_, PathFrames(40, 70));
+  EXPECT_EQ(CountEvents(back, EventType::kRelocalization), 0);
+  EXPECT_EQ(CountEvents(back, EventType::kReinit), 1);
+  EXPECT_EQ(owner_.num_maps, 2);
+  EXPECT_EQ(back.back().record.map_id, 1);
+}
+
 TEST_F(TrackerTest, StaleSnapshotsAsInThreadedMode) {
   // The owner lags: the tracker sees the map as it was three frames ago
   // (null right after the initialization), as when local mapping runs in

@@ -43,6 +43,9 @@ tracking:
   # After this many consecutive failed relocalizations a new map is
   # initialized (0: never give up on the lost map).
   reinit_after_frames: 30
+  # Until that new map is made, each frame is first relocalized in the lost
+  # map, and tracking goes on there when it works.
+  relocalize_while_initializing: true
   # A keyframe is due after more than this many frames (ORB-SLAM: the frame
   # rate; 0 takes the sequence's frame rate) ...
   keyframe_max_frames: 0
