@@ -77,6 +77,24 @@ class TrackerTest : public ::testing::Test {
     return AlignPointSets(src, dst, AlignmentType::kSim3);
   }
 
+  // Frames 0-29 on the path, ten garbage frames (five failed
+  // relocalizations allowed, so a new map is being initialized), then frames
+  // 40-69 back on the mapped path; the outputs of these last.
+  std::vector<TrackOutput> LoseAndComeBack(bool relocalize_while_initializing) {
+    TrackerOptions options;
+    options.min_keyframes_to_keep_map = 0;
+    options.reinit_after_frames = 5;
+    options.relocalize_while_initializing = relocalize_while_initializing;
+    auto tracker = MakeTracker(options);
+    test::RunSequence(tracker.get(), &owner_, PathFrames(0, 30));
+    std::vector<Frame> garbage;
+    for (frame_t id = 30; id < 40; ++id) {
+      garbage.push_back(test::GarbageFrame(id, id * kDt).frame);
+    }
+    test::RunSequence(tracker.get(), &owner_, garbage);
+    return test::RunSequence(tracker.get(), &owner_, PathFrames(40, 70));
+  }
+
   double PathLength(frame_t first, frame_t last) {
     double length = 0;
     for (frame_t id = first; id < last; ++id) {
@@ -332,22 +350,9 @@ TEST_F(TrackerTest, ReinitializesAfterFailedRelocalizations) {
   EXPECT_EQ(again.back().record.status, FrameStatus::kTracked);
 }
 
-// Ten garbage frames, five failed relocalizations allowed: a new map is
-// being initialized when the camera is back on the mapped path.
 TEST_F(TrackerTest, ReturnsToTheLostMapWhileInitializingANewOne) {
-  TrackerOptions options;
-  options.min_keyframes_to_keep_map = 0;
-  options.reinit_after_frames = 5;
-  auto tracker = MakeTracker(options);
-  test::RunSequence(tracker.get(), &owner_, PathFrames(0, 30));
-  std::vector<Frame> garbage;
-  for (frame_t id = 30; id < 40; ++id) {
-    garbage.push_back(test::GarbageFrame(id, id * kDt).frame);
-  }
-  test::RunSequence(tracker.get(), &owner_, garbage);
   // The first frame back relocalizes in the old map; no second map.
-  const std::vector<TrackOutput> back =
-      test::RunSequence(tracker.get(), &owner_, PathFrames(40, 70));
+  const std::vector<TrackOutput> back = LoseAndComeBack(true);
   EXPECT_EQ(CountEvents(back, EventType::kReinit), 0);
   ASSERT_EQ(CountEvents(back, EventType::kRelocalization), 1);
   EXPECT_EQ(FirstEventFrame(back, EventType::kRelocalization), 40);
@@ -359,19 +364,7 @@ TEST_F(TrackerTest, ReturnsToTheLostMapWhileInitializingANewOne) {
 }
 
 TEST_F(TrackerTest, WithoutRelocalizingWhileInitializingTheSameFramesMakeANewMap) {
-  TrackerOptions options;
-  options.min_keyframes_to_keep_map = 0;
-  options.reinit_after_frames = 5;
-  options.relocalize_while_initializing = false;
-  auto tracker = MakeTracker(options);
-  test::RunSequence(tracker.get(), &owner_, PathFrames(0, 30));
-  std::vector<Frame> garbage;
-  for (frame_t id = 30; id < 40; ++id) {
-    garbage.push_back(test::GarbageFrame(id, id * kDt).frame);
-  }
-  test::RunSequence(tracker.get(), &owner_, garbage);
-  const std::vector<TrackOutput> back =
-      test::RunSequence(tracker.get(), &owner_, PathFrames(40, 70));
+  const std::vector<TrackOutput> back = LoseAndComeBack(false);
   EXPECT_EQ(CountEvents(back, EventType::kRelocalization), 0);
   EXPECT_EQ(CountEvents(back, EventType::kReinit), 1);
   EXPECT_EQ(owner_.num_maps, 2);
