@@ -111,7 +111,12 @@ bool TriangulationSearchOptions::Check() const {
 Eigen::Matrix3d FundamentalFromPoses(const Rigid3d& cam1_from_world,
                                      const Rigid3d& cam2_from_world,
                                      const Eigen::Matrix3d& K) {
-  const Rigid3d cam2_from_cam1 = cam2_from_world * cam1_from_world.Inverse();
+  return FundamentalFromRelativePose(
+      cam2_from_world * cam1_from_world.Inverse(), K);
+}
+
+Eigen::Matrix3d FundamentalFromRelativePose(const Rigid3d& cam2_from_cam1,
+                                            const Eigen::Matrix3d& K) {
   const Eigen::Matrix3d E = Skew(cam2_from_cam1.translation) *
                             cam2_from_cam1.rotation.toRotationMatrix();
   const Eigen::Matrix3d K_inv = K.inverse();
@@ -126,9 +131,8 @@ std::vector<KeypointPair> SearchForTriangulation(
               kf1.point_ids.size() == kf1.keypoints().size());
   THROW_CHECK(kf2.point_ids.empty() ||
               kf2.point_ids.size() == kf2.keypoints().size());
-  const Eigen::Matrix3d F21 =
-      FundamentalFromPoses(kf1.cam_from_world, kf2.cam_from_world, context.K);
   const Rigid3d cam2_from_cam1 = kf2.cam_from_world * kf1.cam_from_world.Inverse();
+  const Eigen::Matrix3d F21 = FundamentalFromRelativePose(cam2_from_cam1, context.K);
   const Eigen::Matrix3d R21 = cam2_from_cam1.rotation.toRotationMatrix();
   const Eigen::Matrix3d K_inv = context.K.inverse();
   // The epipole in view 2: where kf1's center projects.

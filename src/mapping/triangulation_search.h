@@ -57,6 +57,9 @@ struct TriangulationSearchOptions {
 Eigen::Matrix3d FundamentalFromPoses(const Rigid3d& cam1_from_world,
                                      const Rigid3d& cam2_from_world,
                                      const Eigen::Matrix3d& K);
+// The same from the pose of view 2 relative to view 1.
+Eigen::Matrix3d FundamentalFromRelativePose(const Rigid3d& cam2_from_cam1,
+                                            const Eigen::Matrix3d& K);
 
 // A match between keypoint idx1 of the first keyframe and idx2 of the second.
 struct KeypointPair {
