@@ -88,7 +88,8 @@ struct Tracker::Impl {
                     FailureReason reason, TrackOutput* out);
   // Gives up the active map: `frame` is the new initialization reference.
   void StartNewInitialization(const Frame& frame);
-  // Relocalization in map_; on success tracking goes on in it.
+  // Relocalization in map_; on success tracking goes on in it, on failure
+  // failed_relocalizations counts one more.
   bool TryRelocalize(const Frame& frame, bool mapping_idle, TrackOutput* out);
   // The reference keyframe as of the current map: the snapshot's copy once
   // the owner applied it.
@@ -151,7 +152,6 @@ TrackOutput Tracker::Impl::Track(const Frame& frame,
           const bool relocalized = TryRelocalize(frame, mapping_idle, &out);
           out.timings.relocalize_ms = stage.ElapsedMs() - out.timings.keyframe_ms;
           if (relocalized) break;
-          ++failed_relocalizations;
         }
         const Timer stage;
         Initialize(frame, &out);
@@ -305,7 +305,6 @@ void Tracker::Impl::Relocalize(const Frame& frame, bool mapping_idle,
                                TrackOutput* out) {
   if (TryRelocalize(frame, mapping_idle, out)) return;
   MarkLost(FailureReason::kRelocalizationFailed, &out->record);
-  ++failed_relocalizations;
   if (options.reinit_after_frames > 0 &&
       failed_relocalizations >= options.reinit_after_frames) {
     const Rigid3d pose = last_frame.cam_from_world;
@@ -322,7 +321,10 @@ bool Tracker::Impl::TryRelocalize(const Frame& frame, bool mapping_idle,
       map_, camera, options.local_map, options.pose_optimization,
       relocalize_in_lost_map ? lost_pose : last_frame.cam_from_world, &tracked);
   out->record.rough_cam_from_world = result.pnp_cam_from_world;
-  if (!result.success) return false;
+  if (!result.success) {
+    ++failed_relocalizations;
+    return false;
+  }
   if (relocalize_in_lost_map) {
     // The new map's initialization is dropped: nothing of it was proposed.
     initializer.Reset();
