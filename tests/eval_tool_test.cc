@@ -375,6 +375,36 @@ TEST_F(EvalToolTest, DatabaseRunGivesTcrAndPerMapAte) {
   EXPECT_NEAR(JsonNumber(run.out, "scale", map2).value_or(0), 1 / b.scale,
               1e-9);
   EXPECT_LT(JsonNumber(run.out, "ate_rmse_m", map2).value_or(1), 1e-9);
+  EXPECT_EQ(JsonNumber(run.out, "ate_frame_range_rmse_m"), std::nullopt);
+
+  // --frames: the same alignment, the poses of those frames alone. Frames
+  // 100-104 are exactly the recovered ones; 100-109 adds only poseless
+  // frames; 110-199 is map 2, exact.
+  const ToolRun recovered_range =
+      Run("--gt '" + gt_path.string() + "' --db '" + db_path.string() +
+          "' --json --frames 100:109");
+  ASSERT_EQ(recovered_range.exit_code, 0) << recovered_range.err;
+  EXPECT_EQ(JsonNumber(recovered_range.out, "ate_frame_range_rmse_m"), recovered);
+  const ToolRun map2_range = Run("--gt '" + gt_path.string() + "' --db '" +
+                                 db_path.string() + "' --json --frames 110:199");
+  ASSERT_EQ(map2_range.exit_code, 0) << map2_range.err;
+  EXPECT_LT(JsonNumber(map2_range.out, "ate_frame_range_rmse_m").value_or(1), 1e-9);
+  const ToolRun table = Run("--gt '" + gt_path.string() + "' --db '" +
+                            db_path.string() + "' --frames 0:9");
+  ASSERT_EQ(table.exit_code, 0) << table.err;
+  EXPECT_NE(table.out.find("ATE 0:9        n/a (no aligned pose)"), std::string::npos)
+      << table.out;
+  for (const std::string bad : {"9:0", "-1:5", "5", "a:b", "3:"}) {
+    const ToolRun r = Run("--gt '" + gt_path.string() + "' --db '" +
+                          db_path.string() + "' --frames " + bad);
+    EXPECT_EQ(r.exit_code, 2) << bad;
+    EXPECT_NE(r.err.find("--frames"), std::string::npos) << r.err;
+  }
+  const ToolRun trajectory = Run("--gt '" + gt_path.string() + "' --trajectory '" +
+                                 gt_path.string() + "' --frames 0:9");
+  EXPECT_EQ(trajectory.exit_code, 2);
+  EXPECT_NE(trajectory.err.find("--frames needs --db"), std::string::npos)
+      << trajectory.err;
 }
 
 }  // namespace

@@ -34,6 +34,7 @@ Estimate EstimateFromFrameRows(const std::vector<FrameRow>& rows,
     pose.map_id = row.map_id;
     pose.status = row.status;
     est.poses.push_back(pose);
+    est.frame_ids.push_back(row.frame_id);
   }
   est.frames = static_cast<int64_t>(statuses.size());
   est.tcr = ComputeTcr(statuses);

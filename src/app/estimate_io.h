@@ -17,6 +17,8 @@ struct Estimate {
   std::string path;
   int64_t frames = 0;
   std::vector<EvalPose> poses;
+  // The frame of each pose (a database's rows; empty for a trajectory file).
+  std::vector<frame_t> frame_ids;
   std::optional<TcrStats> tcr;  // Only a database knows the unposed frames.
 };
 

@@ -6,6 +6,9 @@
 //   ate_rmse_m, ate_mean_m, ate_median_m, ate_max_m, ate_recovered_rmse_m,
 //   ate_tracked_rmse_m,
 //   rpe_trans_rmse_m, rpe_rot_rmse_deg, rpe_pairs, scale,
+//   frame_range ("FIRST:LAST" or null) and ate_frame_range_rmse_m (the ATE
+//   of the poses of frames FIRST..LAST, each under its map's alignment;
+//   null without --frames or when none of them has an aligned pose),
 //   tracked, recovered, online_tcr, overall_tcr (null for a trajectory file),
 //   maps: [{map_id, poses, matched, aligned, ate_rmse_m, rpe_trans_rmse_m,
 //           rpe_rot_rmse_deg, scale}].
@@ -29,6 +32,7 @@
 #include "util/check.h"
 #include "util/json.h"
 #include "util/output_path.h"
+#include "util/string_util.h"
 
 namespace slamdb {
 namespace {
@@ -41,9 +45,52 @@ auto Apply(const std::optional<T>& v, F f) -> std::optional<decltype(f(*v))> {
   return f(*v);
 }
 
+// Frames FIRST..LAST of a database run (--frames) and their ATE.
+struct FrameRange {
+  frame_t first = 0;
+  frame_t last = 0;
+  std::optional<ErrorStats> ate;
+};
+
+// Parses "FIRST:LAST" (0 <= FIRST <= LAST); throws UsageError.
+FrameRange ParseFrameRange(const std::string& text) {
+  const size_t colon = text.find(':');
+  const std::optional<long long> first =
+      colon == std::string::npos ? std::nullopt : ParseInt(text.substr(0, colon));
+  const std::optional<long long> last =
+      colon == std::string::npos ? std::nullopt : ParseInt(text.substr(colon + 1));
+  if (!first || !last || *first < 0 || *last < *first) {
+    throw UsageError("--frames must be FIRST:LAST with 0 <= FIRST <= LAST, not '" +
+                     text + "'");
+  }
+  FrameRange range;
+  range.first = *first;
+  range.last = *last;
+  return range;
+}
+
+// The ATE of the matched poses whose frames lie in `range`.
+std::optional<ErrorStats> FrameRangeAte(const Estimate& est,
+                                        const TrajectoryEval& r,
+                                        const FrameRange& range) {
+  std::vector<double> errors;
+  for (const MatchedPose& m : r.matches) {
+    const frame_t id = est.frame_ids[m.estimate_index];
+    if (m.ate_error && id >= range.first && id <= range.last) {
+      errors.push_back(*m.ate_error);
+    }
+  }
+  return ComputeErrorStats(std::move(errors));
+}
+
+std::string RangeText(const FrameRange& range) {
+  return std::to_string(range.first) + ":" + std::to_string(range.last);
+}
+
 std::string JsonReport(const Estimate& est, const std::string& gt_path,
                        size_t gt_poses, const TrajectoryEvalOptions& options,
-                       const TrajectoryEval& r) {
+                       const TrajectoryEval& r,
+                       const std::optional<FrameRange>& range) {
   JsonWriter w;
   w.BeginObject();
   w.Field("input", est.kind);
@@ -74,6 +121,11 @@ std::string JsonReport(const Estimate& est, const std::string& gt_path,
           Apply(r.rpe, [](const RpeStats& s) { return s.rot_rmse_deg; }));
   w.Field("rpe_pairs", r.rpe ? r.rpe->pairs : size_t{0});
   w.Field("scale", r.scale);
+  w.Field("frame_range",
+          Apply(range, [](const FrameRange& f) { return RangeText(f); }));
+  w.Field("ate_frame_range_rmse_m",
+          range && range->ate ? std::optional<double>(range->ate->rmse)
+                              : std::nullopt);
   w.Field("tracked",
           Apply(est.tcr, [](const TcrStats& t) { return t.tracked; }));
   w.Field("recovered",
@@ -112,15 +164,17 @@ std::string Fmt(const char* format, std::optional<double> v) {
 
 std::string TableReport(const Estimate& est, const std::string& gt_path,
                         size_t gt_poses, const TrajectoryEvalOptions& options,
-                        const TrajectoryEval& r) {
+                        const TrajectoryEval& r,
+                        const std::optional<FrameRange>& range) {
   std::ostringstream s;
   const auto row = [&s](const char* label, const std::string& text) {
     char buf[32];
     std::snprintf(buf, sizeof(buf), "%-15s", label);
     s << buf << text << "\n";
   };
-  const auto stats = [](const std::optional<ErrorStats>& e) {
-    if (!e) return std::string("n/a (no aligned map)");
+  const auto stats = [](const std::optional<ErrorStats>& e,
+                        const char* none = "no aligned map") {
+    if (!e) return "n/a (" + std::string(none) + ")";
     return "rmse " + Fmt("%.6f", e->rmse) + "  mean " + Fmt("%.6f", e->mean) +
            "  median " + Fmt("%.6f", e->median) + "  max " +
            Fmt("%.6f", e->max) + "  (" + std::to_string(e->count) + " poses)";
@@ -136,8 +190,13 @@ std::string TableReport(const Estimate& est, const std::string& gt_path,
   row("matched", std::to_string(r.matched));
   row("ATE [m]", stats(r.ate));
   if (est.kind == "db") {
-    row("ATE tracked", stats(r.ate_tracked));
-    row("ATE recovered", stats(r.ate_recovered));
+    const char* none = r.ate ? "no such pose" : "no aligned map";
+    row("ATE tracked", stats(r.ate_tracked, none));
+    row("ATE recovered", stats(r.ate_recovered, none));
+  }
+  if (range) {
+    row(("ATE " + RangeText(*range)).c_str(),
+        stats(range->ate, "no aligned pose"));
   }
   row("RPE", r.rpe ? "trans rmse " + Fmt("%.6f", r.rpe->trans_rmse) +
                          " m  rot rmse " + Fmt("%.4f", r.rpe->rot_rmse_deg) +
@@ -180,7 +239,7 @@ int RunSlamdbEval(int argc, char** argv) {
   return RunTool(kProgram, [&]() {
     ArgParser args(kProgram,
                    "--gt GT.txt (--db RUN.db | --trajectory EST.txt) [--json] "
-                   "[--se3] [--max-diff S] [--rpe-delta S]");
+                   "[--se3] [--max-diff S] [--rpe-delta S] [--frames FIRST:LAST]");
     args.AddOption("gt", "ground truth, TUM format (camera-to-world)");
     args.AddOption("db", "slamdb database of the run");
     args.AddOption("trajectory",
@@ -192,9 +251,17 @@ int RunSlamdbEval(int argc, char** argv) {
                    "largest timestamp difference of a matched pair, s (0.02)");
     args.AddOption("rpe-delta",
                    "time between the two poses of an RPE pair, s (1.0)");
+    args.AddOption("frames",
+                   "also the ATE of frames FIRST..LAST alone (with --db; "
+                   "same alignment)");
     if (!args.ParseOrPrintHelp(argc, argv)) return 0;
     if (args.Has("db") == args.Has("trajectory")) {
       throw UsageError("give exactly one of --db and --trajectory");
+    }
+    std::optional<FrameRange> range;
+    if (args.Has("frames")) {
+      if (!args.Has("db")) throw UsageError("--frames needs --db");
+      range = ParseFrameRange(args.Get("frames"));
     }
     TrajectoryEvalOptions options;
     options.alignment =
@@ -211,9 +278,11 @@ int RunSlamdbEval(int argc, char** argv) {
                              ? ReadDatabaseEstimate(args.Get("db"))
                              : ReadTrajectoryEstimate(args.Get("trajectory"));
     const TrajectoryEval result = EvaluateTrajectory(est.poses, gt, options);
+    if (range) range->ate = FrameRangeAte(est, result, *range);
     std::cout << (args.Has("json")
-                      ? JsonReport(est, gt_path, gt.size(), options, result)
-                      : TableReport(est, gt_path, gt.size(), options, result));
+                      ? JsonReport(est, gt_path, gt.size(), options, result, range)
+                      : TableReport(est, gt_path, gt.size(), options, result,
+                                    range));
     return 0;
   });
 }
