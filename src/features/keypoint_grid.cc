@@ -38,11 +38,17 @@ KeypointGrid::KeypointGrid(const std::vector<Keypoint>& keypoints,
       {cell_size_, (max_u - min_u_) / kMaxCells, (max_v - min_v_) / kMaxCells});
   num_cols_ = static_cast<int>(std::floor((max_u - min_u_) / cell_size_)) + 1;
   num_rows_ = static_cast<int>(std::floor((max_v - min_v_) / cell_size_)) + 1;
-  cells_.assign(static_cast<size_t>(num_cols_) * num_rows_, {});
+  const size_t num_cells = static_cast<size_t>(num_cols_) * num_rows_;
+  std::vector<int> cell_of(n);
+  cell_start_.assign(num_cells + 1, 0);
   for (int i = 0; i < n; ++i) {
-    cells_[static_cast<size_t>(CellY(v_[i])) * num_cols_ + CellX(u_[i])]
-        .push_back(i);
+    cell_of[i] = CellY(v_[i]) * num_cols_ + CellX(u_[i]);
+    ++cell_start_[cell_of[i] + 1];
   }
+  for (size_t c = 0; c < num_cells; ++c) cell_start_[c + 1] += cell_start_[c];
+  cell_items_.resize(n);
+  std::vector<int> next(cell_start_.begin(), cell_start_.end() - 1);
+  for (int i = 0; i < n; ++i) cell_items_[next[cell_of[i]]++] = i;
 }
 
 int KeypointGrid::CellX(double u) const {
@@ -83,14 +89,16 @@ void KeypointGrid::FeaturesInArea(double u, double v, double radius,
   const int cy0 = CellY(v - radius), cy1 = CellY(v + radius);
   const double r2 = radius * radius;
   for (int cy = cy0; cy <= cy1; ++cy) {
-    for (int cx = cx0; cx <= cx1; ++cx) {
-      for (int i : cells_[static_cast<size_t>(cy) * num_cols_ + cx]) {
-        if (min_octave >= 0 && octave_[i] < min_octave) continue;
-        if (max_octave >= 0 && octave_[i] > max_octave) continue;
-        const double du = u_[i] - u;
-        const double dv = v_[i] - v;
-        if (du * du + dv * dv <= r2) found.push_back(i);
-      }
+    // Cells cx0..cx1 of a row are consecutive in cell_items_.
+    const size_t row = static_cast<size_t>(cy) * num_cols_;
+    const int end = cell_start_[row + cx1 + 1];
+    for (int k = cell_start_[row + cx0]; k < end; ++k) {
+      const int i = cell_items_[k];
+      if (min_octave >= 0 && octave_[i] < min_octave) continue;
+      if (max_octave >= 0 && octave_[i] > max_octave) continue;
+      const double du = u_[i] - u;
+      const double dv = v_[i] - v;
+      if (du * du + dv * dv <= r2) found.push_back(i);
     }
   }
   std::sort(found.begin(), found.end());

@@ -44,8 +44,13 @@ class KeypointGrid {
   double cell_size_ = kDefaultCellSize;
   double min_u_ = 0, min_v_ = 0;
   int num_cols_ = 0, num_rows_ = 0;
-  // Keypoint indices per cell, row-major, each list ascending.
-  std::vector<std::vector<int>> cells_;
+  // Keypoint indices of all cells, cell by cell (row-major), each cell's
+  // ascending: cell c holds cell_items_[cell_start_[c], cell_start_[c + 1]).
+  // Two flat arrays instead of a vector per cell: building the grid is a
+  // counting sort without an allocation per cell (it is built for every
+  // frame the tracker and the recovery worker see).
+  std::vector<int> cell_start_;
+  std::vector<int> cell_items_;
   std::vector<float> u_, v_;
   std::vector<int> octave_;
 };
