@@ -186,7 +186,12 @@ std::vector<KeypointPair> SearchForTriangulation(
         if (length > 0) dir /= length;
       }
     }
+    // The tests are filters, so their order changes no result: the epipolar
+    // band first, which most strip neighbours fail (a strip holds a band of
+    // the coarsest octave's width, and more where the line is steep).
     auto visit = [&](int j) {
+      const double num = a * cand.u[j] + b * cand.v[j] + c;
+      if (!(num * num < cand.line_threshold[j] * den)) return;
       if (window) {
         const double du = cand.u[j] - u1, dv = cand.v[j] - v1;
         if (du * du + dv * dv > max_disparity2) return;
@@ -196,8 +201,6 @@ std::vector<KeypointPair> SearchForTriangulation(
                          (cand.v[j] - x_far.y()) * dir.y();
         if (s < -max_band || s > length + max_band) return;
       }
-      const double num = a * cand.u[j] + b * cand.v[j] + c;
-      if (!(num * num < cand.line_threshold[j] * den)) return;
       if (has_epipole) {
         const double ex = epipole.x() - cand.u[j], ey = epipole.y() - cand.v[j];
         if (ex * ex + ey * ey < cand.epipole_threshold[j]) return;
