@@ -5,7 +5,7 @@
 # then prints one table. Needs a built tree (build/).
 #
 #   bash tools/recovery_bench.sh [--seq DIR] [--work DIR] [--cases LIST] [--bin DIR] [--seed S]
-#                                [--late-frame N]
+#                                [--late-frame N] [--config FILE]
 #
 # --seq    sequence to perturb (default ../shared/data/vamr_desk)
 # --work   folder for the perturbed sequences and the runs (default a temp
@@ -20,6 +20,8 @@
 # --late-frame  the late case: the unperturbed sequence with no map before
 #          this frame (tracking.initialize_from_frame; default 142, where
 #          ORB-SLAM3 first initializes vamr_desk)
+# --config parameters (YAML) for every run of every case but late (which
+#          has its own); e.g. recovery.insert_keyframes: true
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seq=$root/../shared/data/vamr_desk
@@ -28,6 +30,7 @@ cases=plain,standby,rotation,blur,dark,occlusion,object
 bin=$root/build/tools
 seed=0
 late_frame=142
+user_config=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --seq) seq=$2; shift 2 ;;
@@ -36,6 +39,7 @@ while [ $# -gt 0 ]; do
     --bin) bin=$2; shift 2 ;;
     --seed) seed=$2; shift 2 ;;
     --late-frame) late_frame=$2; shift 2 ;;
+    --config) user_config=$2; shift 2 ;;
     *) echo "recovery_bench.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -43,6 +47,12 @@ done
 for t in slamdb_run slamdb_perturb; do
   [ -x "$bin/$t" ] || { echo "recovery_bench.sh: $bin/$t: not built" >&2; exit 1; }
 done
+if [ -n "$user_config" ]; then
+  [ -f "$user_config" ] || { echo "recovery_bench.sh: $user_config: no such file" >&2; exit 1; }
+  case ",$cases," in
+    *,late,*) echo "recovery_bench.sh: --config cannot be combined with the late case (it has its own)" >&2; exit 2 ;;
+  esac
+fi
 if [ -z "$work" ]; then work=$(mktemp -d); trap 'rm -rf "$work"' EXIT; fi
 mkdir -p "$work"
 
@@ -64,6 +74,7 @@ printf '%-10s %-8s %6s %7s %7s %9s %9s %9s %9s %5s %7s %7s %8s %8s\n' \
   case recovery frames online overall ate_all_m ate_trk_m ate_rec_m rpe_m kfs points track_ms rec_ms rec_max
 for c in ${cases//,/ }; do
   config=()
+  [ -n "$user_config" ] && config=(--config "$user_config")
   if [ "$c" = plain ]; then
     s=$seq
   elif [ "$c" = late ]; then
