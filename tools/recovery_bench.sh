@@ -19,7 +19,11 @@
 #          (rotation, blur, occlusion are fixed)
 # --late-frame  the late case: the unperturbed sequence with no map before
 #          this frame (tracking.initialize_from_frame; default 142, where
-#          ORB-SLAM3 first initializes vamr_desk)
+#          ORB-SLAM3 first initializes vamr_desk). With plain and late both
+#          in --cases, a last line compares the frames before N as late's
+#          recovery registered them with the same frames as plain tracked
+#          them forward (slamdb_eval --frames 0:N-1 on each run): recovered
+#          frames against tracked ones of equal difficulty.
 # --config parameters (YAML) for every run of every case but late (which
 #          has its own); e.g. recovery.insert_keyframes: true
 set -euo pipefail
@@ -44,7 +48,11 @@ while [ $# -gt 0 ]; do
   esac
 done
 [ -f "$seq/rgb.txt" ] || { echo "recovery_bench.sh: $seq: no rgb.txt" >&2; exit 1; }
-for t in slamdb_run slamdb_perturb; do
+compare_late=false
+case ",$cases," in *,plain,*) case ",$cases," in *,late,*) compare_late=true ;; esac ;; esac
+tools="slamdb_run slamdb_perturb"
+$compare_late && tools="$tools slamdb_eval"
+for t in $tools; do
   [ -x "$bin/$t" ] || { echo "recovery_bench.sh: $bin/$t: not built" >&2; exit 1; }
 done
 if [ -n "$user_config" ]; then
@@ -112,3 +120,14 @@ print('%-10s %-8s %6d %7s %7s %9s %9s %9s %9s %5d %7d %7s %8s %8s' % (
 PY
   done
 done
+
+if $compare_late; then
+  last=$((late_frame - 1))
+  range_ate() {
+    "$bin/slamdb_eval" --gt "$2" --db "$1" --frames "0:$last" --json |
+      python3 -c 'import json, sys; v = json.load(sys.stdin)["ate_frame_range_rmse_m"]; print("n/a" if v is None else "%.4f" % v)'
+  }
+  rec=$(range_ate "$work/late_on.db" "$seq/groundtruth.txt")
+  fwd=$(range_ate "$work/plain_on.db" "$seq/groundtruth.txt")
+  echo "frames 0-$last: ATE $rec m as recovered (late, on), $fwd m as tracked forward (plain, on)"
+fi
