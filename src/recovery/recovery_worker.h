@@ -64,10 +64,12 @@ struct RecoveryOptions {
   // Also try frames an earlier run marked unrecoverable (slamdb_recover).
   bool retry_unrecoverable = false;
   // Keyframes from recovered frames (see above). Off by default: on
-  // vamr_desk and its perturbations they changed the rest of the run
-  // (keyframes, culling) enough to lower forward tracking in some cases
-  // (online TCR 0.83 vs 0.94 with a blurred run, tracked ATE 3.8 vs 2.2 cm
-  // with a moving object), and forward tracking must not get worse.
+  // vamr_desk and its perturbations they change the rest of the run
+  // (keyframes, culling) enough to lower forward tracking in some cases,
+  // and forward tracking must not get worse. recovery_bench.sh --config
+  // with this on (2026-12-18): blur online TCR 0.889 vs 0.940 without
+  // recovery, ATE 2.25 vs 2.15 cm with pure rotation, 2.26 vs 2.23 cm dark;
+  // lower ATE on the other four cases.
   // Without them, forward tracking is bit-identical to --no-recovery.
   bool insert_keyframes = false;
   double keyframe_ref_ratio = 0.9;
