@@ -204,6 +204,10 @@ TEST_F(RunToolTest, NovelRecoveredFramesBecomeKeyframesWhenAsked) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto s = Summary(Path("s.json"));
   EXPECT_GE(std::stoi(s.at("recovery_keyframes")), 1) << r.output;
+  // A keyframe's time is its registration and its local mapping.
+  EXPECT_GT(std::stod(s.at("mean_recover_keyframe_ms")), 0) << r.output;
+  EXPECT_GE(std::stod(s.at("max_recover_keyframe_ms")),
+            std::stod(s.at("mean_recover_keyframe_ms"))) << r.output;
   EXPECT_GE(std::stod(s.at("overall_tcr")), 0.99) << r.output;
   EXPECT_LT(std::stod(s.at("ate_recovered_rmse_m")), 0.02) << r.output;
   const Database db(Path("run.db"), Database::Mode::kReadOnly);

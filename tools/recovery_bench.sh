@@ -78,8 +78,11 @@ spec() {
 }
 
 name=$(basename "$seq")
-printf '%-10s %-8s %6s %7s %7s %9s %9s %9s %9s %5s %7s %7s %8s %8s\n' \
-  case recovery frames online overall ate_all_m ate_trk_m ate_rec_m rpe_m kfs points track_ms rec_ms rec_max
+# rec_ms, rec_max: recovered non-keyframes; kf_ms, kf_max: recovery
+# keyframes, registration and local mapping (n/a: none was made).
+printf '%-10s %-8s %6s %7s %7s %9s %9s %9s %9s %5s %7s %7s %8s %8s %8s %8s\n' \
+  case recovery frames online overall ate_all_m ate_trk_m ate_rec_m rpe_m kfs points track_ms \
+  rec_ms rec_max kf_ms kf_max
 for c in ${cases//,/ }; do
   config=()
   [ -n "$user_config" ] && config=(--config "$user_config")
@@ -110,13 +113,17 @@ s = json.load(open(path))
 def f(k, fmt):
     v = s.get(k)
     return 'n/a' if v is None else fmt % v
-print('%-10s %-8s %6d %7s %7s %9s %9s %9s %9s %5d %7d %7s %8s %8s' % (
+rec = bool(s.get('recovery_frames'))
+kf = bool(s.get('recovery_keyframes'))
+print('%-10s %-8s %6d %7s %7s %9s %9s %9s %9s %5d %7d %7s %8s %8s %8s %8s' % (
     c, mode, s['frames'], f('online_tcr', '%.3f'), f('overall_tcr', '%.3f'),
     f('ate_rmse_m', '%.4f'), f('ate_tracked_rmse_m', '%.4f'),
     f('ate_recovered_rmse_m', '%.4f'), f('rpe_trans_rmse_m', '%.4f'),
     s['keyframes'], s['map_points'], f('mean_track_ms', '%.1f'),
-    f('mean_recover_ms', '%.2f') if s.get('recovery_frames') else 'n/a',
-    f('max_recover_ms', '%.2f') if s.get('recovery_frames') else 'n/a'))
+    f('mean_recover_non_keyframe_ms', '%.2f') if rec else 'n/a',
+    f('max_recover_non_keyframe_ms', '%.2f') if rec else 'n/a',
+    f('mean_recover_keyframe_ms', '%.1f') if kf else 'n/a',
+    f('max_recover_keyframe_ms', '%.1f') if kf else 'n/a'))
 PY
   done
 done

@@ -125,6 +125,12 @@ void WriteRunSummaryFields(const RunSummary& s, JsonWriter* json) {
                  ? t.recover_non_keyframe_ms / t.recovered_non_keyframes
                  : 0.0)
       .Field("max_recover_non_keyframe_ms", t.max_recover_non_keyframe_ms)
+      .Field("mean_recover_keyframe_ms",
+             t.recovery_keyframes > 0
+                 ? (t.recover_keyframe_ms + t.recovery_keyframe_ms) /
+                       t.recovery_keyframes
+                 : 0.0)
+      .Field("max_recover_keyframe_ms", t.max_recover_keyframe_ms)
       .Field("local_bas_stopped", static_cast<double>(t.local_bas_stopped))
       .Field("local_ba_ms_per_keyframe",
              t.mapping_keyframes > 0 ? t.local_ba_ms / t.mapping_keyframes : 0.0);
@@ -191,7 +197,7 @@ void PrintRunSummary(const RunSummary& s) {
     std::printf(
         "recovery       %lld runs, %lld of %lld frames recovered, %lld made "
         "keyframes; non-keyframe %.2f ms mean, %.2f ms max; keyframe "
-        "registration + local mapping %.1f ms mean\n",
+        "registration + local mapping %.1f ms mean, %.1f ms max\n",
         static_cast<long long>(t.recovery_runs),
         static_cast<long long>(t.recovered_frames),
         static_cast<long long>(t.recovery_frames),
@@ -199,7 +205,8 @@ void PrintRunSummary(const RunSummary& s) {
         per(t.recover_non_keyframe_ms, t.recovered_non_keyframes),
         t.max_recover_non_keyframe_ms,
         per(t.recover_keyframe_ms, t.recovery_keyframes) +
-            per(t.recovery_keyframe_ms, t.recovery_keyframes));
+            per(t.recovery_keyframe_ms, t.recovery_keyframes),
+        t.max_recover_keyframe_ms);
   }
   std::printf("wall time      %.1f s\n", s.wall_s);
   if (s.scale || s.ate_rmse_m) {

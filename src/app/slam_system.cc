@@ -192,7 +192,10 @@ struct SlamSystem::Impl {
       ++t.recovery_frames;
       t.recovered_frames += f.recovered;
       t.recovery_keyframes += f.is_keyframe;
-      if (f.is_keyframe) t.recover_keyframe_ms += f.recover_ms;
+      if (f.is_keyframe) {
+        t.recover_keyframe_ms += f.recover_ms;
+        keyframe_registration_ms_ = f.recover_ms;  // AddKeyframe follows.
+      }
       t.recover_ms += f.recover_ms;
       t.max_recover_ms = std::max(t.max_recover_ms, f.recover_ms);
       if (f.recovered && !f.is_keyframe) {
@@ -215,14 +218,20 @@ struct SlamSystem::Impl {
           KeyframeProposal{trigger.map_id, std::move(keyframe)});
       impl_->WaitForProposal(ticket);
       map_ = impl_->mapper.Snapshot();
+      const double mapping_ms = timer.ElapsedMs();
       std::lock_guard<std::mutex> lock(impl_->times_mutex);
-      impl_->times.recovery_keyframe_ms += timer.ElapsedMs();
+      StageTimes& t = impl_->times;
+      t.recovery_keyframe_ms += mapping_ms;
+      t.max_recover_keyframe_ms = std::max(
+          t.max_recover_keyframe_ms, keyframe_registration_ms_ + mapping_ms);
       return map_;
     }
 
    private:
     Impl* const impl_;
     MapSnapshot map_;
+    // recover_ms of the frame FrameDone last reported as a keyframe.
+    double keyframe_registration_ms_ = 0;
   };
 
   // Recovers the untracked frames before the trigger, between events

@@ -74,10 +74,11 @@ struct StageTimes {
   int64_t recovery_runs = 0, recovery_frames = 0, recovered_frames = 0;
   double recover_ms = 0, max_recover_ms = 0;
   // Recovered frames made keyframes, and the local mapping time the worker
-  // waited for them; recovered non-keyframes and their time.
+  // waited for them; recovered non-keyframes and their time. The max of a
+  // keyframe is its registration and its local mapping together.
   int64_t recovery_keyframes = 0, recovered_non_keyframes = 0;
   double recovery_keyframe_ms = 0, recover_keyframe_ms = 0,
-         recover_non_keyframe_ms = 0,
+         max_recover_keyframe_ms = 0, recover_non_keyframe_ms = 0,
          max_recover_non_keyframe_ms = 0;
   // The database writer thread's time applying jobs and committing.
   double db_write_ms = 0;
