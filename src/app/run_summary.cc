@@ -30,6 +30,19 @@ std::optional<double> MeanOf(const std::vector<double>& ms, size_t begin,
   return sum / static_cast<double>(end - begin);
 }
 
+// Mean recover time of a recovered non-keyframe, and of a recovery keyframe
+// (its registration and its local mapping); 0 when there is none.
+double MeanRecoverNonKeyframeMs(const StageTimes& t) {
+  return t.recovered_non_keyframes > 0
+             ? t.recover_non_keyframe_ms / t.recovered_non_keyframes
+             : 0.0;
+}
+double MeanRecoverKeyframeMs(const StageTimes& t) {
+  return t.recovery_keyframes > 0
+             ? (t.recover_keyframe_ms + t.recovery_keyframe_ms) / t.recovery_keyframes
+             : 0.0;
+}
+
 }  // namespace
 
 RunSummary SummarizeRun(const Database& db, const std::vector<FrameRow>& rows,
@@ -120,16 +133,9 @@ void WriteRunSummaryFields(const RunSummary& s, JsonWriter* json) {
              t.recovery_frames > 0 ? t.recover_ms / t.recovery_frames : 0.0)
       .Field("max_recover_ms", t.max_recover_ms)
       .Field("recovery_keyframes", t.recovery_keyframes)
-      .Field("mean_recover_non_keyframe_ms",
-             t.recovered_non_keyframes > 0
-                 ? t.recover_non_keyframe_ms / t.recovered_non_keyframes
-                 : 0.0)
+      .Field("mean_recover_non_keyframe_ms", MeanRecoverNonKeyframeMs(t))
       .Field("max_recover_non_keyframe_ms", t.max_recover_non_keyframe_ms)
-      .Field("mean_recover_keyframe_ms",
-             t.recovery_keyframes > 0
-                 ? (t.recover_keyframe_ms + t.recovery_keyframe_ms) /
-                       t.recovery_keyframes
-                 : 0.0)
+      .Field("mean_recover_keyframe_ms", MeanRecoverKeyframeMs(t))
       .Field("max_recover_keyframe_ms", t.max_recover_keyframe_ms)
       .Field("local_bas_stopped", static_cast<double>(t.local_bas_stopped))
       .Field("local_ba_ms_per_keyframe",
@@ -193,7 +199,6 @@ void PrintRunSummary(const RunSummary& s) {
     }
   }
   if (t.recovery_runs > 0) {
-    const auto per = [](double ms, int64_t n) { return n > 0 ? ms / n : 0.0; };
     std::printf(
         "recovery       %lld runs, %lld of %lld frames recovered, %lld made "
         "keyframes; non-keyframe %.2f ms mean, %.2f ms max; keyframe "
@@ -202,11 +207,8 @@ void PrintRunSummary(const RunSummary& s) {
         static_cast<long long>(t.recovered_frames),
         static_cast<long long>(t.recovery_frames),
         static_cast<long long>(t.recovery_keyframes),
-        per(t.recover_non_keyframe_ms, t.recovered_non_keyframes),
-        t.max_recover_non_keyframe_ms,
-        per(t.recover_keyframe_ms, t.recovery_keyframes) +
-            per(t.recovery_keyframe_ms, t.recovery_keyframes),
-        t.max_recover_keyframe_ms);
+        MeanRecoverNonKeyframeMs(t), t.max_recover_non_keyframe_ms,
+        MeanRecoverKeyframeMs(t), t.max_recover_keyframe_ms);
   }
   std::printf("wall time      %.1f s\n", s.wall_s);
   if (s.scale || s.ate_rmse_m) {
