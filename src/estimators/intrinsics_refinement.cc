@@ -1,0 +1,307 @@
+#include "estimators/intrinsics_refinement.h"
+
+#include <algorithm>
+#include <array>
+#include <limits>
+#include <map>
+#include <memory>
+#include <optional>
+
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+
+#include "estimators/cost_functions.h"
+#include "util/check.h"
+
+namespace slamdb {
+namespace {
+
+// Image-pixel reprojection error under free pinhole intrinsics (fx fy cx cy)
+// and fixed OpenCV radial-tangential distortion. Parameter blocks: rotation
+// (w x y z), translation (3), world point (3), intrinsics (4: fx, the aspect
+// ratio fy / fx, cx, cy).
+class ImageReprojectionFunctor {
+ public:
+  ImageReprojectionFunctor(const Eigen::Vector2d& observed, const Camera& camera,
+                           double sqrt_information)
+      : observed_(observed),
+        k1_(camera.k1), k2_(camera.k2), p1_(camera.p1), p2_(camera.p2),
+        k3_(camera.k3),
+        sqrt_information_(sqrt_information) {}
+
+  template <typename T>
+  bool operator()(const T* rotation, const T* translation, const T* point,
+                  const T* intrinsics, T* residuals) const {
+    T p[3];
+    ceres::UnitQuaternionRotatePoint(rotation, point, p);
+    p[0] += translation[0];
+    p[1] += translation[1];
+    p[2] += translation[2];
+    if (p[2] <= T(kMinDepth)) return false;
+    const T x = p[0] / p[2], y = p[1] / p[2];
+    const T r2 = x * x + y * y;
+    const T radial = T(1) + r2 * (T(k1_) + r2 * (T(k2_) + r2 * T(k3_)));
+    const T xd = x * radial + T(2 * p1_) * x * y + T(p2_) * (r2 + T(2) * x * x);
+    const T yd = y * radial + T(p1_) * (r2 + T(2) * y * y) + T(2 * p2_) * x * y;
+    residuals[0] = T(sqrt_information_) *
+                   (intrinsics[0] * xd + intrinsics[2] - T(observed_.x()));
+    residuals[1] = T(sqrt_information_) *
+                   (intrinsics[0] * intrinsics[1] * yd + intrinsics[3] -
+                    T(observed_.y()));
+    return true;
+  }
+
+  static ceres::CostFunction* Create(const Eigen::Vector2d& observed,
+                                     const Camera& camera,
+                                     double sqrt_information) {
+    return new ceres::AutoDiffCostFunction<ImageReprojectionFunctor, 2, 4, 3,
+                                           3, 4>(
+        new ImageReprojectionFunctor(observed, camera, sqrt_information));
+  }
+
+ private:
+  const Eigen::Vector2d observed_;
+  const double k1_, k2_, p1_, p2_, k3_;
+  const double sqrt_information_;
+};
+
+struct PoseBlocks {
+  std::array<double, 4> rotation;  // w x y z
+  std::array<double, 3> translation;
+};
+
+// Image pixel of world point x under pose and camera; nullopt behind it.
+std::optional<Eigen::Vector2d> ProjectToImage(const Camera& camera,
+                                              const Rigid3d& cam_from_world,
+                                              const Eigen::Vector3d& x) {
+  const Eigen::Vector3d p = cam_from_world * x;
+  if (!(p.z() > kMinDepth)) return std::nullopt;
+  return camera.NormalizedToImage(Eigen::Vector2d(p.x() / p.z(), p.y() / p.z()));
+}
+
+}  // namespace
+
+bool IntrinsicsRefinementOptions::Check() const {
+  return scale_factor >= 1 && huber_delta > 0 && chi2_threshold > 0 &&
+         max_iterations >= 1 && min_poses >= 2 && min_observations >= 1;
+}
+
+IntrinsicsRefinementResult RefineIntrinsics(
+    const IntrinsicsRefinementProblem& problem, const Camera& camera,
+    const IntrinsicsRefinementOptions& options) {
+  THROW_CHECK(options.Check());
+  THROW_CHECK_MSG(camera.Validate().empty(), camera.Validate());
+  IntrinsicsRefinementResult result;
+  result.camera = camera;
+  result.poses = problem.poses;
+  result.points = problem.points;
+
+  // Deterministic order: ids ascending.
+  std::vector<frame_t> pose_ids;
+  for (const auto& [id, pose] : problem.poses) pose_ids.push_back(id);
+  std::sort(pose_ids.begin(), pose_ids.end());
+  std::vector<point3d_t> point_ids;
+  for (const auto& [id, x] : problem.points) point_ids.push_back(id);
+  std::sort(point_ids.begin(), point_ids.end());
+
+  // The observations that take part: known pose and point, in front, of a
+  // point that two poses or more observe (one view fixes a ray, not a point,
+  // and would make the covariance rank deficient).
+  std::vector<size_t> candidates;
+  std::map<point3d_t, int> views_per_point;
+  for (size_t i = 0; i < problem.observations.size(); ++i) {
+    const IntrinsicsObservation& o = problem.observations[i];
+    const auto pose = problem.poses.find(o.pose_id);
+    const auto point = problem.points.find(o.point_id);
+    if (pose == problem.poses.end() || point == problem.points.end()) continue;
+    if (!ProjectToImage(camera, pose->second, point->second)) continue;
+    candidates.push_back(i);
+    ++views_per_point[o.point_id];
+  }
+  std::vector<size_t> used;
+  std::map<frame_t, int> observations_per_pose;
+  for (size_t i : candidates) {
+    const IntrinsicsObservation& o = problem.observations[i];
+    if (views_per_point.at(o.point_id) < 2) continue;
+    used.push_back(i);
+    ++observations_per_pose[o.pose_id];
+  }
+  result.num_observations = static_cast<int>(used.size());
+  if (static_cast<int>(observations_per_pose.size()) < options.min_poses) {
+    result.failure = "too few poses";
+    return result;
+  }
+  if (result.num_observations < options.min_observations) {
+    result.failure = "too few observations";
+    return result;
+  }
+  // Gauge poses: the two lowest ids that observe something.
+  const frame_t first = observations_per_pose.begin()->first;
+  const frame_t second = std::next(observations_per_pose.begin())->first;
+
+  std::map<frame_t, PoseBlocks> poses;
+  for (const auto& [id, n] : observations_per_pose) {
+    const Rigid3d& r = problem.poses.at(id);
+    const Eigen::Quaterniond q = r.rotation.normalized();
+    poses[id] = {{q.w(), q.x(), q.y(), q.z()},
+                 {r.translation.x(), r.translation.y(), r.translation.z()}};
+  }
+  std::map<point3d_t, std::array<double, 3>> points;
+  for (size_t i : used) {
+    const point3d_t id = problem.observations[i].point_id;
+    const Eigen::Vector3d& x = problem.points.at(id);
+    points.emplace(id, std::array<double, 3>{x.x(), x.y(), x.z()});
+  }
+  std::array<double, 4> intrinsics = {camera.fx, camera.fy / camera.fx,
+                                      camera.cx, camera.cy};
+
+  ceres::Problem::Options problem_options;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  // Not owned by the problem: declared before it, so they outlive it.
+  ceres::QuaternionManifold quaternion_manifold;
+  std::unique_ptr<ceres::SubsetManifold> scale_gauge;
+  std::unique_ptr<ceres::SubsetManifold> intrinsics_manifold;
+  ceres::HuberLoss huber(options.huber_delta);
+  ceres::Problem ceres_problem(problem_options);
+  for (size_t i : used) {
+    const IntrinsicsObservation& o = problem.observations[i];
+    PoseBlocks& pose = poses.at(o.pose_id);
+    const double sqrt_information = std::pow(options.scale_factor, -o.octave);
+    ceres_problem.AddResidualBlock(
+        ImageReprojectionFunctor::Create(o.image_uv, camera, sqrt_information),
+        &huber, pose.rotation.data(), pose.translation.data(),
+        points.at(o.point_id).data(), intrinsics.data());
+  }
+  for (auto& [id, pose] : poses) {
+    ceres_problem.SetManifold(pose.rotation.data(), &quaternion_manifold);
+  }
+  ceres_problem.SetParameterBlockConstant(poses.at(first).rotation.data());
+  ceres_problem.SetParameterBlockConstant(poses.at(first).translation.data());
+  {
+    const std::array<double, 3>& t = poses.at(second).translation;
+    int largest = 0;
+    for (int k = 1; k < 3; ++k) {
+      if (std::abs(t[k]) > std::abs(t[largest])) largest = k;
+    }
+    scale_gauge = std::make_unique<ceres::SubsetManifold>(
+        3, std::vector<int>{largest});
+    ceres_problem.SetManifold(poses.at(second).translation.data(),
+                              scale_gauge.get());
+  }
+
+  std::vector<int> constant_intrinsics;
+  if (!options.refine_aspect_ratio) constant_intrinsics.push_back(1);
+  if (!options.refine_principal_point) {
+    constant_intrinsics.push_back(2);
+    constant_intrinsics.push_back(3);
+  }
+  if (!constant_intrinsics.empty()) {
+    intrinsics_manifold =
+        std::make_unique<ceres::SubsetManifold>(4, constant_intrinsics);
+    ceres_problem.SetManifold(intrinsics.data(), intrinsics_manifold.get());
+  }
+
+  // Points first in the elimination order (Schur on the poses + K).
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  for (auto& [id, x] : points) ordering->AddElementToGroup(x.data(), 0);
+  for (auto& [id, pose] : poses) {
+    ordering->AddElementToGroup(pose.rotation.data(), 1);
+    ordering->AddElementToGroup(pose.translation.data(), 1);
+  }
+  ordering->AddElementToGroup(intrinsics.data(), 1);
+
+  ceres::Solver::Options solver_options;
+  solver_options.minimizer_type = ceres::TRUST_REGION;
+  solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  solver_options.num_threads = 1;
+  solver_options.logging_type = ceres::SILENT;
+  solver_options.max_num_iterations = options.max_iterations;
+  solver_options.linear_solver_ordering = ordering;
+  solver_options.linear_solver_type = ceres::DENSE_SCHUR;
+  if (poses.size() > 30) {
+    if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE)) {
+      solver_options.linear_solver_type = ceres::SPARSE_SCHUR;
+      solver_options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+    } else if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(
+                   ceres::EIGEN_SPARSE)) {
+      solver_options.linear_solver_type = ceres::SPARSE_SCHUR;
+      solver_options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
+    }
+  }
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options, &ceres_problem, &summary);
+  result.num_iterations = static_cast<int>(summary.iterations.size());
+  if (!summary.IsSolutionUsable() || !std::isfinite(summary.final_cost) ||
+      !(intrinsics[0] > 0) || !(intrinsics[1] > 0) ||
+      !std::isfinite(intrinsics[2]) || !std::isfinite(intrinsics[3])) {
+    result.failure = "solver failed: " + summary.message;
+    return result;
+  }
+  result.converged = summary.termination_type == ceres::CONVERGENCE;
+
+  result.camera.fx = intrinsics[0];
+  result.camera.fy = intrinsics[0] * intrinsics[1];
+  result.camera.cx = intrinsics[2];
+  result.camera.cy = intrinsics[3];
+  for (const auto& [id, pose] : poses) {
+    result.poses[id] = Rigid3d(
+        Eigen::Quaterniond(pose.rotation[0], pose.rotation[1], pose.rotation[2],
+                           pose.rotation[3]),
+        Eigen::Vector3d(pose.translation[0], pose.translation[1],
+                        pose.translation[2]));
+  }
+  for (const auto& [id, x] : points) {
+    result.points[id] = Eigen::Vector3d(x[0], x[1], x[2]);
+  }
+
+  // Inliers of the end, and their pixel errors before and after.
+  double sum_before = 0, sum_after = 0;
+  for (size_t i : used) {
+    const IntrinsicsObservation& o = problem.observations[i];
+    const std::optional<Eigen::Vector2d> after = ProjectToImage(
+        result.camera, result.poses.at(o.pose_id), result.points.at(o.point_id));
+    if (!after) continue;
+    const double e2 = (*after - o.image_uv).squaredNorm();
+    if (e2 * std::pow(options.scale_factor, -2.0 * o.octave) >
+        options.chi2_threshold) {
+      continue;
+    }
+    const std::optional<Eigen::Vector2d> before = ProjectToImage(
+        camera, problem.poses.at(o.pose_id), problem.points.at(o.point_id));
+    if (!before) continue;
+    ++result.num_inliers;
+    sum_after += e2;
+    sum_before += (*before - o.image_uv).squaredNorm();
+  }
+  if (result.num_inliers > 0) {
+    result.initial_rms_px = std::sqrt(sum_before / result.num_inliers);
+    result.final_rms_px = std::sqrt(sum_after / result.num_inliers);
+  }
+  // Standard deviations of the free intrinsics from the Gauss-Newton
+  // covariance at the solution (the gauge fixed above makes it full rank).
+  {
+    ceres::Covariance::Options covariance_options;
+    covariance_options.algorithm_type = ceres::SPARSE_QR;
+    covariance_options.num_threads = 1;
+    ceres::Covariance covariance(covariance_options);
+    const std::vector<std::pair<const double*, const double*>> blocks = {
+        {intrinsics.data(), intrinsics.data()}};
+    double c[16];
+    if (covariance.Compute(blocks, &ceres_problem) &&
+        covariance.GetCovarianceBlock(intrinsics.data(), intrinsics.data(), c)) {
+      // fx, aspect a, cx, cy; fy = fx a, so var(fy) = a^2 var(fx) +
+      // fx^2 var(a) + 2 a fx cov(fx, a).
+      const double a = intrinsics[1], f = intrinsics[0];
+      result.fx_sigma = std::sqrt(c[0]);
+      result.fy_sigma = std::sqrt(std::max(0.0, a * a * c[0] + f * f * c[5] + 2 * a * f * c[1]));
+      result.cx_sigma = std::sqrt(c[10]);
+      result.cy_sigma = std::sqrt(c[15]);
+      result.has_sigmas = true;
+    }
+  }
+  result.success = true;
+  return result;
+}
+
+}  // namespace slamdb
