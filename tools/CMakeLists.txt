@@ -8,6 +8,7 @@ function(slamdb_tool name)
 endfunction()
 
 slamdb_tool(slamdb_bench)
+slamdb_tool(slamdb_calibrate)
 slamdb_tool(slamdb_colmap_check)
 slamdb_tool(slamdb_db_bench)
 slamdb_tool(slamdb_eval)

@@ -3,7 +3,7 @@
 #   build-asan  everything with AddressSanitizer + UndefinedBehaviorSanitizer
 #               (-O1); the ctest suite runs on it, tools included, and any
 #               report (leaks too) fails the test that triggered it. Left out
-#               unless SLAMDB_ASAN_ALL=1: six runs over long stretches of
+#               unless SLAMDB_ASAN_ALL=1: seven runs over long stretches of
 #               real sequences and the sample re-render: the slowest under
 #               ASan (the whole suite took 23.5 min of ctest here); the
 #               shorter real-data tests kept here run the same code (crash,
@@ -31,7 +31,8 @@ if [ "$PART" = all ] || [ "$PART" = asan ]; then
   long+='|DataSample\.ShippedSequenceIsWhatSlamdbSynthRenders'
   long+='|MapReuseTest\.LocalizesALaterStretchInTheMapOfAnEarlierRun'
   long+='|CrashTest\.ResumedRunMatchesAnUninterruptedOne'
-  long+='|ColmapCheckToolTest\.(KittiPrefix|VamrPrefix).*)$'
+  long+='|ColmapCheckToolTest\.(KittiPrefix|VamrPrefix).*'
+  long+='|CalibrateToolTest\.KittiSelfCalibratedRunMeetsTheForwardSlamBounds)$'
   if [ "${SLAMDB_ASAN_ALL:-0}" = 1 ]; then long='^$'; fi
   ctest --test-dir build-asan --output-on-failure -j2 --timeout 1800 -E "$long"
   echo "asan+ubsan: the test suite passed"

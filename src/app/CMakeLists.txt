@@ -2,6 +2,7 @@
 # main logic (tools/<name>.cc only calls RunSlamdb<Name>(argc, argv)).
 add_library(slamdb_app
   bench_tool.cc
+  calibrate_tool.cc
   cli.cc
   colmap_check_tool.cc
   config.cc

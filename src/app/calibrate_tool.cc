@@ -1,0 +1,188 @@
+#include "app/calibrate_tool.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "app/cli.h"
+#include "app/config.h"
+#include "app/map_loader.h"
+#include "db/database.h"
+#include "estimators/intrinsics_refinement.h"
+#include "features/orb_extractor.h"
+#include "io/camera_file.h"
+#include "util/check.h"
+#include "util/json.h"
+#include "util/output_path.h"
+#include "util/timer.h"
+
+namespace slamdb {
+namespace {
+
+constexpr char kProgram[] = "slamdb_calibrate";
+
+// The map's keyframes, points and observations as a refinement problem, in
+// the detected (image) pixels.
+IntrinsicsRefinementProblem ProblemOf(const Map& map) {
+  IntrinsicsRefinementProblem problem;
+  for (const auto& [id, kf] : map.keyframes()) problem.poses[id] = kf.cam_from_world;
+  std::vector<point3d_t> ids;
+  for (const auto& [id, p] : map.points()) ids.push_back(id);
+  std::sort(ids.begin(), ids.end());
+  for (point3d_t id : ids) {
+    const MapPoint& p = map.point(id);
+    problem.points[id] = p.position;
+    for (const auto& [frame_id, kp_idx] : p.observations) {
+      const Keypoint& kp = map.keyframe(frame_id).keypoints()[kp_idx];
+      IntrinsicsObservation o;
+      o.pose_id = frame_id;
+      o.point_id = id;
+      o.image_uv = Eigen::Vector2d(kp.raw_u, kp.raw_v);
+      o.octave = kp.octave;
+      problem.observations.push_back(o);
+    }
+  }
+  return problem;
+}
+
+// Frames per second of the run: (frames - 1) / time span, when positive.
+std::optional<double> FrameRateOf(const std::vector<FrameRow>& frames) {
+  if (frames.size() < 2) return std::nullopt;
+  const double span = frames.back().timestamp - frames.front().timestamp;
+  if (!(span > 0)) return std::nullopt;
+  return static_cast<double>(frames.size() - 1) / span;
+}
+
+double Percent(double from, double to) { return 100.0 * (to - from) / from; }
+
+}  // namespace
+
+int RunSlamdbCalibrate(int argc, char** argv) {
+  return RunTool(kProgram, [&]() {
+    ArgParser args(kProgram,
+                   "--db RUN.db --out CAMERA.yaml [--map N] [--refine-aspect-ratio] "
+                   "[--fixed-principal-point] [--json] [--overwrite]");
+    args.AddOption("db", "database of a finished slamdb run (not changed)");
+    args.AddOption("out", "camera file to write (slamdb camera.yaml format)");
+    args.AddOption("map", "the map to calibrate from (default: the one with most keyframes)");
+    args.AddFlag("refine-aspect-ratio",
+                 "refine fy apart from fx (default: keep the given fy / fx; a camera moving in "
+                 "a plane and turning about its normal, as a car, does not determine it)");
+    args.AddFlag("fixed-principal-point", "keep the given cx, cy");
+    args.AddFlag("json", "print one JSON object instead of a table");
+    args.AddFlag("overwrite", "replace an existing --out");
+    if (!args.ParseOrPrintHelp(argc, argv)) return 0;
+    const Timer wall;
+
+    // Check every input before creating any output.
+    const Database db(args.Get("db"), Database::Mode::kReadOnly);
+    const SlamdbConfig config = RunConfigOf(db);
+    const auto cameras = db.ReadCameras();
+    if (cameras.empty()) throw InputError(db.path() + ": no camera row");
+    if (cameras.size() > 1) {
+      throw InputError(db.path() + ": " + std::to_string(cameras.size()) +
+                       " cameras; calibration needs a run of one camera");
+    }
+    const Camera& given = cameras.front().second;
+    const std::vector<double> scales = PyramidScaleFactors(
+        config.features.num_levels, config.features.scale_factor);
+    std::optional<Map> map;
+    for (const MapRecord& m : db.ReadMaps()) {
+      if (args.Has("map") && m.map_id != args.GetInt("map", 0)) continue;
+      Map candidate = LoadMap(db, m.map_id, scales);
+      if (!map || candidate.NumKeyframes() > map->NumKeyframes()) {
+        map = std::move(candidate);
+      }
+    }
+    if (!map) {
+      throw InputError(db.path() + (args.Has("map") ? ": no map " + args.Get("map")
+                                                    : std::string(": the run made no map")));
+    }
+    ScopedOutput out(args.Get("out"), ScopedOutput::Kind::kFile, args.Has("overwrite"));
+
+    IntrinsicsRefinementOptions options;
+    options.scale_factor = config.features.scale_factor;
+    options.refine_aspect_ratio = args.Has("refine-aspect-ratio");
+    options.refine_principal_point = !args.Has("fixed-principal-point");
+    const IntrinsicsRefinementResult r = RefineIntrinsics(ProblemOf(*map), given, options);
+    if (!r.success) {
+      const size_t n = map->NumKeyframes();
+      throw InputError(db.path() + ": map " + std::to_string(map->id()) + " (" +
+                       std::to_string(n) + (n == 1 ? " keyframe, " : " keyframes, ") +
+                       std::to_string(r.num_observations) + " observations): " + r.failure);
+    }
+    char comment[512];
+    std::snprintf(comment, sizeof(comment),
+                  "Refined by slamdb_calibrate from %s, map %lld (%zu keyframes, %d "
+                  "observations): fx %.3f fy %.3f cx %.3f cy %.3f were given.",
+                  db.path().c_str(), static_cast<long long>(map->id()),
+                  map->NumKeyframes(), r.num_observations, given.fx, given.fy,
+                  given.cx, given.cy);
+    WriteCameraYaml(out.temp_path(), r.camera, FrameRateOf(db.ReadFrames()), comment);
+    out.Commit();
+
+    if (args.Has("json")) {
+      JsonWriter w;
+      w.BeginObject();
+      w.Field("map_id", static_cast<long long>(map->id()));
+      w.Field("keyframes", map->NumKeyframes());
+      w.Field("points", map->NumPoints());
+      w.Field("observations", r.num_observations);
+      w.Field("inliers", r.num_inliers);
+      for (const char* which : {"given", "refined"}) {
+        const Camera& c = std::string(which) == "given" ? given : r.camera;
+        w.Key(which).BeginObject();
+        w.Field("fx", c.fx).Field("fy", c.fy).Field("cx", c.cx).Field("cy", c.cy);
+        w.EndObject();
+      }
+      if (r.has_sigmas) {
+        w.Key("sigma").BeginObject();
+        w.Field("fx", r.fx_sigma).Field("fy", r.fy_sigma).Field("cx", r.cx_sigma).Field("cy", r.cy_sigma);
+        w.EndObject();
+      } else {
+        w.Key("sigma").Null();
+      }
+      w.Field("initial_rms_px", r.initial_rms_px);
+      w.Field("final_rms_px", r.final_rms_px);
+      w.Field("iterations", r.num_iterations);
+      w.Field("converged", r.converged);
+      w.Field("out", out.final_path());
+      w.EndObject();
+      std::cout << w.str() << "\n";
+      return 0;
+    }
+    std::printf("map            %lld: %zu keyframes, %zu points, %d observations (%d inliers)\n",
+                static_cast<long long>(map->id()), map->NumKeyframes(), map->NumPoints(),
+                r.num_observations, r.num_inliers);
+    std::printf("               %12s %12s %9s%s\n", "given", "refined", "change",
+                r.has_sigmas ? "     sigma" : "");
+    const double g[4] = {given.fx, given.fy, given.cx, given.cy};
+    const double f[4] = {r.camera.fx, r.camera.fy, r.camera.cx, r.camera.cy};
+    const char* names[4] = {"fx", "fy", "cx", "cy"};
+    const double sigma[4] = {r.fx_sigma, r.fy_sigma, r.cx_sigma, r.cy_sigma};
+    for (int i = 0; i < 4; ++i) {
+      std::printf("%-14s %12.3f %12.3f %+8.2f%%", names[i], g[i], f[i], Percent(g[i], f[i]));
+      if (r.has_sigmas) std::printf(" %9.3f", sigma[i]);
+      std::printf("\n");
+    }
+    if (!r.has_sigmas) {
+      std::printf("sigma          not available: the covariance at the solution is rank deficient "
+                  "(some of the map is not determined); treat the result with care\n");
+    }
+    std::printf("reprojection   rms %.3f px with the given camera, %.3f px refined (inliers)\n",
+                r.initial_rms_px, r.final_rms_px);
+    std::printf("solver         %d iterations%s; wall time %.1f s\n", r.num_iterations,
+                r.converged ? ", converged" : ", iteration limit reached", wall.ElapsedSeconds());
+    std::printf("wrote          %s\n", out.final_path().c_str());
+    const std::optional<RunInfo> run = db.ReadRun();
+    const std::string dataset = run && !run->dataset_path.empty() ? run->dataset_path : "DIR";
+    std::printf("next           slamdb_run --dataset %s --camera %s --db NEW.db\n",
+                dataset.c_str(), out.final_path().c_str());
+    return 0;
+  });
+}
+
+}  // namespace slamdb

@@ -1,0 +1,175 @@
+// slamdb_calibrate end to end: data/synth_room (rendered by slamdb_synth
+// with an exactly known camera) is run with a camera 4% and 5 px off; the
+// tool refines it from that run's map, and a second run with the refined
+// camera is more accurate. Plus the tool's user errors.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "db/database.h"
+#include "db/db_test_util.h"
+#include "io/camera_file.h"
+#include "temp_dir_test.h"
+#include "test_util.h"
+
+namespace slamdb {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+const std::string kSample = std::string(SLAMDB_SOURCE_DIR) + "/data/synth_room";
+const std::string kShared = SLAMDB_SHARED_DATA_DIR;
+
+CommandResult RunTool(const std::string& name, const std::string& args) {
+  return RunCommand(std::string(SLAMDB_TOOLS_DIR) + "/" + name + " " + args + " 2>&1");
+}
+
+// The number after "key": in `text` (the --summary-json / --json output).
+double JsonNumber(const std::string& text, const std::string& key) {
+  const size_t at = text.find("\"" + key + "\":");
+  if (at == std::string::npos) return NAN;
+  return std::stod(text.substr(at + key.size() + 3));
+}
+
+class CalibrateToolTest : public TempDirTest {
+ protected:
+  CalibrateToolTest() : TempDirTest("slamdb_calibrate_test_") {}
+
+  std::vector<std::string> Entries() const {
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir_)) names.push_back(e.path().filename());
+    std::sort(names.begin(), names.end());
+    return names;
+  }
+
+  // Runs slamdb_run on `sequence` with `camera`; returns the summary JSON.
+  std::string RunSequence(const std::string& sequence, const std::string& camera,
+                          const std::string& db) {
+    const std::string json = Path(db + ".json");
+    const CommandResult r =
+        RunTool("slamdb_run", "--dataset " + sequence + " --camera " + camera + " --db " +
+                                  Path(db) + " --gt " + sequence + "/groundtruth.txt" +
+                                  " --summary-json " + json + " --sequential");
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    std::ifstream in(json);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }
+  std::string RunSample(const std::string& camera, const std::string& db) {
+    return RunSequence(kSample, camera, db);
+  }
+};
+
+TEST_F(CalibrateToolTest, WrongCameraIsRefinedToTheRenderedOne) {
+  const Camera truth = LoadCameraFile(kSample + "/camera.yaml").camera;
+  Camera wrong = truth;
+  wrong.fx = wrong.fy = 400;  // 384 rendered.
+  wrong.cx += 5;
+  wrong.cy -= 4;
+  WriteCameraYaml(Path("wrong.yaml"), wrong, 30.0, "4% and 5 px off");
+  const std::string before = RunSample(Path("wrong.yaml"), "wrong.db");
+
+  CommandResult r = RunTool("slamdb_calibrate", "--db " + Path("wrong.db") + " --out " +
+                                                    Path("refined.yaml") + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_GT(JsonNumber(r.output, "keyframes"), 10);
+  EXPECT_GT(JsonNumber(r.output, "inliers"), 5000);
+  const CameraFile refined = LoadCameraFile(Path("refined.yaml"));
+  EXPECT_NEAR(refined.camera.fx, truth.fx, 0.01 * truth.fx);
+  EXPECT_DOUBLE_EQ(refined.camera.fy, refined.camera.fx);  // Aspect kept: 1.
+  EXPECT_NEAR(refined.camera.cx, truth.cx, 1.5);
+  EXPECT_NEAR(refined.camera.cy, truth.cy, 1.5);
+  EXPECT_EQ(refined.camera.width, truth.width);
+  EXPECT_EQ(refined.camera.k1, 0.0);
+  ASSERT_TRUE(refined.fps.has_value());
+  EXPECT_NEAR(*refined.fps, 30.0, 0.1);
+
+  // The refined camera makes the next run more accurate.
+  const std::string after = RunSample(Path("refined.yaml"), "refined.db");
+  const double ate_before = JsonNumber(before, "ate_rmse_m");
+  const double ate_after = JsonNumber(after, "ate_rmse_m");
+  EXPECT_LT(ate_after, 0.6 * ate_before) << before << after;
+
+  // The table names the change and the next command; --fixed-principal-point
+  // keeps cx, cy.
+  r = RunTool("slamdb_calibrate", "--db " + Path("wrong.db") + " --out " + Path("fixed.yaml") +
+                                      " --fixed-principal-point");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("fx                  400.000"));
+  EXPECT_THAT(r.output, HasSubstr("next           slamdb_run --dataset"));
+  const Camera fixed = LoadCameraFile(Path("fixed.yaml")).camera;
+  EXPECT_EQ(fixed.cx, wrong.cx);
+  EXPECT_EQ(fixed.cy, wrong.cy);
+  EXPECT_NE(fixed.fx, wrong.fx);
+}
+
+// The forward-SLAM issue's KITTI figure: with the dataset's intrinsics the
+// map's scale grows by 7% through the turn (ATE 1.05 m; COLMAP's own SIFT
+// reconstruction with them fixed: 1.15 m). Refined from the run's own map
+// (images only), fx is 703 (COLMAP's self-calibration on its SIFT
+// features: 700.6, on slamdb's matches: 701.2), and the run with the
+// refined camera meets the bounds: measured ATE 0.304 m, online TCR
+// 100% (bounds: <= 0.85 m, >= 99%).
+TEST_F(CalibrateToolTest, KittiSelfCalibratedRunMeetsTheForwardSlamBounds) {
+  const std::string seq = kShared + "/kitti00_200";
+  if (!fs::exists(seq)) GTEST_SKIP() << "kitti00_200 not present";
+  const std::string given = RunSequence(seq, seq + "/camera.yaml", "given.db");
+  CommandResult r = RunTool("slamdb_calibrate", "--db " + Path("given.db") + " --out " +
+                                                    Path("kitti.yaml") + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::cout << r.output;
+  const CameraFile refined = LoadCameraFile(Path("kitti.yaml"));
+  EXPECT_GT(refined.camera.fx, 695.0);
+  EXPECT_LT(refined.camera.fx, 710.0);
+  EXPECT_EQ(refined.camera.fy, refined.camera.fx);
+  const std::string after = RunSequence(seq, Path("kitti.yaml"), "refined.db");
+  std::cout << "given: " << given << "\nrefined: " << after << "\n";
+  EXPECT_GE(JsonNumber(after, "online_tcr"), 0.99);
+  EXPECT_LE(JsonNumber(after, "ate_rmse_m"), 0.85);
+  EXPECT_LT(JsonNumber(after, "ate_rmse_m"), 0.5 * JsonNumber(given, "ate_rmse_m"));
+}
+
+TEST_F(CalibrateToolTest, ErrorsAreOneLineAndLeaveNothing) {
+  const std::string program = "slamdb_calibrate: error: ";
+  const std::string out = Path("camera.yaml");
+
+  CommandResult r = RunTool("slamdb_calibrate", "--db " + Path("missing.db") + " --out " + out);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.output, program + Path("missing.db") + ": no such file\n");
+
+  // A run whose map has no keyframe.
+  const std::string small = Path("small.db");
+  {
+    Database db(small, Database::Mode::kCreate);
+    test::WriteSmallRunHeader(&db);
+    for (frame_t f = 0; f < 4; ++f) db.WriteFrame(test::MakeFrameRecord(f, FrameStatus::kTracked));
+    db.FinishWriting();
+  }
+  r = RunTool("slamdb_calibrate", "--db " + small + " --out " + out);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.output, program + small + ": map 0 (1 keyframe, 0 observations): too few poses\n");
+  r = RunTool("slamdb_calibrate", "--db " + small + " --out " + out + " --map 3");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.output, program + small + ": no map 3\n");
+  EXPECT_THAT(Entries(), ::testing::ElementsAre("small.db"));  // No output, no temporary.
+
+  r = RunTool("slamdb_calibrate", "--db " + small);
+  EXPECT_EQ(r.exit_code, 2);
+
+  // An existing output is kept unless --overwrite.
+  { std::ofstream(out) << "mine\n"; }
+  r = RunTool("slamdb_calibrate", "--db " + small + " --out " + out);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr(out));
+  std::ifstream in(out);
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), "mine\n");
+}
+
+}  // namespace
+}  // namespace slamdb
