@@ -107,6 +107,34 @@ TEST_F(CalibrateToolTest, WrongCameraIsRefinedToTheRenderedOne) {
   EXPECT_EQ(fixed.cx, wrong.cx);
   EXPECT_EQ(fixed.cy, wrong.cy);
   EXPECT_NE(fixed.fx, wrong.fx);
+
+  // slamdb_run --self-calibrate does both steps in one run. Its first pass
+  // runs without recovery, so its map is not bit for bit the one above
+  // (which recovery ran on), but the camera it refines and stores is the
+  // same to well below a pixel, and the run as accurate.
+  const CommandResult self = RunTool(
+      "slamdb_run", "--dataset " + kSample + " --camera " + Path("wrong.yaml") + " --db " +
+                        Path("self.db") + " --gt " + kSample + "/groundtruth.txt --summary-json " +
+                        Path("self.json") + " --sequential --self-calibrate");
+  ASSERT_EQ(self.exit_code, 0) << self.output;
+  EXPECT_THAT(self.output, HasSubstr("self-calibration  first pass and refinement"));
+  {
+    const Database db(Path("self.db"), Database::Mode::kReadOnly);
+    const auto cameras = db.ReadCameras();
+    ASSERT_EQ(cameras.size(), 1u);
+    const Camera& stored = cameras.front().second;
+    EXPECT_NEAR(stored.fx, refined.camera.fx, 0.05);
+    EXPECT_NEAR(stored.cx, refined.camera.cx, 0.05);
+    EXPECT_NEAR(stored.cy, refined.camera.cy, 0.05);
+    EXPECT_NEAR(stored.fx, truth.fx, 0.01 * truth.fx);
+  }
+  std::ifstream self_json(Path("self.json"));
+  const std::string self_summary(std::istreambuf_iterator<char>(self_json), {});
+  EXPECT_LT(JsonNumber(self_summary, "ate_rmse_m"), 0.6 * ate_before);
+  // The first pass's database is gone.
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    EXPECT_EQ(e.path().string().find("calibration-pass"), std::string::npos) << e.path();
+  }
 }
 
 // The forward-SLAM issue's KITTI figure: with the dataset's intrinsics the
@@ -161,6 +189,10 @@ TEST_F(CalibrateToolTest, ErrorsAreOneLineAndLeaveNothing) {
 
   r = RunTool("slamdb_calibrate", "--db " + small);
   EXPECT_EQ(r.exit_code, 2);
+  r = RunTool("slamdb_run", "--resume " + small + " --self-calibrate");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.output, HasSubstr("--self-calibrate makes a new camera; --resume keeps the "
+                                  "database's"));
 
   // An existing output is kept unless --overwrite.
   { std::ofstream(out) << "mine\n"; }

@@ -17,6 +17,7 @@ add_library(slamdb_app
   run_sequence.cc
   run_summary.cc
   run_tool.cc
+  self_calibration.cc
   slam_system.cc
   synth_tool.cc
   walk_triangulator.cc

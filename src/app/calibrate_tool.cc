@@ -8,11 +8,8 @@
 #include <vector>
 
 #include "app/cli.h"
-#include "app/config.h"
-#include "app/map_loader.h"
+#include "app/self_calibration.h"
 #include "db/database.h"
-#include "estimators/intrinsics_refinement.h"
-#include "features/orb_extractor.h"
 #include "io/camera_file.h"
 #include "util/check.h"
 #include "util/json.h"
@@ -23,30 +20,6 @@ namespace slamdb {
 namespace {
 
 constexpr char kProgram[] = "slamdb_calibrate";
-
-// The map's keyframes, points and observations as a refinement problem, in
-// the detected (image) pixels.
-IntrinsicsRefinementProblem ProblemOf(const Map& map) {
-  IntrinsicsRefinementProblem problem;
-  for (const auto& [id, kf] : map.keyframes()) problem.poses[id] = kf.cam_from_world;
-  std::vector<point3d_t> ids;
-  for (const auto& [id, p] : map.points()) ids.push_back(id);
-  std::sort(ids.begin(), ids.end());
-  for (point3d_t id : ids) {
-    const MapPoint& p = map.point(id);
-    problem.points[id] = p.position;
-    for (const auto& [frame_id, kp_idx] : p.observations) {
-      const Keypoint& kp = map.keyframe(frame_id).keypoints()[kp_idx];
-      IntrinsicsObservation o;
-      o.pose_id = frame_id;
-      o.point_id = id;
-      o.image_uv = Eigen::Vector2d(kp.raw_u, kp.raw_v);
-      o.octave = kp.octave;
-      problem.observations.push_back(o);
-    }
-  }
-  return problem;
-}
 
 // Frames per second of the run: (frames - 1) / time span, when positive.
 std::optional<double> FrameRateOf(const std::vector<FrameRow>& frames) {
@@ -79,47 +52,28 @@ int RunSlamdbCalibrate(int argc, char** argv) {
 
     // Check every input before creating any output.
     const Database db(args.Get("db"), Database::Mode::kReadOnly);
-    const SlamdbConfig config = RunConfigOf(db);
-    const auto cameras = db.ReadCameras();
-    if (cameras.empty()) throw InputError(db.path() + ": no camera row");
-    if (cameras.size() > 1) {
-      throw InputError(db.path() + ": " + std::to_string(cameras.size()) +
-                       " cameras; calibration needs a run of one camera");
-    }
-    const Camera& given = cameras.front().second;
-    const std::vector<double> scales = PyramidScaleFactors(
-        config.features.num_levels, config.features.scale_factor);
-    std::optional<Map> map;
-    for (const MapRecord& m : db.ReadMaps()) {
-      if (args.Has("map") && m.map_id != args.GetInt("map", 0)) continue;
-      Map candidate = LoadMap(db, m.map_id, scales);
-      if (!map || candidate.NumKeyframes() > map->NumKeyframes()) {
-        map = std::move(candidate);
-      }
-    }
-    if (!map) {
-      throw InputError(db.path() + (args.Has("map") ? ": no map " + args.Get("map")
-                                                    : std::string(": the run made no map")));
-    }
+    std::optional<map_t> map_id;
+    if (args.Has("map")) map_id = args.GetInt("map", 0);
     ScopedOutput out(args.Get("out"), ScopedOutput::Kind::kFile, args.Has("overwrite"));
 
     IntrinsicsRefinementOptions options;
-    options.scale_factor = config.features.scale_factor;
     options.refine_aspect_ratio = args.Has("refine-aspect-ratio");
     options.refine_principal_point = !args.Has("fixed-principal-point");
-    const IntrinsicsRefinementResult r = RefineIntrinsics(ProblemOf(*map), given, options);
+    const RunCalibration c = CalibrateFromRun(db, map_id, options);
+    const IntrinsicsRefinementResult& r = c.result;
+    const Camera& given = c.given;
     if (!r.success) {
-      const size_t n = map->NumKeyframes();
-      throw InputError(db.path() + ": map " + std::to_string(map->id()) + " (" +
-                       std::to_string(n) + (n == 1 ? " keyframe, " : " keyframes, ") +
+      throw InputError(db.path() + ": map " + std::to_string(c.map_id) + " (" +
+                       std::to_string(c.num_keyframes) +
+                       (c.num_keyframes == 1 ? " keyframe, " : " keyframes, ") +
                        std::to_string(r.num_observations) + " observations): " + r.failure);
     }
     char comment[512];
     std::snprintf(comment, sizeof(comment),
                   "Refined by slamdb_calibrate from %s, map %lld (%zu keyframes, %d "
                   "observations): fx %.3f fy %.3f cx %.3f cy %.3f were given.",
-                  db.path().c_str(), static_cast<long long>(map->id()),
-                  map->NumKeyframes(), r.num_observations, given.fx, given.fy,
+                  db.path().c_str(), static_cast<long long>(c.map_id),
+                  c.num_keyframes, r.num_observations, given.fx, given.fy,
                   given.cx, given.cy);
     WriteCameraYaml(out.temp_path(), r.camera, FrameRateOf(db.ReadFrames()), comment);
     out.Commit();
@@ -127,9 +81,9 @@ int RunSlamdbCalibrate(int argc, char** argv) {
     if (args.Has("json")) {
       JsonWriter w;
       w.BeginObject();
-      w.Field("map_id", static_cast<long long>(map->id()));
-      w.Field("keyframes", map->NumKeyframes());
-      w.Field("points", map->NumPoints());
+      w.Field("map_id", static_cast<long long>(c.map_id));
+      w.Field("keyframes", c.num_keyframes);
+      w.Field("points", c.num_points);
       w.Field("observations", r.num_observations);
       w.Field("inliers", r.num_inliers);
       for (const char* which : {"given", "refined"}) {
@@ -155,7 +109,7 @@ int RunSlamdbCalibrate(int argc, char** argv) {
       return 0;
     }
     std::printf("map            %lld: %zu keyframes, %zu points, %d observations (%d inliers)\n",
-                static_cast<long long>(map->id()), map->NumKeyframes(), map->NumPoints(),
+                static_cast<long long>(c.map_id), c.num_keyframes, c.num_points,
                 r.num_observations, r.num_inliers);
     std::printf("               %12s %12s %9s%s\n", "given", "refined", "change",
                 r.has_sigmas ? "     sigma" : "");

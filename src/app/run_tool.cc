@@ -15,6 +15,7 @@
 #include "app/estimate_io.h"
 #include "app/run_sequence.h"
 #include "app/run_summary.h"
+#include "app/self_calibration.h"
 #include "app/slam_system.h"
 #include "db/database.h"
 #include "eval/trajectory_eval.h"
@@ -94,6 +95,49 @@ void WriteTrajectories(const std::vector<FrameRow>& rows,
   WriteTumTrajectory(keyframe_path, keyframes, "slamdb_run: keyframes");
 }
 
+// slamdb_run --self-calibrate: a first pass over the dataset (sequential,
+// no recovery, into a database next to `db_path` that is removed again),
+// then RefineIntrinsics over its largest map. Returns the refined camera, or
+// `camera` when the refinement fails (said on stdout); prints the change.
+Camera SelfCalibrate(const Dataset& dataset, const Camera& camera,
+                     const SlamdbConfig& config, const RunInfo& run,
+                     const std::string& db_path, SequenceRunOptions options) {
+  const std::string pass_db = db_path + ".calibration-pass";
+  struct Remover {
+    std::string path;
+    ~Remover() { RemoveDatabaseFiles(path); }
+  } remover{pass_db};
+  RemoveDatabaseFiles(pass_db);
+  options.system.sequential = true;
+  options.system.recovery = false;
+  options.realtime = false;
+  options.on_frame = nullptr;
+  const Timer timer;
+  RunSequence(dataset, camera, config, run, pass_db, options);
+  const Database db(pass_db, Database::Mode::kReadOnly);
+  std::optional<RunCalibration> c;
+  std::string failure;
+  if (db.ReadMaps().empty()) {
+    failure = "the first pass made no map";
+  } else {
+    c = CalibrateFromRun(db, std::nullopt, IntrinsicsRefinementOptions());
+    if (!c->result.success) failure = c->result.failure;
+  }
+  if (!failure.empty()) {
+    std::printf("self-calibration failed (%s) in %.1f s; the given camera is used\n",
+                failure.c_str(), timer.ElapsedSeconds());
+    return camera;
+  }
+  const IntrinsicsRefinementResult& r = c->result;
+  std::printf(
+      "self-calibration  first pass and refinement %.1f s, map %lld (%zu keyframes): fx "
+      "%.3f -> %.3f, fy %.3f -> %.3f, cx %.3f -> %.3f, cy %.3f -> %.3f\n",
+      timer.ElapsedSeconds(), static_cast<long long>(c->map_id), c->num_keyframes,
+      camera.fx, r.camera.fx, camera.fy, r.camera.fy, camera.cx, r.camera.cx, camera.cy,
+      r.camera.cy);
+  return r.camera;
+}
+
 }  // namespace
 
 int RunSlamdbRun(int argc, char** argv) {
@@ -103,7 +147,7 @@ int RunSlamdbRun(int argc, char** argv) {
                    "[--camera FILE] [--config FILE] "
                    "[--trajectory OUT.txt] [--gt FILE] [--summary-json FILE] "
                    "[--sequential] [--realtime] [--no-recovery] "
-                   "[--recovery-policy N|unlimited] [--overwrite] [--progress] "
+                   "[--recovery-policy N|unlimited] [--self-calibrate] [--overwrite] [--progress] "
                    "[--log-level LEVEL]");
     args.AddOption("dataset", "image sequence (rgb.txt, EuRoC, KITTI or a folder)");
     args.AddOption("camera", "camera file (default: the dataset's own)");
@@ -129,6 +173,10 @@ int RunSlamdbRun(int argc, char** argv) {
     args.AddOption("recovery-policy",
                    "recovered keyframes allowed per live frame (threaded mode; "
                    "default 1), or 'unlimited': tracking waits for recovery");
+    args.AddFlag("self-calibrate",
+                 "run the sequence twice: a first, sequential pass without recovery "
+                 "whose map refines the camera's fx, cx, cy (as slamdb_calibrate), "
+                 "then the run itself with the refined camera");
     args.AddFlag("overwrite", "replace existing outputs");
     args.AddFlag("progress",
                  "show the progress line on stderr even when it is not a terminal");
@@ -153,6 +201,11 @@ int RunSlamdbRun(int argc, char** argv) {
       }
     }
     const std::optional<std::string> resume_db = args.GetOptional("resume");
+    const bool self_calibrate = args.Has("self-calibrate");
+    if (self_calibrate && (resume_db || args.Has("map"))) {
+      throw UsageError(std::string("--self-calibrate makes a new camera; --") +
+                       (resume_db ? "resume" : "map") + " keeps the database's");
+    }
     if (resume_db) {
       for (const char* flag : {"dataset", "db", "config", "camera", "overwrite", "map",
                                "map-id"}) {
@@ -262,6 +315,9 @@ int RunSlamdbRun(int argc, char** argv) {
     if (args.Has("progress") || StderrIsTerminal()) {
       progress.emplace();
       options.on_frame = [&](const RunProgress& p) { progress->Update(p); };
+    }
+    if (self_calibrate) {
+      camera = SelfCalibrate(dataset, camera, config, run, db_path, options);
     }
     const StageTimes stages =
         RunSequence(dataset, camera, config, run, db_path, options);

@@ -1,0 +1,27 @@
+// Self-calibration from a finished run (slamdb_calibrate, slamdb_run
+// --self-calibrate): RefineIntrinsics over one map of the run's database.
+#pragma once
+
+#include <optional>
+
+#include "db/database.h"
+#include "estimators/intrinsics_refinement.h"
+
+namespace slamdb {
+
+struct RunCalibration {
+  map_t map_id = kInvalidMapId;
+  size_t num_keyframes = 0;
+  size_t num_points = 0;
+  Camera given;  // The run's camera.
+  IntrinsicsRefinementResult result;
+};
+
+// Refines the camera of the run in `db` from map `map_id`, or from the map
+// with the most keyframes when nullopt (options.scale_factor is taken from
+// the run's configuration). Throws InputError naming the database when it
+// has no or several cameras, no map (or no map `map_id`).
+RunCalibration CalibrateFromRun(const Database& db, std::optional<map_t> map_id,
+                                IntrinsicsRefinementOptions options);
+
+}  // namespace slamdb
