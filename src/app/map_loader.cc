@@ -59,6 +59,15 @@ Map LoadMap(const Database& db, map_t map_id,
   return map;
 }
 
+std::map<map_t, int> KeyframesPerMap(const Database& db) {
+  std::map<map_t, int> keyframes;
+  for (const MapRecord& m : db.ReadMaps()) keyframes[m.map_id] = 0;
+  for (const FrameRow& row : db.ReadFramesOfAllRuns()) {
+    if (row.is_keyframe && row.map_id != kInvalidMapId) ++keyframes[row.map_id];
+  }
+  return keyframes;
+}
+
 void WriteMapDelta(const MapDelta& delta, Database* db) {
   for (const MapPointRecord& p : delta.upserted_points) db->WriteMapPoint(p);
   db->WriteObservations(delta.added_observations);

@@ -3,6 +3,7 @@
 // slamdb_recover; WriteMapDelta writes one change of local mapping back.
 #pragma once
 
+#include <map>
 #include <vector>
 
 #include "db/database.h"
@@ -19,6 +20,10 @@ namespace slamdb {
 // database for an observation of a keypoint the frame does not have.
 Map LoadMap(const Database& db, map_t map_id,
             const std::vector<double>& scale_factors);
+
+// Every map of the database (all runs) with its number of keyframes, which
+// may be 0.
+std::map<map_t, int> KeyframesPerMap(const Database& db);
 
 // The rows of one map change: points upserted and culled, observations
 // added and erased, keyframe flags and moved keyframe poses (the caller

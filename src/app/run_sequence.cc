@@ -182,11 +182,7 @@ map_t CheckBaseMap(const Database& base, map_t map_id, const Camera& camera,
                      (cameras.empty() ? std::string("none") : Describe(cameras.front().second)) +
                      ") is not the run's (" + Describe(camera) + ", " + camera_source + ")");
   }
-  std::map<map_t, int> keyframes;
-  for (const MapRecord& m : base.ReadMaps()) keyframes[m.map_id] = 0;
-  for (const FrameRow& row : base.ReadFramesOfAllRuns()) {
-    if (row.is_keyframe && row.map_id != kInvalidMapId) ++keyframes[row.map_id];
-  }
+  std::map<map_t, int> keyframes = KeyframesPerMap(base);
   if (map_id == kInvalidMapId) {
     for (const auto& [id, n] : keyframes) {
       if (n > 0 && (map_id == kInvalidMapId || n > keyframes[map_id])) map_id = id;

@@ -1,6 +1,7 @@
 #include "app/self_calibration.h"
 
 #include <algorithm>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -49,23 +50,25 @@ RunCalibration CalibrateFromRun(const Database& db, std::optional<map_t> map_id,
   }
   const std::vector<double> scales =
       PyramidScaleFactors(config.features.num_levels, config.features.scale_factor);
-  std::optional<Map> map;
-  for (const MapRecord& m : db.ReadMaps()) {
-    if (map_id && m.map_id != *map_id) continue;
-    Map candidate = LoadMap(db, m.map_id, scales);
-    if (!map || candidate.NumKeyframes() > map->NumKeyframes()) map = std::move(candidate);
+  // The map asked for, or the one with the most keyframes (ties: the lowest
+  // id); only that one is loaded.
+  const std::map<map_t, int> keyframes = KeyframesPerMap(db);
+  std::optional<map_t> chosen;
+  for (const auto& [id, n] : keyframes) {
+    if (map_id ? id == *map_id : !chosen || n > keyframes.at(*chosen)) chosen = id;
   }
-  if (!map) {
+  if (!chosen) {
     throw InputError(db.path() + (map_id ? ": no map " + std::to_string(*map_id)
                                          : std::string(": the run made no map")));
   }
+  const Map map = LoadMap(db, *chosen, scales);
   RunCalibration c;
-  c.map_id = map->id();
-  c.num_keyframes = map->NumKeyframes();
-  c.num_points = map->NumPoints();
+  c.map_id = map.id();
+  c.num_keyframes = map.NumKeyframes();
+  c.num_points = map.NumPoints();
   c.given = cameras.front().second;
   options.scale_factor = config.features.scale_factor;
-  c.result = RefineIntrinsics(ProblemOf(*map), c.given, options);
+  c.result = RefineIntrinsics(ProblemOf(map), c.given, options);
   return c;
 }
 

@@ -2,6 +2,7 @@
 # functions and bundle adjustment. No threads, no database.
 add_library(slamdb_estimators
   bundle_adjustment.cc
+  ceres_solver.cc
   intrinsics_refinement.cc
   p3p.cc
   pnp.cc

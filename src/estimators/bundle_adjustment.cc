@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 #include <ceres/ceres.h>
 
+#include "estimators/ceres_solver.h"
 #include "estimators/cost_functions.h"
 #include "util/check.h"
 
@@ -53,14 +54,6 @@ struct PoseParams {
         Eigen::Vector3d(values[4], values[5], values[6]));
   }
 };
-
-void SetCommonSolverOptions(ceres::Solver::Options* options) {
-  options->minimizer_type = ceres::TRUST_REGION;
-  options->trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  options->num_threads = 1;
-  options->logging_type = ceres::SILENT;
-  options->minimizer_progress_to_stdout = false;
-}
 
 // Index of `id` in the sorted, unique vector `ids` (which must contain it).
 template <typename Id>
@@ -538,20 +531,8 @@ BundleAdjustmentResult BundleAdjust(const BundleAdjustmentProblem& problem,
     if (num_free_pose_blocks > 0 && num_free_point_blocks > 0) {
       // The Schur complement needs both groups non-empty.
       solver_options.linear_solver_ordering = ordering;
-      solver_options.linear_solver_type = ceres::DENSE_SCHUR;
-      if (num_free_pose_blocks > options.max_free_poses_for_dense) {
-        if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(
-                ceres::SUITE_SPARSE)) {
-          solver_options.linear_solver_type = ceres::SPARSE_SCHUR;
-          solver_options.sparse_linear_algebra_library_type =
-              ceres::SUITE_SPARSE;
-        } else if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(
-                       ceres::EIGEN_SPARSE)) {
-          solver_options.linear_solver_type = ceres::SPARSE_SCHUR;
-          solver_options.sparse_linear_algebra_library_type =
-              ceres::EIGEN_SPARSE;
-        }
-      }
+      SetSchurLinearSolver(num_free_pose_blocks,
+                           options.max_free_poses_for_dense, &solver_options);
     } else if (num_free_point_blocks > 0 &&
                ceres::IsSparseLinearAlgebraLibraryTypeAvailable(
                    ceres::SUITE_SPARSE)) {

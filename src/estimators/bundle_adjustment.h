@@ -150,6 +150,10 @@ struct BundleAdjustmentProblem {
   std::vector<BundleAdjustmentObservation> observations;
 };
 
+// Free poses up to which bundle adjustment uses the dense Schur solver
+// (BundleAdjust, RefineIntrinsics).
+constexpr int kMaxFreePosesForDenseSchur = 30;
+
 struct BundleAdjustmentOptions {
   double scale_factor = 1.2;
   double chi2_threshold = 5.991;
@@ -161,9 +165,9 @@ struct BundleAdjustmentOptions {
   // second_pass_iterations iterations.
   bool second_pass_without_outliers = false;
   int second_pass_iterations = 10;
-  // Linear solver: DENSE_SCHUR up to this many free poses, SPARSE_SCHUR with
-  // SuiteSparse above it (DENSE_SCHUR again if SuiteSparse is missing).
-  int max_free_poses_for_dense = 30;
+  // Linear solver: DENSE_SCHUR up to this many free poses, SPARSE_SCHUR above
+  // it (SetSchurLinearSolver).
+  int max_free_poses_for_dense = kMaxFreePosesForDenseSchur;
   // Ceres convergence tolerances.
   double function_tolerance = 1e-6;
   double gradient_tolerance = 1e-10;

@@ -10,6 +10,8 @@
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
+#include "estimators/bundle_adjustment.h"
+#include "estimators/ceres_solver.h"
 #include "estimators/cost_functions.h"
 #include "util/check.h"
 
@@ -38,11 +40,9 @@ class ImageReprojectionFunctor {
     p[1] += translation[1];
     p[2] += translation[2];
     if (p[2] <= T(kMinDepth)) return false;
-    const T x = p[0] / p[2], y = p[1] / p[2];
-    const T r2 = x * x + y * y;
-    const T radial = T(1) + r2 * (T(k1_) + r2 * (T(k2_) + r2 * T(k3_)));
-    const T xd = x * radial + T(2 * p1_) * x * y + T(p2_) * (r2 + T(2) * x * x);
-    const T yd = y * radial + T(p1_) * (r2 + T(2) * y * y) + T(2 * p2_) * x * y;
+    T xd, yd;
+    DistortNormalized(k1_, k2_, p1_, p2_, k3_, T(p[0] / p[2]), T(p[1] / p[2]), &xd,
+                      &yd);
     residuals[0] = T(sqrt_information_) *
                    (intrinsics[0] * xd + intrinsics[2] - T(observed_.x()));
     residuals[1] = T(sqrt_information_) *
@@ -95,14 +95,6 @@ IntrinsicsRefinementResult RefineIntrinsics(
   result.camera = camera;
   result.poses = problem.poses;
   result.points = problem.points;
-
-  // Deterministic order: ids ascending.
-  std::vector<frame_t> pose_ids;
-  for (const auto& [id, pose] : problem.poses) pose_ids.push_back(id);
-  std::sort(pose_ids.begin(), pose_ids.end());
-  std::vector<point3d_t> point_ids;
-  for (const auto& [id, x] : problem.points) point_ids.push_back(id);
-  std::sort(point_ids.begin(), point_ids.end());
 
   // The observations that take part: known pose and point, in front, of a
   // point that two poses or more observe (one view fixes a ray, not a point,
@@ -167,7 +159,8 @@ IntrinsicsRefinementResult RefineIntrinsics(
   for (size_t i : used) {
     const IntrinsicsObservation& o = problem.observations[i];
     PoseBlocks& pose = poses.at(o.pose_id);
-    const double sqrt_information = std::pow(options.scale_factor, -o.octave);
+    const double sqrt_information =
+        std::sqrt(OctaveInformation(o.octave, options.scale_factor));
     ceres_problem.AddResidualBlock(
         ImageReprojectionFunctor::Create(o.image_uv, camera, sqrt_information),
         &huber, pose.rotation.data(), pose.translation.data(),
@@ -212,23 +205,11 @@ IntrinsicsRefinementResult RefineIntrinsics(
   ordering->AddElementToGroup(intrinsics.data(), 1);
 
   ceres::Solver::Options solver_options;
-  solver_options.minimizer_type = ceres::TRUST_REGION;
-  solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  solver_options.num_threads = 1;
-  solver_options.logging_type = ceres::SILENT;
+  SetCommonSolverOptions(&solver_options);
   solver_options.max_num_iterations = options.max_iterations;
   solver_options.linear_solver_ordering = ordering;
-  solver_options.linear_solver_type = ceres::DENSE_SCHUR;
-  if (poses.size() > 30) {
-    if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE)) {
-      solver_options.linear_solver_type = ceres::SPARSE_SCHUR;
-      solver_options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
-    } else if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(
-                   ceres::EIGEN_SPARSE)) {
-      solver_options.linear_solver_type = ceres::SPARSE_SCHUR;
-      solver_options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
-    }
-  }
+  SetSchurLinearSolver(static_cast<int>(poses.size()), kMaxFreePosesForDenseSchur,
+                       &solver_options);
   ceres::Solver::Summary summary;
   ceres::Solve(solver_options, &ceres_problem, &summary);
   result.num_iterations = static_cast<int>(summary.iterations.size());
@@ -263,7 +244,7 @@ IntrinsicsRefinementResult RefineIntrinsics(
         result.camera, result.poses.at(o.pose_id), result.points.at(o.point_id));
     if (!after) continue;
     const double e2 = (*after - o.image_uv).squaredNorm();
-    if (e2 * std::pow(options.scale_factor, -2.0 * o.octave) >
+    if (e2 * OctaveInformation(o.octave, options.scale_factor) >
         options.chi2_threshold) {
       continue;
     }

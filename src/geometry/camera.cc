@@ -31,11 +31,9 @@ std::string Camera::Validate() const {
 }
 
 Eigen::Vector2d Camera::Distort(const Eigen::Vector2d& n) const {
-  const double x = n.x(), y = n.y();
-  const double r2 = x * x + y * y;
-  const double radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
-  return {x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x),
-          y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y};
+  Eigen::Vector2d d;
+  DistortNormalized(k1, k2, p1, p2, k3, n.x(), n.y(), &d.x(), &d.y());
+  return d;
 }
 
 Eigen::Vector2d Camera::Undistort(const Eigen::Vector2d& d) const {

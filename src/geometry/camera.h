@@ -12,6 +12,17 @@
 
 namespace slamdb {
 
+// OpenCV's radial-tangential distortion of the normalized point (x, y):
+// Camera::Distort, templated so that Ceres cost functions (jets) share it.
+template <typename T>
+void DistortNormalized(double k1, double k2, double p1, double p2, double k3,
+                       const T& x, const T& y, T* xd, T* yd) {
+  const T r2 = x * x + y * y;
+  const T radial = T(1) + r2 * (T(k1) + r2 * (T(k2) + r2 * T(k3)));
+  *xd = x * radial + T(2 * p1) * x * y + T(p2) * (r2 + T(2) * x * x);
+  *yd = y * radial + T(p1) * (r2 + T(2) * y * y) + T(2 * p2) * x * y;
+}
+
 struct Camera {
   int width = 0;
   int height = 0;
