@@ -1,7 +1,9 @@
 // slamdb_calibrate end to end: data/synth_room (rendered by slamdb_synth
 // with an exactly known camera) is run with a camera 4% and 5 px off; the
 // tool refines it from that run's map, and a second run with the refined
-// camera is more accurate. Plus the tool's user errors.
+// camera is more accurate; slamdb_run --self-calibrate on the sample and on
+// kitti00_200 (calibrated on its first half, checked on its second). Plus
+// the tools' user errors.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -117,7 +119,7 @@ TEST_F(CalibrateToolTest, WrongCameraIsRefinedToTheRenderedOne) {
                         Path("self.db") + " --gt " + kSample + "/groundtruth.txt --summary-json " +
                         Path("self.json") + " --sequential --self-calibrate");
   ASSERT_EQ(self.exit_code, 0) << self.output;
-  EXPECT_THAT(self.output, HasSubstr("self-calibration  first pass and refinement"));
+  EXPECT_THAT(self.output, HasSubstr("self-calibration  first pass ("));
   {
     const Database db(Path("self.db"), Database::Mode::kReadOnly);
     const auto cameras = db.ReadCameras();
@@ -144,23 +146,49 @@ TEST_F(CalibrateToolTest, WrongCameraIsRefinedToTheRenderedOne) {
 // features: 700.6, on slamdb's matches: 701.2), and the run with the
 // refined camera meets the bounds: measured ATE 0.304 m, online TCR
 // 100% (bounds: <= 0.85 m, >= 99%).
-TEST_F(CalibrateToolTest, KittiSelfCalibratedRunMeetsTheForwardSlamBounds) {
+// kitti00_200 with the dataset's camera drifts in scale through the turn
+// (ATE ~1.05 m). A camera refined from the first half alone (frames 0-99,
+// --calibration-frames 100) must hold on the second half, which took no part
+// in the calibration: the ATE of frames 100-199 (same Sim(3) as the whole run)
+// is below the bound and below half the given camera's.
+TEST_F(CalibrateToolTest, KittiCameraRefinedOnTheFirstHalfHoldsOnTheSecond) {
   const std::string seq = kShared + "/kitti00_200";
   if (!fs::exists(seq)) GTEST_SKIP() << "kitti00_200 not present";
   const std::string given = RunSequence(seq, seq + "/camera.yaml", "given.db");
-  CommandResult r = RunTool("slamdb_calibrate", "--db " + Path("given.db") + " --out " +
-                                                    Path("kitti.yaml") + " --json");
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  std::cout << r.output;
-  const CameraFile refined = LoadCameraFile(Path("kitti.yaml"));
-  EXPECT_GT(refined.camera.fx, 695.0);
-  EXPECT_LT(refined.camera.fx, 710.0);
-  EXPECT_EQ(refined.camera.fy, refined.camera.fx);
-  const std::string after = RunSequence(seq, Path("kitti.yaml"), "refined.db");
-  std::cout << "given: " << given << "\nrefined: " << after << "\n";
+  const std::string json = Path("refined.json");
+  const CommandResult run = RunTool(
+      "slamdb_run", "--dataset " + seq + " --db " + Path("refined.db") + " --gt " + seq +
+                        "/groundtruth.txt --summary-json " + json +
+                        " --sequential --self-calibrate --calibration-frames 100");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_THAT(run.output, HasSubstr("self-calibration  first pass (100 frames)"));
+  std::ifstream in(json);
+  const std::string after(std::istreambuf_iterator<char>(in), {});
+  std::cout << "given: " << given << "\nrefined on frames 0-99: " << after << "\n";
+  {
+    const Database db(Path("refined.db"), Database::Mode::kReadOnly);
+    const auto cameras = db.ReadCameras();
+    ASSERT_EQ(cameras.size(), 1u);
+    const Camera& refined = cameras.front().second;
+    EXPECT_GT(refined.fx, 695.0);  // 718.856 given.
+    EXPECT_LT(refined.fx, 712.0);
+    EXPECT_EQ(refined.fy, refined.fx);
+  }
   EXPECT_GE(JsonNumber(after, "online_tcr"), 0.99);
   EXPECT_LE(JsonNumber(after, "ate_rmse_m"), 0.85);
-  EXPECT_LT(JsonNumber(after, "ate_rmse_m"), 0.5 * JsonNumber(given, "ate_rmse_m"));
+
+  const auto second_half_ate = [&](const std::string& db) {
+    const CommandResult r = RunTool("slamdb_eval", "--db " + Path(db) + " --gt " + seq +
+                                                       "/groundtruth.txt --frames 100:199 --json");
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    return JsonNumber(r.output, "ate_frame_range_rmse_m");
+  };
+  const double given_half = second_half_ate("given.db");
+  const double refined_half = second_half_ate("refined.db");
+  std::cout << "frames 100-199: ATE " << given_half << " m given, " << refined_half
+            << " m refined on frames 0-99\n";
+  EXPECT_LE(refined_half, 0.85);
+  EXPECT_LT(refined_half, 0.5 * given_half);
 }
 
 TEST_F(CalibrateToolTest, ErrorsAreOneLineAndLeaveNothing) {
@@ -193,6 +221,14 @@ TEST_F(CalibrateToolTest, ErrorsAreOneLineAndLeaveNothing) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.output, HasSubstr("--self-calibrate makes a new camera; --resume keeps the "
                                   "database's"));
+  r = RunTool("slamdb_run", "--dataset " + kSample + " --db " + Path("x.db") +
+                                " --calibration-frames 50");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.output, HasSubstr("--calibration-frames needs --self-calibrate"));
+  r = RunTool("slamdb_run", "--dataset " + kSample + " --db " + Path("x.db") +
+                                " --self-calibrate --calibration-frames 1");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.output, HasSubstr("--calibration-frames must be >= 2"));
 
   // An existing output is kept unless --overwrite.
   { std::ofstream(out) << "mine\n"; }

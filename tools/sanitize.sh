@@ -32,7 +32,7 @@ if [ "$PART" = all ] || [ "$PART" = asan ]; then
   long+='|MapReuseTest\.LocalizesALaterStretchInTheMapOfAnEarlierRun'
   long+='|CrashTest\.ResumedRunMatchesAnUninterruptedOne'
   long+='|ColmapCheckToolTest\.(KittiPrefix|VamrPrefix).*'
-  long+='|CalibrateToolTest\.KittiSelfCalibratedRunMeetsTheForwardSlamBounds)$'
+  long+='|CalibrateToolTest\.KittiCameraRefinedOnTheFirstHalfHoldsOnTheSecond)$'
   if [ "${SLAMDB_ASAN_ALL:-0}" = 1 ]; then long='^$'; fi
   ctest --test-dir build-asan --output-on-failure -j2 --timeout 1800 -E "$long"
   echo "asan+ubsan: the test suite passed"

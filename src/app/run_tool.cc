@@ -95,13 +95,15 @@ void WriteTrajectories(const std::vector<FrameRow>& rows,
   WriteTumTrajectory(keyframe_path, keyframes, "slamdb_run: keyframes");
 }
 
-// slamdb_run --self-calibrate: a first pass over the dataset (sequential,
-// no recovery, into a database next to `db_path` that is removed again),
-// then RefineIntrinsics over its largest map. Returns the refined camera, or
+// slamdb_run --self-calibrate: a first pass over the dataset, or over its
+// first `calibration_frames` frames when > 0 (sequential, no recovery, into a
+// database next to `db_path` that is removed again), then RefineIntrinsics
+// over its largest map. Returns the refined camera, or
 // `camera` when the refinement fails (said on stdout); prints the change.
 Camera SelfCalibrate(const Dataset& dataset, const Camera& camera,
                      const SlamdbConfig& config, const RunInfo& run,
-                     const std::string& db_path, SequenceRunOptions options) {
+                     const std::string& db_path, size_t calibration_frames,
+                     SequenceRunOptions options) {
   const std::string pass_db = db_path + ".calibration-pass";
   struct Remover {
     std::string path;
@@ -112,6 +114,13 @@ Camera SelfCalibrate(const Dataset& dataset, const Camera& camera,
   options.system.recovery = false;
   options.realtime = false;
   options.on_frame = nullptr;
+  if (calibration_frames > 0 &&
+      (options.max_frames == 0 || calibration_frames < options.max_frames)) {
+    options.max_frames = calibration_frames;
+  }
+  const size_t pass_frames = options.max_frames > 0
+                                 ? std::min(options.max_frames, dataset.frames.size())
+                                 : dataset.frames.size();
   const Timer timer;
   RunSequence(dataset, camera, config, run, pass_db, options);
   const Database db(pass_db, Database::Mode::kReadOnly);
@@ -130,9 +139,9 @@ Camera SelfCalibrate(const Dataset& dataset, const Camera& camera,
   }
   const IntrinsicsRefinementResult& r = c->result;
   std::printf(
-      "self-calibration  first pass and refinement %.1f s, map %lld (%zu keyframes): fx "
-      "%.3f -> %.3f, fy %.3f -> %.3f, cx %.3f -> %.3f, cy %.3f -> %.3f\n",
-      timer.ElapsedSeconds(), static_cast<long long>(c->map_id), c->num_keyframes,
+      "self-calibration  first pass (%zu frames) and refinement %.1f s, map %lld (%zu "
+      "keyframes): fx %.3f -> %.3f, fy %.3f -> %.3f, cx %.3f -> %.3f, cy %.3f -> %.3f\n",
+      pass_frames, timer.ElapsedSeconds(), static_cast<long long>(c->map_id), c->num_keyframes,
       camera.fx, r.camera.fx, camera.fy, r.camera.fy, camera.cx, r.camera.cx, camera.cy,
       r.camera.cy);
   return r.camera;
@@ -147,7 +156,7 @@ int RunSlamdbRun(int argc, char** argv) {
                    "[--camera FILE] [--config FILE] "
                    "[--trajectory OUT.txt] [--gt FILE] [--summary-json FILE] "
                    "[--sequential] [--realtime] [--no-recovery] "
-                   "[--recovery-policy N|unlimited] [--self-calibrate] [--overwrite] [--progress] "
+                   "[--recovery-policy N|unlimited] [--self-calibrate [--calibration-frames N]] [--overwrite] [--progress] "
                    "[--log-level LEVEL]");
     args.AddOption("dataset", "image sequence (rgb.txt, EuRoC, KITTI or a folder)");
     args.AddOption("camera", "camera file (default: the dataset's own)");
@@ -177,6 +186,9 @@ int RunSlamdbRun(int argc, char** argv) {
                  "run the sequence twice: a first, sequential pass without recovery "
                  "whose map refines the camera's fx, cx, cy (as slamdb_calibrate), "
                  "then the run itself with the refined camera");
+    args.AddOption("calibration-frames",
+                   "with --self-calibrate: the first pass covers only the first N frames "
+                   "(default: all)");
     args.AddFlag("overwrite", "replace existing outputs");
     args.AddFlag("progress",
                  "show the progress line on stderr even when it is not a terminal");
@@ -205,6 +217,12 @@ int RunSlamdbRun(int argc, char** argv) {
     if (self_calibrate && (resume_db || args.Has("map"))) {
       throw UsageError(std::string("--self-calibrate makes a new camera; --") +
                        (resume_db ? "resume" : "map") + " keeps the database's");
+    }
+    int calibration_frames = 0;
+    if (args.Has("calibration-frames")) {
+      if (!self_calibrate) throw UsageError("--calibration-frames needs --self-calibrate");
+      calibration_frames = args.GetInt("calibration-frames", 0);
+      if (calibration_frames < 2) throw UsageError("--calibration-frames must be >= 2");
     }
     if (resume_db) {
       for (const char* flag : {"dataset", "db", "config", "camera", "overwrite", "map",
@@ -317,7 +335,8 @@ int RunSlamdbRun(int argc, char** argv) {
       options.on_frame = [&](const RunProgress& p) { progress->Update(p); };
     }
     if (self_calibrate) {
-      camera = SelfCalibrate(dataset, camera, config, run, db_path, options);
+      camera = SelfCalibrate(dataset, camera, config, run, db_path,
+                             static_cast<size_t>(calibration_frames), options);
     }
     const StageTimes stages =
         RunSequence(dataset, camera, config, run, db_path, options);
