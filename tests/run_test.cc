@@ -358,6 +358,25 @@ TEST_F(RunToolTest, KittiIsTrackedThroughout) {
   EXPECT_GE(std::stod(s.at("online_tcr")), 0.99);
 }
 
+// Threaded, frames fed as fast as possible: each frame after a keyframe
+// waits for that keyframe's new points (SlamSystemOptions::wait_for_mapping).
+// Without the wait the tracker ran ahead of local mapping through the turn
+// and lost frames in 6 of 10 runs (online TCR 55-85%, 2-3 maps); with it, 0
+// of 38 runs, 10 of them with the machine busy.
+TEST_F(RunToolTest, KittiAsFastAsPossibleLosesNoFrameToLocalMapping) {
+  const std::string seq = std::string(SLAMDB_SHARED_DATA_DIR) + "/kitti00_200";
+  if (!fs::exists(seq)) GTEST_SKIP() << "kitti00_200 not present";
+  const CommandResult r = RunSlamdbRunTool("--dataset " + seq + " --db " + Path("run.db") +
+                                           " --summary-json " + Path("s.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::cout << r.output;
+  const auto s = Summary(Path("s.json"));
+  EXPECT_GE(std::stod(s.at("online_tcr")), 0.99);
+  EXPECT_EQ(s.at("maps"), "1");
+  EXPECT_GT(std::stod(s.at("mapping_wait_s")), 0.0);
+  EXPECT_NE(r.output.find("mapping wait "), std::string::npos);
+}
+
 // A car moving forward, initialized late (tracking.initialize_from_frame):
 // walking back from the first map, each earlier frame sees less of it. With
 // walk points (recovery.triangulate_points) the walk goes on to the start;

@@ -242,7 +242,9 @@ StageTimes RunSequence(const Dataset& dataset, const Camera& camera,
   const frame_t first_id = db.FirstFrameId();
   StageTimes stages;
   {
-    SlamSystem slam(config, camera, camera_id, options.system, &db);
+    SlamSystemOptions system = options.system;
+    system.wait_for_mapping = !options.realtime;
+    SlamSystem slam(config, camera, camera_id, system, &db);
     if (resume && resume->map) {
       slam.Resume(std::move(*resume->map), first_id + static_cast<frame_t>(first) - 1,
                   resume->next_point_id, resume->next_map_id);

@@ -124,6 +124,7 @@ void WriteRunSummaryFields(const RunSummary& s, JsonWriter* json) {
       .Field("stage_relocalize_ms", t.relocalize_ms / n)
       .Field("stage_keyframe_ms", t.keyframe_ms / n)
       .Field("stage_db_write_ms", t.db_write_ms / n)
+      .Field("mapping_wait_s", t.mapping_wait_ms / 1000)
       .Field("mapping_keyframes", t.mapping_keyframes)
       .Field("mapping_ms_per_keyframe",
              t.mapping_keyframes > 0 ? t.mapping_ms / t.mapping_keyframes : 0.0)
@@ -196,6 +197,12 @@ void PrintRunSummary(const RunSummary& s) {
           static_cast<long long>(t.local_bas), t.ba_free_keyframes / b,
           t.ba_fixed_keyframes / b, t.ba_points / b, t.ba_observations / b,
           static_cast<long long>(t.local_bas_stopped));
+    }
+    if (t.mapping_waits > 0) {
+      std::printf(
+          "mapping wait   %.1f s in %lld waits: the tracker waited for a keyframe's new "
+          "points before the next frame (not in track time)\n",
+          t.mapping_wait_ms / 1000, static_cast<long long>(t.mapping_waits));
     }
   }
   if (t.recovery_runs > 0) {

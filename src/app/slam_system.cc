@@ -70,6 +70,14 @@ struct SlamSystem::Impl {
                                             config.mapping));
     }
     if (!options.sequential) {
+      if (options.wait_for_mapping) {
+        mapper.PublishBeforeLocalBundleAdjustment([this] {
+          // The proposal in progress is the one after the last done.
+          std::lock_guard<std::mutex> lock(mapper_mutex);
+          points_published = proposals_done + 1;
+          mapper_cv.notify_all();
+        });
+      }
       proposals = std::make_unique<JobQueue<MapProposal>>(64);
       mapper_thread = std::thread([this] { MapperLoop(); });
       if (recovery) {
@@ -329,6 +337,17 @@ struct SlamSystem::Impl {
     return proposals_done >= proposals_sent;
   }
 
+  // Blocks until the points of the proposal of `ticket` are in the snapshot:
+  // it is done, or published before its local bundle adjustment.
+  void WaitForProposalPoints(int64_t ticket) {
+    std::unique_lock<std::mutex> lock(mapper_mutex);
+    mapper_cv.wait(lock, [&] {
+      return proposals_done >= ticket || points_published >= ticket ||
+             mapper_error != nullptr;
+    });
+    if (mapper_error) std::rethrow_exception(mapper_error);
+  }
+
   // Local mapping of one proposal, timed.
   void RunMapper(MapProposal proposal) {
     const Timer timer;
@@ -422,6 +441,16 @@ struct SlamSystem::Impl {
                     const std::string& image_file) {
     RethrowMapperError();
     CloseKeyframeWindow();
+    // options.wait_for_mapping: the last frame's keyframe points first. Not
+    // part of this frame's track time, as the frame is not due yet.
+    if (keyframe_ticket > 0) {
+      const Timer wait;
+      WaitForProposalPoints(keyframe_ticket);
+      keyframe_ticket = 0;
+      std::lock_guard<std::mutex> lock(times_mutex);
+      times.mapping_wait_ms += wait.ElapsedMs();
+      ++times.mapping_waits;
+    }
     Frame frame;
     frame.id = frame_id;
     frame.timestamp = timestamp;
@@ -526,7 +555,13 @@ struct SlamSystem::Impl {
       times.keyframe_ms += out.timings.keyframe_ms;
       times.track_ms += record_track_ms;
     }
-    for (MapProposal& p : out.proposals) SendProposal(std::move(p));
+    for (MapProposal& p : out.proposals) {
+      const bool keyframe = std::holds_alternative<KeyframeProposal>(p);
+      const int64_t ticket = SendProposal(std::move(p));
+      if (keyframe && options.wait_for_mapping && !options.sequential) {
+        keyframe_ticket = ticket;
+      }
+    }
     // The tracker (and recovery) need a new map in the next snapshot.
     if (new_map) WaitForMapper();
     MaybeRecover(frame_id, out);
@@ -616,12 +651,17 @@ struct SlamSystem::Impl {
 
   // Threaded local mapping.
   std::unique_ptr<JobQueue<MapProposal>> proposals;
+  // options.wait_for_mapping: the ticket of the last frame's keyframe, whose
+  // points the next frame waits for (0: none).
+  int64_t keyframe_ticket = 0;
   std::thread mapper_thread;
   // Guarded by mapper_mutex.
   std::mutex mapper_mutex;
   std::condition_variable mapper_cv;
   int64_t proposals_sent = 0;          // GUARDED_BY(mapper_mutex)
   int64_t proposals_done = 0;          // GUARDED_BY(mapper_mutex)
+  // The last proposal published before its local bundle adjustment.
+  int64_t points_published = 0;        // GUARDED_BY(mapper_mutex)
   std::exception_ptr mapper_error;     // GUARDED_BY(mapper_mutex)
   std::exception_ptr recovery_error;   // GUARDED_BY(mapper_mutex)
 

@@ -38,6 +38,14 @@ struct SlamSystemOptions {
   // before it tracks the next live frame (the paper's "unlimited").
   // Sequential mode always runs recovery to the end before the next frame.
   int recovery_keyframes_per_frame = 1;
+  // Threaded mode: after a keyframe, the next frame waits until local
+  // mapping has added the keyframe's new points to the map (published before
+  // its local bundle adjustment, which goes on meanwhile). For input no
+  // clock paces (slamdb_run without --realtime): without it the tracker
+  // outruns local mapping, tracks against maps that lack the last
+  // keyframes' points and loses frames in a fast turn. Live input (false)
+  // keeps ORB-SLAM's behaviour: frames do not wait.
+  bool wait_for_mapping = false;
 };
 
 // Where the time went, summed over the frames so far (wall ms). track_ms
@@ -70,6 +78,10 @@ struct StageTimes {
   // Local bundle adjustments stopped early for a tracker that needed a
   // keyframe (threaded mode only).
   int64_t local_bas_stopped = 0;
+  // SlamSystemOptions::wait_for_mapping: time the tracker waited for a
+  // keyframe's points between frames (not in track_ms), and how many times.
+  double mapping_wait_ms = 0;
+  int64_t mapping_waits = 0;
   // Recovery: runs, frames tried and recovered, time per frame (sum, max).
   int64_t recovery_runs = 0, recovery_frames = 0, recovered_frames = 0;
   double recover_ms = 0, max_recover_ms = 0;

@@ -42,6 +42,8 @@ struct LocalMapper::Impl {
   Atlas atlas;
   LocalMappingReport report;
 
+  // See PublishBeforeLocalBundleAdjustment (empty: no early publication).
+  std::function<void()> published_before_ba;
   // Set by StopLocalBundleAdjustment (any thread), cleared per keyframe.
   std::atomic<bool> stop_ba{false};
 
@@ -148,6 +150,12 @@ MapDelta LocalMapper::Impl::ProcessKeyframe(KeyframeProposal proposal) {
   report.fusion_ms = timer.ElapsedMs();
 
   // 5. Local bundle adjustment.
+  if (published_before_ba && proposal.map_id == atlas.active_map_id()) {
+    timer.Restart();
+    Publish();
+    report.snapshot_ms += timer.ElapsedMs();
+    published_before_ba();
+  }
   timer.Restart();
   if (options.run_local_ba &&
       static_cast<int>(map.NumKeyframes()) >=
@@ -206,6 +214,10 @@ LocalMapper::LocalMapper(const LocalMapperOptions& options,
 
 LocalMapper::~LocalMapper() = default;
 
+void LocalMapper::PublishBeforeLocalBundleAdjustment(std::function<void()> published) {
+  impl_->published_before_ba = std::move(published);
+}
+
 void LocalMapper::StopLocalBundleAdjustment() {
   impl_->stop_ba.store(true, std::memory_order_relaxed);
 }
@@ -232,7 +244,7 @@ MapDelta LocalMapper::Process(MapProposal proposal) {
   if (publish) {
     Timer timer;
     impl.Publish();
-    impl.report.snapshot_ms = timer.ElapsedMs();
+    impl.report.snapshot_ms += timer.ElapsedMs();
   }
   impl.report.total_ms = total.ElapsedMs();
   return delta;

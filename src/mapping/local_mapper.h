@@ -23,6 +23,7 @@
 // Deterministic for a fixed sequence of proposals.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -102,6 +103,13 @@ class LocalMapper {
   // tracker that needs a keyframe finds local mapping idle sooner. No effect
   // on later keyframes.
   void StopLocalBundleAdjustment();
+
+  // Before its local bundle adjustment, a keyframe of the active map is
+  // published once more (Snapshot() then holds its new and fused points) and
+  // `published` is called, in the thread that runs Process(). For a tracker
+  // that waits for the keyframe's points but not for the adjustment. Call
+  // before the first Process().
+  void PublishBeforeLocalBundleAdjustment(std::function<void()> published);
 
   // The active map as of the last Process() (null before the first map):
   // an immutable copy whose keyframes share their features with the live

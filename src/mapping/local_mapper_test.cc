@@ -184,6 +184,43 @@ TEST_F(LocalMapperTest, SnapshotIsUnaffectedByLaterProcessing) {
             mapper->Snapshot()->keyframe(0).features);
 }
 
+// A keyframe is published before its local bundle adjustment: the snapshot
+// the callback sees holds the keyframe and its new points, and the points
+// move afterwards (the adjustment ran on them); the final snapshot is
+// published as before.
+TEST_F(LocalMapperTest, PublishesTheKeyframesPointsBeforeItsBundleAdjustment) {
+  IdSource ids;
+  auto mapper = MakeMapper(&ids);
+  std::vector<MapSnapshot> early;
+  mapper->PublishBeforeLocalBundleAdjustment(
+      [&] { early.push_back(mapper->Snapshot()); });
+  mapper->Process(InitialProposal({0, 1}, &ids));
+  EXPECT_TRUE(early.empty());  // An initial map is published once, as before.
+  for (frame_t f = 2; f < 6; ++f) {
+    const MapSnapshot before = mapper->Snapshot();
+    mapper->Process(test::ProposeKeyframe(kfs_.at(f), *before, truth_));
+    ASSERT_EQ(early.size(), static_cast<size_t>(f - 1));
+    const MapSnapshot& mid = early.back();
+    ASSERT_NE(mid, nullptr);
+    EXPECT_NE(mid, before);
+    EXPECT_NE(mid, mapper->Snapshot());
+    EXPECT_TRUE(mid->HasKeyframe(f));
+    EXPECT_FALSE(before->HasKeyframe(f));
+    EXPECT_GT(mid->NumPoints(), before->NumPoints());
+    EXPECT_GT(mapper->LastReport().num_created_points, 0);
+    // Bundle adjustment moved points after the early snapshot.
+    ASSERT_TRUE(mapper->LastReport().local_ba.ran);
+    int moved = 0;
+    for (const auto& [pid, p] : mid->points()) {
+      if (mapper->Snapshot()->HasPoint(pid) &&
+          mapper->Snapshot()->point(pid).position != p.position) {
+        ++moved;
+      }
+    }
+    EXPECT_GT(moved, 0);
+  }
+}
+
 TEST_F(LocalMapperTest, Deterministic) {
   auto run = [&]() {
     IdSource ids;
