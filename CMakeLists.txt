@@ -9,6 +9,18 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 add_compile_options(-Wall -Wextra)
 
+# ccache when it is installed (tools/install_deps.sh installs it). base_dir
+# makes the absolute paths of a clone in another folder relative, so a fresh
+# clone (CI's) compiles from the cache the developer's build left; no hash of
+# the build folder either, so -g builds (the fuzz build) hit as well.
+# (ccache 4.7 takes its settings from the environment only, hence env.)
+find_program(SLAMDB_CCACHE ccache)
+find_program(SLAMDB_ENV env)
+if(SLAMDB_CCACHE AND SLAMDB_ENV AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${SLAMDB_ENV} CCACHE_BASEDIR=${CMAKE_SOURCE_DIR}
+      CCACHE_NOHASHDIR=1 ${SLAMDB_CCACHE})
+endif()
+
 option(SLAMDB_BUILD_TESTS "Build the unit and integration tests" ON)
 # -DSLAMDB_SANITIZE=address,undefined (or thread) builds everything with those
 # sanitizers (tools/fuzz.sh uses it; any such build goes in its own folder).
@@ -36,28 +48,38 @@ if(SLAMDB_BUILD_TESTS)
   include(GoogleTest)
 endif()
 
-# slamdb_add_test(name [ONE_PROCESS] SOURCES... LIBS...): a GoogleTest binary
-# registered with ctest, one ctest test per GoogleTest test; ONE_PROCESS
-# registers the binary as one test instead (for suites that share one
-# expensive SetUpTestSuite).
+if(SLAMDB_BUILD_TESTS)
+  # The paths the tests use (tests/test_paths.h), in one generated file.
+  set(SLAMDB_TESTS_TOOLS_DIR ${CMAKE_BINARY_DIR}/tools)
+  configure_file(tests/test_paths.cc.in ${CMAKE_BINARY_DIR}/test_paths.cc @ONLY)
+  add_library(slamdb_test_paths STATIC ${CMAKE_BINARY_DIR}/test_paths.cc)
+  target_include_directories(slamdb_test_paths PUBLIC ${PROJECT_SOURCE_DIR}/tests)
+endif()
+
+# slamdb_add_test(name [ONE_PROCESS] [LABELS l...] SOURCES... LIBS...): a
+# GoogleTest binary registered with ctest, one ctest test per GoogleTest test;
+# ONE_PROCESS registers the binary as one test instead (for suites that share
+# one expensive SetUpTestSuite). LABELS (default unit) are the tiers ctest -L
+# selects: unit (no tool run, no real data), integration (runs the tools),
+# real_data (reads ../shared/data), external (runs colmap or chromium).
 function(slamdb_add_test name)
   if(NOT SLAMDB_BUILD_TESTS)
     return()
   endif()
-  cmake_parse_arguments(T "ONE_PROCESS" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "ONE_PROCESS" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  if(NOT T_LABELS)
+    set(T_LABELS unit)
+  endif()
   add_executable(${name} ${T_SOURCES})
-  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
-  target_compile_definitions(${name} PRIVATE
-      SLAMDB_SOURCE_DIR="${SLAMDB_SOURCE_DIR}"
-      SLAMDB_SHARED_DATA_DIR="${SLAMDB_SHARED_DATA_DIR}"
-      SLAMDB_TOOLS_DIR="${CMAKE_BINARY_DIR}/tools")
+  target_link_libraries(${name} PRIVATE ${T_LIBS} slamdb_test_paths
+                        GTest::gtest GTest::gtest_main GTest::gmock)
+  set(env "SLAMDB_TOOLS_DIR=${CMAKE_BINARY_DIR}/tools")
   if(T_ONE_PROCESS)
     add_test(NAME ${name} COMMAND ${name})
-    set_tests_properties(${name} PROPERTIES
-        ENVIRONMENT "SLAMDB_TOOLS_DIR=${CMAKE_BINARY_DIR}/tools")
+    set_tests_properties(${name} PROPERTIES ENVIRONMENT "${env}" LABELS "${T_LABELS}")
   else()
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-        PROPERTIES ENVIRONMENT "SLAMDB_TOOLS_DIR=${CMAKE_BINARY_DIR}/tools")
+        PROPERTIES ENVIRONMENT "${env}" LABELS "${T_LABELS}")
   endif()
 endfunction()
 

@@ -14,6 +14,7 @@
 
 #include "temp_dir_test.h"
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace slamdb {
 namespace {

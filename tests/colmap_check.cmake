@@ -10,6 +10,7 @@ else()
   set(SLAMDB_COLMAP_CHECK_COLMAP "")
 endif()
 slamdb_add_test(colmap_check_test
+  LABELS integration real_data external
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/colmap_check_test.cc
   LIBS slamdb_export)
 target_compile_definitions(colmap_check_test PRIVATE

@@ -28,6 +28,7 @@
 #include "util/yaml.h"
 
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace slamdb {
 namespace {

@@ -9,6 +9,7 @@
 
 #include "util/output_path.h"
 #include "util/string_util.h"
+#include "test_paths.h"
 
 namespace slamdb {
 namespace {

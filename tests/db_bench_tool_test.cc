@@ -14,6 +14,7 @@
 #include "util/string_util.h"
 
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace slamdb {
 namespace {

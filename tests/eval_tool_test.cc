@@ -19,6 +19,7 @@
 #include "geometry/rigid3.h"
 
 #include "db/database.h"
+#include "test_paths.h"
 
 namespace slamdb {
 namespace {
@@ -37,8 +38,7 @@ struct ToolRun {
 };
 
 std::string ToolPath() {
-  const char* env = std::getenv("SLAMDB_TOOLS_DIR");
-  return std::string(env != nullptr ? env : SLAMDB_TOOLS_DIR) + "/slamdb_eval";
+  return std::string(SLAMDB_TOOLS_DIR) + "/slamdb_eval";
 }
 
 std::string Slurp(const fs::path& path) {

@@ -8,6 +8,7 @@ else()
   set(SLAMDB_COLMAP_FOR_TESTS "")
 endif()
 slamdb_add_test(export_colmap_test
+  LABELS integration external
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/export_colmap_test.cc
   LIBS slamdb_export)
 target_compile_definitions(export_colmap_test PRIVATE

@@ -23,6 +23,7 @@
 #include "temp_dir_test.h"
 #include "test_util.h"
 #include "util/output_path.h"
+#include "test_paths.h"
 
 namespace slamdb {
 namespace {

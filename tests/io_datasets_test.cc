@@ -18,6 +18,7 @@
 #include "io/io_test_util.h"
 #include "io/trajectory.h"
 #include "util/output_path.h"
+#include "test_paths.h"
 
 namespace slamdb {
 namespace {

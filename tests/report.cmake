@@ -11,6 +11,7 @@ else()
   set(SLAMDB_CHROMIUM_FOR_TESTS "")
 endif()
 slamdb_add_test(report_tool_test
+  LABELS integration real_data external
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/report_test.cc
   LIBS slamdb_report opencv_core opencv_imgcodecs)
 target_compile_definitions(report_tool_test PRIVATE

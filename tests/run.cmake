@@ -1,11 +1,13 @@
 # slamdb_run end to end on the shipped sample and the real sequences.
 slamdb_add_test(run_test
+  LABELS integration real_data
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/run_test.cc
   LIBS slamdb_db)
 add_dependencies(run_test slamdb_run_tool slamdb_recover_tool slamdb_perturb_tool)
 
 # slamdb_run --map: localizing a new sequence in an earlier run's map.
 slamdb_add_test(map_reuse_test
+  LABELS integration real_data
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/map_reuse_test.cc
   LIBS slamdb_app)
 add_dependencies(map_reuse_test slamdb_run_tool slamdb_export_colmap_tool)

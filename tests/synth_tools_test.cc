@@ -23,6 +23,7 @@
 #include "io/trajectory.h"
 #include "synth/scene.h"
 #include "util/output_path.h"
+#include "test_paths.h"
 
 namespace slamdb {
 namespace {
@@ -156,8 +157,7 @@ struct ToolRun {
 };
 
 std::string ToolPath(const std::string& name) {
-  const char* env = std::getenv("SLAMDB_TOOLS_DIR");
-  return std::string(env != nullptr ? env : SLAMDB_TOOLS_DIR) + "/" + name;
+  return std::string(SLAMDB_TOOLS_DIR) + "/" + name;
 }
 
 std::string Quote(const std::string& s) { return "'" + s + "'"; }

@@ -4,6 +4,7 @@
 
 #include "util/check.h"
 #include "util/output_path.h"
+#include "test_paths.h"
 
 namespace slamdb {
 namespace {

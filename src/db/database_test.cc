@@ -10,6 +10,7 @@
 #include "db/db_test_util.h"
 #include "util/check.h"
 #include "util/output_path.h"
+#include "test_paths.h"
 
 namespace slamdb {
 namespace {

@@ -10,6 +10,7 @@ target_link_libraries(slamdb_features
   PRIVATE slamdb_util opencv_imgproc opencv_features2d)
 
 slamdb_add_test(features_test
+  LABELS unit real_data
   SOURCES keypoint_grid_test.cc matcher_test.cc orb_extractor_test.cc
   LIBS slamdb_features slamdb_util opencv_imgproc opencv_imgcodecs
        opencv_features2d)

@@ -13,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "geometry/camera.h"
+#include "test_paths.h"
 
 namespace slamdb {
 namespace test {

@@ -10,6 +10,7 @@
 #include "features/features_test_util.h"
 #include "features/orb_extractor.h"
 #include "util/check.h"
+#include "test_paths.h"
 
 namespace slamdb {
 namespace {
@@ -286,7 +287,7 @@ TEST(SearchForInitializationTest, ShiftedSyntheticImageGivesTheShift) {
 
 TEST(SearchForInitializationTest, ConsecutiveRealFramesGiveAConsistentFlow) {
   const std::string dir = test::VamrDeskDir();
-  if (dir.empty()) GTEST_SKIP() << "no shared data at " SLAMDB_SHARED_DATA_DIR;
+  if (dir.empty()) GTEST_SKIP() << "no shared data at " << SLAMDB_SHARED_DATA_DIR;
   const Camera camera = test::ReadCameraYaml(dir + "/camera.yaml");
   const OrbExtractor extractor{OrbOptions()};
   for (int frame : {1, 300}) {

@@ -14,6 +14,7 @@
 #include "features/features_test_util.h"
 #include "features/matcher.h"
 #include "util/check.h"
+#include "test_paths.h"
 
 namespace slamdb {
 namespace {
@@ -645,7 +646,7 @@ TEST(OrbExtractorTest, RejectsColourImages) {
 
 TEST(OrbExtractorTest, RealImageCountSpreadAndLevels) {
   const std::string dir = test::VamrDeskDir();
-  if (dir.empty()) GTEST_SKIP() << "no shared data at " SLAMDB_SHARED_DATA_DIR;
+  if (dir.empty()) GTEST_SKIP() << "no shared data at " << SLAMDB_SHARED_DATA_DIR;
   const Camera camera = test::ReadCameraYaml(dir + "/camera.yaml");
   ASSERT_TRUE(camera.HasDistortion());
   const OrbExtractor extractor{OrbOptions()};

@@ -9,6 +9,7 @@
 #include "io/io_test_util.h"
 #include "util/check.h"
 #include "util/output_path.h"
+#include "test_paths.h"
 
 namespace slamdb {
 namespace {

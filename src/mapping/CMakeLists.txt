@@ -25,5 +25,6 @@ slamdb_add_test(mapping_test
 # Local mapping on real ORB features with ground-truth poses (skipped
 # without ../shared/data).
 slamdb_add_test(mapping_real_test
+  LABELS unit real_data
   SOURCES real_sequence_test.cc
   LIBS slamdb_mapping opencv_imgcodecs opencv_imgproc)

@@ -17,6 +17,7 @@
 #include "estimators/bundle_adjustment.h"
 #include "geometry/align.h"
 #include "mapping/local_mapper.h"
+#include "test_paths.h"
 
 namespace slamdb {
 namespace {
