@@ -176,9 +176,11 @@ std::string Pct(std::optional<double> v) {
 
 void PrintComparison(const std::vector<BenchRun>& runs) {
   std::printf(
-      "\n%-26s %-8s %6s %7s %7s %9s %9s %9s %8s %4s %4s %6s %8s %8s\n",
+      "\n%-26s %-8s %6s %7s %7s %9s %9s %9s %8s %4s %4s %6s %8s %8s %10s %7s "
+      "%8s %6s\n",
       "sequence", "recovery", "frames", "online", "overall", "ate_m", "ate_trk_m",
-      "ate_rec_m", "rpe_m", "maps", "kfs", "points", "track_ms", "rec_ms");
+      "ate_rec_m", "rpe_m", "maps", "kfs", "points", "track_ms", "rec_ms",
+      "ate_glob_m", "wscale", "disp1s_m", "short");
   for (const BenchRun& r : runs) {
     const RunSummary& s = r.summary;
     const StageTimes& t = s.stages;
@@ -186,8 +188,12 @@ void PrintComparison(const std::vector<BenchRun>& runs) {
     if (t.recovered_non_keyframes > 0) {
       rec_ms = t.recover_non_keyframe_ms / t.recovered_non_keyframes;
     }
+    // Scale consistency: ATE under one Sim(3), window scale max/min, 1-s
+    // displacement error and the share of short 1-s stretches.
+    const ScaleConsistency c = s.consistency.value_or(ScaleConsistency{});
     std::printf(
-        "%-26s %-8s %6lld %7s %7s %9s %9s %9s %8s %4lld %4lld %6lld %8s %8s\n",
+        "%-26s %-8s %6lld %7s %7s %9s %9s %9s %8s %4lld %4lld %6lld %8s %8s %10s "
+        "%7s %8s %6s\n",
         r.sequence.c_str(), r.recovery ? "on" : "off",
         static_cast<long long>(s.frames), Pct(s.online_tcr).c_str(),
         Pct(s.overall_tcr).c_str(), FormatOptional("%.4f", s.ate_rmse_m).c_str(),
@@ -197,7 +203,11 @@ void PrintComparison(const std::vector<BenchRun>& runs) {
         static_cast<long long>(s.maps), static_cast<long long>(s.keyframes),
         static_cast<long long>(s.map_points),
         FormatOptional("%.1f", s.mean_track_ms).c_str(),
-        FormatOptional("%.2f", rec_ms).c_str());
+        FormatOptional("%.2f", rec_ms).c_str(),
+        FormatOptional("%.4f", c.ate_rmse).c_str(),
+        FormatOptional("%.2f", c.scale_ratio).c_str(),
+        FormatOptional("%.4f", c.displacement_rmse).c_str(),
+        FormatOptional("%.3f", c.short_stretch_share).c_str());
   }
 }
 

@@ -1,5 +1,7 @@
 #include "app/estimate_io.h"
 
+#include <cstdio>
+
 #include "db/database.h"
 #include "io/trajectory.h"
 #include "util/check.h"
@@ -64,6 +66,65 @@ std::vector<GroundTruthPose> ReadGroundTruth(const std::string& path) {
   }
   if (gt.empty()) throw InputError(path + ": no poses in the ground truth");
   return gt;
+}
+
+void WriteConsistencyFields(const ScaleConsistency& c,
+                            const TrajectoryEvalOptions& options, bool windows,
+                            JsonWriter* json) {
+  JsonWriter& w = *json;
+  w.Field("ate_global_rmse_m", c.ate_rmse)
+      .Field("global_scale",
+             c.gt_from_estimate ? std::optional<double>(c.gt_from_estimate->scale)
+                                : std::nullopt)
+      .Field("window_poses", options.window_poses)
+      .Field("window_scale_min", c.min_window_scale)
+      .Field("window_scale_max", c.max_window_scale)
+      .Field("window_scale_ratio", c.scale_ratio)
+      .Field("stretch_s", options.stretch_seconds)
+      .Field("stretches", c.stretches)
+      .Field("displacement_rmse_m", c.displacement_rmse)
+      .Field("short_stretch_share", c.short_stretch_share);
+  if (!windows) return;
+  w.Key("window_scales").BeginArray();
+  for (const WindowScale& window : c.windows) {
+    w.BeginObject()
+        .Field("first_time_s", window.start_time)
+        .Field("last_time_s", window.end_time)
+        .Field("poses", window.poses)
+        .Field("scale", window.scale)
+        .EndObject();
+  }
+  w.EndArray();
+}
+
+std::string ConsistencyText(const ScaleConsistency& c,
+                            const TrajectoryEvalOptions& options) {
+  const auto fmt = [](const char* format, std::optional<double> v) {
+    if (!v) return std::string("n/a");
+    char buf[64];
+    std::snprintf(buf, sizeof(buf), format, *v);
+    return std::string(buf);
+  };
+  char line[512];
+  std::snprintf(line, sizeof(line),
+                "%-15sATE %s m under one Sim(3) over all maps; window scale "
+                "min %s max %s, max/min %s (%zu windows of %zu poses)\n",
+                "consistency", fmt("%.4f", c.ate_rmse).c_str(),
+                fmt("%.4g", c.min_window_scale).c_str(),
+                fmt("%.4g", c.max_window_scale).c_str(),
+                fmt("%.2f", c.scale_ratio).c_str(), c.windows.size(),
+                options.window_poses);
+  std::string text = line;
+  const std::optional<double> short_pct =
+      c.short_stretch_share ? std::optional<double>(100 * *c.short_stretch_share)
+                            : std::nullopt;
+  std::snprintf(line, sizeof(line),
+                "%-15sdisplacement error rmse %s m over %.3g s (%zu stretches); "
+                "%s%% of them under half the true displacement\n",
+                "stretches", fmt("%.4f", c.displacement_rmse).c_str(),
+                options.stretch_seconds, c.stretches,
+                fmt("%.1f", short_pct).c_str());
+  return text + line;
 }
 
 }  // namespace slamdb

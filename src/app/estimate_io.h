@@ -8,6 +8,7 @@
 
 #include "db/database.h"
 #include "eval/trajectory_eval.h"
+#include "util/json.h"
 
 namespace slamdb {
 
@@ -32,5 +33,20 @@ Estimate EstimateFromFrameRows(const std::vector<FrameRow>& rows,
 Estimate ReadTrajectoryEstimate(const std::string& path);
 // Throws InputError for a missing, malformed or empty file.
 std::vector<GroundTruthPose> ReadGroundTruth(const std::string& path);
+
+// The scale-consistency figures (eval/scale_consistency.h) as JSON fields,
+// the same keys in slamdb_eval --json, the run summary and the bench:
+//   ate_global_rmse_m, global_scale, window_poses, window_scale_min,
+//   window_scale_max, window_scale_ratio, stretch_s, stretches,
+//   displacement_rmse_m, short_stretch_share, and with `windows` the array
+//   window_scales [{first_time_s, last_time_s, poses, scale}] (the summary
+//   JSON stays flat without it).
+void WriteConsistencyFields(const ScaleConsistency& c,
+                            const TrajectoryEvalOptions& options, bool windows,
+                            JsonWriter* w);
+
+// The same in two lines of text, each led by a 15-character label.
+std::string ConsistencyText(const ScaleConsistency& c,
+                            const TrajectoryEvalOptions& options);
 
 }  // namespace slamdb

@@ -10,6 +10,8 @@
 //   of the poses of frames FIRST..LAST, each under its map's alignment;
 //   null without --frames or when none of them has an aligned pose),
 //   tracked, recovered, online_tcr, overall_tcr (null for a trajectory file),
+//   the scale-consistency fields of app/estimate_io.h (ate_global_rmse_m,
+//   window_scale_ratio, displacement_rmse_m, short_stretch_share, ...),
 //   maps: [{map_id, poses, matched, aligned, ate_rmse_m, rpe_trans_rmse_m,
 //           rpe_rot_rmse_deg, scale}].
 // Figures that cannot be computed (no alignment, no RPE pair, no recovered
@@ -132,6 +134,7 @@ std::string JsonReport(const Estimate& est, const std::string& gt_path,
           Apply(est.tcr, [](const TcrStats& t) { return t.recovered; }));
   w.Field("online_tcr", est.tcr ? est.tcr->online_tcr : std::nullopt);
   w.Field("overall_tcr", est.tcr ? est.tcr->overall_tcr : std::nullopt);
+  WriteConsistencyFields(r.consistency, options, true, &w);
   w.Key("maps").BeginArray();
   for (const MapEval& m : r.maps) {
     w.BeginObject();
@@ -203,6 +206,7 @@ std::string TableReport(const Estimate& est, const std::string& gt_path,
                          " deg  (" + std::to_string(r.rpe->pairs) + " pairs)"
                    : std::string("n/a (no pair)"));
   row("scale", Fmt("%.6f", r.scale));
+  s << ConsistencyText(r.consistency, options);
   if (est.tcr) {
     row("TCR", "online " + Fmt("%.4f", est.tcr->online_tcr) + "  overall " +
                    Fmt("%.4f", est.tcr->overall_tcr) + "  (tracked " +
@@ -239,7 +243,8 @@ int RunSlamdbEval(int argc, char** argv) {
   return RunTool(kProgram, [&]() {
     ArgParser args(kProgram,
                    "--gt GT.txt (--db RUN.db | --trajectory EST.txt) [--json] "
-                   "[--se3] [--max-diff S] [--rpe-delta S] [--frames FIRST:LAST]");
+                   "[--se3] [--max-diff S] [--rpe-delta S] [--frames FIRST:LAST] "
+                   "[--window-poses N] [--stretch S]");
     args.AddOption("gt", "ground truth, TUM format (camera-to-world)");
     args.AddOption("db", "slamdb database of the run");
     args.AddOption("trajectory",
@@ -254,6 +259,10 @@ int RunSlamdbEval(int argc, char** argv) {
     args.AddOption("frames",
                    "also the ATE of frames FIRST..LAST alone (with --db; "
                    "same alignment)");
+    args.AddOption("window-poses",
+                   "matched poses per window of the window-scale fit (100)");
+    args.AddOption("stretch",
+                   "length of the displacement stretches, s (1.0)");
     if (!args.ParseOrPrintHelp(argc, argv)) return 0;
     if (args.Has("db") == args.Has("trajectory")) {
       throw UsageError("give exactly one of --db and --trajectory");
@@ -269,8 +278,12 @@ int RunSlamdbEval(int argc, char** argv) {
     options.max_time_difference =
         args.GetDouble("max-diff", options.max_time_difference);
     options.rpe_delta = args.GetDouble("rpe-delta", options.rpe_delta);
+    const int window_poses = args.GetInt("window-poses", 100);
+    if (window_poses < 3) throw UsageError("--window-poses must be >= 3");
+    options.window_poses = static_cast<size_t>(window_poses);
+    options.stretch_seconds = args.GetDouble("stretch", options.stretch_seconds);
     if (!options.Check())
-      throw UsageError("--max-diff and --rpe-delta must be > 0");
+      throw UsageError("--max-diff, --rpe-delta and --stretch must be > 0");
 
     const std::string gt_path = args.Get("gt");
     const std::vector<GroundTruthPose> gt = ReadGroundTruth(gt_path);

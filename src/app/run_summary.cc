@@ -78,6 +78,7 @@ RunSummary SummarizeRun(const Database& db, const std::vector<FrameRow>& rows,
     if (r.ate_recovered) s.ate_recovered_rmse_m = r.ate_recovered->rmse;
     if (r.rpe) s.rpe_trans_rmse_m = r.rpe->trans_rmse;
     s.scale = r.scale;
+    s.consistency = r.consistency;
   }
   return s;
 }
@@ -111,6 +112,7 @@ void WriteRunSummaryFields(const RunSummary& s, JsonWriter* json) {
       .Field("ate_recovered_rmse_m", s.ate_recovered_rmse_m)
       .Field("first10_track_ms", s.first10_track_ms)
       .Field("last10_track_ms", s.last10_track_ms);
+  WriteConsistencyFields(s.consistency.value_or(ScaleConsistency{}), {}, false, &w);
   // Mean per frame of each tracking stage (ms), local mapping per keyframe.
   const StageTimes& t = s.stages;
   const double n = t.frames > 0 ? static_cast<double>(t.frames) : 1.0;
@@ -224,6 +226,7 @@ void PrintRunSummary(const RunSummary& s) {
                 FormatOptional("%.4f", s.ate_recovered_rmse_m).c_str());
     std::printf("RPE            trans rmse %s m (delta 1 s)\n",
                 FormatOptional("%.4f", s.rpe_trans_rmse_m).c_str());
+    if (s.consistency) std::printf("%s", ConsistencyText(*s.consistency, {}).c_str());
   }
 }
 

@@ -29,6 +29,8 @@ struct RunSummary {
   std::optional<double> ate_rmse_m, rpe_trans_rmse_m, scale;
   // ATE of the tracked and of the recovered frames alone (same alignment).
   std::optional<double> ate_tracked_rmse_m, ate_recovered_rmse_m;
+  // Window scales and 1-s stretches under one alignment (with ground truth).
+  std::optional<ScaleConsistency> consistency;
   StageTimes stages;
 };
 

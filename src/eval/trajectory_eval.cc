@@ -90,11 +90,21 @@ RpeSums MapRpe(const std::vector<const MatchedPose*>& matches,
   return sums;
 }
 
+ScaleConsistencyOptions ConsistencyOptions(const TrajectoryEvalOptions& o) {
+  ScaleConsistencyOptions c;
+  c.alignment = o.alignment;
+  c.window_poses = o.window_poses;
+  c.stretch_seconds = o.stretch_seconds;
+  c.max_time_difference = o.max_time_difference;
+  return c;
+}
+
 }  // namespace
 
 bool TrajectoryEvalOptions::Check() const {
   return std::isfinite(max_time_difference) && max_time_difference > 0 &&
-         std::isfinite(rpe_delta) && rpe_delta > 0;
+         std::isfinite(rpe_delta) && rpe_delta > 0 &&
+         ConsistencyOptions(*this).Check();
 }
 
 std::optional<ErrorStats> ComputeErrorStats(std::vector<double> errors) {
@@ -198,6 +208,17 @@ TrajectoryEval EvaluateTrajectory(
     result.scale = largest_aligned->gt_from_estimate->scale;
   for (auto& [map_id, map_eval] : maps)
     result.maps.push_back(std::move(map_eval));
+
+  std::vector<PositionPair> pairs;
+  for (const MatchedPose& m : result.matches) {
+    PositionPair p;
+    p.timestamp = estimate[m.estimate_index].timestamp;
+    p.estimate = estimate[m.estimate_index].world_from_cam.translation;
+    p.ground_truth = ground_truth[m.ground_truth_index].world_from_cam.translation;
+    pairs.push_back(p);
+  }
+  result.consistency =
+      EvaluateScaleConsistency(std::move(pairs), ConsistencyOptions(options));
   return result;
 }
 

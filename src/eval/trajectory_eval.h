@@ -19,6 +19,11 @@
 //   relative translation multiplied by the map's alignment scale; RPE reports
 //   the RMSE of its translation norms (ground-truth units) and of its rotation
 //   angles (degrees). Relative motion across maps is never compared.
+// - Consistency (eval/scale_consistency.h): one alignment over every map's
+//   matched poses (global ATE), the scale of each window of `window_poses`
+//   matched poses, and the displacement error and short share of the
+//   `stretch_seconds` stretches under the global alignment. These show scale
+//   drift and split maps, which the per-map figures above hide.
 // - TCR (Dou et al. 2024): online = tracked / input frames, overall =
 //   (tracked + recovered) / input frames.
 //
@@ -30,6 +35,7 @@
 #include <optional>
 #include <vector>
 
+#include "eval/scale_consistency.h"
 #include "geometry/align.h"
 #include "geometry/rigid3.h"
 #include "scene/types.h"
@@ -56,6 +62,9 @@ struct TrajectoryEvalOptions {
   double max_time_difference = 0.02;
   // Time between the two poses of an RPE pair, in seconds.
   double rpe_delta = 1.0;
+  // Scale consistency: poses per window, and the stretch length in seconds.
+  size_t window_poses = 100;
+  double stretch_seconds = 1.0;
 
   bool Check() const;
 };
@@ -112,6 +121,8 @@ struct TrajectoryEval {
   // The alignment scale of the aligned map with the most matched poses
   // (lowest map_id on ties); nullopt when no map could be aligned.
   std::optional<double> scale;
+  // Over every matched pose of every map, under one alignment.
+  ScaleConsistency consistency;
 };
 
 // Precondition: options.Check().
