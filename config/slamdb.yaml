@@ -54,6 +54,14 @@ tracking:
   # A keyframe is due after more than this many frames (ORB-SLAM: the frame
   # rate; 0 takes the sequence's frame rate) ...
   keyframe_max_frames: 0
+  # ... or after more than this many while local mapping is idle (ORB-SLAM:
+  # 0; in --sequential mode local mapping is always idle) ...
+  keyframe_min_frames: 0
+  # Final poses of tracked non-keyframes follow their reference keyframe,
+  # and culled keyframes the nearest surviving one, through every later
+  # bundle adjustment (ORB-SLAM3's trajectory). Off: tracking-time poses
+  # (measured: better on vamr_desk so far, see tracking/tracker.h).
+  frames_follow_keyframes: false
   # ... when the frame tracks fewer than this share of the reference
   # keyframe's points (ORB-SLAM monocular: 0.9).
   keyframe_ref_ratio: 0.9

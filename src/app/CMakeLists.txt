@@ -10,6 +10,7 @@ add_library(slamdb_app
   estimate_io.cc
   eval_tool.cc
   export_tool.cc
+  frame_pose_links.cc
   map_loader.cc
   perturb_tool.cc
   recover_tool.cc
@@ -28,5 +29,5 @@ target_link_libraries(slamdb_app PUBLIC slamdb_db slamdb_eval slamdb_export slam
 target_compile_definitions(slamdb_app PRIVATE SLAMDB_VERSION="${PROJECT_VERSION}")
 
 slamdb_add_test(app_test
-  SOURCES config_test.cc
+  SOURCES config_test.cc frame_pose_links_test.cc
   LIBS slamdb_app)

@@ -44,6 +44,8 @@ std::vector<Binding> Bindings(SlamdbConfig* c) {
       {"tracking", "initialize_from_frame",
        &c->tracking.initialize_from_frame},
       {"tracking", "keyframe_max_frames", &c->tracking.keyframes.max_frames},
+      {"tracking", "keyframe_min_frames", &c->tracking.keyframes.min_frames},
+      {"tracking", "frames_follow_keyframes", &c->tracking.frames_follow_keyframes},
       {"tracking", "keyframe_ref_ratio", &c->tracking.keyframes.ref_ratio},
       {"mapping", "triangulation_neighbors",
        &c->mapping.point_creation.num_neighbors},

@@ -9,6 +9,7 @@
 #include <thread>
 #include <unordered_map>
 
+#include "app/frame_pose_links.h"
 #include "app/map_loader.h"
 #include "app/walk_triangulator.h"
 #include "db/database_writer.h"
@@ -42,14 +43,6 @@ void LogEvent(const EventRecord& e) {
   LogInfo(text);
 }
 
-// A tracked non-keyframe and the keyframe its pose is relative to, so its
-// final pose can follow that keyframe after bundle adjustment.
-struct PoseLink {
-  frame_t frame_id = kInvalidFrameId;
-  frame_t keyframe_id = kInvalidFrameId;
-  Rigid3d cam_from_keyframe;
-};
-
 }  // namespace
 
 struct SlamSystem::Impl {
@@ -63,7 +56,8 @@ struct SlamSystem::Impl {
         tracker(config.tracking, camera, extractor.ScaleFactors(), &ids),
         mapper(config.mapping, camera, extractor.ScaleFactors(), &ids),
         writer(db, config.database, /*threaded=*/!options.sequential),
-        db_path(db->path()) {
+        db_path(db->path()),
+        pose_links(config.tracking.frames_follow_keyframes) {
     if (options.recovery) {
       recovery.emplace(config.recovery, camera, extractor.ScaleFactors(),
                        MakeWalkTriangulator(camera, extractor.ScaleFactors(),
@@ -189,11 +183,10 @@ struct SlamSystem::Impl {
       if (f.recovered && !f.is_keyframe && f.best_keyframe != kInvalidFrameId &&
           map_->HasKeyframe(f.best_keyframe)) {
         // Its final pose follows the keyframe, as a tracked frame's does.
-        std::lock_guard<std::mutex> lock(impl_->links_mutex);
-        impl_->links.push_back(
-            {f.frame_id, f.best_keyframe,
-             f.cam_from_world *
-                 map_->keyframe(f.best_keyframe).cam_from_world.Inverse()});
+        impl_->pose_links.AddFrameLink(
+            f.frame_id, f.best_keyframe,
+            f.cam_from_world *
+                map_->keyframe(f.best_keyframe).cam_from_world.Inverse());
       }
       std::lock_guard<std::mutex> lock(impl_->times_mutex);
       StageTimes& t = impl_->times;
@@ -406,29 +399,23 @@ struct SlamSystem::Impl {
   // change lands in one transaction) and remembers keyframe poses.
   void ApplyDelta(MapDelta delta) {
     if (delta.empty()) return;
-    {
-      std::lock_guard<std::mutex> lock(keyframe_mutex);
-      for (const auto& [frame_id, pose] : delta.keyframe_poses) {
-        keyframe_poses[frame_id] = pose;
-      }
+    for (const auto& [frame_id, pose] : delta.keyframe_poses) {
+      pose_links.SetKeyframePose(frame_id, delta.map_id, pose);
     }
+    for (frame_t id : delta.erased_keyframes) pose_links.EraseKeyframe(id);
     writer.Push([delta = std::move(delta)](Database& db) { WriteMapDelta(delta, &db); });
   }
 
   std::optional<Rigid3d> KeyframePose(frame_t id, const MapSnapshot& map) {
     if (map && map->HasKeyframe(id)) return map->keyframe(id).cam_from_world;
-    std::lock_guard<std::mutex> lock(keyframe_mutex);
-    auto it = keyframe_poses.find(id);
-    if (it == keyframe_poses.end()) return std::nullopt;
-    return it->second;
+    return pose_links.KeyframePose(id);
   }
 
   void Resume(Map map, frame_t last_frame_id, point3d_t next_point_id,
               map_t next_map_id) {
     ids.Reserve(next_point_id, next_map_id);
-    {
-      std::lock_guard<std::mutex> lock(keyframe_mutex);
-      for (const auto& [id, kf] : map.keyframes()) keyframe_poses[id] = kf.cam_from_world;
+    for (const auto& [id, kf] : map.keyframes()) {
+      pose_links.SetKeyframePose(id, map.id(), kf.cam_from_world);
     }
     // No proposal is queued yet, so the mapper thread is idle: the map owner
     // is called from here once. Its delta is dropped: the rows exist.
@@ -516,9 +503,8 @@ struct SlamSystem::Impl {
         record.cam_from_world &&
         record.reference_keyframe_id != kInvalidFrameId) {
       if (auto kf = KeyframePose(record.reference_keyframe_id, snapshot)) {
-        std::lock_guard<std::mutex> lock(links_mutex);
-        links.push_back({frame_id, record.reference_keyframe_id,
-                         *record.cam_from_world * kf->Inverse()});
+        pose_links.AddFrameLink(frame_id, record.reference_keyframe_id,
+                                *record.cam_from_world * kf->Inverse());
       }
     }
     const bool frame_tracked = record.status == FrameStatus::kTracked;
@@ -582,18 +568,8 @@ struct SlamSystem::Impl {
     }
     WaitForMapper();  // Keyframes recovery sent.
     RethrowMapperError();
-    std::unordered_map<frame_t, Rigid3d> final_poses;
-    {
-      std::lock_guard<std::mutex> lock(keyframe_mutex);
-      final_poses = keyframe_poses;
-    }
-    std::vector<std::pair<frame_t, Rigid3d>> updates;
-    std::lock_guard<std::mutex> lock(links_mutex);
-    for (const PoseLink& link : links) {
-      auto it = final_poses.find(link.keyframe_id);
-      if (it == final_poses.end()) continue;
-      updates.emplace_back(link.frame_id, link.cam_from_keyframe * it->second);
-    }
+    // Non-keyframes and culled keyframes follow their keyframes' final poses.
+    std::vector<std::pair<frame_t, Rigid3d>> updates = pose_links.FinalPoses();
     writer.Push([updates = std::move(updates)](Database& db) {
       for (const auto& [frame_id, pose] : updates) db.UpdateFramePose(frame_id, pose);
       db.MarkRunFinished();  // The run is complete with this transaction.
@@ -628,9 +604,9 @@ struct SlamSystem::Impl {
   const std::string db_path;
   std::optional<RecoveryWorker> recovery;
 
-  // Pose links of tracked and recovered non-keyframes.
-  std::mutex links_mutex;
-  std::vector<PoseLink> links;  // GUARDED_BY(links_mutex)
+  // Keyframe poses (kept after culling) and the links of tracked and
+  // recovered non-keyframes to them; thread-safe.
+  FramePoseLinks pose_links;
 
   // Serializes the senders of proposals (tracker, recovery).
   std::mutex send_mutex;
@@ -664,11 +640,6 @@ struct SlamSystem::Impl {
   int64_t points_published = 0;        // GUARDED_BY(mapper_mutex)
   std::exception_ptr mapper_error;     // GUARDED_BY(mapper_mutex)
   std::exception_ptr recovery_error;   // GUARDED_BY(mapper_mutex)
-
-  // Latest pose of every keyframe ever made (kept after culling, so the
-  // frames that referred to a culled keyframe still follow its last pose).
-  std::mutex keyframe_mutex;
-  std::unordered_map<frame_t, Rigid3d> keyframe_poses;  // GUARDED_BY(keyframe_mutex)
 
   // Stage totals, written by the tracker and the mapper thread.
   std::mutex times_mutex;

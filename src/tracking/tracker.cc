@@ -403,6 +403,13 @@ void Tracker::Impl::AcceptFrame(TrackedFrame frame, frame_t best_keyframe,
     idle.mapping_idle = true;
     out->keyframe_deferred = NeedNewKeyframe(idle, options.keyframes);
   }
+  if (!need && options.frames_follow_keyframes) {
+    // Its final pose follows this keyframe's (app's FramePoseLinks); a
+    // keyframe the map does not hold yet cannot be followed: the best one.
+    record.reference_keyframe_id =
+        map().HasKeyframe(reference_keyframe.frame_id) ? reference_keyframe.frame_id
+                                                       : best_keyframe;
+  }
   if (need) {
     Keyframe keyframe;
     keyframe.frame_id = frame.id;

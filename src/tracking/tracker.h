@@ -96,6 +96,16 @@ struct TrackerOptions {
   // initialization, such as ORB-SLAM3's at frame 142 of vamr_desk, on
   // frames whose content is not degraded. 0: from the first frame.
   int initialize_from_frame = 0;
+  // Tracked non-keyframes name their reference keyframe
+  // (FrameRecord::reference_keyframe_id), and app makes their final poses
+  // follow it, and a culled keyframe's follow its nearest survivor, through
+  // every later bundle adjustment (ORB-SLAM3's trajectory output). Off:
+  // they keep their tracking-time poses. Off by default, measured: on
+  // vamr_desk frames 0-389 (where the ground truth holds) ATE 3.0 mm off,
+  // 7.3-8.6 mm on, because local BA of the later frames, where the board is
+  // moved by hand, deforms the early keyframes; kitti00_200 unchanged
+  // (1.052 m either way).
+  bool frames_follow_keyframes = false;
 
   bool Check() const;
 };

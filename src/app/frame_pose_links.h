@@ -1,0 +1,73 @@
+// Final poses of frames that follow keyframes. A tracked or recovered
+// non-keyframe is linked to a keyframe by its pose relative to it; a
+// keyframe culled from the map is linked in the same way to the surviving
+// keyframe of its map nearest in frame id. At the end of a run every linked
+// frame gets cam_from_world = cam_from_keyframe * (the keyframe's final
+// pose), through the chain of culled keyframes, so that the trajectory
+// follows every bundle adjustment of the map (ORB-SLAM3 writes its
+// trajectory the same way: each frame relative to its reference keyframe, a
+// culled keyframe relative to its parent).
+//
+// Thread-safe: the tracker, the mapper's deltas and the recovery worker call
+// it from their threads.
+#pragma once
+
+#include <map>
+#include <mutex>
+#include <optional>
+#include <utility>
+#include <vector>
+
+#include "geometry/rigid3.h"
+#include "scene/types.h"
+
+namespace slamdb {
+
+class FramePoseLinks {
+ public:
+  // chain_culled_keyframes false: a culled keyframe keeps its last pose
+  // (and so do the frames linked to it); nothing is written for it.
+  explicit FramePoseLinks(bool chain_culled_keyframes)
+      : chain_culled_keyframes_(chain_culled_keyframes) {}
+
+  // The keyframe's latest pose (a new keyframe, or bundle adjustment).
+  void SetKeyframePose(frame_t keyframe, map_t map, const Rigid3d& cam_from_world);
+  // The keyframe left its map: it follows the nearest surviving keyframe of
+  // that map from now on (and keeps its last pose when there is none, or
+  // without chain_culled_keyframes).
+  void EraseKeyframe(frame_t keyframe);
+  // `frame`'s pose is cam_from_keyframe * the keyframe's final pose.
+  void AddFrameLink(frame_t frame, frame_t keyframe, const Rigid3d& cam_from_keyframe);
+
+  // The latest pose of a keyframe ever set, culled ones included.
+  std::optional<Rigid3d> KeyframePose(frame_t keyframe) const;
+  // Every linked frame and every culled keyframe that follows another with
+  // its final pose.
+  std::vector<std::pair<frame_t, Rigid3d>> FinalPoses() const;
+
+ private:
+  struct KeyframeEntry {
+    map_t map = kInvalidMapId;
+    Rigid3d cam_from_world;
+    bool erased = false;
+    // For an erased keyframe with a parent: the parent and the pose
+    // relative to it.
+    frame_t parent = kInvalidFrameId;
+    Rigid3d cam_from_parent;
+  };
+  struct FrameLink {
+    frame_t frame = kInvalidFrameId;
+    frame_t keyframe = kInvalidFrameId;
+    Rigid3d cam_from_keyframe;
+  };
+
+  // The final pose of a keyframe, through its chain of parents.
+  Rigid3d FinalKeyframePose(frame_t keyframe) const;
+
+  const bool chain_culled_keyframes_;
+  mutable std::mutex mutex_;
+  std::map<frame_t, KeyframeEntry> keyframes_;  // GUARDED_BY(mutex_)
+  std::vector<FrameLink> frames_;               // GUARDED_BY(mutex_)
+};
+
+}  // namespace slamdb
