@@ -54,15 +54,16 @@ struct FrameRange {
   std::optional<ErrorStats> ate;
 };
 
-// Parses "FIRST:LAST" (0 <= FIRST <= LAST); throws UsageError.
-FrameRange ParseFrameRange(const std::string& text) {
+// Parses "FIRST:LAST" (0 <= FIRST <= LAST) given to `flag`; throws
+// UsageError.
+FrameRange ParseFrameRange(const std::string& text, const std::string& flag) {
   const size_t colon = text.find(':');
   const std::optional<long long> first =
       colon == std::string::npos ? std::nullopt : ParseInt(text.substr(0, colon));
   const std::optional<long long> last =
       colon == std::string::npos ? std::nullopt : ParseInt(text.substr(colon + 1));
   if (!first || !last || *first < 0 || *last < *first) {
-    throw UsageError("--frames must be FIRST:LAST with 0 <= FIRST <= LAST, not '" +
+    throw UsageError(flag + " must be FIRST:LAST with 0 <= FIRST <= LAST, not '" +
                      text + "'");
   }
   FrameRange range;
@@ -83,6 +84,20 @@ std::optional<ErrorStats> FrameRangeAte(const Estimate& est,
     }
   }
   return ComputeErrorStats(std::move(errors));
+}
+
+// Keeps the poses of frames FIRST..LAST alone (--only-frames).
+void KeepFrames(const FrameRange& range, Estimate* est) {
+  Estimate kept = *est;
+  kept.poses.clear();
+  kept.frame_ids.clear();
+  for (size_t i = 0; i < est->poses.size(); ++i) {
+    const frame_t id = est->frame_ids[i];
+    if (id < range.first || id > range.last) continue;
+    kept.poses.push_back(est->poses[i]);
+    kept.frame_ids.push_back(id);
+  }
+  *est = std::move(kept);
 }
 
 std::string RangeText(const FrameRange& range) {
@@ -244,7 +259,7 @@ int RunSlamdbEval(int argc, char** argv) {
     ArgParser args(kProgram,
                    "--gt GT.txt (--db RUN.db | --trajectory EST.txt) [--json] "
                    "[--se3] [--max-diff S] [--rpe-delta S] [--frames FIRST:LAST] "
-                   "[--window-poses N] [--stretch S]");
+                   "[--only-frames FIRST:LAST] [--window-poses N] [--stretch S]");
     args.AddOption("gt", "ground truth, TUM format (camera-to-world)");
     args.AddOption("db", "slamdb database of the run");
     args.AddOption("trajectory",
@@ -259,6 +274,10 @@ int RunSlamdbEval(int argc, char** argv) {
     args.AddOption("frames",
                    "also the ATE of frames FIRST..LAST alone (with --db; "
                    "same alignment)");
+    args.AddOption("only-frames",
+                   "evaluate the poses of frames FIRST..LAST alone, alignment "
+                   "included (with --db; e.g. the stretch where the ground "
+                   "truth holds)");
     args.AddOption("window-poses",
                    "matched poses per window of the window-scale fit (100)");
     args.AddOption("stretch",
@@ -270,7 +289,7 @@ int RunSlamdbEval(int argc, char** argv) {
     std::optional<FrameRange> range;
     if (args.Has("frames")) {
       if (!args.Has("db")) throw UsageError("--frames needs --db");
-      range = ParseFrameRange(args.Get("frames"));
+      range = ParseFrameRange(args.Get("frames"), "--frames");
     }
     TrajectoryEvalOptions options;
     options.alignment =
@@ -287,9 +306,14 @@ int RunSlamdbEval(int argc, char** argv) {
 
     const std::string gt_path = args.Get("gt");
     const std::vector<GroundTruthPose> gt = ReadGroundTruth(gt_path);
-    const Estimate est = args.Has("db")
-                             ? ReadDatabaseEstimate(args.Get("db"))
-                             : ReadTrajectoryEstimate(args.Get("trajectory"));
+    if (args.Has("only-frames") && !args.Has("db")) {
+      throw UsageError("--only-frames needs --db");
+    }
+    Estimate est = args.Has("db") ? ReadDatabaseEstimate(args.Get("db"))
+                                  : ReadTrajectoryEstimate(args.Get("trajectory"));
+    if (args.Has("only-frames")) {
+      KeepFrames(ParseFrameRange(args.Get("only-frames"), "--only-frames"), &est);
+    }
     const TrajectoryEval result = EvaluateTrajectory(est.poses, gt, options);
     if (range) range->ate = FrameRangeAte(est, result, *range);
     std::cout << (args.Has("json")
