@@ -49,4 +49,34 @@ std::vector<std::pair<size_t, size_t>> AssociateTimestamps(
   return matches;
 }
 
+std::vector<std::pair<size_t, size_t>> PairsAtDelta(
+    const std::vector<double>& times, double delta, double max_difference) {
+  THROW_CHECK_GT(delta, 0.0);
+  THROW_CHECK_GT(max_difference, 0.0);
+  std::vector<std::pair<size_t, size_t>> pairs;
+  if (times.size() < 2) return pairs;
+  std::vector<double> intervals;
+  for (size_t i = 1; i < times.size(); ++i) {
+    intervals.push_back(times[i] - times[i - 1]);
+  }
+  const size_t mid = intervals.size() / 2;
+  std::nth_element(intervals.begin(), intervals.begin() + mid, intervals.end());
+  double median = intervals[mid];
+  if (intervals.size() % 2 == 0) {
+    median = 0.5 * (median + *std::max_element(intervals.begin(), intervals.begin() + mid));
+  }
+  const double tolerance = std::max(0.5 * median, max_difference);
+  for (size_t i = 0; i < times.size(); ++i) {
+    const double target = times[i] + delta;
+    // Closest timestamp to target: the first one >= target or its predecessor.
+    size_t j = std::lower_bound(times.begin(), times.end(), target) - times.begin();
+    if (j == times.size() || (j > 0 && target - times[j - 1] <= times[j] - target)) {
+      --j;
+    }
+    if (j <= i || std::abs(times[j] - target) > tolerance) continue;
+    pairs.emplace_back(i, j);
+  }
+  return pairs;
+}
+
 }  // namespace slamdb

@@ -17,4 +17,13 @@ std::vector<std::pair<size_t, size_t>> AssociateTimestamps(
     const std::vector<double>& first, const std::vector<double>& second,
     double max_difference);
 
+// Pairs of one sorted timestamp list `delta` seconds apart (TUM's
+// evaluate_rpe --fixed_delta): each i with the j whose time is closest to
+// times[i] + delta, kept when j > i and |times[j] - times[i] - delta| <=
+// max(half the median interval, max_difference), so that pairs never span
+// a gap. Returns (i, j) by increasing i. Preconditions: `times` ascending,
+// delta > 0, max_difference > 0.
+std::vector<std::pair<size_t, size_t>> PairsAtDelta(
+    const std::vector<double>& times, double delta, double max_difference);
+
 }  // namespace slamdb

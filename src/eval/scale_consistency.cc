@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "eval/associate.h"
 #include "util/check.h"
 
 namespace slamdb {
@@ -66,26 +67,14 @@ void ComputeWindows(const std::vector<PositionPair>& pairs,
 void ComputeStretches(const std::vector<PositionPair>& pairs,
                       const ScaleConsistencyOptions& options,
                       ScaleConsistency* out) {
-  if (pairs.size() < 2) return;
-  std::vector<double> times, intervals;
+  std::vector<double> times;
   for (const PositionPair& p : pairs) times.push_back(p.timestamp);
-  for (size_t i = 1; i < times.size(); ++i)
-    intervals.push_back(times[i] - times[i - 1]);
-  const double tolerance =
-      std::max(0.5 * MedianOf(intervals), options.max_time_difference);
   const Sim3d& align = *out->gt_from_estimate;
 
   std::vector<double> true_lengths, est_lengths;
   double sum_sq = 0;
-  for (size_t i = 0; i < times.size(); ++i) {
-    const double target = times[i] + options.stretch_seconds;
-    size_t j =
-        std::lower_bound(times.begin(), times.end(), target) - times.begin();
-    if (j == times.size() ||
-        (j > 0 && target - times[j - 1] <= times[j] - target)) {
-      --j;
-    }
-    if (j <= i || std::abs(times[j] - target) > tolerance) continue;
+  for (const auto& [i, j] : PairsAtDelta(times, options.stretch_seconds,
+                                         options.max_time_difference)) {
     const Eigen::Vector3d est = align.scale * (align.rotation *
         (pairs[j].estimate - pairs[i].estimate));
     const Eigen::Vector3d gt = pairs[j].ground_truth - pairs[i].ground_truth;

@@ -48,29 +48,12 @@ RpeSums MapRpe(const std::vector<const MatchedPose*>& matches,
                const std::vector<GroundTruthPose>& ground_truth, double scale,
                const TrajectoryEvalOptions& options) {
   RpeSums sums;
-  if (matches.size() < 2) return sums;
   std::vector<double> times;
   for (const MatchedPose* m : matches) {
     times.push_back(estimate[m->estimate_index].timestamp);
   }
-  std::vector<double> intervals;
-  for (size_t i = 1; i < times.size(); ++i) {
-    intervals.push_back(times[i] - times[i - 1]);
-  }
-  const double tolerance =
-      std::max(0.5 * Median(intervals), options.max_time_difference);
-
-  for (size_t i = 0; i < times.size(); ++i) {
-    const double target = times[i] + options.rpe_delta;
-    // Closest timestamp to target: the first one >= target or its predecessor.
-    size_t j =
-        std::lower_bound(times.begin(), times.end(), target) - times.begin();
-    if (j == times.size() ||
-        (j > 0 && target - times[j - 1] <= times[j] - target)) {
-      --j;
-    }
-    if (j <= i || std::abs(times[j] - target) > tolerance) continue;
-
+  for (const auto& [i, j] :
+       PairsAtDelta(times, options.rpe_delta, options.max_time_difference)) {
     const Rigid3d& est_i = estimate[matches[i]->estimate_index].world_from_cam;
     const Rigid3d& est_j = estimate[matches[j]->estimate_index].world_from_cam;
     const Rigid3d& gt_i =
