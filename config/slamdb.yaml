@@ -72,6 +72,10 @@ mapping:
   # Free keyframes in local bundle adjustment, best covisible first (0: all
   # covisible keyframes, as ORB-SLAM).
   local_ba_max_keyframes: 0
+  # New points nearer to either keyframe than this share of its median
+  # scene depth are dropped (0: none are; ORB-SLAM has no such test): moving
+  # objects triangulate near the camera and shrink the map.
+  min_point_depth_share: 0.3
   # Remove redundant keyframes (90% of their points seen by 3 others).
   cull_keyframes: true
 

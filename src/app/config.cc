@@ -50,6 +50,7 @@ std::vector<Binding> Bindings(SlamdbConfig* c) {
       {"mapping", "triangulation_neighbors",
        &c->mapping.point_creation.num_neighbors},
       {"mapping", "local_ba_max_keyframes", &c->mapping.local_ba.max_local_keyframes},
+      {"mapping", "min_point_depth_share", &c->mapping.point_creation.min_depth_share},
       {"mapping", "cull_keyframes", &c->mapping.cull_keyframes},
       {"recovery", "min_inliers", &c->recovery.registration.min_inliers},
       {"recovery", "neighbor_radius_px",

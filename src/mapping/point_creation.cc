@@ -26,6 +26,7 @@ std::optional<double> SquaredReprojectionError(const Keyframe& kf,
 
 bool PointCreationOptions::Check() const {
   return num_neighbors >= 1 && min_baseline_depth_ratio >= 0 &&
+         min_depth_share >= 0 && min_depth_share < 1 &&
          max_parallax_cos > 0 && max_parallax_cos <= 1 &&
          reprojection_chi2 > 0 && scale_consistency_factor >= 1 &&
          search.Check();
@@ -90,6 +91,9 @@ std::vector<point3d_t> CreateNewMapPoints(frame_t keyframe_id,
   std::vector<point3d_t> created;
   const std::vector<frame_t> neighbors =
       CovisibleKeyframes(map, keyframe_id, options.num_neighbors, context);
+  // The new keyframe's median depth before any of its new points.
+  const double min_depth1 = options.min_depth_share *
+                            SceneMedianDepth(map, keyframe_id).value_or(0.0);
   for (frame_t other_id : neighbors) {
     const Keyframe& kf1 = map.keyframe(keyframe_id);
     const Keyframe& kf2 = map.keyframe(other_id);
@@ -99,12 +103,17 @@ std::vector<point3d_t> CreateNewMapPoints(frame_t keyframe_id,
         baseline / *median_depth < options.min_baseline_depth_ratio) {
       continue;
     }
+    const double min_depth2 = options.min_depth_share * *median_depth;
     const std::vector<KeypointPair> pairs =
         SearchForTriangulation(kf1, kf2, context, options.search);
     for (const KeypointPair& pair : pairs) {
       const std::optional<Eigen::Vector3d> x = TriangulateKeypointPair(
           kf1, pair.idx1, kf2, pair.idx2, context, options);
       if (!x) continue;
+      if ((kf1.cam_from_world * *x).z() < min_depth1 ||
+          (kf2.cam_from_world * *x).z() < min_depth2) {
+        continue;
+      }
       MapPoint point;
       point.id = ids->NewPointId();
       point.position = *x;

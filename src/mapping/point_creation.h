@@ -33,6 +33,19 @@ struct PointCreationOptions {
   // agree with the ratio of the octave scales within a factor of
   // scale_consistency_factor * scale_factor (ORB-SLAM's ratioFactor 1.5).
   double scale_consistency_factor = 1.5;
+  // A new point nearer to either keyframe than this share of that
+  // keyframe's median scene depth (the new keyframe's before its new points)
+  // is dropped; 0: no such test (ORB-SLAM has none). On vamr_desk, where a
+  // hand moves the checkerboard over the desk from frame 390 while the camera
+  // barely moves, the board's moving features triangulate close to the
+  // camera, tracking follows those points, and the map shrank 24x (median
+  // depth of the matched points over their true depth, per 100 frames,
+  // tools/plane_depth_scale.py); 0.3: 2.4x. kitti00_200 --sequential ATE
+  // 1.052 -> 1.070 m, threaded within run-to-run noise (1.05-1.30 m). 0.5
+  // keeps the map at 2.1x but its local BAs in the moving-board frames then
+  // pull the early keyframes 4-6 cm off (vamr_desk frames 0-389 ATE 10 mm
+  // instead of 3 mm).
+  double min_depth_share = 0.3;
   TriangulationSearchOptions search;
 
   bool Check() const;

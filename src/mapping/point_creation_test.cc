@@ -135,6 +135,49 @@ TEST_F(PointCreationTest, RecoveredKeyframesMakeRecoveryPoints) {
   }
 }
 
+TEST_F(PointCreationTest, PointsNearerThanAShareOfTheMedianDepthAreDropped) {
+  const std::vector<const test::SyntheticKeyframe*> kfs = {&kfs_[0], &kfs_[1],
+                                                           &kfs_[2]};
+  std::vector<int> planted;
+  const std::vector<int> common = test::CommonLabels(kfs);
+  for (size_t k = 0; k < common.size(); k += 5) planted.push_back(common[k]);
+  // The same map twice: points made without the test and with it.
+  const auto create = [&](double share, Map* map) {
+    IdSource ids;
+    *map = test::MakeMapWithPoints(0, kfs, world_, planted, &ids);
+    MapEditor editor(map, world_.scale_factors);
+    PointCreationOptions options;
+    options.min_depth_share = share;
+    return CreateNewMapPoints(12, context_, options, &ids, &editor);
+  };
+  Map all_map(0), near_dropped_map(0);
+  const std::vector<point3d_t> all = create(0.0, &all_map);
+  const double share = 0.9;
+  const std::vector<point3d_t> kept = create(share, &near_dropped_map);
+  // Depth share of a point in the keyframes that observe it, against each
+  // one's median depth of the planted points (what the test sees).
+  Map planted_map(0);
+  {
+    IdSource ids;
+    planted_map = test::MakeMapWithPoints(0, kfs, world_, planted, &ids);
+  }
+  const auto min_share = [&](const Map& map, point3d_t pid) {
+    double lowest = 1e9;
+    for (const auto& [fid, idx] : map.point(pid).observations) {
+      const double depth = (map.keyframe(fid).cam_from_world * map.point(pid).position).z();
+      lowest = std::min(lowest, depth / *SceneMedianDepth(planted_map, fid));
+    }
+    return lowest;
+  };
+  size_t near = 0;
+  for (point3d_t pid : all) near += min_share(all_map, pid) < share;
+  ASSERT_GT(near, 0u) << "the scene has no point the test would drop";
+  EXPECT_LT(kept.size(), all.size());
+  for (point3d_t pid : kept) {
+    EXPECT_GE(min_share(near_dropped_map, pid), share * (1 - 1e-9)) << pid;
+  }
+}
+
 TEST_F(PointCreationTest, ShortBaselineIsSkipped) {
   IdSource ids;
   // A keyframe 1 mm from another: baseline / depth far below 0.01.
