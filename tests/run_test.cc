@@ -56,6 +56,17 @@ class RunToolTest : public TempDirTest {
     return Summary(Path("s.json"));
   }
 
+  // slamdb_eval --json of the last RunSharedSequence's database, with
+  // `flags` (e.g. --only-frames).
+  YamlNode EvalSharedRun(const std::string& name, const std::string& flags) const {
+    const std::string seq = std::string(SLAMDB_SHARED_DATA_DIR) + "/" + name;
+    const CommandResult r =
+        RunCommand(std::string(SLAMDB_TOOLS_DIR) + "/slamdb_eval --db " + Path("run.db") +
+                   " --gt " + seq + "/groundtruth.txt --json " + flags + " 2>&1");
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    return ParseYaml(r.output, "slamdb_eval --json");
+  }
+
   // The shipped sample with 30 frames of pure rotation before it (Path("rot"))
   // and a config turning recovery keyframes on (Path("kf.yaml")).
   bool MakeRotatedSampleAndKeyframeConfig() const {
@@ -351,12 +362,26 @@ TEST_F(RunToolTest, VamrDeskInitializesEarlyAndTracksAccurately) {
   EXPECT_GE(std::stod(s.at("overall_tcr")), 0.99);
   EXPECT_LE(std::stod(s.at("ate_recovered_rmse_m")),
             1.5 * std::stod(s.at("ate_tracked_rmse_m")));
+  // Scale consistency (trajectory issue) where the ground truth holds: it is
+  // the camera's pose relative to the checkerboard, and from about frame 390
+  // a hand moves the board over the desk. On frames 0-389 (2026-12-21:
+  // window-scale max/min 1.03, 1-s displacement error 4.2 mm, ATE 3.0 mm).
+  const YamlNode e = EvalSharedRun("vamr_desk", "--only-frames 0:389");
+  EXPECT_LE(e.Get("window_scale_ratio").AsDouble(), 1.5);
+  EXPECT_LE(e.Get("displacement_rmse_m").AsDouble(), 0.013);
+  EXPECT_LE(e.Get("ate_global_rmse_m").AsDouble(), 0.014);
+  EXPECT_EQ(e.Get("short_stretch_share").AsDouble(), 0.0);
 }
 
 TEST_F(RunToolTest, KittiIsTrackedThroughout) {
   const auto s = RunSharedSequence("kitti00_200");
   if (s.empty()) GTEST_SKIP() << "kitti00_200 not present";
   EXPECT_GE(std::stod(s.at("online_tcr")), 0.99);
+  // No scale drift through the turn (2026-12-21: the two 100-frame windows'
+  // scales 16.71 and 18.16, max/min 1.09; no 1-s stretch short).
+  EXPECT_LE(std::stod(s.at("window_scale_ratio")), 1.2);
+  EXPECT_EQ(std::stod(s.at("short_stretch_share")), 0.0);
+  EXPECT_EQ(s.at("maps"), "1");
 }
 
 // Threaded, frames fed as fast as possible: each frame after a keyframe
