@@ -74,8 +74,9 @@ mapping:
   local_ba_max_keyframes: 0
   # New points nearer to either keyframe than this share of its median
   # scene depth are dropped (0: none are; ORB-SLAM has no such test): moving
-  # objects triangulate near the camera and shrink the map.
-  min_point_depth_share: 0.3
+  # objects triangulate near the camera and shrink the map (0.3: vamr_desk's
+  # map shrinks 2.4x instead of 24x where a hand moves the board).
+  min_point_depth_share: 0
   # Remove redundant keyframes (90% of their points seen by 3 others).
   cull_keyframes: true
 

@@ -44,8 +44,11 @@ struct PointCreationOptions {
   // 1.052 -> 1.070 m, threaded within run-to-run noise (1.05-1.30 m). 0.5
   // keeps the map at 2.1x but its local BAs in the moving-board frames then
   // pull the early keyframes 4-6 cm off (vamr_desk frames 0-389 ATE 10 mm
-  // instead of 3 mm).
-  double min_depth_share = 0.3;
+  // instead of 3 mm). Off by default until the robustness matrix has
+  // measured it: with 0.3 two tests with tight margins moved (a resumed
+  // vamr_desk prefix's ATE 8% above the uninterrupted run's, bound 5%; one
+  // borderline COLMAP verdict on an 80-frame prefix flipped).
+  double min_depth_share = 0.0;
   TriangulationSearchOptions search;
 
   bool Check() const;
