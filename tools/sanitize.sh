@@ -4,7 +4,9 @@
 #               (-O1); the ctest suite runs on it, tools included, and any
 #               report (leaks too) fails the test that triggered it. Left out
 #               unless SLAMDB_ASAN_ALL=1: seven runs over long stretches of
-#               real sequences and the sample re-render: the slowest under
+#               real sequences, the sample re-render and the self-calibration
+#               of a wrong camera (one global BA, 100 s under ASan; the unit
+#               tests of RefineIntrinsics run the same code): the slowest under
 #               ASan (the whole suite took 23.5 min of ctest here); the
 #               shorter real-data tests kept here run the same code (crash,
 #               report, bad input, map reuse, recovery); and their bounds are
@@ -32,7 +34,7 @@ if [ "$PART" = all ] || [ "$PART" = asan ]; then
   long+='|MapReuseTest\.LocalizesALaterStretchInTheMapOfAnEarlierRun'
   long+='|CrashTest\.ResumedRunMatchesAnUninterruptedOne'
   long+='|ColmapCheckToolTest\.(KittiPrefix|VamrPrefix).*'
-  long+='|CalibrateToolTest\.KittiCameraRefinedOnTheFirstHalfHoldsOnTheSecond)$'
+  long+='|CalibrateToolTest\.(KittiCameraRefinedOnTheFirstHalfHoldsOnTheSecond|WrongCameraIsRefinedToTheRenderedOne))$'
   if [ "${SLAMDB_ASAN_ALL:-0}" = 1 ]; then long='^$'; fi
   ctest --test-dir build-asan --output-on-failure -j2 --timeout 1800 -E "$long"
   echo "asan+ubsan: the test suite passed"
