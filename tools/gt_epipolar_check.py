@@ -17,33 +17,17 @@ usage: gt_epipolar_check.py RUN.db GROUNDTRUTH.txt CAMERA.yaml
 Needs numpy (Debian: python3-numpy; run it with /usr/bin/python3).
 """
 import argparse
+import os
 import sqlite3
 import sys
 
 import numpy as np
 
-
-def quat_to_matrix(x, y, z, w):
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+from slamdb_helpers import quat_to_matrix, read_camera, read_tum, run_main
 
 
-def read_camera(path):
-    values = {}
-    for line in open(path):
-        line = line.split('#')[0]
-        if ':' in line:
-            key, value = line.split(':', 1)
-            try:
-                values[key.strip()] = float(value)
-            except ValueError:
-                pass
-    return values['fx'], values['fy'], values['cx'], values['cy']
-
-
-def cam_from_world(rotation, translation):
+def rigid(rotation, translation):
+    """4x4 matrix [R t; 0 1]."""
     t = np.eye(4)
     t[:3, :3] = rotation
     t[:3, 3] = translation
@@ -73,12 +57,10 @@ def main():
     args = parser.parse_args()
     fx, fy, cx, cy = read_camera(args.camera)
     gt = {}
-    for line in open(args.groundtruth):
-        if line.startswith('#') or not line.strip():
-            continue
-        v = [float(x) for x in line.split()]
-        world_from_cam = cam_from_world(quat_to_matrix(*v[4:8]), v[1:4])
-        gt[round(v[0], 4)] = np.linalg.inv(world_from_cam)
+    for ts, (rotation, center) in read_tum(args.groundtruth).items():
+        gt[ts] = np.linalg.inv(rigid(rotation, center))  # cam_from_world
+    if not os.path.isfile(args.db):
+        raise FileNotFoundError(2, 'No such file or directory', args.db)
     db = sqlite3.connect('file:' + args.db + '?mode=ro', uri=True)
     frames = {}
     for fid, ts, qw, qx, qy, qz, tx, ty, tz in db.execute(
@@ -86,7 +68,7 @@ def main():
             'WHERE qw IS NOT NULL'):
         truth = gt.get(round(ts, 4))
         if truth is not None:
-            frames[fid] = (truth, cam_from_world(quat_to_matrix(qx, qy, qz, qw), [tx, ty, tz]))
+            frames[fid] = (truth, rigid(quat_to_matrix(qx, qy, qz, qw), [tx, ty, tz]))
 
     def features(fid):
         kp, desc = db.execute('SELECT keypoints, descriptors FROM frame_features '
@@ -127,4 +109,4 @@ def main():
 
 
 if __name__ == '__main__':
-    main()
+    run_main(main, 'gt_epipolar_check')

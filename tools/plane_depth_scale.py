@@ -18,31 +18,14 @@ usage: plane_depth_scale.py RUN.db GROUNDTRUTH.txt CAMERA.yaml [--window N]
 Needs numpy (Debian: python3-numpy; run it with /usr/bin/python3).
 """
 import argparse
+import os
 import sqlite3
 import struct
 import sys
 
 import numpy as np
 
-
-def quat_to_matrix(x, y, z, w):
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
-def read_camera(path):
-    values = {}
-    for line in open(path):
-        line = line.split('#')[0]
-        if ':' in line:
-            key, value = line.split(':', 1)
-            try:
-                values[key.strip()] = float(value)
-            except ValueError:
-                pass
-    return values['fx'], values['fy'], values['cx'], values['cy']
+from slamdb_helpers import quat_to_matrix, read_camera, read_tum, run_main
 
 
 def main():
@@ -53,12 +36,9 @@ def main():
     parser.add_argument('--window', type=int, default=100)
     args = parser.parse_args()
     fx, fy, cx, cy = read_camera(args.camera)
-    gt = {}
-    for line in open(args.groundtruth):
-        if line.startswith('#') or not line.strip():
-            continue
-        v = [float(x) for x in line.split()]
-        gt[round(v[0], 4)] = (quat_to_matrix(*v[4:8]), np.array(v[1:4]))
+    gt = read_tum(args.groundtruth)
+    if not os.path.isfile(args.db):
+        raise FileNotFoundError(2, 'No such file or directory', args.db)
     db = sqlite3.connect('file:' + args.db + '?mode=ro', uri=True)
     points = {r[0]: np.array(r[1:4]) for r in
               db.execute('SELECT point_id, x, y, z FROM map_points')}
@@ -103,4 +83,4 @@ def main():
 
 
 if __name__ == '__main__':
-    main()
+    run_main(main, 'plane_depth_scale')
