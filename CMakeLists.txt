@@ -74,12 +74,16 @@ function(slamdb_add_test name)
   target_link_libraries(${name} PRIVATE ${T_LIBS} slamdb_test_paths
                         GTest::gtest GTest::gtest_main GTest::gmock)
   set(env "SLAMDB_TOOLS_DIR=${CMAKE_BINARY_DIR}/tools")
+  # One label string per binary, e.g. integration+real_data: the properties
+  # of discovered tests are written out unquoted, which splits a list, and
+  # ctest -L takes a regular expression, so -L real_data still selects it.
+  string(REPLACE ";" "+" label "${T_LABELS}")
   if(T_ONE_PROCESS)
     add_test(NAME ${name} COMMAND ${name})
-    set_tests_properties(${name} PROPERTIES ENVIRONMENT "${env}" LABELS "${T_LABELS}")
+    set_tests_properties(${name} PROPERTIES ENVIRONMENT "${env}" LABELS "${label}")
   else()
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-        PROPERTIES ENVIRONMENT "${env}" LABELS "${T_LABELS}")
+        PROPERTIES ENVIRONMENT "${env}" LABELS "${label}")
   endif()
 endfunction()
 

@@ -1,5 +1,6 @@
 # Crash safety: slamdb_run killed with SIGKILL at random moments.
 slamdb_add_test(crash_test
+  LABELS integration real_data
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/crash_test.cc
   LIBS slamdb_db slamdb_util)
 add_dependencies(crash_test slamdb_run_tool)
