@@ -278,13 +278,6 @@ struct Reconstruction {
   ColmapCheckResult result;
 };
 
-std::string Fmt(const char* format, std::optional<double> v) {
-  if (!v) return "n/a";
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), format, *v);
-  return buf;
-}
-
 template <typename F>
 std::optional<double> Get(const std::optional<DisagreementStats>& s, F f) {
   if (!s) return std::nullopt;
@@ -460,14 +453,14 @@ std::string TableReport(const std::string& db_path, const std::string& images,
   row("alignment", "Sim(3) from COLMAP to slamdb per COLMAP model and slamdb map: rotation "
                    "from the orientations, scale and offset from the camera centres, refitted "
                    "on the frames that agree");
-  row("disagrees", "rotation > " + Fmt("%g", options.max_rotation_deg) + " deg or position > " +
-                       Fmt("%g", 100 * options.max_position_rel) +
+  row("disagrees", "rotation > " + FormatOptional("%g", options.max_rotation_deg) + " deg or position > " +
+                       FormatOptional("%g", 100 * options.max_position_rel) +
                        " % of the slamdb map's trajectory length");
   for (const Reconstruction& rec : reconstructions) {
     const ColmapCheckResult& r = rec.result;
     s << "\n" << rec.description << " (" << rec.path;
     if (rec.colmap_s) {
-      s << ", COLMAP " << Fmt("%.1f", rec.colmap_s) << " s";
+      s << ", COLMAP " << FormatOptional("%.1f", rec.colmap_s) << " s";
     } else {
       s << ", reused";
     }
@@ -480,8 +473,8 @@ std::string TableReport(const std::string& db_path, const std::string& images,
                 " posed by both, ";
         if (a.slamdb_from_colmap) {
           text += "aligned on " + std::to_string(a.inliers) + ", scale " +
-                  Fmt("%.6g", a.slamdb_from_colmap->scale) + ", trajectory length " +
-                  Fmt("%.4g", a.trajectory_length);
+                  FormatOptional("%.6g", a.slamdb_from_colmap->scale) + ", trajectory length " +
+                  FormatOptional("%.4g", a.trajectory_length);
         } else {
           text += "not aligned";
         }
@@ -502,13 +495,13 @@ std::string TableReport(const std::string& db_path, const std::string& images,
     if (!only_slamdb.empty()) row("  only slamdb", "frames " + FormatIdRanges(only_slamdb));
     if (!only_colmap.empty()) row("  only COLMAP", "frames " + FormatIdRanges(only_colmap));
     if (r.rotation_deg) {
-      row("  rotation", "median " + Fmt("%.3f", r.rotation_deg->median) + " deg, max " +
-                            Fmt("%.3f", r.rotation_deg->max) + " deg (" +
+      row("  rotation", "median " + FormatOptional("%.3f", r.rotation_deg->median) + " deg, max " +
+                            FormatOptional("%.3f", r.rotation_deg->max) + " deg (" +
                             std::to_string(r.rotation_deg->count) + " frames)");
-      row("  position", "median " + Fmt("%.4g", r.position->median) + ", max " +
-                            Fmt("%.4g", r.position->max) + " (slamdb units); median " +
-                            Fmt("%.3f", 100 * r.position_rel->median) + " %, max " +
-                            Fmt("%.3f", 100 * r.position_rel->max) +
+      row("  position", "median " + FormatOptional("%.4g", r.position->median) + ", max " +
+                            FormatOptional("%.4g", r.position->max) + " (slamdb units); median " +
+                            FormatOptional("%.3f", 100 * r.position_rel->median) + " %, max " +
+                            FormatOptional("%.3f", 100 * r.position_rel->max) +
                             " % of the trajectory length");
     } else {
       row("  disagreement", "n/a (no frame posed by both in an aligned model)");
@@ -534,9 +527,9 @@ std::string TableReport(const std::string& db_path, const std::string& images,
       const std::string map = c.map_id == kInvalidMapId ? "-" : std::to_string(c.map_id);
       std::snprintf(buf, sizeof(buf), "  %7lld  %-10s %4s  %-12s %9s %11s %8s  %s\n",
                     static_cast<long long>(c.frame_id), ToString(c.status), map.c_str(),
-                    model.c_str(), Fmt("%.3f", c.rotation_deg).c_str(),
-                    Fmt("%.4g", c.position).c_str(),
-                    Fmt("%.3f", c.position_rel ? std::optional<double>(100 * *c.position_rel)
+                    model.c_str(), FormatOptional("%.3f", c.rotation_deg).c_str(),
+                    FormatOptional("%.4g", c.position).c_str(),
+                    FormatOptional("%.3f", c.position_rel ? std::optional<double>(100 * *c.position_rel)
                                                : std::nullopt)
                         .c_str(),
                     ToString(c.verdict));

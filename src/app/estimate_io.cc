@@ -6,6 +6,7 @@
 #include "io/trajectory.h"
 #include "util/check.h"
 #include "util/output_path.h"
+#include "util/string_util.h"
 
 namespace slamdb {
 
@@ -99,20 +100,14 @@ void WriteConsistencyFields(const ScaleConsistency& c,
 
 std::string ConsistencyText(const ScaleConsistency& c,
                             const TrajectoryEvalOptions& options) {
-  const auto fmt = [](const char* format, std::optional<double> v) {
-    if (!v) return std::string("n/a");
-    char buf[64];
-    std::snprintf(buf, sizeof(buf), format, *v);
-    return std::string(buf);
-  };
   char line[512];
   std::snprintf(line, sizeof(line),
                 "%-15sATE %s m under one Sim(3) over all maps; window scale "
                 "min %s max %s, max/min %s (%zu windows of %zu poses)\n",
-                "consistency", fmt("%.4f", c.ate_rmse).c_str(),
-                fmt("%.4g", c.min_window_scale).c_str(),
-                fmt("%.4g", c.max_window_scale).c_str(),
-                fmt("%.2f", c.scale_ratio).c_str(), c.windows.size(),
+                "consistency", FormatOptional("%.4f", c.ate_rmse).c_str(),
+                FormatOptional("%.4g", c.min_window_scale).c_str(),
+                FormatOptional("%.4g", c.max_window_scale).c_str(),
+                FormatOptional("%.2f", c.scale_ratio).c_str(), c.windows.size(),
                 options.window_poses);
   std::string text = line;
   const std::optional<double> short_pct =
@@ -121,9 +116,9 @@ std::string ConsistencyText(const ScaleConsistency& c,
   std::snprintf(line, sizeof(line),
                 "%-15sdisplacement error rmse %s m over %.3g s (%zu stretches); "
                 "%s%% of them under half the true displacement\n",
-                "stretches", fmt("%.4f", c.displacement_rmse).c_str(),
+                "stretches", FormatOptional("%.4f", c.displacement_rmse).c_str(),
                 options.stretch_seconds, c.stretches,
-                fmt("%.1f", short_pct).c_str());
+                FormatOptional("%.1f", short_pct).c_str());
   return text + line;
 }
 

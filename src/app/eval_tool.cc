@@ -172,14 +172,6 @@ std::string JsonReport(const Estimate& est, const std::string& gt_path,
   return w.str() + "\n";
 }
 
-// printf-style formatting of one value, "n/a" when absent.
-std::string Fmt(const char* format, std::optional<double> v) {
-  if (!v) return "n/a";
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), format, *v);
-  return buf;
-}
-
 std::string TableReport(const Estimate& est, const std::string& gt_path,
                         size_t gt_poses, const TrajectoryEvalOptions& options,
                         const TrajectoryEval& r,
@@ -193,9 +185,9 @@ std::string TableReport(const Estimate& est, const std::string& gt_path,
   const auto stats = [](const std::optional<ErrorStats>& e,
                         const char* none = "no aligned map") {
     if (!e) return "n/a (" + std::string(none) + ")";
-    return "rmse " + Fmt("%.6f", e->rmse) + "  mean " + Fmt("%.6f", e->mean) +
-           "  median " + Fmt("%.6f", e->median) + "  max " +
-           Fmt("%.6f", e->max) + "  (" + std::to_string(e->count) + " poses)";
+    return "rmse " + FormatOptional("%.6f", e->rmse) + "  mean " + FormatOptional("%.6f", e->mean) +
+           "  median " + FormatOptional("%.6f", e->median) + "  max " +
+           FormatOptional("%.6f", e->max) + "  (" + std::to_string(e->count) + " poses)";
   };
   row("ground truth", gt_path + " (" + std::to_string(gt_poses) + " poses)");
   row("estimate", est.path + " (" + est.kind + ": " +
@@ -203,8 +195,8 @@ std::string TableReport(const Estimate& est, const std::string& gt_path,
                       std::to_string(r.poses) + " poses)");
   row("alignment",
       std::string(options.alignment == AlignmentType::kSim3 ? "sim3" : "se3") +
-          " per map, max diff " + Fmt("%.3f", options.max_time_difference) +
-          " s, RPE delta " + Fmt("%.3f", options.rpe_delta) + " s");
+          " per map, max diff " + FormatOptional("%.3f", options.max_time_difference) +
+          " s, RPE delta " + FormatOptional("%.3f", options.rpe_delta) + " s");
   row("matched", std::to_string(r.matched));
   row("ATE [m]", stats(r.ate));
   if (est.kind == "db") {
@@ -216,15 +208,15 @@ std::string TableReport(const Estimate& est, const std::string& gt_path,
     row(("ATE " + RangeText(*range)).c_str(),
         stats(range->ate, "no aligned pose"));
   }
-  row("RPE", r.rpe ? "trans rmse " + Fmt("%.6f", r.rpe->trans_rmse) +
-                         " m  rot rmse " + Fmt("%.4f", r.rpe->rot_rmse_deg) +
+  row("RPE", r.rpe ? "trans rmse " + FormatOptional("%.6f", r.rpe->trans_rmse) +
+                         " m  rot rmse " + FormatOptional("%.4f", r.rpe->rot_rmse_deg) +
                          " deg  (" + std::to_string(r.rpe->pairs) + " pairs)"
                    : std::string("n/a (no pair)"));
-  row("scale", Fmt("%.6f", r.scale));
+  row("scale", FormatOptional("%.6f", r.scale));
   s << ConsistencyText(r.consistency, options);
   if (est.tcr) {
-    row("TCR", "online " + Fmt("%.4f", est.tcr->online_tcr) + "  overall " +
-                   Fmt("%.4f", est.tcr->overall_tcr) + "  (tracked " +
+    row("TCR", "online " + FormatOptional("%.4f", est.tcr->online_tcr) + "  overall " +
+                   FormatOptional("%.4f", est.tcr->overall_tcr) + "  (tracked " +
                    std::to_string(est.tcr->tracked) + ", recovered " +
                    std::to_string(est.tcr->recovered) + " of " +
                    std::to_string(est.tcr->frames) + " frames)");
@@ -237,11 +229,11 @@ std::string TableReport(const Estimate& est, const std::string& gt_path,
   s << buf;
   for (const MapEval& m : r.maps) {
     const std::string scale =
-        Fmt("%.6f",
+        FormatOptional("%.6f",
             Apply(m.gt_from_estimate, [](const Sim3d& x) { return x.scale; }));
     const std::string ate =
-        Fmt("%.6f", Apply(m.ate, [](const ErrorStats& e) { return e.rmse; }));
-    const std::string rpe = Fmt(
+        FormatOptional("%.6f", Apply(m.ate, [](const ErrorStats& e) { return e.rmse; }));
+    const std::string rpe = FormatOptional(
         "%.6f", Apply(m.rpe, [](const RpeStats& e) { return e.trans_rmse; }));
     std::snprintf(buf, sizeof(buf), "%8lld %8zu %8zu %8s %12s %12s %12s\n",
                   static_cast<long long>(m.map_id), m.poses, m.matched,

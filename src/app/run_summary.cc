@@ -145,13 +145,6 @@ void WriteRunSummaryFields(const RunSummary& s, JsonWriter* json) {
              t.mapping_keyframes > 0 ? t.local_ba_ms / t.mapping_keyframes : 0.0);
 }
 
-std::string FormatOptional(const char* format, std::optional<double> v) {
-  if (!v) return "n/a";
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), format, *v);
-  return buf;
-}
-
 void PrintRunSummary(const RunSummary& s) {
   std::printf("frames         %lld (tracked %lld, recovered %lld, lost %lld)\n",
               static_cast<long long>(s.frames), static_cast<long long>(s.tracked),

@@ -14,6 +14,7 @@
 #include "db/database.h"
 #include "eval/trajectory_eval.h"
 #include "util/json.h"
+#include "util/string_util.h"
 
 namespace slamdb {
 
@@ -47,8 +48,5 @@ void WriteRunSummaryFields(const RunSummary& s, JsonWriter* json);
 
 // slamdb_run's human summary, to stdout.
 void PrintRunSummary(const RunSummary& s);
-
-// "%.1f"-style text of an optional value, "n/a" when absent.
-std::string FormatOptional(const char* format, std::optional<double> v);
 
 }  // namespace slamdb

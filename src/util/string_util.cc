@@ -3,6 +3,7 @@
 #include <cctype>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 
 namespace slamdb {
@@ -63,6 +64,13 @@ std::optional<long long> ParseInt(std::string_view s) {
   const long long v = std::strtoll(t.c_str(), &end, 10);
   if (end != t.c_str() + t.size() || errno == ERANGE) return std::nullopt;
   return v;
+}
+
+std::string FormatOptional(const char* format, std::optional<double> v) {
+  if (!v) return "n/a";
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), format, *v);
+  return buf;
 }
 
 }  // namespace slamdb

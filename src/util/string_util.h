@@ -21,4 +21,7 @@ std::string ToLower(std::string_view s);
 std::optional<double> ParseFiniteDouble(std::string_view s);
 std::optional<long long> ParseInt(std::string_view s);
 
+// printf-style text of one optional value ("%.1f"), "n/a" when absent.
+std::string FormatOptional(const char* format, std::optional<double> v);
+
 }  // namespace slamdb
