@@ -88,16 +88,16 @@ std::optional<ErrorStats> FrameRangeAte(const Estimate& est,
 
 // Keeps the poses of frames FIRST..LAST alone (--only-frames).
 void KeepFrames(const FrameRange& range, Estimate* est) {
-  Estimate kept = *est;
-  kept.poses.clear();
-  kept.frame_ids.clear();
+  std::vector<EvalPose> poses;
+  std::vector<frame_t> frame_ids;
   for (size_t i = 0; i < est->poses.size(); ++i) {
     const frame_t id = est->frame_ids[i];
     if (id < range.first || id > range.last) continue;
-    kept.poses.push_back(est->poses[i]);
-    kept.frame_ids.push_back(id);
+    poses.push_back(est->poses[i]);
+    frame_ids.push_back(id);
   }
-  *est = std::move(kept);
+  est->poses = std::move(poses);
+  est->frame_ids = std::move(frame_ids);
 }
 
 std::string RangeText(const FrameRange& range) {

@@ -5,6 +5,7 @@
 #include <numeric>
 #include <tuple>
 
+#include "eval/median.h"
 #include "util/check.h"
 
 namespace slamdb {
@@ -59,13 +60,7 @@ std::vector<std::pair<size_t, size_t>> PairsAtDelta(
   for (size_t i = 1; i < times.size(); ++i) {
     intervals.push_back(times[i] - times[i - 1]);
   }
-  const size_t mid = intervals.size() / 2;
-  std::nth_element(intervals.begin(), intervals.begin() + mid, intervals.end());
-  double median = intervals[mid];
-  if (intervals.size() % 2 == 0) {
-    median = 0.5 * (median + *std::max_element(intervals.begin(), intervals.begin() + mid));
-  }
-  const double tolerance = std::max(0.5 * median, max_difference);
+  const double tolerance = std::max(0.5 * Median(std::move(intervals)), max_difference);
   for (size_t i = 0; i < times.size(); ++i) {
     const double target = times[i] + delta;
     // Closest timestamp to target: the first one >= target or its predecessor.

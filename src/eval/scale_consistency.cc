@@ -4,17 +4,11 @@
 #include <cmath>
 
 #include "eval/associate.h"
+#include "eval/median.h"
 #include "util/check.h"
 
 namespace slamdb {
 namespace {
-
-double MedianOf(std::vector<double> values) {
-  THROW_CHECK(!values.empty());
-  const size_t mid = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + mid, values.end());
-  return values[mid];
-}
 
 std::optional<Sim3d> Align(const std::vector<PositionPair>& pairs, size_t first,
                            size_t count, AlignmentType type) {
@@ -50,15 +44,15 @@ void ComputeWindows(const std::vector<PositionPair>& pairs,
     out->windows.push_back(window);
     if (first + count == n) break;
   }
+  size_t scaled = 0;
   for (const WindowScale& window : out->windows) {
     if (!window.scale) continue;
+    ++scaled;
     if (!out->min_window_scale || *window.scale < *out->min_window_scale)
       out->min_window_scale = window.scale;
     if (!out->max_window_scale || *window.scale > *out->max_window_scale)
       out->max_window_scale = window.scale;
   }
-  size_t scaled = 0;
-  for (const WindowScale& window : out->windows) scaled += window.scale ? 1 : 0;
   if (scaled >= 2 && *out->min_window_scale > 0) {
     out->scale_ratio = *out->max_window_scale / *out->min_window_scale;
   }
@@ -85,7 +79,7 @@ void ComputeStretches(const std::vector<PositionPair>& pairs,
   out->stretches = true_lengths.size();
   if (out->stretches == 0) return;
   out->displacement_rmse = std::sqrt(sum_sq / out->stretches);
-  const double min_true = options.min_true_share * MedianOf(true_lengths);
+  const double min_true = options.min_true_share * Median(true_lengths);
   for (size_t k = 0; k < true_lengths.size(); ++k) {
     if (true_lengths[k] < min_true || true_lengths[k] <= 0) continue;
     ++out->counted_stretches;

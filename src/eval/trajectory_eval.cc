@@ -5,6 +5,7 @@
 #include <map>
 
 #include "eval/associate.h"
+#include "eval/median.h"
 #include "util/check.h"
 
 namespace slamdb {
@@ -30,16 +31,6 @@ struct RpeSums {
     return s;
   }
 };
-
-double Median(std::vector<double> values) {
-  THROW_CHECK(!values.empty());
-  const size_t mid = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + mid, values.end());
-  const double upper = values[mid];
-  if (values.size() % 2 == 1) return upper;
-  return 0.5 *
-         (upper + *std::max_element(values.begin(), values.begin() + mid));
-}
 
 // RPE pairs of one aligned map; `matches` are its matched poses ordered by
 // estimate timestamp.
