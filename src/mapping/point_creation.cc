@@ -92,8 +92,10 @@ std::vector<point3d_t> CreateNewMapPoints(frame_t keyframe_id,
   const std::vector<frame_t> neighbors =
       CovisibleKeyframes(map, keyframe_id, options.num_neighbors, context);
   // The new keyframe's median depth before any of its new points.
-  const double min_depth1 = options.min_depth_share *
-                            SceneMedianDepth(map, keyframe_id).value_or(0.0);
+  const double min_depth1 =
+      options.min_depth_share > 0
+          ? options.min_depth_share * SceneMedianDepth(map, keyframe_id).value_or(0.0)
+          : 0.0;
   for (frame_t other_id : neighbors) {
     const Keyframe& kf1 = map.keyframe(keyframe_id);
     const Keyframe& kf2 = map.keyframe(other_id);
