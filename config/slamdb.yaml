@@ -37,6 +37,16 @@ tracking:
   min_inliers: 30
   # ... or this many within a second after a relocalization (ORB-SLAM: 50).
   min_inliers_after_relocalization: 50
+  # When the motion model and the reference keyframe (or then the local
+  # map) give too few inliers, the local map is searched once more around
+  # the constant-velocity prediction, with this many times the usual radius
+  # and then the usual one (0: off; a frame is lost at once) ...
+  predicted_pose_radius_factor: 3.0
+  # ... and the frame is tracked with this many inliers (<= min_inliers;
+  # ORB-SLAM3: 15 where its IMU predicts the pose). With fewer than
+  # min_inliers it becomes a keyframe when one may be made: a moving object
+  # over a third of a KITTI view leaves 15-30 inliers for 10-20 frames.
+  min_inliers_from_prediction: 15
   # A map with fewer keyframes than this is given up when tracking fails, and
   # a new initialization starts at once (ORB-SLAM resets such a map).
   min_keyframes_to_keep_map: 5

@@ -384,6 +384,32 @@ TEST_F(RunToolTest, KittiIsTrackedThroughout) {
   EXPECT_EQ(s.at("maps"), "1");
 }
 
+// A textured object (a third of the view wide) crossing the view for 30
+// frames during the turn, where the new view comes in behind it: the map
+// explains 15-30 keypoints of a frame for about 15 frames. Tracked from the
+// predicted pose (TrackerOptions::predicted_pose_radius_factor) and with
+// those frames as keyframes. Before: lost at frame 127 for good, online TCR
+// 85%, two maps. 2026-12-22: every frame tracked, one map, ATE under one
+// Sim(3) 1.21 m (the plain sequence 1.05 m).
+TEST_F(RunToolTest, KittiWithAMovingObjectIsTrackedThroughout) {
+  const std::string seq = kShared + "/kitti00_200";
+  if (!fs::exists(seq)) GTEST_SKIP() << "kitti00_200 not present";
+  const CommandResult p = RunCommand(std::string(SLAMDB_TOOLS_DIR) +
+                                     "/slamdb_perturb --in " + seq + " --out " +
+                                     Path("obj") + " --spec object:110:30:0.35 2>&1");
+  ASSERT_EQ(p.exit_code, 0) << p.output;
+  const CommandResult r = RunSlamdbRunTool(
+      "--dataset " + Path("obj") + " --db " + Path("run.db") + " --gt " +
+      Path("obj") + "/groundtruth.txt --sequential --summary-json " + Path("s.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::cout << r.output;
+  const auto s = Summary(Path("s.json"));
+  EXPECT_GE(std::stod(s.at("online_tcr")), 0.99);
+  EXPECT_EQ(s.at("maps"), "1");
+  EXPECT_LE(std::stod(s.at("ate_global_rmse_m")), 1.4);
+  EXPECT_LE(std::stod(s.at("window_scale_ratio")), 1.2);
+}
+
 // Threaded, frames fed as fast as possible: each frame after a keyframe
 // waits for that keyframe's new points (SlamSystemOptions::wait_for_mapping).
 // Without the wait the tracker ran ahead of local mapping through the turn

@@ -36,6 +36,10 @@ std::vector<Binding> Bindings(SlamdbConfig* c) {
       {"tracking", "min_inliers", &c->tracking.min_inliers},
       {"tracking", "min_inliers_after_relocalization",
        &c->tracking.min_inliers_after_relocalization},
+      {"tracking", "predicted_pose_radius_factor",
+       &c->tracking.predicted_pose_radius_factor},
+      {"tracking", "min_inliers_from_prediction",
+       &c->tracking.min_inliers_from_prediction},
       {"tracking", "min_keyframes_to_keep_map",
        &c->tracking.min_keyframes_to_keep_map},
       {"tracking", "reinit_after_frames", &c->tracking.reinit_after_frames},
@@ -130,7 +134,9 @@ void ApplyConfigYaml(const std::string& text, const std::string& source,
   }
   if (!config->tracking.Check()) {
     throw InputError(source + ": tracking: invalid values (counts must be "
-                              "positive, keyframe_ref_ratio in (0, 1])");
+                              "positive, keyframe_ref_ratio in (0, 1], "
+                              "predicted_pose_radius_factor 0 or >= 1, "
+                              "min_inliers_from_prediction <= min_inliers)");
   }
   if (!config->mapping.Check()) {
     throw InputError(source + ": mapping: invalid values (counts must be "

@@ -20,8 +20,9 @@ bool NeedNewKeyframe(const KeyframeDecisionInput& input,
   const frame_t since_last = input.frame_id - input.last_keyframe_id;
   const bool due = since_last >= options.max_frames;
   const bool idle_due = input.mapping_idle && since_last >= options.min_frames;
-  const bool weak = input.num_inliers <
-                        options.ref_ratio * input.reference_tracked_points &&
+  const bool weak = (input.weak_tracking ||
+                     input.num_inliers <
+                         options.ref_ratio * input.reference_tracked_points) &&
                     input.num_inliers > options.min_inliers;
   return (due || idle_due) && weak;
 }

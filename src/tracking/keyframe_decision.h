@@ -39,6 +39,9 @@ struct KeyframeDecisionInput {
   // CountTrackedPoints of the reference keyframe.
   int reference_tracked_points = 0;
   bool mapping_idle = true;
+  // Tracked with fewer inliers than tracking normally needs (from the
+  // predicted pose): the ratio test is waived, the map needs points here.
+  bool weak_tracking = false;
 };
 
 // Whether the frame becomes a keyframe. No keyframe within max_frames of a

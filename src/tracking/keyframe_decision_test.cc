@@ -46,6 +46,19 @@ TEST(KeyframeDecisionTest, MonocularRules) {
   EXPECT_FALSE(NeedNewKeyframe(in, options));
   in.num_keyframes_in_map = 20;
   EXPECT_TRUE(NeedNewKeyframe(in, options));
+  // Weak tracking (from the predicted pose) waives the reference ratio, not
+  // the minimum of inliers nor the timing.
+  in = Input();
+  in.num_inliers = 20;
+  in.reference_tracked_points = 20;
+  EXPECT_FALSE(NeedNewKeyframe(in, options));
+  in.weak_tracking = true;
+  EXPECT_TRUE(NeedNewKeyframe(in, options));
+  in.num_inliers = 15;
+  EXPECT_FALSE(NeedNewKeyframe(in, options));
+  in.num_inliers = 20;
+  in.mapping_idle = false;
+  EXPECT_FALSE(NeedNewKeyframe(in, options));
 }
 
 TEST(KeyframeDecisionTest, CountTrackedPoints) {

@@ -153,4 +153,37 @@ LocalMapTrackingResult TrackLocalMap(const Map& map,
   return result;
 }
 
+LocalMapTrackingResult TrackLocalMapFromPose(
+    const Map& map, const std::vector<point3d_t>& seed_points,
+    const TrackingCamera& camera, const LocalMapOptions& options,
+    const PoseOptimizationOptions& pose_options, double wide_radius_factor,
+    int min_inliers, TrackedFrame* frame) {
+  THROW_CHECK_GE(wide_radius_factor, 1.0);
+  LocalMapTrackingResult result;
+  Timer timer;
+  frame->ClearMatches();
+  result.local_map = BuildLocalMap(map, seed_points, options);
+  result.build_ms = timer.ElapsedMs();
+  for (const double radius_factor : {wide_radius_factor, 1.0}) {
+    timer.Restart();
+    SearchLocalPoints(map, result.local_map, camera, options, radius_factor,
+                      frame, &result.visible);
+    result.search_ms += timer.ElapsedMs();
+    timer.Restart();
+    result.stage.num_matches = frame->NumMatches();
+    result.stage.num_inliers =
+        RefineFramePose(map, camera, pose_options, frame);
+    result.pose_ms += timer.ElapsedMs();
+    if (result.stage.num_inliers == 0) break;  // No pose to search around.
+  }
+  result.stage.success = result.stage.num_inliers >= min_inliers;
+  result.stage.reason = result.stage.success ? FailureReason::kNone
+                                             : FailureReason::kTrackingFailed;
+  if (!result.stage.success) frame->ClearMatches();
+  std::sort(result.visible.begin(), result.visible.end());
+  result.visible.erase(std::unique(result.visible.begin(), result.visible.end()),
+                       result.visible.end());
+  return result;
+}
+
 }  // namespace slamdb

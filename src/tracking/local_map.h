@@ -96,4 +96,17 @@ LocalMapTrackingResult TrackLocalMap(const Map& map,
                                      double radius_factor, int min_inliers,
                                      TrackedFrame* frame);
 
+// Tracking from a predicted pose alone, for a frame whose frame-to-frame
+// stages (motion model, reference keyframe) or local-map tracking fell short:
+// clears the frame's matches, builds the local map around `seed_points` (the
+// last frame's and the reference keyframe's points), searches it with
+// `wide_radius_factor` around frame->cam_from_world, refines the pose, then
+// searches again with factor 1 around the refined pose and refines. Success
+// with at least `min_inliers`; on failure the frame's matches are cleared.
+LocalMapTrackingResult TrackLocalMapFromPose(
+    const Map& map, const std::vector<point3d_t>& seed_points,
+    const TrackingCamera& camera, const LocalMapOptions& options,
+    const PoseOptimizationOptions& pose_options, double wide_radius_factor,
+    int min_inliers, TrackedFrame* frame);
+
 }  // namespace slamdb

@@ -48,7 +48,12 @@ std::vector<point3d_t> SortedUnique(std::vector<point3d_t> ids) {
 bool TrackerOptions::Check() const {
   return initializer.Check() && motion_model.Check() &&
          reference_keyframe.Check() && local_map.Check() &&
-         relocalized_radius_factor > 0 && min_inliers >= 0 &&
+         relocalized_radius_factor > 0 &&
+         (predicted_pose_radius_factor == 0 ||
+          predicted_pose_radius_factor >= 1) &&
+         min_inliers >= 0 && min_inliers_from_prediction >= 0 &&
+         min_inliers_from_prediction <= min_inliers &&
+         predicted_pose_min_keypoint_share >= 0 && expected_keypoints >= 0 &&
          min_inliers_after_relocalization >= 0 &&
          recent_relocalization_s >= 0 && pose_optimization.Check() &&
          keyframes.Check() && relocalization.Check() &&
@@ -79,13 +84,28 @@ struct Tracker::Impl {
   // The end of a successful track or relocalization: record, velocity,
   // reference keyframe, point statistics, keyframe decision; `frame`
   // becomes the last frame.
+  // `weak_tracking`: tracked with fewer than min_inliers (from the
+  // prediction alone).
   void AcceptFrame(TrackedFrame frame, frame_t best_keyframe,
                    std::vector<point3d_t> visible, bool mapping_idle,
-                   bool update_velocity, TrackOutput* out);
+                   bool update_velocity, bool weak_tracking, TrackOutput* out);
+  // AcceptFrame's keyframe decision; a new keyframe is proposed to the map.
+  void DecideKeyframe(const TrackedFrame& frame, frame_t best_keyframe,
+                      bool mapping_idle, bool weak_tracking, TrackOutput* out);
   // Tracking failed on `frame`: lost, and either relocalization from the
   // next frame on or (for a young map) a new initialization.
   void LoseTracking(const Frame& frame, const TrackedFrame& tracked,
                     FailureReason reason, TrackOutput* out);
+  // The fallback before LoseTracking (predicted_pose_radius_factor): the
+  // local map around `predicted`; on success the frame is accepted.
+  bool TrackFromPrediction(const TrackedFrame& last_view,
+                           const Rigid3d& predicted, bool mapping_idle,
+                           const TrackedFrame& tracked, TrackOutput* out);
+  // While pose_uncertain: relocalizes the tracked frame as well and takes
+  // that pose when it has more inliers than tracking's `tracked_inliers`;
+  // true when it did (the frame is accepted).
+  bool Reanchor(const TrackedFrame& tracked, int tracked_inliers,
+                bool mapping_idle, TrackOutput* out);
   // Gives up the active map: `frame` is the new initialization reference.
   void StartNewInitialization(const Frame& frame);
   // Relocalization in map_; on success tracking goes on in it, on failure
@@ -129,6 +149,10 @@ struct Tracker::Impl {
   // first on every frame (relocalize_while_initializing).
   bool relocalize_in_lost_map = false;
   Rigid3d lost_pose;  // The lost map's last tracked pose, a PnP hypothesis.
+  // The last frame was tracked from the predicted pose alone: its pose may
+  // have drifted (a long blur does that), so the frames after it are also
+  // relocalized (Reanchor) until one is tracked the usual way.
+  bool pose_uncertain = false;
 };
 
 TrackOutput Tracker::Impl::Track(const Frame& frame,
@@ -272,7 +296,10 @@ void Tracker::Impl::TrackFrame(const Frame& frame, bool mapping_idle,
   }
   out->timings.frame_ms = timer.ElapsedMs();
   if (!stage.success) {
-    LoseTracking(frame, tracked, stage.reason, out);
+    if (!TrackFromPrediction(last_view, predicted, mapping_idle, tracked,
+                             out)) {
+      LoseTracking(frame, tracked, stage.reason, out);
+    }
     return;
   }
 
@@ -293,12 +320,95 @@ void Tracker::Impl::TrackFrame(const Frame& frame, bool mapping_idle,
   out->timings.search_ms = local.search_ms;
   out->timings.pose_ms = local.pose_ms;
   if (!local.stage.success) {
-    LoseTracking(frame, tracked, FailureReason::kTrackingFailed, out);
+    if (!TrackFromPrediction(last_view, predicted, mapping_idle, tracked,
+                             out)) {
+      LoseTracking(frame, tracked, FailureReason::kTrackingFailed, out);
+    }
     return;
   }
+  if (pose_uncertain && Reanchor(tracked, local.stage.num_inliers, mapping_idle, out)) {
+    return;
+  }
+  pose_uncertain = false;
   AcceptFrame(std::move(tracked), local.local_map.best_keyframe,
               std::move(local.visible), mapping_idle, /*update_velocity=*/true,
-              out);
+              /*weak_tracking=*/false, out);
+}
+
+bool Tracker::Impl::TrackFromPrediction(const TrackedFrame& last_view,
+                                        const Rigid3d& predicted,
+                                        bool mapping_idle,
+                                        const TrackedFrame& tracked,
+                                        TrackOutput* out) {
+  if (options.predicted_pose_radius_factor <= 0 || !velocity) return false;
+  if (tracked.NumKeypoints() < options.predicted_pose_min_keypoint_share *
+                                   options.expected_keypoints) {
+    return false;
+  }
+  // Not right after a relocalization: its stricter inlier count and wider
+  // first search are TrackFrame's.
+  if (last_relocalization_id == last_frame.id) return false;
+  std::vector<point3d_t> seeds;
+  for (point3d_t id : last_view.point_ids) {
+    if (id != kInvalidPoint3dId) seeds.push_back(id);
+  }
+  for (point3d_t id : reference_keyframe.point_ids) {
+    if (id != kInvalidPoint3dId) seeds.push_back(id);
+  }
+  const bool recently_relocalized =
+      last_relocalization_id != kInvalidFrameId &&
+      tracked.timestamp - last_relocalization_time <
+          options.recent_relocalization_s;
+  // Right after a relocalization the stricter count holds; else a weaker
+  // one than TrackFrame's (ORB-SLAM3 accepts 15 inliers where its IMU
+  // predicts the pose, and more than 10 while recently lost).
+  const int min_inliers = recently_relocalized
+                              ? options.min_inliers_after_relocalization
+                              : options.min_inliers_from_prediction;
+  // A copy: on failure the frame is lost with the failed stage's matches
+  // (the recovery worker reads them).
+  TrackedFrame attempt = tracked;
+  attempt.cam_from_world = predicted;
+  LocalMapTrackingResult local = TrackLocalMapFromPose(
+      map(), SortedUnique(std::move(seeds)), camera, options.local_map,
+      options.pose_optimization, options.predicted_pose_radius_factor,
+      min_inliers, &attempt);
+  out->timings.local_map_ms += local.build_ms;
+  out->timings.search_ms += local.search_ms;
+  out->timings.pose_ms += local.pose_ms;
+  if (!local.stage.success) return false;
+  if (pose_uncertain && Reanchor(tracked, local.stage.num_inliers, mapping_idle, out)) {
+    return true;
+  }
+  pose_uncertain = true;
+  const bool weak = local.stage.num_inliers < options.min_inliers;
+  AcceptFrame(std::move(attempt), local.local_map.best_keyframe,
+              std::move(local.visible), mapping_idle, /*update_velocity=*/true,
+              weak, out);
+  return true;
+}
+
+bool Tracker::Impl::Reanchor(const TrackedFrame& tracked, int tracked_inliers,
+                             bool mapping_idle, TrackOutput* out) {
+  TrackedFrame frame = tracked;
+  RelocalizationResult result =
+      relocalizer.Relocalize(map_, camera, options.local_map,
+                             options.pose_optimization, last_frame.cam_from_world,
+                             &frame);
+  if (!result.success || result.num_inliers <= tracked_inliers) return false;
+  std::ostringstream detail;
+  detail << result.num_inliers << " inliers, re-anchored after tracking from "
+         << "the predicted pose (" << tracked_inliers << " inliers)";
+  out->events.push_back(
+      {EventType::kRelocalization, frame.id, map_id, detail.str()});
+  // Not a relocalization for the stricter inlier count and keyframe rules:
+  // tracking never stopped. The jump must not enter the velocity.
+  pose_uncertain = false;
+  velocity.reset();
+  AcceptFrame(std::move(frame), result.local_map.best_keyframe,
+              std::move(result.visible), mapping_idle,
+              /*update_velocity=*/false, /*weak_tracking=*/false, out);
+  return true;
 }
 
 void Tracker::Impl::Relocalize(const Frame& frame, bool mapping_idle,
@@ -340,16 +450,17 @@ bool Tracker::Impl::TryRelocalize(const Frame& frame, bool mapping_idle,
   failed_relocalizations = 0;
   mode = Mode::kTracking;
   velocity.reset();
+  pose_uncertain = false;
   AcceptFrame(std::move(tracked), result.local_map.best_keyframe,
               std::move(result.visible), mapping_idle,
-              /*update_velocity=*/false, out);
+              /*update_velocity=*/false, /*weak_tracking=*/false, out);
   return true;
 }
 
 void Tracker::Impl::AcceptFrame(TrackedFrame frame, frame_t best_keyframe,
                                 std::vector<point3d_t> visible,
                                 bool mapping_idle, bool update_velocity,
-                                TrackOutput* out) {
+                                bool weak_tracking, TrackOutput* out) {
   const Timer timer;
   FrameRecord& record = out->record;
   record.status = FrameStatus::kTracked;
@@ -386,6 +497,15 @@ void Tracker::Impl::AcceptFrame(TrackedFrame frame, frame_t best_keyframe,
   stats.found = SortedUnique(frame.MatchedPointIds());
   out->proposals.push_back(std::move(stats));
 
+  DecideKeyframe(frame, best_keyframe, mapping_idle, weak_tracking, out);
+  last_frame = std::move(frame);
+  out->timings.keyframe_ms = timer.ElapsedMs();
+}
+
+void Tracker::Impl::DecideKeyframe(const TrackedFrame& frame,
+                                   frame_t best_keyframe, bool mapping_idle,
+                                   bool weak_tracking, TrackOutput* out) {
+  FrameRecord& record = out->record;
   KeyframeDecisionInput input;
   input.frame_id = frame.id;
   input.last_keyframe_id = last_keyframe_id;
@@ -397,6 +517,7 @@ void Tracker::Impl::AcceptFrame(TrackedFrame frame, frame_t best_keyframe,
       keyframes_in_map <= 2 ? 2 : options.keyframes.min_observations,
       reference_pending ? 1 : 0);
   input.mapping_idle = mapping_idle;
+  input.weak_tracking = weak_tracking;
   const bool need = NeedNewKeyframe(input, options.keyframes);
   if (!need && !mapping_idle) {
     KeyframeDecisionInput idle = input;
@@ -410,22 +531,19 @@ void Tracker::Impl::AcceptFrame(TrackedFrame frame, frame_t best_keyframe,
         map().HasKeyframe(reference_keyframe.frame_id) ? reference_keyframe.frame_id
                                                        : best_keyframe;
   }
-  if (need) {
-    Keyframe keyframe;
-    keyframe.frame_id = frame.id;
-    keyframe.timestamp = frame.timestamp;
-    keyframe.cam_from_world = frame.cam_from_world;
-    keyframe.features = frame.features;
-    keyframe.point_ids = frame.point_ids;
-    reference_keyframe = keyframe;
-    reference_pending = true;
-    out->proposals.push_back(KeyframeProposal{map_id, std::move(keyframe)});
-    record.is_keyframe = true;
-    last_keyframe_id = frame.id;
-    ++keyframes_in_map;
-  }
-  last_frame = std::move(frame);
-  out->timings.keyframe_ms = timer.ElapsedMs();
+  if (!need) return;
+  Keyframe keyframe;
+  keyframe.frame_id = frame.id;
+  keyframe.timestamp = frame.timestamp;
+  keyframe.cam_from_world = frame.cam_from_world;
+  keyframe.features = frame.features;
+  keyframe.point_ids = frame.point_ids;
+  reference_keyframe = keyframe;
+  reference_pending = true;
+  out->proposals.push_back(KeyframeProposal{map_id, std::move(keyframe)});
+  record.is_keyframe = true;
+  last_keyframe_id = frame.id;
+  ++keyframes_in_map;
 }
 
 void Tracker::Impl::LoseTracking(const Frame& frame, const TrackedFrame& tracked,
@@ -440,6 +558,7 @@ void Tracker::Impl::LoseTracking(const Frame& frame, const TrackedFrame& tracked
   if (give_up) detail += "; map too young, initializing anew";
   out->events.push_back({EventType::kLost, frame.id, map_id, detail});
   velocity.reset();
+  pose_uncertain = false;
   if (give_up) {
     StartNewInitialization(frame);
   } else {
@@ -455,6 +574,7 @@ void Tracker::Impl::StartNewInitialization(const Frame& frame) {
   initializer.SetReference(frame);
   last_frame = TrackedFrame();
   velocity.reset();
+  pose_uncertain = false;
   reference_pending = false;
 }
 

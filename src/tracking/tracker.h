@@ -18,8 +18,12 @@
 //  - tracking: motion model (or reference keyframe), then the local map;
 //    tracked frames carry their inlier 2D-3D matches, "keyframe" frame
 //    matches to the reference keyframe, a PointStatsProposal, and sometimes
-//    a KeyframeProposal. A failure is lost (tracking_failed or
-//    too_few_matches; event lost) and starts relocalization, or a new
+//    a KeyframeProposal. When a stage falls short, the local map is
+//    searched around the predicted pose (predicted_pose_radius_factor);
+//    frames tracked that way may have fewer inliers, become keyframes more
+//    readily, and the frames after them are relocalized too, to re-anchor a
+//    drifted pose (event relocalization). A failure is lost (tracking_failed
+//    or too_few_matches; event lost) and starts relocalization, or a new
 //    initialization when the map has fewer than min_keyframes_to_keep_map
 //    keyframes.
 //  - lost: relocalization every frame (relocalization_failed until it works:
@@ -65,6 +69,26 @@ struct TrackerOptions {
   // relocalized_radius_factor on the first frame after a relocalization.
   LocalMapOptions local_map;
   double relocalized_radius_factor = 3.0;
+  // When the frame-to-frame stages or local-map tracking fall short, the
+  // local map is searched once more around the predicted (constant-velocity)
+  // pose, with this radius factor, then with 1 around the refined pose,
+  // before the frame is lost (0: off). A textured object over a third of a
+  // KITTI view leaves the map 15-30 inliers for 10-20 frames: too few for
+  // min_inliers, and for the motion model, which only projects the last
+  // frame's points.
+  double predicted_pose_radius_factor = 3.0;
+  // A frame tracked that way needs this many inliers (min_inliers_after_
+  // relocalization shortly after one); one with fewer than min_inliers is a
+  // keyframe whenever one may be made (the reference-ratio test is waived).
+  int min_inliers_from_prediction = 15;
+  // The search is only tried on a frame with at least this share of
+  // expected_keypoints (the extractor's budget; 0: any frame). A degraded
+  // image gives fewer keypoints, and poses tracked on them drift: on
+  // vamr_desk blurred (sigma 12 px, a third of the keypoints) the search
+  // made the ATE 8% worse than losing those frames and recovering them. An
+  // occluder leaves the count as it was.
+  double predicted_pose_min_keypoint_share = 0.8;
+  int expected_keypoints = 0;
   // A frame is tracked with at least min_inliers local-map inliers, or
   // min_inliers_after_relocalization within recent_relocalization_s seconds
   // of a relocalization (ORB-SLAM: 30 and 50 within a second).

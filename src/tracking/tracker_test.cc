@@ -1,6 +1,8 @@
 #include "tracking/tracker.h"
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -48,6 +50,51 @@ class TrackerTest : public ::testing::Test {
       frames.push_back(Render(id, PathPose(static_cast<double>(id))).frame);
     }
     return frames;
+  }
+
+  // Frames [first, last) on the path that see only every 40th world point
+  // (an occluder over most of the view: about 25 points); the rest of their
+  // keypoints are random, as on a textured object.
+  std::vector<Frame> OccludedFrames(frame_t first, frame_t last) {
+    std::vector<Frame> frames;
+    for (frame_t id = first; id < last; ++id) {
+      test::SyntheticFrame f = Render(id, PathPose(static_cast<double>(id)));
+      FrameFeatures kept;
+      std::vector<int> points;
+      std::mt19937_64 rng(static_cast<uint64_t>(id));
+      for (size_t k = 0; k < f.point_of_keypoint.size(); ++k) {
+        const int p = f.point_of_keypoint[k];
+        const bool visible = p >= 0 && p % 40 == 0;
+        Descriptor d = test::RandomDescriptor(&rng);
+        if (visible) {
+          std::copy_n(f.frame.features->DescriptorOf(static_cast<int>(k)),
+                      kDescriptorBytes, d.begin());
+        }
+        test::AppendKeypoint(f.frame.features->keypoints[k], d, &kept);
+        points.push_back(visible ? p : -1);
+      }
+      test::SyntheticFrame occluded = test::Finish(
+          std::move(kept), std::move(points), id, id * kDt, &rng);
+      point_of_keypoint_[id] = occluded.point_of_keypoint;
+      frames.push_back(occluded.frame);
+    }
+    return frames;
+  }
+
+  // Frames 0-39 plain, 40-54 occluded (OccludedFrames), 55-69 plain.
+  std::vector<TrackOutput> RunOccluded(double predicted_pose_radius_factor) {
+    TrackerOptions options;
+    options.predicted_pose_radius_factor = predicted_pose_radius_factor;
+    auto tracker = MakeTracker(options);
+    std::vector<TrackOutput> outputs =
+        test::RunSequence(tracker.get(), &owner_, PathFrames(0, 40));
+    for (const std::vector<Frame>& part :
+         {OccludedFrames(40, 55), PathFrames(55, 70)}) {
+      const std::vector<TrackOutput> more =
+          test::RunSequence(tracker.get(), &owner_, part);
+      outputs.insert(outputs.end(), more.begin(), more.end());
+    }
+    return outputs;
   }
 
   std::unique_ptr<Tracker> MakeTracker(const TrackerOptions& options = TrackerOptions()) {
@@ -257,6 +304,44 @@ TEST_F(TrackerTest, UnreadableFrameIsBridged) {
                         CenterOf(*after.cam_from_world)).norm();
   EXPECT_LT((CenterOf(*after.rough_cam_from_world) -
              CenterOf(*after.cam_from_world)).norm(), 0.5 * stale);
+}
+
+TEST_F(TrackerTest, OccludedFramesAreLostWithoutThePredictedPoseSearch) {
+  // The premise of the next test: the occluded frames are too few for
+  // local-map tracking (min_inliers = 30).
+  const std::vector<TrackOutput> outputs = RunOccluded(/*radius_factor=*/0.0);
+  EXPECT_GE(CountEvents(outputs, EventType::kLost), 1);
+  EXPECT_EQ(outputs[45].record.status, FrameStatus::kLost);
+}
+
+TEST_F(TrackerTest, FewInliersAreTrackedFromThePredictedPose) {
+  const std::vector<TrackOutput> outputs =
+      RunOccluded(TrackerOptions().predicted_pose_radius_factor);
+  EXPECT_EQ(CountEvents(outputs, EventType::kLost), 0);
+  int weak_keyframes = 0;
+  for (frame_t id = 40; id < 70; ++id) {
+    const FrameRecord& r = outputs[id].record;
+    ASSERT_EQ(r.status, FrameStatus::kTracked) << id;
+    if (id < 55) {
+      EXPECT_LT(r.num_matched_points, 30) << id;
+      EXPECT_GE(r.num_matched_points, 15) << id;
+      weak_keyframes += r.is_keyframe;
+    }
+  }
+  // Weak frames are keyframes whenever one may be made (mapping is idle
+  // here) and they track more than 15 points.
+  EXPECT_GE(weak_keyframes, 5);
+  // The poses through the occlusion: error < 2% of the path after the
+  // similarity alignment, as for a plain path (InitializesAndTracks...).
+  const std::optional<Sim3d> sim = AlignMap(outputs, outputs[69].record.map_id);
+  ASSERT_TRUE(sim.has_value());
+  const double path = PathLength(0, 69);
+  for (frame_t id = 40; id < 55; ++id) {
+    EXPECT_LT((*sim * CenterOf(*outputs[id].record.cam_from_world) -
+               CenterOf(truth_.at(id))).norm(),
+              0.02 * path)
+        << id;
+  }
 }
 
 TEST_F(TrackerTest, LostOnGarbageAndRelocalizedOnAKnownView) {
