@@ -390,11 +390,13 @@ bool Tracker::Impl::TrackFromPrediction(const TrackedFrame& last_view,
 
 bool Tracker::Impl::Reanchor(const TrackedFrame& tracked, int tracked_inliers,
                              bool mapping_idle, TrackOutput* out) {
+  const Timer timer;
   TrackedFrame frame = tracked;
   RelocalizationResult result =
       relocalizer.Relocalize(map_, camera, options.local_map,
                              options.pose_optimization, last_frame.cam_from_world,
                              &frame);
+  out->timings.relocalize_ms += timer.ElapsedMs();
   if (!result.success || result.num_inliers <= tracked_inliers) return false;
   std::ostringstream detail;
   detail << result.num_inliers << " inliers, re-anchored after tracking from "
