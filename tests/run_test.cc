@@ -43,17 +43,23 @@ class RunToolTest : public TempDirTest {
     return out;
   }
 
-  // Runs the sequence of SLAMDB_SHARED_DATA_DIR in sequential mode against
-  // its ground truth; the summary, or nothing when the sequence is absent.
-  std::map<std::string, std::string> RunSharedSequence(const std::string& name) {
-    const std::string seq = std::string(SLAMDB_SHARED_DATA_DIR) + "/" + name;
-    if (!fs::exists(seq)) return {};
+  // Runs the sequence folder `seq` in sequential mode against its ground
+  // truth into Path("run.db"); the summary.
+  std::map<std::string, std::string> RunSequential(const std::string& seq) {
     const CommandResult r = RunSlamdbRunTool("--dataset " + seq + " --db " + Path("run.db") +
                                       " --gt " + seq + "/groundtruth.txt --sequential" +
                                       " --summary-json " + Path("s.json"));
     EXPECT_EQ(r.exit_code, 0) << r.output;
     std::cout << r.output;  // The summary, for the test log.
     return Summary(Path("s.json"));
+  }
+
+  // RunSequential on the sequence of SLAMDB_SHARED_DATA_DIR; nothing when
+  // the sequence is absent.
+  std::map<std::string, std::string> RunSharedSequence(const std::string& name) {
+    const std::string seq = std::string(SLAMDB_SHARED_DATA_DIR) + "/" + name;
+    if (!fs::exists(seq)) return {};
+    return RunSequential(seq);
   }
 
   // slamdb_eval --json of the last RunSharedSequence's database, with
@@ -398,12 +404,7 @@ TEST_F(RunToolTest, KittiWithAMovingObjectIsTrackedThroughout) {
                                      "/slamdb_perturb --in " + seq + " --out " +
                                      Path("obj") + " --spec object:110:30:0.35 2>&1");
   ASSERT_EQ(p.exit_code, 0) << p.output;
-  const CommandResult r = RunSlamdbRunTool(
-      "--dataset " + Path("obj") + " --db " + Path("run.db") + " --gt " +
-      Path("obj") + "/groundtruth.txt --sequential --summary-json " + Path("s.json"));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  std::cout << r.output;
-  const auto s = Summary(Path("s.json"));
+  const auto s = RunSequential(Path("obj"));
   EXPECT_GE(std::stod(s.at("online_tcr")), 0.99);
   EXPECT_EQ(s.at("maps"), "1");
   EXPECT_LE(std::stod(s.at("ate_global_rmse_m")), 1.4);

@@ -47,7 +47,6 @@ void PrepareRun(const Dataset& dataset, const Camera& camera,
     config->tracking.keyframes.max_frames =
         static_cast<int>(std::lround(DatasetFrameRate(dataset)));
   }
-  config->tracking.expected_keypoints = config->features.num_features;
 }
 
 namespace {

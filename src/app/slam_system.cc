@@ -43,6 +43,14 @@ void LogEvent(const EventRecord& e) {
   LogInfo(text);
 }
 
+// The tracker's options, with the extractor's keypoint budget (the
+// predicted-pose search skips frames well short of it).
+TrackerOptions TrackerOptionsOf(const SlamdbConfig& config) {
+  TrackerOptions options = config.tracking;
+  options.expected_keypoints = config.features.num_features;
+  return options;
+}
+
 }  // namespace
 
 struct SlamSystem::Impl {
@@ -53,7 +61,7 @@ struct SlamSystem::Impl {
         camera_id(camera_id),
         options(options),
         extractor(config.features),
-        tracker(config.tracking, camera, extractor.ScaleFactors(), &ids),
+        tracker(TrackerOptionsOf(config), camera, extractor.ScaleFactors(), &ids),
         mapper(config.mapping, camera, extractor.ScaleFactors(), &ids),
         writer(db, config.database, /*threaded=*/!options.sequential),
         db_path(db->path()),

@@ -8,6 +8,14 @@
 #include "util/timer.h"
 
 namespace slamdb {
+namespace {
+
+void SortUnique(std::vector<point3d_t>* ids) {
+  std::sort(ids->begin(), ids->end());
+  ids->erase(std::unique(ids->begin(), ids->end()), ids->end());
+}
+
+}  // namespace
 
 bool LocalMapOptions::Check() const {
   return max_keyframes >= 1 && max_extended_keyframes >= 0 &&
@@ -65,9 +73,7 @@ LocalMap BuildLocalMap(const Map& map,
       if (id != kInvalidPoint3dId) local.points.push_back(id);
     }
   }
-  std::sort(local.points.begin(), local.points.end());
-  local.points.erase(std::unique(local.points.begin(), local.points.end()),
-                     local.points.end());
+  SortUnique(&local.points);
   return local;
 }
 
@@ -123,6 +129,36 @@ int SearchLocalPoints(const Map& map, const LocalMap& local_map,
   return num_matches;
 }
 
+namespace {
+
+// One SearchLocalPoints around frame->cam_from_world with `radius_factor`
+// (its visible points added to result->visible) and a pose refinement on
+// all the frame's matches, each step's time added to the result's.
+void SearchAndRefine(const Map& map, const TrackingCamera& camera,
+                     const LocalMapOptions& options,
+                     const PoseOptimizationOptions& pose_options,
+                     double radius_factor, TrackedFrame* frame,
+                     LocalMapTrackingResult* result) {
+  Timer timer;
+  SearchLocalPoints(map, result->local_map, camera, options, radius_factor,
+                    frame, &result->visible);
+  result->search_ms += timer.ElapsedMs();
+  timer.Restart();
+  result->stage.num_matches = frame->NumMatches();
+  result->stage.num_inliers = RefineFramePose(map, camera, pose_options, frame);
+  result->pose_ms += timer.ElapsedMs();
+}
+
+// Success with at least min_inliers; visible sorted and unique.
+void Conclude(int min_inliers, LocalMapTrackingResult* result) {
+  result->stage.success = result->stage.num_inliers >= min_inliers;
+  result->stage.reason = result->stage.success ? FailureReason::kNone
+                                               : FailureReason::kTrackingFailed;
+  SortUnique(&result->visible);
+}
+
+}  // namespace
+
 LocalMapTrackingResult TrackLocalMap(const Map& map,
                                      const TrackingCamera& camera,
                                      const LocalMapOptions& options,
@@ -130,26 +166,14 @@ LocalMapTrackingResult TrackLocalMap(const Map& map,
                                      double radius_factor, int min_inliers,
                                      TrackedFrame* frame) {
   LocalMapTrackingResult result;
-  Timer timer;
+  const Timer timer;
   frame->DropMissingPoints(map);
-  const std::vector<point3d_t> matched = frame->MatchedPointIds();
-  result.local_map = BuildLocalMap(map, matched, options);
+  result.visible = frame->MatchedPointIds();
+  result.local_map = BuildLocalMap(map, result.visible, options);
   result.build_ms = timer.ElapsedMs();
-  timer.Restart();
-  result.visible = matched;
-  SearchLocalPoints(map, result.local_map, camera, options, radius_factor,
-                    frame, &result.visible);
-  std::sort(result.visible.begin(), result.visible.end());
-  result.visible.erase(std::unique(result.visible.begin(), result.visible.end()),
-                       result.visible.end());
-  result.search_ms = timer.ElapsedMs();
-  timer.Restart();
-  result.stage.num_matches = frame->NumMatches();
-  result.stage.num_inliers = RefineFramePose(map, camera, pose_options, frame);
-  result.pose_ms = timer.ElapsedMs();
-  result.stage.success = result.stage.num_inliers >= min_inliers;
-  result.stage.reason = result.stage.success ? FailureReason::kNone
-                                             : FailureReason::kTrackingFailed;
+  SearchAndRefine(map, camera, options, pose_options, radius_factor, frame,
+                  &result);
+  Conclude(min_inliers, &result);
   return result;
 }
 
@@ -160,29 +184,17 @@ LocalMapTrackingResult TrackLocalMapFromPose(
     int min_inliers, TrackedFrame* frame) {
   THROW_CHECK_GE(wide_radius_factor, 1.0);
   LocalMapTrackingResult result;
-  Timer timer;
+  const Timer timer;
   frame->ClearMatches();
   result.local_map = BuildLocalMap(map, seed_points, options);
   result.build_ms = timer.ElapsedMs();
   for (const double radius_factor : {wide_radius_factor, 1.0}) {
-    timer.Restart();
-    SearchLocalPoints(map, result.local_map, camera, options, radius_factor,
-                      frame, &result.visible);
-    result.search_ms += timer.ElapsedMs();
-    timer.Restart();
-    result.stage.num_matches = frame->NumMatches();
-    result.stage.num_inliers =
-        RefineFramePose(map, camera, pose_options, frame);
-    result.pose_ms += timer.ElapsedMs();
+    SearchAndRefine(map, camera, options, pose_options, radius_factor, frame,
+                    &result);
     if (result.stage.num_inliers == 0) break;  // No pose to search around.
   }
-  result.stage.success = result.stage.num_inliers >= min_inliers;
-  result.stage.reason = result.stage.success ? FailureReason::kNone
-                                             : FailureReason::kTrackingFailed;
+  Conclude(min_inliers, &result);
   if (!result.stage.success) frame->ClearMatches();
-  std::sort(result.visible.begin(), result.visible.end());
-  result.visible.erase(std::unique(result.visible.begin(), result.visible.end()),
-                       result.visible.end());
   return result;
 }
 

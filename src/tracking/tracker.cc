@@ -106,6 +106,12 @@ struct Tracker::Impl {
   // true when it did (the frame is accepted).
   bool Reanchor(const TrackedFrame& tracked, int tracked_inliers,
                 bool mapping_idle, TrackOutput* out);
+  // A relocalization less than recent_relocalization_s before `timestamp`:
+  // tracking needs min_inliers_after_relocalization.
+  bool RecentlyRelocalized(double timestamp) const {
+    return last_relocalization_id != kInvalidFrameId &&
+           timestamp - last_relocalization_time < options.recent_relocalization_s;
+  }
   // Gives up the active map: `frame` is the new initialization reference.
   void StartNewInitialization(const Frame& frame);
   // Relocalization in map_; on success tracking goes on in it, on failure
@@ -303,10 +309,7 @@ void Tracker::Impl::TrackFrame(const Frame& frame, bool mapping_idle,
     return;
   }
 
-  const bool recently_relocalized =
-      last_relocalization_id != kInvalidFrameId &&
-      frame.timestamp - last_relocalization_time <
-          options.recent_relocalization_s;
+  const bool recently_relocalized = RecentlyRelocalized(frame.timestamp);
   const double radius_factor = last_relocalization_id == last_frame.id
                                    ? options.relocalized_radius_factor
                                    : 1.0;
@@ -355,10 +358,7 @@ bool Tracker::Impl::TrackFromPrediction(const TrackedFrame& last_view,
   for (point3d_t id : reference_keyframe.point_ids) {
     if (id != kInvalidPoint3dId) seeds.push_back(id);
   }
-  const bool recently_relocalized =
-      last_relocalization_id != kInvalidFrameId &&
-      tracked.timestamp - last_relocalization_time <
-          options.recent_relocalization_s;
+  const bool recently_relocalized = RecentlyRelocalized(tracked.timestamp);
   // Right after a relocalization the stricter count holds; else a weaker
   // one than TrackFrame's (ORB-SLAM3 accepts 15 inliers where its IMU
   // predicts the pose, and more than 10 while recently lost).
