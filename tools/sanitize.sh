@@ -3,7 +3,7 @@
 #   build-asan  everything with AddressSanitizer + UndefinedBehaviorSanitizer
 #               (-O1); the ctest suite runs on it, tools included, and any
 #               report (leaks too) fails the test that triggered it. Left out
-#               unless SLAMDB_ASAN_ALL=1: seven runs over long stretches of
+#               unless SLAMDB_ASAN_ALL=1: eight runs over long stretches of
 #               real sequences, the sample re-render and the self-calibration
 #               of a wrong camera (one global BA, 100 s under ASan; the unit
 #               tests of RefineIntrinsics run the same code): the slowest under
@@ -29,7 +29,7 @@ if [ "$PART" = all ] || [ "$PART" = asan ]; then
   cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" \
     -DSLAMDB_SANITIZE=address,undefined > /dev/null
   cmake --build build-asan -j2
-  long='^(RunToolTest\.(VamrDeskInitializesEarlyAndTracksAccurately|KittiIsTrackedThroughout)'
+  long='^(RunToolTest\.(VamrDeskInitializesEarlyAndTracksAccurately|KittiIsTrackedThroughout|KittiWithAMovingObjectIsTrackedThroughout)'
   long+='|DataSample\.ShippedSequenceIsWhatSlamdbSynthRenders'
   long+='|MapReuseTest\.LocalizesALaterStretchInTheMapOfAnEarlierRun'
   long+='|CrashTest\.ResumedRunMatchesAnUninterruptedOne'
