@@ -21,11 +21,12 @@ add_library(slamdb_app
   self_calibration.cc
   slam_system.cc
   synth_tool.cc
+  vocab_tool.cc
   walk_triangulator.cc
 )
 target_include_directories(slamdb_app PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(slamdb_app PUBLIC slamdb_db slamdb_eval slamdb_export slamdb_io slamdb_mapping slamdb_recovery
-  slamdb_report slamdb_synth slamdb_tracking)
+  slamdb_place slamdb_report slamdb_synth slamdb_tracking)
 target_compile_definitions(slamdb_app PRIVATE SLAMDB_VERSION="${PROJECT_VERSION}")
 
 slamdb_add_test(app_test
