@@ -13,3 +13,10 @@ slamdb_add_test(data_sample_test
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/data_sample_test.cc
   LIBS slamdb_util)
 add_dependencies(data_sample_test slamdb_synth_tool)
+
+# slamdb_compose end to end on a small slamdb_synth sequence.
+slamdb_add_test(compose_tool_test
+  LABELS integration
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/compose_tool_test.cc
+  LIBS slamdb_synth)
+add_dependencies(compose_tool_test slamdb_compose_tool slamdb_synth_tool)

@@ -5,6 +5,7 @@ add_library(slamdb_app
   calibrate_tool.cc
   cli.cc
   colmap_check_tool.cc
+  compose_tool.cc
   config.cc
   db_bench_tool.cc
   estimate_io.cc

@@ -17,6 +17,7 @@
 #include "io/dataset.h"
 #include "io/image.h"
 #include "io/trajectory.h"
+#include "synth/sequence_lookup.h"
 #include "synth/texture.h"
 #include "util/check.h"
 #include "util/json.h"
@@ -330,60 +331,6 @@ cv::Mat ApplyObject(const cv::Mat& image, const cv::Mat& texture,
 
 namespace {
 
-// 1 / fps when it agrees with the median timestamp step within 1% (stamps
-// are often rounded), else the median step.
-double FramePeriod(const std::vector<double>& times,
-                   const std::optional<double>& fps,
-                   const std::string& input_dir) {
-  const bool has_fps = fps && std::isfinite(*fps) && *fps > 0;
-  if (times.size() < 2) {
-    if (!has_fps) {
-      throw InputError(input_dir +
-                       ": one frame and no fps: cannot tell the frame period");
-    }
-    return 1.0 / *fps;
-  }
-  std::vector<double> dt(times.size() - 1);
-  for (size_t i = 0; i + 1 < times.size(); ++i) dt[i] = times[i + 1] - times[i];
-  std::nth_element(dt.begin(), dt.begin() + dt.size() / 2, dt.end());
-  const double median = dt[dt.size() / 2];
-  THROW_CHECK_GT(median, 0);  // OpenDataset ensures increasing stamps.
-  if (has_fps && std::abs(1.0 / *fps - median) < 0.01 * median)
-    return 1.0 / *fps;
-  return median;
-}
-
-// The input's ground truth, sorted, cut after the last kept frame, looked up
-// by timestamp within a tolerance.
-class GroundTruth {
- public:
-  GroundTruth(const std::string& path, double t_end, double tolerance)
-      : tolerance_(tolerance) {
-    if (path.empty()) return;
-    rows_ = ReadTumTrajectory(path);
-    std::stable_sort(rows_.begin(), rows_.end(),
-                     [](const StampedPose& a, const StampedPose& b) {
-                       return a.timestamp < b.timestamp;
-                     });
-    while (!rows_.empty() && rows_.back().timestamp > t_end) rows_.pop_back();
-  }
-
-  bool empty() const { return rows_.empty(); }
-  const std::vector<StampedPose>& rows() const { return rows_; }
-
-  const StampedPose* Find(double t) const {
-    auto it = std::lower_bound(
-        rows_.begin(), rows_.end(), t - tolerance_,
-        [](const StampedPose& p, double v) { return p.timestamp < v; });
-    if (it != rows_.end() && it->timestamp <= t + tolerance_) return &*it;
-    return nullptr;
-  }
-
- private:
-  double tolerance_;
-  std::vector<StampedPose> rows_;
-};
-
 // What was written for one output frame.
 struct FrameOut {
   std::string image;  // Relative to the output folder.
@@ -572,9 +519,9 @@ PerturbResult PerturbSequence(const PerturbOptions& options,
                        ": input timestamps closer than 1 microsecond");
     }
   }
-  const double tolerance = std::min(1e-3, period / 4);
-  const GroundTruth gt_in(dataset.groundtruth_path, times[n - 1] + period / 2,
-                          tolerance);
+  const double tolerance = GroundTruthTolerance(period);
+  const GroundTruthLookup gt_in(dataset.groundtruth_path,
+                                times[n - 1] + period / 2, tolerance);
 
   // The camera (its size from the first image when the calibration has none).
   Camera camera = dataset.camera->camera;
