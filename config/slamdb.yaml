@@ -56,6 +56,16 @@ tracking:
   # Until that new map is made, each frame is first relocalized in the lost
   # map, and tracking goes on there when it works.
   relocalize_while_initializing: true
+  # Relocalization through place recognition: the frame's BoW vector (the
+  # vocabulary built in from data/orb_vocabulary.bin) picks candidate
+  # keyframes, and only their map points are matched, so the cost does not
+  # grow with the map (docs/place_recognition.md). false: match against every
+  # map point.
+  place_recognition: true
+  # Candidate keyframes tried at most (the best covisibility groups first).
+  relocalization_candidates: 8
+  # When no candidate works, match against every map point too.
+  relocalization_exhaustive_fallback: false
   # The first map is not initialized before this frame of the run (counted
   # from 0); the frames before it are lost as not_initialized. For
   # benchmarks of recovery: a late initialization on undegraded frames, as
@@ -89,6 +99,10 @@ mapping:
   min_point_depth_share: 0
   # Remove redundant keyframes (90% of their points seen by 3 others).
   cull_keyframes: true
+  # Loop detection after each keyframe (place recognition among the map's
+  # older keyframes, consistent over 3 keyframes, Sim(3) verified): events of
+  # type loop. The loops are not corrected yet.
+  detect_loops: true
 
 recovery:
   # A frame is recovered with at least this many inlier 2D-3D matches (as

@@ -1,4 +1,4 @@
--- slamdb database schema, version 4 (PRAGMA user_version = 4).
+-- slamdb database schema, version 5 (PRAGMA user_version = 5).
 --
 -- One database holds one slamdb run: the frame ledger (one row per input
 -- frame, tracked or not), the map (map points, observations, keyframes) and
@@ -27,7 +27,7 @@
 -- A schema change bumps user_version; slamdb refuses to open a database of
 -- another version (no silent migration).
 
-PRAGMA user_version = 4;
+PRAGMA user_version = 5;
 
 -- Lookup tables: the codes the columns below may hold, with what they mean.
 CREATE TABLE frame_statuses (
@@ -66,7 +66,8 @@ INSERT INTO event_types VALUES
   ('recovery_start', 'recovery worker started on a range of untracked frames'),
   ('recovery_end',   'recovery worker finished that range'),
   ('resume',         'a stopped run was resumed'),
-  ('map_loaded',     'a map of an earlier run was loaded to localize in (slamdb_run --map)');
+  ('map_loaded',     'a map of an earlier run was loaded to localize in (slamdb_run --map)'),
+  ('loop',           'loop detected: a new keyframe sees an older keyframe of its map again (place recognition, Sim(3) verified; not yet corrected)');
 
 -- The run: program version and the configuration used (YAML text).
 CREATE TABLE runs (

@@ -20,6 +20,13 @@ struct SlamdbConfig {
   TrackerOptions tracking;
   LocalMapperOptions mapping;
   RecoveryOptions recovery;
+  // tracking.place_recognition: relocalization through the shipped
+  // vocabulary's keyframe database (tracking.relocalization.vocabulary);
+  // false: exhaustive matching against every map point.
+  bool place_recognition = true;
+  // mapping.detect_loops: loop detection after each keyframe (events of
+  // type loop; the loops are not corrected yet).
+  bool detect_loops = true;
 };
 
 // The defaults, overridden by the keys in `path`. Throws InputError naming

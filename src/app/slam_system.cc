@@ -16,6 +16,7 @@
 #include "features/orb_extractor.h"
 #include "io/image.h"
 #include "mapping/local_mapper.h"
+#include "place/shipped_vocabulary.h"
 #include "recovery/recovery_worker.h"
 #include "scene/map_proposal.h"
 #include "tracking/tracker.h"
@@ -45,9 +46,39 @@ void LogEvent(const EventRecord& e) {
 
 // The tracker's options, with the extractor's keypoint budget (the
 // predicted-pose search skips frames well short of it).
+// The detail of a loop event: the two keyframes, the evidence, and the
+// drift the loop shows (scale, rotation, translation in map units).
+std::string DescribeLoop(const DetectedLoop& loop) {
+  char text[256];
+  std::snprintf(text, sizeof(text),
+                "keyframe %lld sees keyframe %lld again: %d matches, %d Sim(3) "
+                "inliers, score %.3f; drift: scale %.3f, rotation %.2f deg, "
+                "translation %.3f (not corrected)",
+                static_cast<long long>(loop.keyframe_id),
+                static_cast<long long>(loop.loop_keyframe_id), loop.num_matches,
+                loop.num_inliers, loop.score, loop.drift.scale,
+                RotationAngleDeg(loop.drift.rotation, Eigen::Quaterniond::Identity()),
+                loop.drift.translation.norm());
+  return text;
+}
+
+// The built-in vocabulary, which lives as long as the program.
+std::shared_ptr<const Vocabulary> BuiltInVocabulary() {
+  return std::shared_ptr<const Vocabulary>(&ShippedVocabulary(), [](const Vocabulary*) {});
+}
+
+LocalMapperOptions MapperOptionsOf(const SlamdbConfig& config) {
+  LocalMapperOptions options = config.mapping;
+  if (config.detect_loops) options.vocabulary = BuiltInVocabulary();
+  return options;
+}
+
 TrackerOptions TrackerOptionsOf(const SlamdbConfig& config) {
   TrackerOptions options = config.tracking;
   options.expected_keypoints = config.features.num_features;
+  if (config.place_recognition) {
+    options.relocalization.vocabulary = BuiltInVocabulary();
+  }
   return options;
 }
 
@@ -62,7 +93,7 @@ struct SlamSystem::Impl {
         options(options),
         extractor(config.features),
         tracker(TrackerOptionsOf(config), camera, extractor.ScaleFactors(), &ids),
-        mapper(config.mapping, camera, extractor.ScaleFactors(), &ids),
+        mapper(MapperOptionsOf(config), camera, extractor.ScaleFactors(), &ids),
         writer(db, config.database, /*threaded=*/!options.sequential),
         db_path(db->path()),
         pose_links(config.tracking.frames_follow_keyframes) {
@@ -365,6 +396,13 @@ struct SlamSystem::Impl {
     times.local_ba_ms += r.local_ba_ms;
     times.keyframe_culling_ms += r.keyframe_culling_ms;
     times.snapshot_ms += r.snapshot_ms;
+    times.loop_detection_ms += r.loop_detection_ms;
+    if (r.loop) {
+      ++times.loops_detected;
+      const EventRecord e{EventType::kLoop, r.loop->keyframe_id, r.map_id,
+                          DescribeLoop(*r.loop)};
+      writer.Push([e](Database& db) { db.WriteEvent(e); });
+    }
     times.local_bas_stopped += r.local_ba.stopped;
     if (r.local_ba.ran) {
       ++times.local_bas;

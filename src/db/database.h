@@ -83,7 +83,7 @@ struct Completeness {
 
 class Database {
  public:
-  static constexpr int kSchemaVersion = 4;
+  static constexpr int kSchemaVersion = 5;
   // The run_id default of the writers: the connection's run_id().
   static constexpr int64_t kCurrentRun = -1;
 

@@ -7,6 +7,7 @@ add_library(slamdb_estimators
   p3p.cc
   pnp.cc
   projection.cc
+  sim3.cc
   two_view.cc
 )
 target_include_directories(slamdb_estimators PUBLIC ${PROJECT_SOURCE_DIR}/src)
@@ -21,7 +22,7 @@ slamdb_add_test(bundle_adjustment_test SOURCES bundle_adjustment_test.cc
   LIBS slamdb_estimators slamdb_pose_optimization_ceres)
 # p3p_test compares with OpenCV's solver, which PnP RANSAC used before.
 slamdb_add_test(p3p_test SOURCES p3p_test.cc LIBS slamdb_estimators opencv_core opencv_calib3d)
-foreach(t intrinsics_refinement_test pnp_test two_view_test)
+foreach(t intrinsics_refinement_test pnp_test sim3_test two_view_test)
   slamdb_add_test(${t} SOURCES ${t}.cc LIBS slamdb_estimators)
 endforeach()
 

@@ -50,6 +50,20 @@ struct Sim3d {
     inv.translation = -(inv.scale * (inv.rotation * translation));
     return inv;
   }
+  // (a * b)(x) = a(b(x)).
+  Sim3d operator*(const Sim3d& b) const {
+    Sim3d c;
+    c.scale = scale * b.scale;
+    c.rotation = (rotation * b.rotation).normalized();
+    c.translation = scale * (rotation * b.translation) + translation;
+    return c;
+  }
+  static Sim3d FromRigid(const Rigid3d& r) {
+    Sim3d s;
+    s.rotation = r.rotation;
+    s.translation = r.translation;
+    return s;
+  }
 };
 
 // Angle of the rotation between two orientations, in degrees.

@@ -26,3 +26,26 @@ TEST(Sim3d, Inverse) {
 
 }  // namespace
 }  // namespace slamdb
+
+namespace slamdb {
+namespace {
+
+TEST(Sim3dTest, CompositionAppliesRightThenLeftAndInverts) {
+  Sim3d a;
+  a.scale = 2.0;
+  a.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()));
+  a.translation = Eigen::Vector3d(1, 2, 3);
+  Sim3d b;
+  b.scale = 0.5;
+  b.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(-0.7, Eigen::Vector3d::UnitX()));
+  b.translation = Eigen::Vector3d(-1, 0, 0.5);
+  const Eigen::Vector3d x(0.2, -0.4, 1.5);
+  EXPECT_LT(((a * b) * x - a * (b * x)).norm(), 1e-12);
+  EXPECT_LT(((a * a.Inverse()) * x - x).norm(), 1e-12);
+  const Rigid3d r(Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitY())),
+                  Eigen::Vector3d(3, 1, -2));
+  EXPECT_LT((Sim3d::FromRigid(r) * x - r * x).norm(), 1e-12);
+}
+
+}  // namespace
+}  // namespace slamdb

@@ -6,6 +6,7 @@ add_library(slamdb_mapping
   fusion.cc
   local_ba.cc
   local_mapper.cc
+  loop_detection.cc
   map_editor.cc
   mapping_context.cc
   point_creation.cc
@@ -13,12 +14,12 @@ add_library(slamdb_mapping
 )
 target_include_directories(slamdb_mapping PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(slamdb_mapping
-  PUBLIC slamdb_estimators slamdb_scene slamdb_features
+  PUBLIC slamdb_estimators slamdb_place slamdb_scene slamdb_features
   PRIVATE slamdb_util)
 
 slamdb_add_test(mapping_test
   SOURCES atlas_test.cc culling_test.cc fusion_test.cc local_ba_test.cc
-          local_mapper_test.cc point_creation_test.cc
+          local_mapper_test.cc loop_detection_test.cc point_creation_test.cc
           triangulation_search_test.cc
   LIBS slamdb_mapping)
 

@@ -17,7 +17,8 @@ bool LocalMapperOptions::Check() const {
   return min_covisibility_weight >= 1 && min_observations_after_erase >= 1 &&
          min_keyframes_for_local_ba >= 2 && point_culling.Check() &&
          point_creation.Check() && fusion.Check() && local_ba.Check() &&
-         keyframe_culling.Check();
+         keyframe_culling.Check() && loop_detection.Check() &&
+         (vocabulary == nullptr || !vocabulary->empty());
 }
 
 struct LocalMapper::Impl {
@@ -26,7 +27,11 @@ struct LocalMapper::Impl {
       : options(o),
         context(MappingContext::Create(camera, scale_factors,
                                        o.min_covisibility_weight)),
-        ids(id_source) {}
+        ids(id_source) {
+    if (o.vocabulary != nullptr) {
+      loops = std::make_unique<LoopDetector>(o.loop_detection, o.vocabulary, context);
+    }
+  }
 
   MapDelta ProcessInitialMap(InitialMapProposal proposal);
   MapDelta ProcessKeyframe(KeyframeProposal proposal);
@@ -44,6 +49,8 @@ struct LocalMapper::Impl {
 
   // See PublishBeforeLocalBundleAdjustment (empty: no early publication).
   std::function<void()> published_before_ba;
+  // Null without a vocabulary.
+  std::unique_ptr<LoopDetector> loops;
   // Set by StopLocalBundleAdjustment (any thread), cleared per keyframe.
   std::atomic<bool> stop_ba{false};
 
@@ -75,6 +82,9 @@ MapDelta LocalMapper::Impl::ProcessInitialMap(InitialMapProposal proposal) {
     }
     editor.UpdateDescriptor(pid);
     editor.UpdateNormalAndDepth(pid);
+  }
+  if (loops != nullptr) {
+    for (frame_t id : entry.map.KeyframeIds()) loops->Process(entry.map, id);
   }
   return editor.Finish();
 }
@@ -179,6 +189,16 @@ MapDelta LocalMapper::Impl::ProcessKeyframe(KeyframeProposal proposal) {
   }
   for (frame_t id : editor.erased_keyframes()) entry.grids.Erase(id);
   report.keyframe_culling_ms = timer.ElapsedMs();
+
+  // 7. Loops.
+  timer.Restart();
+  if (loops != nullptr) {
+    for (frame_t id : editor.erased_keyframes()) loops->Erase(id);
+    if (entry.map.HasKeyframe(kf_id)) {
+      report.loop = loops->Process(entry.map, kf_id, &report.loop_stats);
+    }
+  }
+  report.loop_detection_ms = timer.ElapsedMs();
 
   for (const auto& [from, into] : editor.merges()) {
     entry.replaced_by[from] = into;

@@ -15,7 +15,10 @@
 //   3. CreateNewMapPoints with the best covisible keyframes;
 //   4. SearchInNeighbors (fusion of duplicates);
 //   5. LocalBundleAdjustment (when the map has min_keyframes_for_local_ba);
-//   6. KeyFrameCulling.
+//   6. KeyFrameCulling;
+//   7. loop detection (loop_detection.h), when a vocabulary is given: the
+//      keyframe is indexed and a loop it closes is reported (not yet
+//      corrected).
 // A proposal for a map other than the active one (e.g. from recovery) is
 // applied to that map the same way; only the active map is published.
 //
@@ -33,6 +36,7 @@
 #include "mapping/culling.h"
 #include "mapping/fusion.h"
 #include "mapping/local_ba.h"
+#include "mapping/loop_detection.h"
 #include "mapping/point_creation.h"
 #include "scene/map_proposal.h"
 
@@ -64,6 +68,9 @@ struct LocalMapperOptions {
   // map after every tracked frame would cost time growing with the map; the
   // counters reach the snapshot with the next keyframe.
   bool publish_after_point_stats = false;
+  // Loop detection after each keyframe; null vocabulary: none.
+  std::shared_ptr<const Vocabulary> vocabulary;
+  LoopDetectionOptions loop_detection;
 
   bool Check() const;
 };
@@ -79,8 +86,11 @@ struct LocalMappingReport {
   int num_fusions = 0;
   LocalBundleAdjustmentSummary local_ba;
   int num_culled_keyframes = 0;
+  LoopDetectionStats loop_stats;
+  std::optional<DetectedLoop> loop;  // A loop the keyframe closes.
   double insert_ms = 0, point_culling_ms = 0, creation_ms = 0, fusion_ms = 0,
-         local_ba_ms = 0, keyframe_culling_ms = 0, snapshot_ms = 0, total_ms = 0;
+         local_ba_ms = 0, keyframe_culling_ms = 0, loop_detection_ms = 0,
+         snapshot_ms = 0, total_ms = 0;
 };
 
 class LocalMapper {

@@ -12,6 +12,7 @@ configure_file(shipped_vocabulary.cc.in
 
 add_library(slamdb_place
   keyframe_database.cc
+  node_matching.cc
   vocabulary.cc
   ${CMAKE_CURRENT_BINARY_DIR}/shipped_vocabulary.cc
 )

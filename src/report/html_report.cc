@@ -97,7 +97,8 @@ constexpr FailureReason kReasons[] = {
 constexpr EventType kEvents[] = {EventType::kInit,           EventType::kReinit,
                                  EventType::kRelocalization, EventType::kLost,
                                  EventType::kRecoveryStart,  EventType::kRecoveryEnd,
-                                 EventType::kResume,         EventType::kMapLoaded};
+                                 EventType::kResume,         EventType::kMapLoaded,
+                                 EventType::kLoop};
 
 bool IsPosed(FrameStatus s) {
   return s == FrameStatus::kTracked || s == FrameStatus::kRecovered;
@@ -1108,6 +1109,8 @@ const char* EventColor(EventType type) {
       return "#969696";
     case EventType::kMapLoaded:
       return "#6a3d9a";
+    case EventType::kLoop:
+      return "#e7298a";
   }
   return "#000000";
 }

@@ -56,6 +56,7 @@ constexpr std::pair<EventType, const char*> kEvent[] = {
     {EventType::kRecoveryEnd, "recovery_end"},
     {EventType::kResume, "resume"},
     {EventType::kMapLoaded, "map_loaded"},
+    {EventType::kLoop, "loop"},
 };
 
 constexpr std::pair<MapReason, const char*> kMapReason[] = {

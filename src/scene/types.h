@@ -44,6 +44,7 @@ enum class EventType {
   kRecoveryEnd,
   kResume,
   kMapLoaded,
+  kLoop,
 };
 
 enum class MapReason { kInit, kReinit, kResume, kLoaded };

@@ -11,7 +11,7 @@ add_library(slamdb_tracking
   tracker.cc
 )
 target_include_directories(slamdb_tracking PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(slamdb_tracking PUBLIC slamdb_estimators slamdb_scene slamdb_features)
+target_link_libraries(slamdb_tracking PUBLIC slamdb_estimators slamdb_place slamdb_scene slamdb_features)
 
 slamdb_add_test(tracking_test
   SOURCES
@@ -21,3 +21,7 @@ slamdb_add_test(tracking_test
     relocalizer_test.cc
     tracker_test.cc
   LIBS slamdb_tracking)
+
+# Relocalization time at growing map sizes; see relocalizer_bench.cc.
+add_executable(relocalizer_bench relocalizer_bench.cc)
+target_link_libraries(relocalizer_bench PRIVATE slamdb_tracking)

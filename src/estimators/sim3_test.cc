@@ -1,0 +1,83 @@
+#include "estimators/sim3.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace slamdb {
+namespace {
+
+Eigen::Matrix3d TestK() {
+  Eigen::Matrix3d K;
+  K << 500, 0, 320, 0, 500, 240, 0, 0, 1;
+  return K;
+}
+
+Eigen::Vector2d Project(const Eigen::Vector3d& x) {
+  const Eigen::Vector3d p = TestK() * x;
+  return p.head<2>() / p.z();
+}
+
+Sim3d TrueSim3() {
+  Sim3d s;
+  s.scale = 0.45;
+  s.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(0.2, Eigen::Vector3d(0.3, 1, 0.1).normalized()));
+  s.translation = Eigen::Vector3d(0.4, -0.1, 0.3);
+  return s;
+}
+
+// `n` points seen by both cameras, `outliers` of them with point1 replaced
+// by a random point; pixel noise of 0.7 px.
+std::vector<Sim3Correspondence> MakeData(int n, int outliers, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> ux(-2, 2), uz(4, 10);
+  std::normal_distribution<double> noise(0, 0.7);
+  const Sim3d s = TrueSim3();
+  std::vector<Sim3Correspondence> data;
+  while (static_cast<int>(data.size()) < n) {
+    Sim3Correspondence c;
+    c.point2 = Eigen::Vector3d(ux(rng), ux(rng) * 0.7, uz(rng));
+    c.point1 = s * c.point2;
+    if (c.point1.z() <= 0.5) continue;
+    c.pixel1 = Project(c.point1) + Eigen::Vector2d(noise(rng), noise(rng));
+    c.pixel2 = Project(c.point2) + Eigen::Vector2d(noise(rng), noise(rng));
+    data.push_back(c);
+  }
+  for (int i = 0; i < outliers; ++i) {
+    data[i].point1 = Eigen::Vector3d(ux(rng), ux(rng), uz(rng) * 0.45);
+  }
+  return data;
+}
+
+TEST(Sim3Test, RecoversTheSimilarityDespiteOutliers) {
+  const std::vector<Sim3Correspondence> data = MakeData(120, 40, 1);
+  const Sim3Result result = EstimateSim3(data, TestK(), Sim3Options());
+  ASSERT_TRUE(result.success);
+  const Sim3d truth = TrueSim3();
+  EXPECT_NEAR(result.cam1_from_cam2.scale, truth.scale, 0.01 * truth.scale);
+  EXPECT_LT(RotationAngleDeg(result.cam1_from_cam2.rotation, truth.rotation), 0.3);
+  EXPECT_LT((result.cam1_from_cam2.translation - truth.translation).norm(), 0.02);
+  int outliers_in = 0, inliers_in = 0;
+  for (int i = 0; i < 120; ++i) (i < 40 ? outliers_in : inliers_in) += result.inlier_mask[i];
+  EXPECT_LE(outliers_in, 2);
+  EXPECT_GE(inliers_in, 76);
+  EXPECT_EQ(result.num_inliers, outliers_in + inliers_in);
+}
+
+TEST(Sim3Test, FailsWithTooFewOrNoConsistentMatches) {
+  EXPECT_FALSE(EstimateSim3(MakeData(15, 0, 2), TestK(), Sim3Options()).success);
+  // Every correspondence an outlier.
+  EXPECT_FALSE(EstimateSim3(MakeData(60, 60, 3), TestK(), Sim3Options()).success);
+}
+
+TEST(Sim3Test, IsDeterministic) {
+  const std::vector<Sim3Correspondence> data = MakeData(80, 30, 4);
+  const Sim3Result a = EstimateSim3(data, TestK(), Sim3Options());
+  const Sim3Result b = EstimateSim3(data, TestK(), Sim3Options());
+  ASSERT_TRUE(a.success);
+  EXPECT_EQ(a.inlier_mask, b.inlier_mask);
+  EXPECT_EQ(a.cam1_from_cam2.scale, b.cam1_from_cam2.scale);
+}
+
+}  // namespace
+}  // namespace slamdb

@@ -1,0 +1,111 @@
+// Loop detection (ORB-SLAM's LoopClosing::DetectLoop and ComputeSim3,
+// without the correction): each new keyframe of a map is indexed in a
+// keyframe database (place/) and compared with the older keyframes of the
+// same map that it is not covisible with.
+//
+//  1. Candidates: keyframes scoring at least the lowest score of the new
+//     keyframe against its covisible keyframes, best covisibility groups
+//     (ORB-SLAM's DetectLoopCandidates);
+//  2. consistency: a candidate's group (it and its covisible keyframes) must
+//     share a keyframe with a candidate group of each of the last
+//     `consistency` keyframes before it is taken;
+//  3. geometry: map points matched between the two keyframes under the same
+//     vocabulary nodes, and a Sim(3) by RANSAC with inliers by reprojection
+//     in both (estimators/sim3.h).
+// A detected loop names both keyframes and the Sim(3) that takes the loop
+// keyframe's camera coordinates to the new keyframe's (the drift to undo).
+//
+// Thread safety: none (one owner, the map owner's thread). Deterministic.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <unordered_map>
+#include <vector>
+
+#include "estimators/sim3.h"
+#include "mapping/mapping_context.h"
+#include "place/keyframe_database.h"
+#include "place/node_matching.h"
+#include "place/vocabulary.h"
+#include "scene/map.h"
+
+namespace slamdb {
+
+struct LoopDetectionOptions {
+  // No loop is looked for before a map has this many keyframes, nor within
+  // this many keyframes after the last loop (ORB-SLAM: 10).
+  int min_keyframes = 10;
+  int min_keyframes_since_loop = 10;
+  // Consecutive keyframes whose candidates must agree (ORB-SLAM: 3).
+  int consistency = 3;
+  // A candidate group: the keyframe and this many of its most covisible
+  // keyframes; groups under group_score_ratio of the best are dropped.
+  int group_size = 10;
+  double group_score_ratio = 0.75;
+  int node_levels_up = 2;
+  NodeMatchOptions matching;
+  // Map-point matches needed to try a Sim(3) (ORB-SLAM: 20).
+  int min_matches = 20;
+  Sim3Options sim3;
+
+  bool Check() const;
+};
+
+struct DetectedLoop {
+  frame_t keyframe_id = kInvalidFrameId;       // The new keyframe.
+  frame_t loop_keyframe_id = kInvalidFrameId;  // The old one it sees again.
+  // x_keyframe = S * x_loop_keyframe (camera coordinates).
+  Sim3d keyframe_from_loop_keyframe;
+  // keyframe_from_loop_keyframe against the two poses of the map: the
+  // correction the loop asks for (identity when the map has not drifted).
+  Sim3d drift;
+  int num_matches = 0;
+  int num_inliers = 0;
+  double score = 0;
+};
+
+struct LoopDetectionStats {
+  int candidates = 0;             // After the score and group filters.
+  int consistent_candidates = 0;  // After the consistency check.
+};
+
+class LoopDetector {
+ public:
+  // `vocabulary` must not be null; `context` gives K and the level sigmas.
+  LoopDetector(const LoopDetectionOptions& options,
+               std::shared_ptr<const Vocabulary> vocabulary,
+               const MappingContext& context);
+
+  // Indexes keyframe `keyframe_id` of `map` (present in it) and returns the
+  // loop it closes, if any.
+  std::optional<DetectedLoop> Process(const Map& map, frame_t keyframe_id,
+                                      LoopDetectionStats* stats = nullptr);
+  // Forgets a keyframe (culled or moved).
+  void Erase(frame_t keyframe_id);
+
+ private:
+  struct ConsistentGroup {
+    std::vector<frame_t> keyframes;  // Sorted.
+    int consistency = 0;
+  };
+
+  std::vector<frame_t> Candidates(const Map& map, frame_t keyframe_id,
+                                  const BowVector& bow) const;
+  std::vector<frame_t> ConsistentCandidates(const Map& map,
+                                            const std::vector<frame_t>& candidates);
+  std::optional<DetectedLoop> Verify(const Map& map, frame_t keyframe_id,
+                                     frame_t candidate_id) const;
+
+  LoopDetectionOptions options_;
+  std::shared_ptr<const Vocabulary> vocabulary_;
+  MappingContext context_;
+  KeyframeDatabase database_;
+  std::unordered_map<frame_t, FeatureVector> nodes_;
+  std::unordered_map<frame_t, BowVector> bows_;
+  std::vector<ConsistentGroup> groups_;
+  std::unordered_map<map_t, int64_t> keyframes_seen_;  // Per map.
+  std::unordered_map<map_t, int64_t> last_loop_;       // keyframes_seen_ then.
+};
+
+}  // namespace slamdb

@@ -1,0 +1,158 @@
+#include "mapping/loop_detection.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "place/shipped_vocabulary.h"
+
+namespace slamdb {
+namespace {
+
+// Two places 50 m apart, each 1,200 random points with random descriptors;
+// keyframes see a place from around its centre, looking along +z.
+class LoopDetectionTest : public ::testing::Test {
+ protected:
+  LoopDetectionTest() : map_(0) {
+    camera_.width = 640;
+    camera_.height = 480;
+    camera_.fx = camera_.fy = 500;
+    camera_.cx = 320;
+    camera_.cy = 240;
+    context_ = MappingContext::Create(camera_, {1.0, 1.2, 1.44, 1.728});
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> ux(-4, 4), uz(4, 10), angle(0, 360);
+    for (int place = 0; place < 2; ++place) {
+      for (int i = 0; i < 1200; ++i) {
+        Eigen::Vector3d p(ux(rng) + 50.0 * place, ux(rng) * 0.7, uz(rng));
+        points_.push_back(p);
+        Descriptor d;
+        for (auto& b : d) b = static_cast<uint8_t>(rng());
+        descriptors_.push_back(d);
+        angles_.push_back(static_cast<float>(angle(rng)));
+      }
+    }
+  }
+
+  static Rigid3d PoseAt(double x, double yaw_deg) {
+    const Eigen::Quaterniond r(Eigen::AngleAxisd(yaw_deg * M_PI / 180, Eigen::Vector3d::UnitY()));
+    return Rigid3d(r, Eigen::Vector3d(x, 0, 0)).Inverse();  // cam_from_world
+  }
+
+  // Adds keyframe `id` seeing `place` from true pose `truth`; its map points
+  // are `point_id_base + world index`, created at `drift * X` (an existing
+  // point is reused), and its map pose is consistent with them.
+  void AddKeyframe(frame_t id, int place, const Rigid3d& truth, point3d_t point_id_base,
+                   const Sim3d& drift = Sim3d()) {
+    Sim3d scale_only;
+    scale_only.scale = drift.scale;
+    const Sim3d pose = scale_only * Sim3d::FromRigid(truth) * drift.Inverse();
+    Keyframe kf;
+    kf.frame_id = id;
+    kf.timestamp = static_cast<double>(id);
+    kf.cam_from_world = Rigid3d(pose.rotation, pose.translation);
+    auto features = std::make_shared<FrameFeatures>();
+    std::mt19937 rng(static_cast<uint32_t>(id));
+    for (int i = 1200 * place; i < 1200 * (place + 1); ++i) {
+      const Eigen::Vector3d c = truth * points_[i];
+      if (c.z() < 1) continue;
+      const Eigen::Vector2d px(500 * c.x() / c.z() + 320, 500 * c.y() / c.z() + 240);
+      if (px.x() < 0 || px.x() >= 640 || px.y() < 0 || px.y() >= 480) continue;
+      Keypoint kp;
+      kp.u = kp.raw_u = static_cast<float>(px.x());
+      kp.v = kp.raw_v = static_cast<float>(px.y());
+      kp.angle_deg = angles_[i];
+      kp.octave = 0;
+      Descriptor d = descriptors_[i];
+      d[rng() % kDescriptorBytes] ^= uint8_t(1u << (rng() % 8));
+      features->keypoints.push_back(kp);
+      features->descriptors.insert(features->descriptors.end(), d.begin(), d.end());
+      const point3d_t pid = point_id_base + i;
+      if (!map_.HasPoint(pid)) {
+        MapPoint point;
+        point.id = pid;
+        point.position = drift * points_[i];
+        point.descriptor = descriptors_[i];
+        map_.AddPoint(point);
+      }
+      kf.point_ids.push_back(pid);
+    }
+    kf.features = features;
+    map_.AddKeyframe(kf);
+  }
+
+  Camera camera_;
+  MappingContext context_;
+  Map map_;
+  std::vector<Eigen::Vector3d> points_;
+  std::vector<Descriptor> descriptors_;
+  std::vector<float> angles_;
+};
+
+std::shared_ptr<const Vocabulary> Shipped() {
+  return std::shared_ptr<const Vocabulary>(&ShippedVocabulary(), [](const Vocabulary*) {});
+}
+
+TEST_F(LoopDetectionTest, ARevisitWithDriftedPointsIsALoopWithThatDrift) {
+  LoopDetector detector(LoopDetectionOptions(), Shipped(), context_);
+  frame_t id = 0;
+  // Place 0, then a long way at place 1, in one map.
+  for (int k = 0; k < 5; ++k) {
+    AddKeyframe(id, 0, PoseAt(0.2 * k, 2.0 * k), 0);
+    EXPECT_FALSE(detector.Process(map_, id++));
+  }
+  for (int k = 0; k < 12; ++k) {
+    AddKeyframe(id, 1, PoseAt(50 + 0.2 * k, -2.0 * k), 0);
+    EXPECT_FALSE(detector.Process(map_, id++));
+  }
+  // Back at place 0 with new points 10% larger and 0.3 m off: the map has
+  // drifted; four keyframes in a row see the old keyframes' place.
+  Sim3d drift;
+  drift.scale = 1.1;
+  drift.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitY()));
+  drift.translation = Eigen::Vector3d(0.3, 0.0, -0.2);
+  std::optional<DetectedLoop> loop;
+  int keyframes_back = 0;
+  for (int k = 0; k < 6 && !loop; ++k, ++keyframes_back) {
+    AddKeyframe(id, 0, PoseAt(0.1 + 0.2 * k, 1.0 + 2.0 * k), 100000, drift);
+    loop = detector.Process(map_, id++);
+  }
+  ASSERT_TRUE(loop.has_value());
+  // Consistency: candidates of three keyframes before must agree (the first
+  // keyframe back has no neighbour to compare scores with, the second only a
+  // very similar one, so candidates come from the third; measured: the
+  // sixth closes the loop).
+  EXPECT_GE(keyframes_back, 4);
+  EXPECT_LE(keyframes_back, 6);
+  EXPECT_LT(loop->loop_keyframe_id, 5);
+  EXPECT_GE(loop->num_inliers, 100);
+  EXPECT_NEAR(loop->drift.scale, 1.1, 0.01);
+  EXPECT_GT(RotationAngleDeg(loop->drift.rotation, Eigen::Quaterniond::Identity()), 1.0);
+}
+
+TEST_F(LoopDetectionTest, NoLoopWithoutARevisitOrWithTooShortARevisit) {
+  LoopDetector detector(LoopDetectionOptions(), Shipped(), context_);
+  frame_t id = 0;
+  LoopDetectionStats stats;
+  for (int k = 0; k < 5; ++k) {
+    AddKeyframe(id, 0, PoseAt(0.2 * k, 2.0 * k), 0);
+    EXPECT_FALSE(detector.Process(map_, id++));
+  }
+  for (int k = 0; k < 12; ++k) {
+    AddKeyframe(id, 1, PoseAt(50 + 0.2 * k, -2.0 * k), 0);
+    EXPECT_FALSE(detector.Process(map_, id++, &stats));
+    EXPECT_EQ(stats.candidates, 0) << "keyframe " << id - 1;
+  }
+  // Three keyframes back at place 0 (new points), then on at place 1: the
+  // third has candidates, but no earlier keyframe agrees with them.
+  for (int k = 0; k < 3; ++k) {
+    AddKeyframe(id, 0, PoseAt(0.1 + 0.2 * k, 1.0 + 2.0 * k), 100000);
+    EXPECT_FALSE(detector.Process(map_, id++, &stats));
+  }
+  EXPECT_GE(stats.candidates, 1);
+  AddKeyframe(id, 1, PoseAt(52, 0), 0);
+  EXPECT_FALSE(detector.Process(map_, id++));
+}
+
+}  // namespace
+}  // namespace slamdb
