@@ -1,8 +1,8 @@
 #include "mapping/loop_detection.h"
 
 #include <algorithm>
-#include <unordered_set>
 
+#include "place/candidate_groups.h"
 #include "util/check.h"
 
 namespace slamdb {
@@ -128,38 +128,10 @@ std::vector<frame_t> LoopDetector::Candidates(const Map& map, frame_t keyframe_i
                                 return c.score < min_score || !map.HasKeyframe(c.frame_id);
                               }),
                scored.end());
-  std::unordered_map<frame_t, double> score_of;
-  for (const PlaceCandidate& c : scored) score_of[c.frame_id] = c.score;
-  struct Group {
-    double score;
-    frame_t best;
-  };
-  std::vector<Group> groups;
-  double best_group = 0;
-  for (const PlaceCandidate& c : scored) {
-    Group group{c.score, c.frame_id};
-    double best_score = c.score;
-    const auto neighbours = map.Covisible(c.frame_id);
-    for (size_t n = 0; n < neighbours.size() && static_cast<int>(n) < options_.group_size; ++n) {
-      auto it = score_of.find(neighbours[n].first);
-      if (it == score_of.end()) continue;
-      group.score += it->second;
-      if (it->second > best_score) {
-        best_score = it->second;
-        group.best = it->first;
-      }
-    }
-    best_group = std::max(best_group, group.score);
-    groups.push_back(group);
-  }
-  std::vector<frame_t> candidates;
-  for (const Group& g : groups) {
-    if (g.score < options_.group_score_ratio * best_group) continue;
-    if (std::find(candidates.begin(), candidates.end(), g.best) == candidates.end()) {
-      candidates.push_back(g.best);
-    }
-  }
-  return candidates;
+  CandidateGroupOptions groups;
+  groups.group_size = options_.group_size;
+  groups.min_ratio = options_.group_score_ratio;
+  return BestOfCovisibilityGroups(scored, map, groups);
 }
 
 std::vector<frame_t> LoopDetector::ConsistentCandidates(

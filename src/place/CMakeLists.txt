@@ -11,6 +11,7 @@ configure_file(shipped_vocabulary.cc.in
                ${CMAKE_CURRENT_BINARY_DIR}/shipped_vocabulary.cc @ONLY)
 
 add_library(slamdb_place
+  candidate_groups.cc
   keyframe_database.cc
   node_matching.cc
   vocabulary.cc

@@ -1,5 +1,7 @@
 #include "place/keyframe_database.h"
 
+#include "place/candidate_groups.h"
+
 #include <gtest/gtest.h>
 
 namespace slamdb {
@@ -102,6 +104,39 @@ TEST(KeyframeDatabaseTest, WordsInTooManyKeyframesAreSkipped) {
   const std::vector<PlaceCandidate> result = db.Query(Bow({1, 6}), AnyCommon());
   ASSERT_EQ(result.size(), 1u);
   EXPECT_NEAR(result[0].score, 1.0, 1e-6);
+}
+
+// Keyframes 1-3 covisible (one place), 7 alone: the place wins although 7
+// scores highest alone, and its best keyframe stands for it.
+TEST(CandidateGroupsTest, APlaceSeenBySeveralKeyframesBeatsOneKeyframe) {
+  Map map(0);
+  for (point3d_t p = 0; p < 10; ++p) {
+    MapPoint point;
+    point.id = p;
+    map.AddPoint(point);
+  }
+  for (frame_t id : {1, 2, 3, 7}) {
+    Keyframe kf;
+    kf.frame_id = id;
+    auto features = std::make_shared<FrameFeatures>();
+    features->keypoints.resize(3);
+    features->descriptors.resize(3 * kDescriptorBytes);
+    kf.features = features;
+    if (id == 7) {
+      kf.point_ids = {7, 8, 9};
+    } else {
+      kf.point_ids = {0, 1, 2};
+    }
+    map.AddKeyframe(kf);
+  }
+  const std::vector<PlaceCandidate> scored = {
+      {0, 7, 5, 0.4}, {0, 2, 5, 0.3}, {0, 1, 5, 0.2}, {0, 3, 5, 0.1}};
+  CandidateGroupOptions options;
+  EXPECT_EQ(BestOfCovisibilityGroups(scored, map, options), (std::vector<frame_t>{2}));
+  options.min_ratio = 0.5;  // 7's group (0.4) reaches half of the place's 0.6.
+  EXPECT_EQ(BestOfCovisibilityGroups(scored, map, options), (std::vector<frame_t>{2, 7}));
+  options.max_candidates = 1;
+  EXPECT_EQ(BestOfCovisibilityGroups(scored, map, options), (std::vector<frame_t>{2}));
 }
 
 }  // namespace

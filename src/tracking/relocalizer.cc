@@ -1,8 +1,8 @@
 #include "tracking/relocalizer.h"
 
 #include <algorithm>
-#include <unordered_set>
 
+#include "place/candidate_groups.h"
 #include "place/node_matching.h"
 #include "util/check.h"
 
@@ -71,43 +71,11 @@ std::vector<frame_t> Relocalizer::Candidates(const Map& map,
   PlaceQuery query;
   query.map_id = map.id();
   query.max_results = 50;
-  const std::vector<PlaceCandidate> scored = database_->Query(bow, query);
-  std::unordered_map<frame_t, double> score_of;
-  for (const PlaceCandidate& c : scored) score_of[c.frame_id] = c.score;
-  // Each candidate's group: itself and its most covisible keyframes that
-  // are candidates too; the group's best keyframe stands for it.
-  struct Group {
-    double score;
-    frame_t best;
-  };
-  std::vector<Group> groups;
-  double best_group = 0;
-  for (const PlaceCandidate& c : scored) {
-    Group group{c.score, c.frame_id};
-    double best_score = c.score;
-    const auto neighbours = map.Covisible(c.frame_id);
-    for (size_t n = 0; n < neighbours.size() && static_cast<int>(n) < options_.group_size; ++n) {
-      auto it = score_of.find(neighbours[n].first);
-      if (it == score_of.end()) continue;
-      group.score += it->second;
-      if (it->second > best_score) {
-        best_score = it->second;
-        group.best = it->first;
-      }
-    }
-    best_group = std::max(best_group, group.score);
-    groups.push_back(group);
-  }
-  std::stable_sort(groups.begin(), groups.end(),
-                   [](const Group& a, const Group& b) { return a.score > b.score; });
-  std::vector<frame_t> candidates;
-  for (const Group& g : groups) {
-    if (g.score < options_.group_score_ratio * best_group) break;
-    if (std::find(candidates.begin(), candidates.end(), g.best) != candidates.end()) continue;
-    candidates.push_back(g.best);
-    if (static_cast<int>(candidates.size()) >= options_.max_candidates) break;
-  }
-  return candidates;
+  CandidateGroupOptions groups;
+  groups.group_size = options_.group_size;
+  groups.min_ratio = options_.group_score_ratio;
+  groups.max_candidates = options_.max_candidates;
+  return BestOfCovisibilityGroups(database_->Query(bow, query), map, groups);
 }
 
 Relocalizer::Correspondences Relocalizer::MatchByNodes(
