@@ -6,6 +6,7 @@ add_library(slamdb_estimators
   intrinsics_refinement.cc
   p3p.cc
   pnp.cc
+  pose_graph.cc
   projection.cc
   sim3.cc
   two_view.cc
@@ -22,7 +23,7 @@ slamdb_add_test(bundle_adjustment_test SOURCES bundle_adjustment_test.cc
   LIBS slamdb_estimators slamdb_pose_optimization_ceres)
 # p3p_test compares with OpenCV's solver, which PnP RANSAC used before.
 slamdb_add_test(p3p_test SOURCES p3p_test.cc LIBS slamdb_estimators opencv_core opencv_calib3d)
-foreach(t intrinsics_refinement_test pnp_test sim3_test two_view_test)
+foreach(t intrinsics_refinement_test pnp_test pose_graph_test sim3_test two_view_test)
   slamdb_add_test(${t} SOURCES ${t}.cc LIBS slamdb_estimators)
 endforeach()
 
