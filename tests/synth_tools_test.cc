@@ -307,6 +307,15 @@ TEST_F(SynthToolsTest, SynthRejectsBadOptions) {
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.err.find("does not exist"), std::string::npos)
       << missing.err;
+  const ToolRun period =
+      Run("slamdb_synth", "--out " + Quote(Path("x")) + " --loop-period 10");
+  EXPECT_EQ(period.exit_code, 2);
+  EXPECT_NE(period.err.find("--loop-period needs --loop"), std::string::npos) << period.err;
+  const ToolRun short_period =
+      Run("slamdb_synth", "--out " + Quote(Path("x")) + " --loop --loop-period 0.5");
+  EXPECT_EQ(short_period.exit_code, 2);
+  EXPECT_NE(short_period.err.find("--loop-period must be at least 1 s"), std::string::npos)
+      << short_period.err;
   EXPECT_EQ(EntriesStartingWith("x"), 0);
 }
 

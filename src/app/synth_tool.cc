@@ -36,6 +36,8 @@ int RunSlamdbSynth(int argc, char** argv) {
     args.AddOption("fps", "frame rate (30)");
     args.AddOption("seed", "texture seed, a non-negative integer (0)");
     args.AddFlag("distortion", "render through radtan lens distortion");
+    args.AddFlag("loop", "the camera circles the room looking outward (a loop to close)");
+    args.AddOption("loop-period", "seconds per lap of --loop (25)");
     args.AddFlag("overwrite", "replace an existing output folder");
     if (!args.ParseOrPrintHelp(argc, argv)) return 0;
     SynthSequenceOptions options;
@@ -44,6 +46,11 @@ int RunSlamdbSynth(int argc, char** argv) {
     options.height = args.GetInt("height", options.height);
     options.fps = args.GetDouble("fps", options.fps);
     options.distortion = args.Has("distortion");
+    options.loop = args.Has("loop");
+    options.loop_period_s = args.GetDouble("loop-period", options.loop_period_s);
+    if (args.Has("loop-period") && !options.loop) {
+      throw UsageError("--loop-period needs --loop");
+    }
     if (const auto seed = args.GetOptional("seed")) {
       const std::optional<long long> v = ParseInt(*seed);
       if (!v || *v < 0) {

@@ -244,6 +244,20 @@ Rigid3d RoomCameraPose(double t) {
   return Rigid3d(Eigen::Quaterniond(r), position);
 }
 
+Rigid3d RoomLoopPose(double t, double period_s) {
+  const double a = 2 * M_PI * t / period_s;
+  const Eigen::Vector3d outward(std::sin(a), -std::cos(a), 0);
+  const Eigen::Vector3d position = Eigen::Vector3d(0, 0.5, 1.35) + 0.8 * outward;
+  // Camera looking along world +y with z up (as RoomCameraPose), turned to
+  // look along `outward`.
+  Eigen::Matrix3d base;
+  base << 1, 0, 0, 0, 0, 1, 0, -1, 0;
+  const Eigen::Matrix3d r =
+      Eigen::AngleAxisd(a + M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix() * base *
+      Eigen::AngleAxisd(-0.1, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  return Rigid3d(Eigen::Quaterniond(r), position);
+}
+
 SceneRenderer::SceneRenderer(const SynthScene* scene, const Camera& camera,
                              const RenderOptions& options)
     : scene_(scene), camera_(camera), options_(options) {

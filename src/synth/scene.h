@@ -92,6 +92,14 @@ SynthScene MakeRoomScene(uint64_t seed);
 // axes: x right, y down, z forward).
 Rigid3d RoomCameraPose(double t);
 
+// A loop through the room scene: the camera circles the room's centre at
+// 0.8 m radius and 1.35 m height, looking outward (at the walls and boxes,
+// 1.5-3.5 m away) with 6 degrees of downward pitch, one lap of 360 degrees
+// every `period_s` seconds, starting at the point nearest the y = -3 wall.
+// The translation is sideways to the view (parallax); a lap's end sees what
+// its start saw, from the same place: a loop to close. world_from_cam.
+Rigid3d RoomLoopPose(double t, double period_s);
+
 struct RenderOptions {
   int supersampling = 2;  // Samples per pixel along each axis.
   bool Check() const { return supersampling >= 1 && supersampling <= 8; }

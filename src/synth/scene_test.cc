@@ -212,5 +212,31 @@ TEST(SceneTest, CameraPathStaysInFreeSpaceWithParallaxAndATurn) {
       0.3);
 }
 
+TEST(SceneTest, LoopPathCirclesInFreeSpaceLookingOutwardAndCloses) {
+  const SynthScene scene = MakeRoomScene(0);
+  const double period = 25;
+  for (int i = 0; i <= 25 * 30; ++i) {
+    const double t = i / 30.0;
+    const Rigid3d pose = RoomLoopPose(t, period);
+    EXPECT_TRUE(scene.IsFreeSpace(pose.translation, 0.5)) << "t = " << t;
+    // Looking outward (away from the centre) and slightly down.
+    const Eigen::Vector3d forward = pose.rotation * Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d outward = pose.translation - Eigen::Vector3d(0, 0.5, 1.35);
+    EXPECT_GT(forward.dot(outward.normalized()), 0.99) << "t = " << t;
+    EXPECT_LT(forward.z(), 0.0);
+    const Rigid3d next = RoomLoopPose(t + 1 / 30.0, period);
+    EXPECT_LT(RotationAngleDeg(pose.rotation, next.rotation), 1.0);
+    EXPECT_LT((pose.translation - next.translation).norm(), 0.01);
+  }
+  // A lap ends where it began.
+  const Rigid3d start = RoomLoopPose(0, period), end = RoomLoopPose(period, period);
+  EXPECT_LT((start.translation - end.translation).norm(), 1e-9);
+  EXPECT_LT(RotationAngleDeg(start.rotation, end.rotation), 1e-6);
+  // Half a lap: the opposite side, looking the other way.
+  const Rigid3d half = RoomLoopPose(period / 2, period);
+  EXPECT_NEAR((half.translation - start.translation).norm(), 1.6, 1e-9);
+  EXPECT_NEAR(RotationAngleDeg(start.rotation, half.rotation), 180, 1e-6);
+}
+
 }  // namespace
 }  // namespace slamdb

@@ -25,6 +25,8 @@ std::string SynthSequenceOptions::Problem() const {
       << ")";
   } else if (!std::isfinite(fps) || fps <= 0 || fps > 1000) {
     s << "--fps must be in (0, 1000] (got " << fps << ")";
+  } else if (!std::isfinite(loop_period_s) || loop_period_s < 1) {
+    s << "--loop-period must be at least 1 s (got " << loop_period_s << ")";
   }
   return s.str();
 }
@@ -74,7 +76,8 @@ void WriteSynthSequence(const SynthSequenceOptions& options,
     const double t = SynthTimestamp(options, i);
     StampedPose pose;
     pose.timestamp = t;
-    pose.world_from_cam = RoomCameraPose(t);
+    pose.world_from_cam =
+        options.loop ? RoomLoopPose(t, options.loop_period_s) : RoomCameraPose(t);
     const cv::Mat image = renderer.Render(pose.world_from_cam);
     char name[32];
     std::snprintf(name, sizeof(name), "images/%06d.png", i);
@@ -111,9 +114,14 @@ void WriteSynthSequence(const SynthSequenceOptions& options,
       << "Scene: a closed 6 x 7 x 2.8 m room (floor, ceiling, four walls) "
          "with boxes, a column, a panel and a slab at 1.5-5 m, every face "
          "with its own procedural texture; ray cast with 2x2 supersampling.\n"
-      << "Camera path: smooth, periodic (12 s), sideways translation from "
-         "the first frame (parallax for initialization), a turn of +-75 "
-         "degrees of yaw, gentle pitch and roll.\n"
+      << (options.loop
+              ? "Camera path: a loop, circling the room's centre at 0.8 m radius "
+                "looking outward, one lap of 360 degrees every " +
+                    std::to_string(options.loop_period_s) + " s.\n"
+              : std::string("Camera path: smooth, periodic (12 s), sideways "
+                            "translation from the first frame (parallax for "
+                            "initialization), a turn of +-75 degrees of yaw, "
+                            "gentle pitch and roll.\n"))
       << "Ground truth: exact camera-to-world poses (TUM format), the "
          "world is the room (metres, z up, floor at z = 0).\n"
       << "Made by: " << command_line << "\n";

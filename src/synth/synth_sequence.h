@@ -18,7 +18,11 @@ struct SynthSequenceOptions {
   double fps = 30;
   // Render through radtan distortion (k1 -0.25, k2 0.06, p1 2e-4, p2 -1e-4).
   bool distortion = false;
-  uint64_t seed = 0;  // Scene textures; the path is fixed.
+  uint64_t seed = 0;  // Scene textures.
+  // The camera path: RoomCameraPose (false), or RoomLoopPose with one lap
+  // every loop_period_s seconds (true).
+  bool loop = false;
+  double loop_period_s = 25;
 
   bool Check() const;
   // What is wrong, empty when Check() holds.
