@@ -1,7 +1,7 @@
 // Integration test: a small but realistic slamdb database (two maps; tracked,
 // lost, recovered and unrecoverable frames; map points; events) written
 // through the DatabaseWriter, then queried with the real sqlite3 shell: every
-// ```sql block of README.md, and the four views, whose rows must be what the
+// ```sql block of docs/database.md (the SQL guide), and the four views, whose rows must be what the
 // test wrote.
 #include <sys/wait.h>
 
@@ -222,8 +222,8 @@ class SqliteCliTest : public ::testing::Test {
   Scenario scenario_;
 };
 
-TEST_F(SqliteCliTest, ReadmeExamplesRun) {
-  const std::string readme_path = std::string(SLAMDB_SOURCE_DIR) + "/README.md";
+TEST_F(SqliteCliTest, DocumentedExamplesRun) {
+  const std::string readme_path = std::string(SLAMDB_SOURCE_DIR) + "/docs/database.md";
   ASSERT_TRUE(PathExists(readme_path)) << readme_path;
   const std::vector<std::string> blocks = SqlBlocks(ReadFileToString(readme_path));
   ASSERT_FALSE(blocks.empty()) << readme_path << " has no ```sql blocks to test";
