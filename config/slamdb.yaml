@@ -101,8 +101,14 @@ mapping:
   cull_keyframes: true
   # Loop detection after each keyframe (place recognition among the map's
   # older keyframes, consistent over 3 keyframes, Sim(3) verified): events of
-  # type loop. The loops are not corrected yet.
+  # type loop.
   detect_loops: true
+  # Correct a detected loop: its side of the map moved by the loop's Sim(3),
+  # the shared points merged, a Sim(3) pose graph over all keyframes (no
+  # global BA yet).
+  correct_loops: false
+  # Loops with fewer Sim(3) inliers are reported, not corrected.
+  loop_correction_min_inliers: 0
 
 recovery:
   # A frame is recovered with at least this many inlier 2D-3D matches (as

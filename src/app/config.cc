@@ -62,6 +62,8 @@ std::vector<Binding> Bindings(SlamdbConfig* c) {
       {"mapping", "min_point_depth_share", &c->mapping.point_creation.min_depth_share},
       {"mapping", "cull_keyframes", &c->mapping.cull_keyframes},
       {"mapping", "detect_loops", &c->detect_loops},
+      {"mapping", "correct_loops", &c->mapping.correct_loops},
+      {"mapping", "loop_correction_min_inliers", &c->mapping.loop_correction.min_inliers},
       {"recovery", "min_inliers", &c->recovery.registration.min_inliers},
       {"recovery", "neighbor_radius_px",
        &c->recovery.registration.neighbor_radius_px},

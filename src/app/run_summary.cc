@@ -142,6 +142,7 @@ void WriteRunSummaryFields(const RunSummary& s, JsonWriter* json) {
       .Field("max_recover_keyframe_ms", t.max_recover_keyframe_ms)
       .Field("local_bas_stopped", static_cast<double>(t.local_bas_stopped))
       .Field("loops_detected", t.loops_detected)
+      .Field("loops_corrected", t.loops_corrected)
       .Field("loop_detection_ms_per_keyframe",
              t.mapping_keyframes > 0 ? t.loop_detection_ms / t.mapping_keyframes : 0.0)
       .Field("local_ba_ms_per_keyframe",
@@ -196,10 +197,10 @@ void PrintRunSummary(const RunSummary& s) {
           t.ba_fixed_keyframes / b, t.ba_points / b, t.ba_observations / b,
           static_cast<long long>(t.local_bas_stopped));
     }
-    std::printf("loops          %lld detected (events of type loop; not yet corrected), "
-                "detection %.2f ms per keyframe\n",
+    std::printf("loops          %lld detected (events of type loop), %lld corrected; "
+                "detection and correction %.2f ms per keyframe\n",
                 static_cast<long long>(t.loops_detected),
-                t.loop_detection_ms / k);
+                static_cast<long long>(t.loops_corrected), t.loop_detection_ms / k);
     if (t.mapping_waits > 0) {
       std::printf(
           "mapping wait   %.1f s in %lld waits: the tracker waited for a keyframe's new "

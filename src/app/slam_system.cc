@@ -48,17 +48,23 @@ void LogEvent(const EventRecord& e) {
 // predicted-pose search skips frames well short of it).
 // The detail of a loop event: the two keyframes, the evidence, and the
 // drift the loop shows (scale, rotation, translation in map units).
-std::string DescribeLoop(const DetectedLoop& loop) {
-  char text[256];
+std::string DescribeLoop(const DetectedLoop& loop, const LoopCorrectionReport& correction) {
+  char text[384];
   std::snprintf(text, sizeof(text),
                 "keyframe %lld sees keyframe %lld again: %d matches, %d Sim(3) "
                 "inliers, score %.3f; drift: scale %.3f, rotation %.2f deg, "
-                "translation %.3f (not corrected)",
+                "translation %.3f; %s",
                 static_cast<long long>(loop.keyframe_id),
                 static_cast<long long>(loop.loop_keyframe_id), loop.num_matches,
                 loop.num_inliers, loop.score, loop.drift.scale,
                 RotationAngleDeg(loop.drift.rotation, Eigen::Quaterniond::Identity()),
-                loop.drift.translation.norm());
+                loop.drift.translation.norm(),
+                correction.corrected
+                    ? ("corrected: " + std::to_string(correction.keyframes) + " keyframes in the pose graph, " +
+                       std::to_string(correction.moved_keyframes) + " moved by the loop, " +
+                       std::to_string(correction.merged_points) + " points merged")
+                          .c_str()
+                    : "not corrected");
   return text;
 }
 
@@ -399,8 +405,9 @@ struct SlamSystem::Impl {
     times.loop_detection_ms += r.loop_detection_ms;
     if (r.loop) {
       ++times.loops_detected;
+      times.loops_corrected += r.loop_correction.corrected ? 1 : 0;
       const EventRecord e{EventType::kLoop, r.loop->keyframe_id, r.map_id,
-                          DescribeLoop(*r.loop)};
+                          DescribeLoop(*r.loop, r.loop_correction)};
       writer.Push([e](Database& db) { db.WriteEvent(e); });
     }
     times.local_bas_stopped += r.local_ba.stopped;

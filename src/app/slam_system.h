@@ -78,9 +78,10 @@ struct StageTimes {
   // Local bundle adjustments stopped early for a tracker that needed a
   // keyframe (threaded mode only).
   int64_t local_bas_stopped = 0;
-  // Loops detected by local mapping (events of type loop; not yet
-  // corrected) and the time of loop detection (ms, summed over keyframes).
-  int64_t loops_detected = 0;
+  // Loops detected by local mapping (events of type loop), those corrected
+  // (mapping.correct_loops), and the time of loop detection and correction
+  // (ms, summed over keyframes).
+  int64_t loops_detected = 0, loops_corrected = 0;
   double loop_detection_ms = 0;
   // SlamSystemOptions::wait_for_mapping: time the tracker waited for a
   // keyframe's points between frames (not in track_ms), and how many times.

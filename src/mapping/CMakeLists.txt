@@ -6,6 +6,7 @@ add_library(slamdb_mapping
   fusion.cc
   local_ba.cc
   local_mapper.cc
+  loop_correction.cc
   loop_detection.cc
   map_editor.cc
   mapping_context.cc

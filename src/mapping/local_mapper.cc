@@ -17,7 +17,7 @@ bool LocalMapperOptions::Check() const {
   return min_covisibility_weight >= 1 && min_observations_after_erase >= 1 &&
          min_keyframes_for_local_ba >= 2 && point_culling.Check() &&
          point_creation.Check() && fusion.Check() && local_ba.Check() &&
-         keyframe_culling.Check() && loop_detection.Check() &&
+         keyframe_culling.Check() && loop_detection.Check() && loop_correction.Check() &&
          (vocabulary == nullptr || !vocabulary->empty());
 }
 
@@ -196,6 +196,13 @@ MapDelta LocalMapper::Impl::ProcessKeyframe(KeyframeProposal proposal) {
     for (frame_t id : editor.erased_keyframes()) loops->Erase(id);
     if (entry.map.HasKeyframe(kf_id)) {
       report.loop = loops->Process(entry.map, kf_id, &report.loop_stats);
+    }
+    if (report.loop && options.correct_loops) {
+      report.loop_correction = CorrectLoop(*report.loop, options.loop_correction, &editor);
+      if (report.loop_correction.corrected && options.fuse_points) {
+        report.num_fusions +=
+            SearchInNeighbors(kf_id, context, options.fusion, &entry.grids, &editor);
+      }
     }
   }
   report.loop_detection_ms = timer.ElapsedMs();

@@ -17,8 +17,8 @@
 //   5. LocalBundleAdjustment (when the map has min_keyframes_for_local_ba);
 //   6. KeyFrameCulling;
 //   7. loop detection (loop_detection.h), when a vocabulary is given: the
-//      keyframe is indexed and a loop it closes is reported (not yet
-//      corrected).
+//      keyframe is indexed and a loop it closes is reported, and corrected
+//      with correct_loops (loop_correction.h).
 // A proposal for a map other than the active one (e.g. from recovery) is
 // applied to that map the same way; only the active map is published.
 //
@@ -36,6 +36,7 @@
 #include "mapping/culling.h"
 #include "mapping/fusion.h"
 #include "mapping/local_ba.h"
+#include "mapping/loop_correction.h"
 #include "mapping/loop_detection.h"
 #include "mapping/point_creation.h"
 #include "scene/map_proposal.h"
@@ -71,6 +72,10 @@ struct LocalMapperOptions {
   // Loop detection after each keyframe; null vocabulary: none.
   std::shared_ptr<const Vocabulary> vocabulary;
   LoopDetectionOptions loop_detection;
+  // A detected loop is corrected (loop_correction.h), then the keyframe's
+  // duplicates are fused again with its new neighbours.
+  bool correct_loops = false;
+  LoopCorrectionOptions loop_correction;
 
   bool Check() const;
 };
@@ -88,6 +93,7 @@ struct LocalMappingReport {
   int num_culled_keyframes = 0;
   LoopDetectionStats loop_stats;
   std::optional<DetectedLoop> loop;  // A loop the keyframe closes.
+  LoopCorrectionReport loop_correction;
   double insert_ms = 0, point_culling_ms = 0, creation_ms = 0, fusion_ms = 0,
          local_ba_ms = 0, keyframe_culling_ms = 0, loop_detection_ms = 0,
          snapshot_ms = 0, total_ms = 0;

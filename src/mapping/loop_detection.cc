@@ -195,6 +195,12 @@ std::optional<DetectedLoop> LoopDetector::Verify(const Map& map, frame_t keyfram
   loop.drift = sim3.cam1_from_cam2 * in_map.Inverse();
   loop.num_matches = static_cast<int>(matches.size());
   loop.num_inliers = sim3.num_inliers;
+  for (size_t k = 0; k < matches.size(); ++k) {
+    if (sim3.inlier_mask[k]) {
+      loop.point_matches.emplace_back(a.point_ids[matches[k].first],
+                                      b.point_ids[matches[k].second]);
+    }
+  }
   loop.score = ScoreL1(bows_.at(keyframe_id), bows_.at(candidate_id));
   return loop;
 }

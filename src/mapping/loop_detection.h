@@ -63,6 +63,10 @@ struct DetectedLoop {
   int num_matches = 0;
   int num_inliers = 0;
   double score = 0;
+  // The Sim(3) inliers: (point the keyframe observes, point the loop
+  // keyframe observes), the same scene point seen before and after the
+  // drift.
+  std::vector<std::pair<point3d_t, point3d_t>> point_matches;
 };
 
 struct LoopDetectionStats {

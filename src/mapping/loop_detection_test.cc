@@ -1,5 +1,8 @@
 #include "mapping/loop_detection.h"
 
+#include "mapping/loop_correction.h"
+#include "mapping/map_editor.h"
+
 #include <gtest/gtest.h>
 
 #include <random>
@@ -128,6 +131,57 @@ TEST_F(LoopDetectionTest, ARevisitWithDriftedPointsIsALoopWithThatDrift) {
   EXPECT_GE(loop->num_inliers, 100);
   EXPECT_NEAR(loop->drift.scale, 1.1, 0.01);
   EXPECT_GT(RotationAngleDeg(loop->drift.rotation, Eigen::Quaterniond::Identity()), 1.0);
+}
+
+// The drifted revisit, detected, then corrected: the revisiting keyframes
+// go back to their true poses and their points onto the old ones.
+TEST_F(LoopDetectionTest, CorrectionPutsTheDriftedSideBackAndMergesItsPoints) {
+  LoopDetector detector(LoopDetectionOptions(), Shipped(), context_);
+  frame_t id = 0;
+  for (int k = 0; k < 5; ++k) {
+    AddKeyframe(id, 0, PoseAt(0.2 * k, 2.0 * k), 0);
+    detector.Process(map_, id++);
+  }
+  for (int k = 0; k < 12; ++k) {
+    AddKeyframe(id, 1, PoseAt(50 + 0.2 * k, -2.0 * k), 0);
+    detector.Process(map_, id++);
+  }
+  Sim3d drift;
+  drift.scale = 1.1;
+  drift.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitY()));
+  drift.translation = Eigen::Vector3d(0.3, 0.0, -0.2);
+  std::optional<DetectedLoop> loop;
+  std::vector<std::pair<frame_t, Rigid3d>> revisits;
+  for (int k = 0; k < 6 && !loop; ++k) {
+    const Rigid3d truth = PoseAt(0.1 + 0.2 * k, 1.0 + 2.0 * k);
+    AddKeyframe(id, 0, truth, 100000, drift);
+    revisits.emplace_back(id, truth);
+    loop = detector.Process(map_, id++);
+  }
+  ASSERT_TRUE(loop.has_value());
+  const double before = (map_.keyframe(revisits[0].first).Center() -
+                         revisits[0].second.Inverse().translation).norm();
+  MapEditor editor(&map_, context_.scale_factors);
+  const LoopCorrectionReport report = CorrectLoop(*loop, LoopCorrectionOptions(), &editor);
+  ASSERT_TRUE(report.corrected);
+  EXPECT_EQ(report.moved_keyframes, static_cast<int>(revisits.size()));
+  EXPECT_GE(report.merged_points, 100);
+  EXPECT_GT(before, 0.2);  // The premise: the revisit is off by the drift.
+  for (const auto& [kf, truth] : revisits) {
+    EXPECT_LT((map_.keyframe(kf).Center() - truth.Inverse().translation).norm(), 0.02) << kf;
+    EXPECT_LT(RotationAngleDeg(map_.keyframe(kf).cam_from_world.rotation, truth.rotation), 0.3)
+        << kf;
+  }
+  // The revisit's points that were not merged are back near their true place.
+  int checked = 0;
+  for (const auto& [pid, point] : map_.points()) {
+    if (pid < 100000) continue;
+    EXPECT_LT((point.position - points_[pid - 100000]).norm(), 0.05) << pid;
+    ++checked;
+  }
+  EXPECT_GT(checked, 0);
+  const MapDelta delta = editor.Finish();
+  EXPECT_EQ(delta.keyframe_poses.size(), map_.NumKeyframes());
 }
 
 TEST_F(LoopDetectionTest, NoLoopWithoutARevisitOrWithTooShortARevisit) {

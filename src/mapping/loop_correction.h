@@ -1,0 +1,49 @@
+// Loop correction (ORB-SLAM's LoopClosing::CorrectLoop, without its global
+// bundle adjustment): a detected loop (loop_detection.h) moves the new
+// keyframe and its covisible keyframes to where the loop says they are, the
+// points both sides observe are merged, and a Sim(3) pose graph over every
+// keyframe of the map (estimators/pose_graph.h; ORB-SLAM's essential graph:
+// each keyframe to its best covisible older keyframe, covisibility edges of
+// min_essential_weight shared points or more, and the new loop links) spreads
+// the correction, scale included, along the path. The loop keyframe stays
+// fixed. Points then follow their first observing keyframe (a similarity,
+// so the scale of the drifted part is restored too).
+//
+// All changes go through the MapEditor, so they reach the database as one
+// MapDelta. Deterministic.
+#pragma once
+
+#include "estimators/pose_graph.h"
+#include "mapping/loop_detection.h"
+#include "mapping/map_editor.h"
+
+namespace slamdb {
+
+struct LoopCorrectionOptions {
+  // Covisibility edges of the pose graph (ORB-SLAM: 100 shared points).
+  int min_essential_weight = 100;
+  // Loops with fewer Sim(3) inliers are reported, not corrected.
+  int min_inliers = 0;
+  PoseGraphOptions pose_graph;
+
+  bool Check() const {
+    return min_essential_weight >= 1 && min_inliers >= 0 && pose_graph.Check();
+  }
+};
+
+struct LoopCorrectionReport {
+  bool corrected = false;
+  int keyframes = 0;        // In the pose graph.
+  int moved_keyframes = 0;  // Before the graph: the keyframe's side.
+  int edges = 0;
+  int loop_edges = 0;
+  int merged_points = 0;
+  PoseGraphSummary pose_graph;
+};
+
+// Preconditions: both keyframes of `loop` are in the editor's map.
+LoopCorrectionReport CorrectLoop(const DetectedLoop& loop,
+                                 const LoopCorrectionOptions& options,
+                                 MapEditor* editor);
+
+}  // namespace slamdb
