@@ -1,5 +1,9 @@
 #include "estimators/sim3.h"
 
+#include <ceres/ceres.h>
+
+#include <algorithm>
+
 #include "estimators/ransac.h"
 #include "geometry/align.h"
 #include "util/check.h"
@@ -52,6 +56,67 @@ class Sim3Estimator {
   const Eigen::Matrix3d K_;
 };
 
+// Reprojection of point2 into image 1 through S, and of point1 into image 2
+// through S^-1, divided by the pixel sigma. Parameters: qw qx qy qz, t, log s.
+struct Sim3ReprojectionCost {
+  Sim3ReprojectionCost(const Sim3Correspondence& c, const Eigen::Matrix3d& K)
+      : c(c), fx(K(0, 0)), fy(K(1, 1)), cx(K(0, 2)), cy(K(1, 2)) {}
+
+  template <typename T>
+  bool operator()(const T* p, T* residual) const {
+    const Eigen::Quaternion<T> q(p[0], p[1], p[2], p[3]);
+    const Eigen::Matrix<T, 3, 1> t(p[4], p[5], p[6]);
+    const T s = ceres::exp(p[7]);
+    const Eigen::Matrix<T, 3, 1> x1 = s * (q * c.point2.cast<T>()) + t;
+    const Eigen::Matrix<T, 3, 1> x2 = (q.conjugate() * (c.point1.cast<T>() - t)) / s;
+    const T w1 = T(1 / std::sqrt(c.sigma2_1)), w2 = T(1 / std::sqrt(c.sigma2_2));
+    residual[0] = w1 * (T(fx) * x1.x() / x1.z() + T(cx) - T(c.pixel1.x()));
+    residual[1] = w1 * (T(fy) * x1.y() / x1.z() + T(cy) - T(c.pixel1.y()));
+    residual[2] = w2 * (T(fx) * x2.x() / x2.z() + T(cx) - T(c.pixel2.x()));
+    residual[3] = w2 * (T(fy) * x2.y() / x2.z() + T(cy) - T(c.pixel2.y()));
+    return true;
+  }
+
+  Sim3Correspondence c;
+  double fx, fy, cx, cy;
+};
+
+// Refines `s` on the correspondences flagged in `mask`.
+Sim3d RefineByReprojection(const std::vector<Sim3Correspondence>& data,
+                           const std::vector<char>& mask, const Eigen::Matrix3d& K,
+                           double inlier_chi2, int iterations, const Sim3d& s) {
+  double p[8] = {s.rotation.w(), s.rotation.x(), s.rotation.y(), s.rotation.z(),
+                 s.translation.x(), s.translation.y(), s.translation.z(), std::log(s.scale)};
+  ceres::Problem::Options problem_options;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  ceres::HuberLoss huber(std::sqrt(inlier_chi2));
+  for (size_t i = 0; i < data.size(); ++i) {
+    if (!mask[i]) continue;
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<Sim3ReprojectionCost, 4, 8>(
+            new Sim3ReprojectionCost(data[i], K)),
+        &huber, p);
+  }
+  ceres::ProductManifold<ceres::QuaternionManifold, ceres::EuclideanManifold<4>> manifold{
+      ceres::QuaternionManifold(), ceres::EuclideanManifold<4>()};
+  problem.SetManifold(p, &manifold);
+  ceres::Solver::Options options;
+  options.max_num_iterations = iterations;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.num_threads = 1;
+  options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  if (!summary.IsSolutionUsable()) return s;
+  Sim3d refined;
+  refined.rotation = Eigen::Quaterniond(p[0], p[1], p[2], p[3]).normalized();
+  refined.translation = Eigen::Vector3d(p[4], p[5], p[6]);
+  refined.scale = std::exp(p[7]);
+  return refined;
+}
+
 }  // namespace
 
 bool Sim3Options::Check() const {
@@ -76,10 +141,24 @@ Sim3Result EstimateSim3(const std::vector<Sim3Correspondence>& correspondences,
   ransac.random_seed = options.random_seed;
   const RansacResult<Sim3d> best = Ransac(estimator, ransac);
   if (!best.success || best.num_inliers < options.min_inliers) return result;
+  Sim3d model = best.model;
+  std::vector<char> mask = best.inlier_mask;
+  if (options.reprojection_iterations > 0) {
+    model = RefineByReprojection(correspondences, mask, K, options.inlier_chi2,
+                                 options.reprojection_iterations, model);
+    // Re-classify: an inlier passes the threshold in both images.
+    std::vector<double> errors;
+    estimator.Residuals(model, &errors);
+    for (size_t i = 0; i < correspondences.size(); ++i) {
+      mask[i] = errors[2 * i] <= options.inlier_chi2 && errors[2 * i + 1] <= options.inlier_chi2;
+    }
+  }
+  const int inliers = static_cast<int>(std::count(mask.begin(), mask.end(), 1));
+  if (inliers < options.min_inliers) return result;
   result.success = true;
-  result.cam1_from_cam2 = best.model;
-  result.num_inliers = best.num_inliers;
-  result.inlier_mask = best.inlier_mask;
+  result.cam1_from_cam2 = model;
+  result.num_inliers = inliers;
+  result.inlier_mask = mask;
   return result;
 }
 

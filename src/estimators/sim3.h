@@ -3,7 +3,9 @@
 // each known in both cameras' frames, RANSAC over minimal samples of 3
 // (Umeyama's closed form, geometry/align.h), with inliers by reprojection in
 // both images; then a least-squares fit on the inliers (re-classified, a few
-// rounds). Loop closing and map merging use it: the points of keyframe 2's
+// rounds), and a refinement of the reprojection errors: the 3-D fit alone
+// weighs the noisy depths of monocular points, and gets the scale wrong by a
+// few percent. Loop closing and map merging use it: the points of keyframe 2's
 // map, moved by the Sim(3), land on keyframe 1's.
 #pragma once
 
@@ -33,6 +35,10 @@ struct Sim3Options {
   int max_iterations = 300;
   double confidence = 0.99;
   int refinement_rounds = 3;
+  // Then a least-squares refinement of the reprojection errors in both
+  // images over the inliers (Huber at the inlier threshold; ORB-SLAM's
+  // OptimizeSim3), inliers re-classified after it; 0 iterations: none.
+  int reprojection_iterations = 10;
   uint64_t random_seed = 7;
 
   bool Check() const;

@@ -79,5 +79,33 @@ TEST(Sim3Test, IsDeterministic) {
   EXPECT_EQ(a.cam1_from_cam2.scale, b.cam1_from_cam2.scale);
 }
 
+// Monocular map points: depths off by a few percent (along the viewing ray,
+// so the pixels stay right). The 3-D fit takes the scale from the depths;
+// the reprojection refinement from the pixels.
+TEST(Sim3Test, ReprojectionRefinementRecoversTheScaleFromNoisyDepths) {
+  std::vector<Sim3Correspondence> data = MakeData(150, 0, 5);
+  std::mt19937 rng(6);
+  std::normal_distribution<double> depth_noise(0, 0.06);
+  for (Sim3Correspondence& c : data) {
+    c.point1 *= 1 + depth_noise(rng);
+    c.point2 *= 1 + depth_noise(rng);
+  }
+  Sim3Options fit_only;
+  fit_only.reprojection_iterations = 0;
+  fit_only.inlier_chi2 = 1e6;  // The depth noise must not decide the inliers.
+  Sim3Options refined = fit_only;
+  refined.reprojection_iterations = 10;
+  const Sim3Result a = EstimateSim3(data, TestK(), fit_only);
+  const Sim3Result b = EstimateSim3(data, TestK(), refined);
+  ASSERT_TRUE(a.success);
+  ASSERT_TRUE(b.success);
+  const double truth = TrueSim3().scale;
+  const double error_fit = std::abs(a.cam1_from_cam2.scale / truth - 1);
+  const double error_refined = std::abs(b.cam1_from_cam2.scale / truth - 1);
+  // Measured: 6.2% from the fit, 1.1% refined.
+  EXPECT_LT(error_refined, error_fit / 3) << error_fit << " " << error_refined;
+  EXPECT_LT(error_refined, 0.02) << error_fit << " " << error_refined;
+}
+
 }  // namespace
 }  // namespace slamdb
