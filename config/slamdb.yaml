@@ -105,10 +105,12 @@ mapping:
   detect_loops: true
   # Correct a detected loop: its side of the map moved by the loop's Sim(3),
   # the shared points merged, a Sim(3) pose graph over all keyframes (no
-  # global BA yet).
-  correct_loops: false
-  # Loops with fewer Sim(3) inliers are reported, not corrected.
-  loop_correction_min_inliers: 0
+  # global BA yet). On the synthetic loop (docs/place_recognition.md) it
+  # takes the keyframe ATE from 1.58 to 0.59 cm.
+  correct_loops: true
+  # Loops with fewer Sim(3) inliers are reported, not corrected (ORB-SLAM
+  # asks 40 matches).
+  loop_correction_min_inliers: 40
 
 recovery:
   # A frame is recovered with at least this many inlier 2D-3D matches (as

@@ -67,7 +67,7 @@ INSERT INTO event_types VALUES
   ('recovery_end',   'recovery worker finished that range'),
   ('resume',         'a stopped run was resumed'),
   ('map_loaded',     'a map of an earlier run was loaded to localize in (slamdb_run --map)'),
-  ('loop',           'loop detected: a new keyframe sees an older keyframe of its map again (place recognition, Sim(3) verified; not yet corrected)');
+  ('loop',           'loop detected: a new keyframe sees an older keyframe of its map again (place recognition, Sim(3) verified); the detail says whether it was corrected');
 
 -- The run: program version and the configuration used (YAML text).
 CREATE TABLE runs (

@@ -25,7 +25,7 @@ struct SlamdbConfig {
   // false: exhaustive matching against every map point.
   bool place_recognition = true;
   // mapping.detect_loops: loop detection after each keyframe (events of
-  // type loop; the loops are not corrected yet).
+  // type loop); mapping.correct_loops corrects them.
   bool detect_loops = true;
 };
 

@@ -74,7 +74,7 @@ struct LocalMapperOptions {
   LoopDetectionOptions loop_detection;
   // A detected loop is corrected (loop_correction.h), then the keyframe's
   // duplicates are fused again with its new neighbours.
-  bool correct_loops = false;
+  bool correct_loops = true;
   LoopCorrectionOptions loop_correction;
 
   bool Check() const;

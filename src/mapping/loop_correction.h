@@ -22,8 +22,9 @@ namespace slamdb {
 struct LoopCorrectionOptions {
   // Covisibility edges of the pose graph (ORB-SLAM: 100 shared points).
   int min_essential_weight = 100;
-  // Loops with fewer Sim(3) inliers are reported, not corrected.
-  int min_inliers = 0;
+  // Loops with fewer Sim(3) inliers are reported, not corrected (ORB-SLAM
+  // asks 40 matches of the loop side's points before it corrects).
+  int min_inliers = 40;
   PoseGraphOptions pose_graph;
 
   bool Check() const {
