@@ -31,15 +31,6 @@ bool Intersect(const std::vector<frame_t>& a, const std::vector<frame_t>& b) {
   return false;
 }
 
-std::vector<bool> MappedKeypoints(const Map& map, const Keyframe& keyframe) {
-  std::vector<bool> mapped(keyframe.point_ids.size());
-  for (size_t i = 0; i < mapped.size(); ++i) {
-    mapped[i] = keyframe.point_ids[i] != kInvalidPoint3dId &&
-                map.HasPoint(keyframe.point_ids[i]);
-  }
-  return mapped;
-}
-
 int NumWordsOf(const std::shared_ptr<const Vocabulary>& vocabulary) {
   THROW_CHECK(vocabulary != nullptr && !vocabulary->empty());
   return vocabulary->NumWords();

@@ -61,4 +61,13 @@ std::vector<std::pair<int, int>> MatchUnderSameNodes(
   return kept;
 }
 
+std::vector<bool> MappedKeypoints(const Map& map, const Keyframe& keyframe) {
+  std::vector<bool> mapped(keyframe.point_ids.size());
+  for (size_t i = 0; i < mapped.size(); ++i) {
+    mapped[i] = keyframe.point_ids[i] != kInvalidPoint3dId &&
+                map.HasPoint(keyframe.point_ids[i]);
+  }
+  return mapped;
+}
+
 }  // namespace slamdb

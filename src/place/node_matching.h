@@ -33,4 +33,8 @@ std::vector<std::pair<int, int>> MatchUnderSameNodes(
     const FeatureVector& nodes_b, const FrameFeatures& b, const std::vector<bool>& usable_b,
     const NodeMatchOptions& options);
 
+// Per keypoint of `keyframe`: it observes a point that is still in `map`
+// (the usable mask of a keyframe whose map points are to be matched).
+std::vector<bool> MappedKeypoints(const Map& map, const Keyframe& keyframe);
+
 }  // namespace slamdb

@@ -82,16 +82,11 @@ Relocalizer::Correspondences Relocalizer::MatchByNodes(
     const Map& map, frame_t keyframe_id, const TrackedFrame& frame,
     const FeatureVector& frame_nodes) const {
   const Keyframe& keyframe = map.keyframe(keyframe_id);
-  std::vector<bool> mapped(keyframe.point_ids.size());
-  for (size_t i = 0; i < mapped.size(); ++i) {
-    mapped[i] = keyframe.point_ids[i] != kInvalidPoint3dId &&
-                map.HasPoint(keyframe.point_ids[i]);
-  }
   NodeMatchOptions options;
   options.nn_ratio = options_.bow_nn_ratio;
   Correspondences matches;
   for (const auto& [kf_idx, frame_idx] : MatchUnderSameNodes(
-           keyframe_nodes_.at(keyframe_id), *keyframe.features, mapped,
+           keyframe_nodes_.at(keyframe_id), *keyframe.features, MappedKeypoints(map, keyframe),
            frame_nodes, *frame.features, {}, options)) {
     matches.emplace_back(frame_idx, keyframe.point_ids[kf_idx]);
   }
