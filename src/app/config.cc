@@ -47,7 +47,7 @@ std::vector<Binding> Bindings(SlamdbConfig* c) {
        &c->tracking.relocalize_while_initializing},
       {"tracking", "place_recognition", &c->place_recognition},
       {"tracking", "relocalization_candidates",
-       &c->tracking.relocalization.max_candidates},
+       &c->tracking.relocalization.candidates.max_candidates},
       {"tracking", "relocalization_exhaustive_fallback",
        &c->tracking.relocalization.exhaustive_fallback},
       {"tracking", "initialize_from_frame",

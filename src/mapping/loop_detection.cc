@@ -2,7 +2,6 @@
 
 #include <algorithm>
 
-#include "place/candidate_groups.h"
 #include "util/check.h"
 
 namespace slamdb {
@@ -40,7 +39,7 @@ int NumWordsOf(const std::shared_ptr<const Vocabulary>& vocabulary) {
 
 bool LoopDetectionOptions::Check() const {
   return min_keyframes >= 0 && min_keyframes_since_loop >= 0 && consistency >= 0 &&
-         group_size >= 0 && group_score_ratio >= 0 && group_score_ratio <= 1 &&
+         candidates.Check() &&
          node_levels_up >= 0 && matching.Check() && min_matches >= 3 && sim3.Check();
 }
 
@@ -119,10 +118,7 @@ std::vector<frame_t> LoopDetector::Candidates(const Map& map, frame_t keyframe_i
                                 return c.score < min_score || !map.HasKeyframe(c.frame_id);
                               }),
                scored.end());
-  CandidateGroupOptions groups;
-  groups.group_size = options_.group_size;
-  groups.min_ratio = options_.group_score_ratio;
-  return BestOfCovisibilityGroups(scored, map, groups);
+  return BestOfCovisibilityGroups(scored, map, options_.candidates);
 }
 
 std::vector<frame_t> LoopDetector::ConsistentCandidates(

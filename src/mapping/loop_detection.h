@@ -25,6 +25,7 @@
 
 #include "estimators/sim3.h"
 #include "mapping/mapping_context.h"
+#include "place/candidate_groups.h"
 #include "place/keyframe_database.h"
 #include "place/node_matching.h"
 #include "place/vocabulary.h"
@@ -39,10 +40,8 @@ struct LoopDetectionOptions {
   int min_keyframes_since_loop = 10;
   // Consecutive keyframes whose candidates must agree (ORB-SLAM: 3).
   int consistency = 3;
-  // A candidate group: the keyframe and this many of its most covisible
-  // keyframes; groups under group_score_ratio of the best are dropped.
-  int group_size = 10;
-  double group_score_ratio = 0.75;
+  // Candidates by covisibility group (ORB-SLAM: 10 neighbours, 0.75).
+  CandidateGroupOptions candidates;
   int node_levels_up = 2;
   NodeMatchOptions matching;
   // Map-point matches needed to try a Sim(3) (ORB-SLAM: 20).

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 
-#include "place/candidate_groups.h"
 #include "place/node_matching.h"
 #include "util/check.h"
 
@@ -12,8 +11,7 @@ bool RelocalizerOptions::Check() const {
   return matching.Check() && min_matches >= 4 && pnp.Check() &&
          min_pnp_inliers >= 0 && search_radius_factor > 0 &&
          num_searches >= 1 && min_inliers >= 0 && database.Check() &&
-         max_candidates >= 1 && group_size >= 0 && group_score_ratio >= 0 &&
-         group_score_ratio <= 1 && node_levels_up >= 0 && bow_nn_ratio > 0 &&
+         candidates.Check() && node_levels_up >= 0 && bow_nn_ratio > 0 &&
          bow_nn_ratio <= 1;
 }
 
@@ -71,11 +69,7 @@ std::vector<frame_t> Relocalizer::Candidates(const Map& map,
   PlaceQuery query;
   query.map_id = map.id();
   query.max_results = 50;
-  CandidateGroupOptions groups;
-  groups.group_size = options_.group_size;
-  groups.min_ratio = options_.group_score_ratio;
-  groups.max_candidates = options_.max_candidates;
-  return BestOfCovisibilityGroups(database_->Query(bow, query), map, groups);
+  return BestOfCovisibilityGroups(database_->Query(bow, query), map, options_.candidates);
 }
 
 Relocalizer::Correspondences Relocalizer::MatchByNodes(

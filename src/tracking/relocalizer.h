@@ -24,6 +24,7 @@
 #include "estimators/bundle_adjustment.h"
 #include "estimators/pnp.h"
 #include "features/matcher.h"
+#include "place/candidate_groups.h"
 #include "place/keyframe_database.h"
 #include "place/vocabulary.h"
 #include "scene/map_proposal.h"
@@ -53,13 +54,9 @@ struct RelocalizerOptions {
   // Place recognition; null: exhaustive matching only.
   std::shared_ptr<const Vocabulary> vocabulary;
   KeyframeDatabaseOptions database;
-  // Candidate keyframes tried, best covisibility groups first; a group is a
-  // keyframe and its `group_size` most covisible keyframes, scored by the
-  // sum of their scores; groups under group_score_ratio of the best are
-  // dropped (ORB-SLAM: 10 neighbours, 0.75).
-  int max_candidates = 8;
-  int group_size = 10;
-  double group_score_ratio = 0.75;
+  // Candidate keyframes tried, best covisibility groups first (ORB-SLAM: 10
+  // neighbours, 0.75; at most 8 here).
+  CandidateGroupOptions candidates = {10, 0.75, 8};
   // Frame keypoints matched to a candidate's map points under the same node
   // this many levels above the vocabulary's words (ORB-SLAM: 4 of 6 levels),
   // with ratio 0.75, TH_LOW and the rotation check (ORB-SLAM's SearchByBoW).
