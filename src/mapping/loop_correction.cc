@@ -1,6 +1,7 @@
 #include "mapping/loop_correction.h"
 
 #include <algorithm>
+#include <iterator>
 #include <set>
 #include <unordered_map>
 
@@ -8,12 +9,6 @@
 
 namespace slamdb {
 namespace {
-
-std::set<frame_t> SideOf(const Map& map, frame_t keyframe_id) {
-  std::set<frame_t> side{keyframe_id};
-  for (const auto& [id, shared] : map.Covisible(keyframe_id)) side.insert(id);
-  return side;
-}
 
 Rigid3d RigidOf(const Sim3d& s) {
   return Rigid3d(s.rotation, s.translation / s.scale);
@@ -68,9 +63,11 @@ LoopCorrectionReport CorrectLoop(const DetectedLoop& loop, const LoopCorrectionO
   }
   g.poses = g.original;
   const int K = g.index.at(loop.keyframe_id), L = g.index.at(loop.loop_keyframe_id);
-  const std::set<frame_t> loop_side = SideOf(map, loop.loop_keyframe_id);
-  std::set<frame_t> new_side = SideOf(map, loop.keyframe_id);
-  for (frame_t id : loop_side) new_side.erase(id);
+  const std::vector<frame_t> loop_side = CovisibilityGroup(map, loop.loop_keyframe_id);
+  const std::vector<frame_t> keyframe_side = CovisibilityGroup(map, loop.keyframe_id);
+  std::vector<frame_t> new_side;
+  std::set_difference(keyframe_side.begin(), keyframe_side.end(), loop_side.begin(),
+                      loop_side.end(), std::back_inserter(new_side));
   // The new side where the loop puts it.
   const Sim3d corrected_k = loop.keyframe_from_loop_keyframe * g.original[L];
   for (frame_t id : new_side) {

@@ -7,14 +7,6 @@
 namespace slamdb {
 namespace {
 
-// The keyframe and every keyframe covisible with it, sorted.
-std::vector<frame_t> GroupOf(const Map& map, frame_t keyframe_id) {
-  std::vector<frame_t> group{keyframe_id};
-  for (const auto& [id, shared] : map.Covisible(keyframe_id)) group.push_back(id);
-  std::sort(group.begin(), group.end());
-  return group;
-}
-
 bool Intersect(const std::vector<frame_t>& a, const std::vector<frame_t>& b) {
   auto ia = a.begin();
   auto ib = b.begin();
@@ -36,6 +28,13 @@ int NumWordsOf(const std::shared_ptr<const Vocabulary>& vocabulary) {
 }
 
 }  // namespace
+
+std::vector<frame_t> CovisibilityGroup(const Map& map, frame_t keyframe_id) {
+  std::vector<frame_t> group{keyframe_id};
+  for (const auto& [id, shared] : map.Covisible(keyframe_id)) group.push_back(id);
+  std::sort(group.begin(), group.end());
+  return group;
+}
 
 bool LoopDetectionOptions::Check() const {
   return min_keyframes >= 0 && min_keyframes_since_loop >= 0 && consistency >= 0 &&
@@ -110,7 +109,7 @@ std::vector<frame_t> LoopDetector::Candidates(const Map& map, frame_t keyframe_i
   if (!any) return {};
   PlaceQuery query;
   query.map_id = map.id();
-  query.exclude = GroupOf(map, keyframe_id);
+  query.exclude = CovisibilityGroup(map, keyframe_id);
   query.max_results = 50;
   std::vector<PlaceCandidate> scored = database_.Query(bow, query);
   scored.erase(std::remove_if(scored.begin(), scored.end(),
@@ -127,7 +126,7 @@ std::vector<frame_t> LoopDetector::ConsistentCandidates(
   std::vector<bool> extended(groups_.size(), false);
   std::vector<frame_t> consistent;
   for (frame_t candidate : candidates) {
-    const std::vector<frame_t> group = GroupOf(map, candidate);
+    const std::vector<frame_t> group = CovisibilityGroup(map, candidate);
     bool enough = false, continues_some = false;
     for (size_t g = 0; g < groups_.size(); ++g) {
       if (!Intersect(group, groups_[g].keyframes)) continue;

@@ -51,6 +51,10 @@ struct LoopDetectionOptions {
   bool Check() const;
 };
 
+// The keyframe and every keyframe covisible with it, sorted by id (a loop's
+// side; a candidate's group for the consistency check).
+std::vector<frame_t> CovisibilityGroup(const Map& map, frame_t keyframe_id);
+
 struct DetectedLoop {
   frame_t keyframe_id = kInvalidFrameId;       // The new keyframe.
   frame_t loop_keyframe_id = kInvalidFrameId;  // The old one it sees again.
