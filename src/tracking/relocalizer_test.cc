@@ -21,42 +21,53 @@ class RelocalizerTest : public ::testing::Test {
     map_ = std::make_shared<const Map>(test::GroundTruthMap(world_, keyframes));
   }
 
+  // Relocalizes a new view of the mapped scene (a prior far away, which
+  // must not matter) and checks the pose against the truth.
+  RelocalizationResult RelocalizeKnownView(const RelocalizerOptions& options,
+                                           TrackedFrame* frame) {
+    Relocalizer relocalizer{options};
+    const Rigid3d truth = test::LookingForward({0.5, 0.1, 0.1}, -4.0);
+    *frame = TrackedFrame::FromFrame(test::RenderFrame(world_, truth, 99, 9.9).frame);
+    const RelocalizationResult result = relocalizer.Relocalize(
+        map_, camera_, LocalMapOptions(), PoseOptimizationOptions(),
+        test::LookingForward({5, 0, 0}), frame);
+    EXPECT_TRUE(result.success);
+    EXPECT_LT((frame->cam_from_world.Inverse().translation -
+               truth.Inverse().translation).norm(), 0.005);
+    EXPECT_LT(RotationAngleDeg(frame->cam_from_world.rotation, truth.rotation), 0.05);
+    return result;
+  }
+
+  // Views of nothing the map knows: no relocalization, no matches left.
+  void ExpectGarbageFails(const RelocalizerOptions& options) {
+    Relocalizer relocalizer{options};
+    for (frame_t id = 100; id < 103; ++id) {
+      TrackedFrame frame = TrackedFrame::FromFrame(test::GarbageFrame(id, 0).frame);
+      const RelocalizationResult result = relocalizer.Relocalize(
+          map_, camera_, LocalMapOptions(), PoseOptimizationOptions(), std::nullopt,
+          &frame);
+      EXPECT_FALSE(result.success);
+      EXPECT_EQ(frame.NumMatches(), 0);
+    }
+  }
+
   test::SyntheticWorld world_;
   TrackingCamera camera_;
   MapSnapshot map_;
 };
 
 TEST_F(RelocalizerTest, RelocalizesAKnownView) {
-  Relocalizer relocalizer{RelocalizerOptions()};
-  const Rigid3d truth = test::LookingForward({0.5, 0.1, 0.1}, -4.0);
-  const test::SyntheticFrame f = test::RenderFrame(world_, truth, 99, 9.9);
-  TrackedFrame frame = TrackedFrame::FromFrame(f.frame);
-  // A prior far away must not matter.
-  const RelocalizationResult result = relocalizer.Relocalize(
-      map_, camera_, LocalMapOptions(), PoseOptimizationOptions(),
-      test::LookingForward({5, 0, 0}), &frame);
+  TrackedFrame frame;
+  const RelocalizationResult result = RelocalizeKnownView(RelocalizerOptions(), &frame);
   ASSERT_TRUE(result.success);
   EXPECT_GE(result.num_matches, 100);
   EXPECT_GE(result.num_inliers, 400);
   ASSERT_TRUE(result.pnp_cam_from_world.has_value());
-  EXPECT_LT((frame.cam_from_world.Inverse().translation -
-             truth.Inverse().translation).norm(), 0.005);
-  EXPECT_LT(RotationAngleDeg(frame.cam_from_world.rotation, truth.rotation), 0.05);
   EXPECT_EQ(frame.NumMatches(), result.num_inliers);
   EXPECT_NE(result.local_map.best_keyframe, kInvalidFrameId);
 }
 
-TEST_F(RelocalizerTest, GarbageFails) {
-  Relocalizer relocalizer{RelocalizerOptions()};
-  for (frame_t id = 100; id < 103; ++id) {
-    TrackedFrame frame = TrackedFrame::FromFrame(test::GarbageFrame(id, 0).frame);
-    const RelocalizationResult result = relocalizer.Relocalize(
-        map_, camera_, LocalMapOptions(), PoseOptimizationOptions(), std::nullopt,
-        &frame);
-    EXPECT_FALSE(result.success);
-    EXPECT_EQ(frame.NumMatches(), 0);
-  }
-}
+TEST_F(RelocalizerTest, GarbageFails) { ExpectGarbageFails(RelocalizerOptions()); }
 
 TEST_F(RelocalizerTest, CacheFollowsTheSnapshot) {
   Relocalizer relocalizer{RelocalizerOptions()};
@@ -85,32 +96,16 @@ RelocalizerOptions WithPlaceRecognition() {
 }
 
 TEST_F(RelocalizerTest, RelocalizesAKnownViewThroughPlaceRecognition) {
-  Relocalizer relocalizer{WithPlaceRecognition()};
-  const Rigid3d truth = test::LookingForward({0.5, 0.1, 0.1}, -4.0);
-  const test::SyntheticFrame f = test::RenderFrame(world_, truth, 99, 9.9);
-  TrackedFrame frame = TrackedFrame::FromFrame(f.frame);
-  const RelocalizationResult result = relocalizer.Relocalize(
-      map_, camera_, LocalMapOptions(), PoseOptimizationOptions(),
-      test::LookingForward({5, 0, 0}), &frame);
+  TrackedFrame frame;
+  const RelocalizationResult result = RelocalizeKnownView(WithPlaceRecognition(), &frame);
   ASSERT_TRUE(result.success);
   EXPECT_GE(result.num_candidates, 1);
   EXPECT_GE(result.num_matches, 50);
   EXPECT_GE(result.num_inliers, 400);
-  EXPECT_LT((frame.cam_from_world.Inverse().translation -
-             truth.Inverse().translation).norm(), 0.005);
-  EXPECT_LT(RotationAngleDeg(frame.cam_from_world.rotation, truth.rotation), 0.05);
 }
 
 TEST_F(RelocalizerTest, GarbageFailsThroughPlaceRecognition) {
-  Relocalizer relocalizer{WithPlaceRecognition()};
-  for (frame_t id = 100; id < 103; ++id) {
-    TrackedFrame frame = TrackedFrame::FromFrame(test::GarbageFrame(id, 0).frame);
-    const RelocalizationResult result = relocalizer.Relocalize(
-        map_, camera_, LocalMapOptions(), PoseOptimizationOptions(), std::nullopt,
-        &frame);
-    EXPECT_FALSE(result.success);
-    EXPECT_EQ(frame.NumMatches(), 0);
-  }
+  ExpectGarbageFails(WithPlaceRecognition());
 }
 
 // A map of two separate places (the second world 100 m away): a view of
