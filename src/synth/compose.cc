@@ -311,13 +311,7 @@ ComposeResult ComposeSequence(const ComposeOptions& options,
   ScopedOutput out(options.output_dir, ScopedOutput::Kind::kDirectory,
                    options.overwrite);
   const std::string dir = out.temp_path();
-  {
-    std::error_code ec;
-    if (!std::filesystem::create_directory(JoinPath(dir, "images"), ec)) {
-      throw InputError(JoinPath(dir, "images") +
-                       ": cannot create folder: " + ec.message());
-    }
-  }
+  CreateImagesFolder(dir);
   ComposeResult result;
   result.input_frames = n;
   result.output_frames = static_cast<int>(plan.size());

@@ -553,13 +553,7 @@ PerturbResult PerturbSequence(const PerturbOptions& options,
   ScopedOutput out(options.output_dir, ScopedOutput::Kind::kDirectory,
                    options.overwrite);
   const std::string dir = out.temp_path();
-  {
-    std::error_code ec;
-    if (!std::filesystem::create_directory(JoinPath(dir, "images"), ec)) {
-      throw InputError(JoinPath(dir, "images") +
-                       ": cannot create folder: " + ec.message());
-    }
-  }
+  CreateImagesFolder(dir);
 
   FramePerturber perturber(camera, options.seed);
   std::vector<FrameOut> frames_out(plan.size());

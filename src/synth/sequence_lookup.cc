@@ -2,10 +2,21 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 
 #include "util/check.h"
+#include "util/output_path.h"
 
 namespace slamdb {
+
+std::string CreateImagesFolder(const std::string& sequence_dir) {
+  const std::string images_dir = JoinPath(sequence_dir, "images");
+  std::error_code ec;
+  if (!std::filesystem::create_directory(images_dir, ec)) {
+    throw InputError(images_dir + ": cannot create folder: " + ec.message());
+  }
+  return images_dir;
+}
 
 double FramePeriod(const std::vector<double>& times,
                    const std::optional<double>& fps,

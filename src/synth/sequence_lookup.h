@@ -1,6 +1,6 @@
-// What the sequence writers (slamdb_perturb, slamdb_compose) need to know
-// about an input sequence besides its frames: its frame period, and its
-// ground truth looked up by frame timestamp.
+// What the sequence writers (slamdb_synth, slamdb_perturb, slamdb_compose)
+// share: an input sequence's frame period and its ground truth looked up by
+// frame timestamp, and the images/ folder of the sequence they write.
 #pragma once
 
 #include <optional>
@@ -16,6 +16,10 @@ namespace slamdb {
 // 1 / fps when it agrees with the median timestamp step within 1% (stamps
 // are often rounded), else the median step. A single frame needs a finite,
 // positive fps; without one this throws InputError naming `input_dir`.
+// Creates `sequence_dir`/images and returns its path; InputError naming it
+// when it cannot be made.
+std::string CreateImagesFolder(const std::string& sequence_dir);
+
 double FramePeriod(const std::vector<double>& times,
                    const std::optional<double>& fps,
                    const std::string& input_dir);

@@ -11,6 +11,7 @@
 #include "io/camera_file.h"
 #include "io/trajectory.h"
 #include "synth/scene.h"
+#include "synth/sequence_lookup.h"
 #include "util/check.h"
 #include "util/output_path.h"
 
@@ -60,11 +61,7 @@ void WriteSynthSequence(const SynthSequenceOptions& options,
   if (!options.Check()) throw InputError(out_dir + ": " + options.Problem());
   ScopedOutput out(out_dir, ScopedOutput::Kind::kDirectory, overwrite);
   const std::string dir = out.temp_path();
-  const std::string images_dir = JoinPath(dir, "images");
-  std::error_code ec;
-  if (!std::filesystem::create_directory(images_dir, ec)) {
-    throw InputError(images_dir + ": cannot create folder: " + ec.message());
-  }
+  CreateImagesFolder(dir);
   const Camera camera = SynthCamera(options);
   const SynthScene scene = MakeRoomScene(options.seed);
   const SceneRenderer renderer(&scene, camera);
