@@ -55,7 +55,6 @@ LoopDetector::LoopDetector(const LoopDetectionOptions& options,
 void LoopDetector::Erase(frame_t keyframe_id) {
   database_.Erase(keyframe_id);
   nodes_.erase(keyframe_id);
-  bows_.erase(keyframe_id);
 }
 
 std::optional<DetectedLoop> LoopDetector::Process(const Map& map, frame_t keyframe_id,
@@ -65,7 +64,6 @@ std::optional<DetectedLoop> LoopDetector::Process(const Map& map, frame_t keyfra
   FeatureVector nodes;
   vocabulary_->Transform(keyframe.features->descriptors.data(), keyframe.features->size(),
                          options_.node_levels_up, &bow, &nodes);
-  bows_[keyframe_id] = bow;
   nodes_[keyframe_id] = std::move(nodes);
   const int64_t seen = ++keyframes_seen_[map.id()];
   std::optional<DetectedLoop> loop;
@@ -81,7 +79,7 @@ std::optional<DetectedLoop> LoopDetector::Process(const Map& map, frame_t keyfra
       stats->consistent_candidates = static_cast<int>(consistent.size());
     }
     for (frame_t candidate : consistent) {
-      loop = Verify(map, keyframe_id, candidate);
+      loop = Verify(map, keyframe_id, bow, candidate);
       if (loop) break;
     }
     if (loop) {
@@ -101,9 +99,8 @@ std::vector<frame_t> LoopDetector::Candidates(const Map& map, frame_t keyframe_i
   double min_score = 1;
   bool any = false;
   for (const auto& [id, shared] : connected) {
-    auto it = bows_.find(id);
-    if (it == bows_.end()) continue;
-    min_score = std::min(min_score, ScoreL1(bow, it->second));
+    if (!database_.Contains(id)) continue;
+    min_score = std::min(min_score, ScoreL1(bow, database_.BowOf(id)));
     any = true;
   }
   if (!any) return {};
@@ -149,6 +146,7 @@ std::vector<frame_t> LoopDetector::ConsistentCandidates(
 }
 
 std::optional<DetectedLoop> LoopDetector::Verify(const Map& map, frame_t keyframe_id,
+                                                 const BowVector& bow,
                                                  frame_t candidate_id) const {
   const Keyframe& a = map.keyframe(keyframe_id);
   const Keyframe& b = map.keyframe(candidate_id);
@@ -187,7 +185,7 @@ std::optional<DetectedLoop> LoopDetector::Verify(const Map& map, frame_t keyfram
                                       b.point_ids[matches[k].second]);
     }
   }
-  loop.score = ScoreL1(bows_.at(keyframe_id), bows_.at(candidate_id));
+  loop.score = ScoreL1(bow, database_.BowOf(candidate_id));
   return loop;
 }
 

@@ -101,15 +101,15 @@ class LoopDetector {
                                   const BowVector& bow) const;
   std::vector<frame_t> ConsistentCandidates(const Map& map,
                                             const std::vector<frame_t>& candidates);
+  // `bow`: the keyframe's, not yet in the database.
   std::optional<DetectedLoop> Verify(const Map& map, frame_t keyframe_id,
-                                     frame_t candidate_id) const;
+                                     const BowVector& bow, frame_t candidate_id) const;
 
   LoopDetectionOptions options_;
   std::shared_ptr<const Vocabulary> vocabulary_;
   MappingContext context_;
-  KeyframeDatabase database_;
+  KeyframeDatabase database_;  // Also holds the keyframes' BoW vectors (BowOf).
   std::unordered_map<frame_t, FeatureVector> nodes_;
-  std::unordered_map<frame_t, BowVector> bows_;
   std::vector<ConsistentGroup> groups_;
   std::unordered_map<map_t, int64_t> keyframes_seen_;  // Per map.
   std::unordered_map<map_t, int64_t> last_loop_;       // keyframes_seen_ then.
