@@ -72,3 +72,21 @@ SELECT s.frame_id AS trigger_frame, s.detail AS started, e.detail AS finished
 FROM events s LEFT JOIN events e
   ON e.type = 'recovery_end' AND e.frame_id = s.frame_id AND e.event_id > s.event_id
 WHERE s.type = 'recovery_start' ORDER BY s.event_id;
+
+-- name: map_merges
+-- Each merge of the last run: the map that moved (and the frame that made
+-- it), the map it moved into, the keyframes that recognized each other, the
+-- scale between the two maps and the Sim(3) inliers.
+SELECT g.from_map_id, m.created_frame_id AS from_created_at, g.into_map_id,
+       g.frame_id, g.into_keyframe_id, round(g.scale, 4) AS scale, g.num_inliers
+FROM map_merges g JOIN maps m ON m.map_id = g.from_map_id
+WHERE g.run_id = (SELECT max(run_id) FROM runs) ORDER BY g.merge_id;
+
+-- name: maps_at_end
+-- The maps the last run ends with (merged ones are gone: their frames are
+-- in the map they moved into), with the run's frames in each and each map's
+-- share of the run's posed frames.
+SELECT map_id, created_frame_id, reason, frames, posed_frames, keyframes,
+       round(1.0 * posed_frames / max(1, (SELECT count(*) FROM frames
+         WHERE qw IS NOT NULL AND run_id = (SELECT max(run_id) FROM runs))), 4) AS posed_share
+FROM maps_at_end ORDER BY map_id;

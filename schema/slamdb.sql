@@ -1,4 +1,4 @@
--- slamdb database schema, version 5 (PRAGMA user_version = 5).
+-- slamdb database schema, version 6 (PRAGMA user_version = 6).
 --
 -- One database holds one slamdb run: the frame ledger (one row per input
 -- frame, tracked or not), the map (map points, observations, keyframes) and
@@ -7,6 +7,8 @@
 -- theirs), so the loaded map's keyframes, points and observations keep their
 -- rows; the views below and slamdb's tools show the last run. Poses are cam_from_world: a world point X maps to
 -- the camera frame as R(q) X + t, q = (qw, qx, qy, qz) a unit quaternion.
+-- When the active map is recognized in an older map, it is merged into that
+-- one (map_merges): its frames and points move there, in that map's world.
 --
 -- Blob layouts (little-endian, packed, no header):
 --   frame_features.keypoints   num_keypoints x 6 float32:
@@ -27,7 +29,7 @@
 -- A schema change bumps user_version; slamdb refuses to open a database of
 -- another version (no silent migration).
 
-PRAGMA user_version = 5;
+PRAGMA user_version = 6;
 
 -- Lookup tables: the codes the columns below may hold, with what they mean.
 CREATE TABLE frame_statuses (
@@ -67,7 +69,8 @@ INSERT INTO event_types VALUES
   ('recovery_end',   'recovery worker finished that range'),
   ('resume',         'a stopped run was resumed'),
   ('map_loaded',     'a map of an earlier run was loaded to localize in (slamdb_run --map)'),
-  ('loop',           'loop detected: a new keyframe sees an older keyframe of its map again (place recognition, Sim(3) verified); the detail says whether it was corrected');
+  ('loop',           'loop detected: a new keyframe sees an older keyframe of its map again (place recognition, Sim(3) verified); the detail says whether it was corrected'),
+  ('merge',          'maps merged: a keyframe of the active map was recognized in an older map (place recognition, Sim(3) verified); the active map moved into it');
 
 -- The run: program version and the configuration used (YAML text).
 CREATE TABLE runs (
@@ -204,6 +207,30 @@ CREATE TABLE events (
 );
 CREATE INDEX events_by_frame ON events(frame_id);
 
+-- Map merges (ORB-SLAM3's Atlas): keyframe frame_id of map from_map_id
+-- recognized keyframe into_keyframe_id of the older map into_map_id, and all
+-- of from_map_id moved into into_map_id through the Sim(3) into_from_from,
+-- x_into = scale R(q) x_from + t. The same write moves the rows: frames and
+-- map_points of from_map_id get map_id = into_map_id, point positions become
+-- into_from_from * x, and the poses (rough and final, where not NULL) become
+-- the cam_from_world of into_map_id's world (R' = R R(q)^-1,
+-- t' = scale t - R' (tx, ty, tz): camera coordinates in into_map_id's scale).
+-- The maps row of from_map_id stays (the history), as do its events.
+CREATE TABLE map_merges (
+  merge_id         INTEGER PRIMARY KEY,
+  run_id           INTEGER NOT NULL REFERENCES runs(run_id),
+  -- A map is merged away at most once.
+  from_map_id      INTEGER NOT NULL UNIQUE REFERENCES maps(map_id),
+  into_map_id      INTEGER NOT NULL REFERENCES maps(map_id),
+  frame_id         INTEGER NOT NULL,     -- the keyframe of from_map_id
+  into_keyframe_id INTEGER NOT NULL,     -- the keyframe of into_map_id it saw
+  scale REAL NOT NULL CHECK (scale > 0),
+  qw REAL NOT NULL, qx REAL NOT NULL, qy REAL NOT NULL, qz REAL NOT NULL,
+  tx REAL NOT NULL, ty REAL NOT NULL, tz REAL NOT NULL,
+  num_inliers      INTEGER NOT NULL CHECK (num_inliers >= 0),  -- Sim(3) inliers
+  CHECK (from_map_id <> into_map_id)
+);
+
 -- Views for users of the sqlite3 CLI (of the last run, see above).
 
 -- Frames without a pose, with why.
@@ -242,3 +269,20 @@ CREATE VIEW completeness AS
          CASE WHEN count(*) = 0 THEN NULL
               ELSE 1.0 * sum(status IN ('tracked', 'recovered')) / count(*) END AS overall_tcr
   FROM frames WHERE run_id = (SELECT max(run_id) FROM runs);
+
+-- The maps the last run ends with: the maps it made, and the map it loaded
+-- (slamdb_run --map), except those merged into another; with the last run's
+-- frames in each (all, posed, keyframes). count(*) is the number of maps at
+-- the end of the run.
+CREATE VIEW maps_at_end AS
+  SELECT m.map_id, m.created_frame_id, m.reason,
+         count(f.frame_id) AS frames,
+         count(f.qw) AS posed_frames,
+         coalesce(sum(f.is_keyframe), 0) AS keyframes
+  FROM maps m LEFT JOIN frames f
+    ON f.map_id = m.map_id AND f.run_id = (SELECT max(run_id) FROM runs)
+  WHERE (m.run_id = (SELECT max(run_id) FROM runs)
+         OR m.map_id IN (SELECT map_id FROM events WHERE type = 'map_loaded'
+                           AND run_id = (SELECT max(run_id) FROM runs)))
+    AND m.map_id NOT IN (SELECT from_map_id FROM map_merges)
+  GROUP BY m.map_id ORDER BY m.map_id;

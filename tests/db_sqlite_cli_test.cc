@@ -1,7 +1,8 @@
-// Integration test: a small but realistic slamdb database (two maps; tracked,
-// lost, recovered and unrecoverable frames; map points; events) written
+// Integration test: a small but realistic slamdb database (three maps, one
+// merged into another; tracked, lost, recovered and unrecoverable frames; map
+// points; events) written
 // through the DatabaseWriter, then queried with the real sqlite3 shell: every
-// ```sql block of docs/database.md (the SQL guide), and the four views, whose rows must be what the
+// ```sql block of docs/database.md (the SQL guide), and the views, whose rows must be what the
 // test wrote.
 #include <sys/wait.h>
 
@@ -47,10 +48,25 @@ struct Scenario {
   std::map<frame_t, FrameTruth> frames;
 };
 
+// Map 2 into map 1: keyframe 44 recognized keyframe 30.
+const MapMergeRecord kMapMerge = [] {
+  MapMergeRecord m;
+  m.from_map_id = 2;
+  m.into_map_id = 1;
+  m.frame_id = 44;
+  m.into_keyframe_id = 30;
+  m.into_from_from.scale = 0.75;
+  m.into_from_from.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()));
+  m.into_from_from.translation = Eigen::Vector3d(1, 0, -0.5);
+  m.num_inliers = 41;
+  return m;
+}();
+
 // Frames 0-2: lost before initialization; 3-19 tracked in map 0; 20-27 lost
 // (tracking, then relocalization failed); 28-29 lost without parallax; map 1
-// initialized at 30, 30-44 tracked. Recovery then registers 20-24 and 28 and
-// gives up on 25.
+// initialized at 30, 30-39 tracked; map 2 initialized at 40, 40-44 tracked,
+// and keyframe 44 recognizes keyframe 30: map 2 merges into map 1. Recovery
+// then registers 20-24 and 28 and gives up on 25.
 Scenario WriteScenario(const std::string& path) {
   Scenario scenario;
   Database db(path, Database::Mode::kCreate);
@@ -74,6 +90,7 @@ Scenario WriteScenario(const std::string& path) {
     d.WriteCamera(c);
     d.WriteMap({0, 3, MapReason::kInit});
     d.WriteMap({1, 30, MapReason::kReinit});
+    d.WriteMap({2, 40, MapReason::kReinit});
   });
   for (frame_t i = 0; i < 45; ++i) {
     FrameRecord r;
@@ -91,7 +108,7 @@ Scenario WriteScenario(const std::string& path) {
       r = MakeFrameRecord(i, FrameStatus::kLost, 38, kInvalidMapId, FailureReason::kNoParallax);
       r.rough_cam_from_world.reset();
     } else {
-      r = MakeFrameRecord(i, FrameStatus::kTracked, 40, 1);
+      r = MakeFrameRecord(i, FrameStatus::kTracked, 40, i < 40 ? 1 : 2);
     }
     scenario.frames[i] = {r.status,     r.reason,         r.map_id,
                           r.image_path, static_cast<int>(r.keypoints.size()),
@@ -102,7 +119,13 @@ Scenario WriteScenario(const std::string& path) {
     if (i == 3) writer.Push([](Database& d) { d.WriteEvent({EventType::kInit, 3, 0, ""}); });
     if (i == 20) writer.Push([](Database& d) { d.WriteEvent({EventType::kLost, 20, 0, ""}); });
     if (i == 30) writer.Push([](Database& d) { d.WriteEvent({EventType::kReinit, 30, 1, ""}); });
+    if (i == 40) writer.Push([](Database& d) { d.WriteEvent({EventType::kReinit, 40, 2, ""}); });
   }
+  writer.Push([](Database& d) { d.WriteMapMerge(kMapMerge); });
+  writer.Push([](Database& d) {
+    d.WriteEvent({EventType::kMerge, 44, 1, "map 2 into map 1 at keyframe 30"});
+  });
+  for (frame_t i = 40; i < 45; ++i) scenario.frames[i].map_id = 1;
   // Map points: tracking points seen by frames 3-19, recovery points seen by
   // the recovered frames.
   writer.Push([](Database& d) {
@@ -324,6 +347,35 @@ TEST_F(SqliteCliTest, FrameStatusCountsView) {
     expected.push_back({MapText(key.first), key.second, std::to_string(n)});
   }
   EXPECT_EQ(Rows(result.output), expected) << result.output;
+}
+
+TEST_F(SqliteCliTest, MapsAtEndView) {
+  const CommandResult result = RunSqliteShell(db_.path(), "SELECT * FROM maps_at_end;");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  // map_id, created_frame_id, reason, frames, posed_frames, keyframes; map 2
+  // is gone (merged), its frames are map 1's.
+  std::map<map_t, std::vector<int>> counts;
+  for (const auto& [id, t] : scenario_.frames) {
+    if (t.map_id == kInvalidMapId) continue;
+    std::vector<int>& c = counts[t.map_id];
+    c.resize(3);
+    ++c[0];
+    c[1] += t.pose.has_value();
+    c[2] += t.is_keyframe;
+  }
+  ASSERT_EQ(counts.size(), 2u);
+  const std::vector<std::vector<std::string>> expected = {
+      {"0", "3", "init", std::to_string(counts[0][0]), std::to_string(counts[0][1]),
+       std::to_string(counts[0][2])},
+      {"1", "30", "reinit", std::to_string(counts[1][0]), std::to_string(counts[1][1]),
+       std::to_string(counts[1][2])}};
+  EXPECT_EQ(Rows(result.output), expected) << result.output;
+  const CommandResult merges = RunSqliteShell(
+      db_.path(), "SELECT from_map_id, into_map_id, frame_id, into_keyframe_id, scale, "
+                  "num_inliers FROM map_merges;");
+  ASSERT_EQ(merges.exit_code, 0) << merges.output;
+  EXPECT_EQ(Rows(merges.output),
+            (std::vector<std::vector<std::string>>{{"2", "1", "44", "30", "0.75", "41"}}));
 }
 
 }  // namespace

@@ -115,7 +115,7 @@ TEST_F(SqlExamplesTest, TheWholeFileRunsInTheShell) {
                                      "/schema/examples.sql' 2>&1");
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(r.output.find("Error"), std::string::npos) << r.output;
-  EXPECT_EQ(queries_.size(), 6u);
+  EXPECT_EQ(queries_.size(), 8u);
 }
 
 TEST_F(SqlExamplesTest, LossStretchesAndReasons) {
@@ -208,6 +208,40 @@ TEST_F(SqlExamplesTest, MapCompletenessAndRecoveryRuns) {
     ASSERT_EQ(r.size(), 3u);
     EXPECT_NE(r[2].find("recovered"), std::string::npos) << r[2];
   }
+}
+
+TEST_F(SqlExamplesTest, MapMergesAndMapsAtEnd) {
+  const Database db(Path("run.db"), Database::Mode::kReadOnly);
+  const std::vector<MapMergeRecord> merges = db.ReadMapMerges();
+  // from_map_id | from_created_at | into_map_id | frame_id | into_keyframe_id | scale | inliers
+  const auto rows = Query("map_merges");
+  ASSERT_EQ(rows.size(), merges.size());
+  for (size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(std::stol(rows[i][0]), merges[i].from_map_id);
+    EXPECT_EQ(std::stol(rows[i][2]), merges[i].into_map_id);
+    EXPECT_EQ(std::stol(rows[i][3]), merges[i].frame_id);
+    EXPECT_EQ(std::stoi(rows[i][6]), merges[i].num_inliers);
+  }
+
+  // map_id | created_frame_id | reason | frames | posed_frames | keyframes | posed_share
+  const auto maps = Query("maps_at_end");
+  const std::vector<MapAtEnd> at_end = db.ReadMapsAtEnd();
+  ASSERT_EQ(maps.size(), at_end.size());
+  ASSERT_FALSE(maps.empty());
+  // Every frame with a map is in one the run ends with (merged maps hold none).
+  long in_a_map = 0, posed = 0;
+  for (const FrameRow& row : db.ReadFrames()) {
+    in_a_map += row.map_id != kInvalidMapId;
+    posed += row.cam_from_world.has_value();
+  }
+  EXPECT_EQ(Sum(maps, 3), in_a_map);
+  EXPECT_EQ(Sum(maps, 4), posed);
+  double share = 0;
+  for (size_t i = 0; i < maps.size(); ++i) {
+    EXPECT_EQ(std::stol(maps[i][0]), at_end[i].map_id);
+    share += std::stod(maps[i][6]);
+  }
+  EXPECT_NEAR(share, 1.0, 1e-3);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <set>
@@ -25,12 +26,12 @@ namespace {
 
 constexpr int kBusyTimeoutMs = 5000;
 
-// Every table and view of schema v1; an existing file must have all of them.
+// Every table and view of the schema; an existing file must have all of them.
 constexpr const char* kSchemaObjects[] = {
     "frame_statuses", "failure_reasons", "event_types", "runs", "cameras",
     "maps", "frames", "frame_features", "frame_matches", "frame_point_matches",
-    "map_points", "observations", "events", "lost_frames", "recovered_frames",
-    "frame_status_counts", "completeness"};
+    "map_points", "observations", "events", "map_merges", "lost_frames",
+    "recovered_frames", "frame_status_counts", "completeness", "maps_at_end"};
 
 // The frames columns every frame read selects, in this order.
 #define SLAMDB_FRAME_COLUMNS                                                 \
@@ -177,6 +178,29 @@ struct Database::Statements {
         insert_event(db, path,
                      "INSERT INTO events (run_id, type, frame_id, map_id, "
                      "detail) VALUES (?1, ?2, ?3, ?4, ?5)"),
+        insert_merge(db, path,
+                     "INSERT INTO map_merges (run_id, from_map_id, into_map_id, "
+                     "frame_id, into_keyframe_id, scale, qw, qx, qy, qz, tx, ty, "
+                     "tz, num_inliers) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, "
+                     "?9, ?10, ?11, ?12, ?13, ?14)"),
+        select_merged_away(db, path,
+                           "SELECT count(*) FROM map_merges WHERE from_map_id = ?1"),
+        select_frames_of_map(db, path,
+                             "SELECT " SLAMDB_FRAME_COLUMNS
+                             ", run_id FROM frames WHERE map_id = ?1 ORDER BY "
+                             "frame_id"),
+        update_merged_frame(
+            db, path,
+            "UPDATE frames SET map_id = ?2, rough_qw = ?3, rough_qx = ?4, "
+            "rough_qy = ?5, rough_qz = ?6, rough_tx = ?7, rough_ty = ?8, "
+            "rough_tz = ?9, qw = ?10, qx = ?11, qy = ?12, qz = ?13, tx = ?14, "
+            "ty = ?15, tz = ?16 WHERE frame_id = ?1"),
+        select_point_positions_of_map(db, path,
+                                      "SELECT point_id, x, y, z FROM map_points "
+                                      "WHERE map_id = ?1 ORDER BY point_id"),
+        update_merged_point(db, path,
+                            "UPDATE map_points SET map_id = ?2, x = ?3, y = ?4, "
+                            "z = ?5 WHERE point_id = ?1"),
         select_run(db, path,
                    "SELECT run_id, program_version, started_at, dataset_path, "
                    "command_line, config_yaml, finished_at FROM runs WHERE "
@@ -229,6 +253,15 @@ struct Database::Statements {
         select_events(db, path,
                       "SELECT type, frame_id, map_id, detail FROM events "
                       "WHERE run_id = ?1 ORDER BY event_id"),
+        select_merges(db, path,
+                      "SELECT from_map_id, into_map_id, frame_id, "
+                      "into_keyframe_id, scale, qw, qx, qy, qz, tx, ty, tz, "
+                      "num_inliers FROM map_merges WHERE run_id = ?1 ORDER BY "
+                      "merge_id"),
+        select_maps_at_end(db, path,
+                           "SELECT map_id, created_frame_id, reason, frames, "
+                           "posed_frames, keyframes FROM maps_at_end ORDER BY "
+                           "map_id"),
         select_completeness(db, path,
                             "SELECT frames, tracked, recovered, untracked, "
                             "online_tcr, overall_tcr FROM completeness"),
@@ -258,6 +291,12 @@ struct Database::Statements {
   Statement insert_observation;
   Statement delete_observation;
   Statement insert_event;
+  Statement insert_merge;
+  Statement select_merged_away;
+  Statement select_frames_of_map;
+  Statement update_merged_frame;
+  Statement select_point_positions_of_map;
+  Statement update_merged_point;
   Statement select_run;
   Statement finish_run;
   Statement select_cameras;
@@ -274,6 +313,8 @@ struct Database::Statements {
   Statement select_observations;
   Statement select_observations_of_frame;
   Statement select_events;
+  Statement select_merges;
+  Statement select_maps_at_end;
   Statement select_completeness;
   Statement integrity_check;
 };
@@ -766,6 +807,101 @@ void Database::WriteEvent(const EventRecord& event, int64_t run_id_arg) {
   s.Run();
 }
 
+void Database::WriteMapMerge(const MapMergeRecord& merge, int64_t run_id_arg) {
+  const int64_t run_id = run_id_arg == kCurrentRun ? run_id_ : run_id_arg;
+  const Sim3d& s = merge.into_from_from;
+  THROW_CHECK_MSG(merge.from_map_id != merge.into_map_id,
+                  "map " << merge.from_map_id << " merged into itself");
+  THROW_CHECK_MSG(s.scale > 0 && std::isfinite(s.scale),
+                  "merge of map " << merge.from_map_id << " with scale " << s.scale);
+  THROW_CHECK_MSG(s.rotation.norm() > 0,
+                  "merge of map " << merge.from_map_id << " with a zero quaternion");
+  {
+    // The surviving map must still exist: rows moved into a merged map
+    // would be lost to every reader of maps_at_end.
+    Statement& st = stmts_->select_merged_away;
+    ScopedReset reset(&st);
+    st.BindInt64(1, merge.into_map_id);
+    THROW_CHECK(st.Step());
+    THROW_CHECK_MSG(st.ColumnInt64(0) == 0, "map " << merge.into_map_id
+                                                   << " was merged away; nothing merges into it");
+  }
+  {
+    // First, so that the schema refuses a bad merge before any row moves.
+    Statement& st = stmts_->insert_merge;
+    ScopedReset reset(&st);
+    st.BindInt64(1, run_id);
+    st.BindInt64(2, merge.from_map_id);
+    st.BindInt64(3, merge.into_map_id);
+    st.BindInt64(4, merge.frame_id);
+    st.BindInt64(5, merge.into_keyframe_id);
+    st.BindDouble(6, s.scale);
+    // The Sim(3) as given (not normalized), so it reads back bit for bit.
+    const double values[7] = {s.rotation.w(),    s.rotation.x(),    s.rotation.y(),
+                              s.rotation.z(),    s.translation.x(), s.translation.y(),
+                              s.translation.z()};
+    for (int i = 0; i < 7; ++i) st.BindDouble(7 + i, values[i]);
+    st.BindInt64(14, merge.num_inliers);
+    st.Run();
+  }
+  Sim3d into_from_from = s;
+  into_from_from.rotation.normalize();
+  MoveFramesToMap(merge.from_map_id, merge.into_map_id, into_from_from);
+  MovePointsToMap(merge.from_map_id, merge.into_map_id, into_from_from);
+}
+
+void Database::MoveFramesToMap(map_t from_map_id, map_t into_map_id,
+                               const Sim3d& into_from_from) {
+  std::vector<FrameRow> rows;
+  {
+    Statement& s = stmts_->select_frames_of_map;
+    ScopedReset reset(&s);
+    s.BindInt64(1, from_map_id);
+    // All rows are read before the first update changes the table.
+    rows = ReadFrameRows(&s, path_);
+  }
+  // The same move as the map's in memory (geometry's MovePose); the stored
+  // quaternion is normalized first, as Sim3d's algebra needs unit ones.
+  const auto moved = [&](const std::optional<Rigid3d>& pose) -> std::optional<Rigid3d> {
+    if (!pose) return std::nullopt;
+    return MovePose(Rigid3d(pose->rotation, pose->translation), into_from_from);
+  };
+  Statement& s = stmts_->update_merged_frame;
+  for (const FrameRow& row : rows) {
+    ScopedReset reset(&s);
+    s.BindInt64(1, row.frame_id);
+    s.BindInt64(2, into_map_id);
+    BindPose(&s, 3, moved(row.rough_cam_from_world));
+    BindPose(&s, 10, moved(row.cam_from_world));
+    s.Run();
+  }
+}
+
+void Database::MovePointsToMap(map_t from_map_id, map_t into_map_id,
+                               const Sim3d& into_from_from) {
+  std::vector<std::pair<point3d_t, Eigen::Vector3d>> points;
+  {
+    Statement& s = stmts_->select_point_positions_of_map;
+    ScopedReset reset(&s);
+    s.BindInt64(1, from_map_id);
+    while (s.Step()) {
+      points.emplace_back(s.ColumnInt64(0), Eigen::Vector3d(s.ColumnDouble(1), s.ColumnDouble(2),
+                                                            s.ColumnDouble(3)));
+    }
+  }
+  Statement& s = stmts_->update_merged_point;
+  for (const auto& [point_id, position] : points) {
+    const Eigen::Vector3d x = into_from_from * position;
+    ScopedReset reset(&s);
+    s.BindInt64(1, point_id);
+    s.BindInt64(2, into_map_id);
+    s.BindDouble(3, x.x());
+    s.BindDouble(4, x.y());
+    s.BindDouble(5, x.z());
+    s.Run();
+  }
+}
+
 std::optional<RunInfo> Database::ReadRun(int64_t run_id) const {
   Statement& s = stmts_->select_run;
   ScopedReset reset(&s);
@@ -1030,6 +1166,56 @@ std::vector<EventRecord> Database::ReadEvents() const {
     events.push_back(e);
   }
   return events;
+}
+
+std::vector<MapMergeRecord> Database::ReadMapMerges(int64_t run_id) const {
+  Statement& s = stmts_->select_merges;
+  ScopedReset reset(&s);
+  s.BindInt64(1, run_id == kCurrentRun ? run_id_ : run_id);
+  std::vector<MapMergeRecord> merges;
+  while (s.Step()) {
+    MapMergeRecord m;
+    m.from_map_id = s.ColumnInt64(0);
+    m.into_map_id = s.ColumnInt64(1);
+    m.frame_id = s.ColumnInt64(2);
+    m.into_keyframe_id = s.ColumnInt64(3);
+    Sim3d& sim = m.into_from_from;
+    sim.scale = s.ColumnDouble(4);
+    // Assigned, not normalized, so the transform reads back bit for bit.
+    sim.rotation = Eigen::Quaterniond(s.ColumnDouble(5), s.ColumnDouble(6), s.ColumnDouble(7),
+                                      s.ColumnDouble(8));
+    sim.translation = Eigen::Vector3d(s.ColumnDouble(9), s.ColumnDouble(10), s.ColumnDouble(11));
+    m.num_inliers = static_cast<int>(s.ColumnInt64(12));
+    if (!(sim.rotation.norm() > 0)) {
+      throw InputError(path_ + ": merge of map " + std::to_string(m.from_map_id) +
+                       " has a zero quaternion");
+    }
+    merges.push_back(m);
+  }
+  return merges;
+}
+
+std::vector<MapAtEnd> Database::ReadMapsAtEnd() const {
+  Statement& s = stmts_->select_maps_at_end;
+  ScopedReset reset(&s);
+  std::vector<MapAtEnd> maps;
+  while (s.Step()) {
+    MapAtEnd m;
+    m.map_id = s.ColumnInt64(0);
+    m.created_frame_id = s.ColumnInt64(1);
+    const std::string reason = s.ColumnText(2);
+    const std::optional<MapReason> parsed = MapReasonFromString(reason);
+    if (!parsed) {
+      throw InputError(path_ + ": map " + std::to_string(m.map_id) + ": unknown reason '" +
+                       reason + "'");
+    }
+    m.reason = *parsed;
+    m.frames = s.ColumnInt64(3);
+    m.posed_frames = s.ColumnInt64(4);
+    m.keyframes = s.ColumnInt64(5);
+    maps.push_back(m);
+  }
+  return maps;
 }
 
 Completeness Database::ReadCompleteness() const {

@@ -72,6 +72,17 @@ struct FrameRow {
   frame_t reference_keyframe_id = kInvalidFrameId;
 };
 
+// A row of the maps_at_end view: a map the run ends with (one it made or
+// loaded and did not merge into another), with the run's frames in it.
+struct MapAtEnd {
+  map_t map_id = kInvalidMapId;
+  frame_t created_frame_id = kInvalidFrameId;
+  MapReason reason = MapReason::kInit;
+  int64_t frames = 0;
+  int64_t posed_frames = 0;
+  int64_t keyframes = 0;
+};
+
 struct Completeness {
   int64_t frames = 0;
   int64_t tracked = 0;
@@ -83,7 +94,7 @@ struct Completeness {
 
 class Database {
  public:
-  static constexpr int kSchemaVersion = 5;
+  static constexpr int kSchemaVersion = 6;
   // The run_id default of the writers: the connection's run_id().
   static constexpr int64_t kCurrentRun = -1;
 
@@ -164,6 +175,16 @@ class Database {
   void WriteObservations(const std::vector<Observation>& observations);
   void DeleteObservation(point3d_t point_id, frame_t frame_id);
   void WriteEvent(const EventRecord& event, int64_t run_id = kCurrentRun);
+  // Records a merge (a map_merges row) and moves every frames and map_points
+  // row of from_map_id (lost frames and culled points too) into into_map_id:
+  // rough and final poses, where not NULL, become MovePose(pose,
+  // into_from_from) (R' = R Rs^-1, t' = s t - R' ts), positions
+  // into_from_from * x. Observations, events and from_map_id's maps row
+  // stay. Several statements: run it in a Transaction (a DatabaseWriter job
+  // is one). Rows written for from_map_id later are not moved. The 'merge'
+  // event is the caller's (WriteEvent). CheckError: from == into, either
+  // map merged away before, scale <= 0, a missing maps row.
+  void WriteMapMerge(const MapMergeRecord& merge, int64_t run_id = kCurrentRun);
 
   // Reading.
   std::optional<RunInfo> ReadRun(int64_t run_id = kCurrentRun) const;
@@ -191,6 +212,11 @@ class Database {
   std::vector<Observation> ReadObservations() const;
   std::vector<Observation> ReadObservationsOfFrame(frame_t frame_id) const;
   std::vector<EventRecord> ReadEvents() const;  // The run's, in order.
+  // The run's merges in the order they were written; the Sim(3) reads back
+  // bit for bit (not normalized).
+  std::vector<MapMergeRecord> ReadMapMerges(int64_t run_id = kCurrentRun) const;
+  // The maps_at_end view (of the last run in the file), by map_id.
+  std::vector<MapAtEnd> ReadMapsAtEnd() const;
   Completeness ReadCompleteness() const;        // Of the run's frames.
 
   // Runs PRAGMA integrity_check; returns "ok" or SQLite's report.
@@ -211,6 +237,9 @@ class Database {
  private:
   // Refuses files that are not slamdb databases of kSchemaVersion.
   void CheckSchema();
+  // WriteMapMerge's moves; into_from_from has a unit quaternion.
+  void MoveFramesToMap(map_t from_map_id, map_t into_map_id, const Sim3d& into_from_from);
+  void MovePointsToMap(map_t from_map_id, map_t into_map_id, const Sim3d& into_from_from);
   // Makes `path` a database holding the schema (see the constructor).
   static void CreateSchemaFile(const std::string& path);
 

@@ -484,6 +484,246 @@ TEST(Database, MalformedBlobInFileIsAnInputError) {
                           {tmp.path(), "frame 5 keypoints", "octave"});
 }
 
+// The merge of the tests below: s != 1, a rotation about a skew axis.
+MapMergeRecord MakeMerge(map_t from, map_t into) {
+  MapMergeRecord m;
+  m.from_map_id = from;
+  m.into_map_id = into;
+  m.frame_id = 12;
+  m.into_keyframe_id = 3;
+  m.into_from_from.scale = 2.5;
+  m.into_from_from.rotation =
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.8, Eigen::Vector3d(1, -2, 0.5).normalized()));
+  m.into_from_from.translation = Eigen::Vector3d(0.3, -1.2, 4.0);
+  m.num_inliers = 57;
+  return m;
+}
+
+MapPointRecord MakePoint(point3d_t id, map_t map_id, bool culled = false) {
+  MapPointRecord p;
+  p.point_id = id;
+  p.map_id = map_id;
+  p.position = Eigen::Vector3d(0.1 * static_cast<double>(id), -0.5, 3.0 + 0.01 * id);
+  p.created_frame_id = 0;
+  p.culled = culled;
+  return p;
+}
+
+// Maps 0 (the older map), 1 (the active one) and 2 (another): frames 0-5 in
+// map 0 (5 lost), 10-16 in map 1 (15 lost with a rough pose, 16 lost
+// without), 20-21 in map 2; points 100-101, 110-111 (111 culled), 120.
+void WriteThreeMaps(Database* db) {
+  WriteParents(db);
+  db->WriteMap({2, 20, MapReason::kReinit});
+  for (frame_t i = 0; i < 6; ++i) {
+    db->WriteFrame(MakeFrameRecord(i, i < 5 ? FrameStatus::kTracked : FrameStatus::kLost, 8, 0));
+  }
+  for (frame_t i = 10; i < 17; ++i) {
+    FrameRecord f = MakeFrameRecord(i, i < 15 ? FrameStatus::kTracked : FrameStatus::kLost, 8, 1);
+    if (i == 16) f.rough_cam_from_world.reset();
+    db->WriteFrame(f);
+  }
+  for (frame_t i = 20; i < 22; ++i) db->WriteFrame(MakeFrameRecord(i, FrameStatus::kTracked, 8, 2));
+  for (const MapPointRecord& p : {MakePoint(100, 0), MakePoint(101, 0), MakePoint(110, 1),
+                                  MakePoint(111, 1, true), MakePoint(120, 2)}) {
+    db->WriteMapPoint(p);
+  }
+  db->WriteObservations({{110, 10, 1}, {110, 11, 2}, {111, 12, 3}, {100, 0, 4}});
+}
+
+std::vector<map_t> MapIdsAtEnd(const Database& db) {
+  std::vector<map_t> ids;
+  for (const MapAtEnd& m : db.ReadMapsAtEnd()) ids.push_back(m.map_id);
+  return ids;
+}
+
+// s * (cam_from_world * x) == cam_from_new * (new_from_old * x) for a few
+// world points x: the camera sees the same rays, its depths in the new scale.
+void ExpectSameCamera(const Rigid3d& cam_from_world, const Rigid3d& cam_from_new,
+                      const Sim3d& new_from_old) {
+  EXPECT_NEAR(cam_from_new.rotation.norm(), 1.0, 1e-15);
+  for (const Eigen::Vector3d& x : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1.5, -2, 7),
+                                   Eigen::Vector3d(-3, 0.25, 1)}) {
+    const Eigen::Vector3d expected = new_from_old.scale * (cam_from_world * x);
+    EXPECT_LT((cam_from_new * (new_from_old * x) - expected).norm(), 1e-12 * expected.norm())
+        << x.transpose();
+  }
+}
+
+TEST(Database, MapMergeMovesFramesAndPointsIntoTheOlderMap) {
+  TempPath tmp("merge");
+  const MapMergeRecord merge = MakeMerge(1, 0);
+  const Sim3d& s = merge.into_from_from;
+  std::vector<FrameRow> before;
+  std::vector<MapPointRecord> points_before;
+  {
+    Database db(tmp.path(), Database::Mode::kCreate);
+    WriteThreeMaps(&db);
+    before = db.ReadFrames();
+    points_before = db.ReadMapPoints();
+    Database::Transaction t(&db);
+    db.WriteMapMerge(merge);
+    db.WriteEvent({EventType::kMerge, merge.frame_id, 0, "map 1 into map 0"});
+    t.Commit();
+  }
+  const Database db(tmp.path(), Database::Mode::kReadOnly);
+  EXPECT_EQ(db.IntegrityCheck(), "ok");
+  const std::vector<FrameRow> after = db.ReadFrames();
+  ASSERT_EQ(after.size(), before.size());
+  for (size_t i = 0; i < after.size(); ++i) {
+    const FrameRow& a = before[i];
+    const FrameRow& b = after[i];
+    SCOPED_TRACE(a.frame_id);
+    EXPECT_EQ(b.status, a.status);
+    EXPECT_EQ(b.reason, a.reason);
+    EXPECT_EQ(b.num_keypoints, a.num_keypoints);
+    EXPECT_EQ(b.is_keyframe, a.is_keyframe);
+    if (a.map_id != 1) {  // Other maps' rows: untouched, bit for bit.
+      EXPECT_EQ(b.map_id, a.map_id);
+      ExpectSamePose(b.cam_from_world, a.cam_from_world);
+      ExpectSamePose(b.rough_cam_from_world, a.rough_cam_from_world);
+      continue;
+    }
+    EXPECT_EQ(b.map_id, 0);
+    // NULL poses stay NULL (lost frame 15's final pose; 16's both).
+    ASSERT_EQ(b.cam_from_world.has_value(), a.cam_from_world.has_value());
+    ASSERT_EQ(b.rough_cam_from_world.has_value(), a.rough_cam_from_world.has_value());
+    if (a.cam_from_world) ExpectSameCamera(*a.cam_from_world, *b.cam_from_world, s);
+    if (a.rough_cam_from_world) {
+      ExpectSameCamera(*a.rough_cam_from_world, *b.rough_cam_from_world, s);
+    }
+  }
+  EXPECT_FALSE(after[11].cam_from_world.has_value());  // Frame 15.
+  EXPECT_TRUE(after[11].rough_cam_from_world.has_value());
+  EXPECT_FALSE(after[12].rough_cam_from_world.has_value());  // Frame 16.
+
+  const std::vector<MapPointRecord> points = db.ReadMapPoints();
+  ASSERT_EQ(points.size(), points_before.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    SCOPED_TRACE(points[i].point_id);
+    EXPECT_EQ(points[i].culled, points_before[i].culled);
+    if (points_before[i].map_id != 1) {
+      EXPECT_EQ(points[i].map_id, points_before[i].map_id);
+      EXPECT_EQ(points[i].position, points_before[i].position);
+    } else {
+      EXPECT_EQ(points[i].map_id, 0);
+      EXPECT_LT((points[i].position - s * points_before[i].position).norm(), 1e-12);
+    }
+  }
+  EXPECT_EQ(db.ReadMapPoints(1).size(), 0u);
+  EXPECT_EQ(db.ReadMapPoints(0).size(), 4u);  // 100, 101, 110, 111.
+  // A moved frame still sees a moved point along the same ray.
+  const Eigen::Vector3d ray_before = *before[7].cam_from_world * points_before[2].position;
+  const Eigen::Vector3d ray_after = *after[7].cam_from_world * points[2].position;
+  EXPECT_LT((ray_after - s.scale * ray_before).norm(), 1e-12 * ray_after.norm());
+  EXPECT_EQ(db.ReadObservations().size(), 4u);
+  EXPECT_EQ(db.ReadMaps().size(), 3u);  // Map 1's row stays: the history.
+}
+
+TEST(Database, MapMergesReadBackAndMapsAtEndCountTheSurvivors) {
+  Database db(":memory:", Database::Mode::kCreate);
+  WriteThreeMaps(&db);
+  EXPECT_TRUE(db.ReadMapMerges().empty());
+  EXPECT_EQ(MapIdsAtEnd(db), (std::vector<map_t>{0, 1, 2}));
+  MapMergeRecord merge = MakeMerge(1, 0);
+  // A quaternion that is not quite unit reads back as written.
+  merge.into_from_from.rotation.coeffs() *= 1.0 + 1e-9;
+  db.WriteMapMerge(merge);
+  const std::vector<MapMergeRecord> merges = db.ReadMapMerges();
+  ASSERT_EQ(merges.size(), 1u);
+  const MapMergeRecord& m = merges[0];
+  EXPECT_EQ(m.from_map_id, 1);
+  EXPECT_EQ(m.into_map_id, 0);
+  EXPECT_EQ(m.frame_id, 12);
+  EXPECT_EQ(m.into_keyframe_id, 3);
+  EXPECT_EQ(m.num_inliers, 57);
+  EXPECT_EQ(m.into_from_from.scale, merge.into_from_from.scale);
+  EXPECT_EQ(m.into_from_from.rotation.coeffs(), merge.into_from_from.rotation.coeffs());
+  EXPECT_EQ(m.into_from_from.translation, merge.into_from_from.translation);
+  EXPECT_TRUE(db.ReadMapMerges(2).empty());
+
+  // Map 0 holds its 6 frames and map 1's 7; 5, 15 and 16 are lost.
+  const std::vector<MapAtEnd> maps = db.ReadMapsAtEnd();
+  ASSERT_EQ(maps.size(), 2u);
+  EXPECT_EQ(maps[0].map_id, 0);
+  EXPECT_EQ(maps[0].reason, MapReason::kInit);
+  EXPECT_EQ(maps[0].frames, 13);
+  EXPECT_EQ(maps[0].posed_frames, 10);
+  EXPECT_EQ(maps[0].keyframes, 4);  // The flags of 0, 5, 10 and 15 (every fifth id).
+  EXPECT_EQ(maps[1].map_id, 2);
+  EXPECT_EQ(maps[1].created_frame_id, 20);
+  EXPECT_EQ(maps[1].frames, 2);
+  EXPECT_EQ(maps[1].posed_frames, 2);
+  EXPECT_EQ(QueryText(db.handle(), "SELECT count(*) FROM maps_at_end"), "2");
+  db.WriteMapMerge(MakeMerge(2, 0));
+  EXPECT_EQ(QueryText(db.handle(), "SELECT count(*) FROM maps_at_end"), "1");
+  EXPECT_EQ(db.ReadMapMerges().size(), 2u);
+  EXPECT_EQ(db.ReadMapsAtEnd()[0].frames, 15);
+}
+
+TEST(Database, MapMergesTheSchemaRefusesMoveNothing) {
+  Database db(":memory:", Database::Mode::kCreate);
+  WriteThreeMaps(&db);
+  MapMergeRecord bad = MakeMerge(1, 1);
+  EXPECT_THROW(db.WriteMapMerge(bad), CheckError);  // Into itself.
+  bad = MakeMerge(1, 0);
+  bad.into_from_from.scale = 0;
+  EXPECT_THROW(db.WriteMapMerge(bad), CheckError);
+  bad = MakeMerge(1, 0);
+  bad.into_from_from.rotation.coeffs().setZero();
+  EXPECT_THROW(db.WriteMapMerge(bad), CheckError);
+  ExpectError<CheckError>([&] { db.WriteMapMerge(MakeMerge(1, 99)); },  // No map 99.
+                          {"FOREIGN KEY"});
+  EXPECT_EQ(db.ReadMapPoints(1).size(), 2u);
+  EXPECT_EQ(db.ReadFrameRow(10)->map_id, 1);
+  db.WriteMapMerge(MakeMerge(1, 0));
+  // A map is merged away once, and nothing merges into it after.
+  ExpectError<CheckError>([&] { db.WriteMapMerge(MakeMerge(1, 2)); }, {"UNIQUE"});
+  ExpectError<CheckError>([&] { db.WriteMapMerge(MakeMerge(2, 1)); }, {"map 1 was merged away"});
+  EXPECT_EQ(db.ReadMapMerges().size(), 1u);
+  EXPECT_EQ(db.ReadFrameRow(20)->map_id, 2);
+}
+
+TEST(Database, MergeEventsAreAccepted) {
+  Database db(":memory:", Database::Mode::kCreate);
+  WriteParents(&db);
+  db.WriteEvent({EventType::kMerge, 25, 0, "map 1 into map 0 at keyframe 3"});
+  const std::vector<EventRecord> events = db.ReadEvents();
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].type, EventType::kMerge);
+  EXPECT_EQ(events[0].detail, "map 1 into map 0 at keyframe 3");
+  EXPECT_EQ(QueryText(db.handle(), "SELECT type FROM events"), "merge");
+  EXPECT_THAT(QueryText(db.handle(), "SELECT description FROM event_types WHERE code = 'merge'"),
+              HasSubstr("moved into it"));
+}
+
+// slamdb_run --map: the later run ends with the map it loaded and its own
+// maps; merges and frames of the earlier run do not count.
+TEST(Database, MapsAtEndOfALaterRunHoldTheLoadedMap) {
+  Database db(":memory:", Database::Mode::kCreate);
+  WriteThreeMaps(&db);
+  db.WriteMapMerge(MakeMerge(1, 0));
+  RunInfo second;
+  second.run_id = 2;
+  second.program_version = "slamdb 0.1.0";
+  db.WriteRun(second);
+  db.WriteEvent({EventType::kMapLoaded, kInvalidFrameId, 0, "map 0 of base.db"});
+  db.WriteMap({3, 40, MapReason::kReinit});
+  for (frame_t i = 30; i < 34; ++i) db.WriteFrame(MakeFrameRecord(i, FrameStatus::kTracked, 8, 0));
+  for (frame_t i = 40; i < 43; ++i) db.WriteFrame(MakeFrameRecord(i, FrameStatus::kTracked, 8, 3));
+  EXPECT_EQ(MapIdsAtEnd(db), (std::vector<map_t>{0, 3}));
+  EXPECT_EQ(db.ReadMapsAtEnd()[0].frames, 4);  // The later run's frames only.
+  MapMergeRecord merge = MakeMerge(3, 0);
+  merge.frame_id = 42;
+  db.WriteMapMerge(merge);
+  EXPECT_EQ(MapIdsAtEnd(db), (std::vector<map_t>{0}));
+  EXPECT_EQ(db.ReadMapsAtEnd()[0].frames, 7);
+  ASSERT_EQ(db.ReadMapMerges().size(), 1u);
+  EXPECT_EQ(db.ReadMapMerges()[0].from_map_id, 3);
+  ASSERT_EQ(db.ReadMapMerges(1).size(), 1u);
+  EXPECT_EQ(db.ReadMapMerges(1)[0].from_map_id, 1);
+}
+
 TEST(Database, OpenErrorsNameTheFile) {
   // Missing file.
   TempPath missing("missing");

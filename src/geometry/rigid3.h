@@ -66,6 +66,13 @@ struct Sim3d {
   }
 };
 
+// A camera pose in a world moved by a similarity (x_new = S x_old, a map
+// merge): the same camera, its translation in the new world's units.
+inline Rigid3d MovePose(const Rigid3d& cam_from_world, const Sim3d& new_from_old) {
+  const Sim3d moved = Sim3d::FromRigid(cam_from_world) * new_from_old.Inverse();
+  return Rigid3d(moved.rotation, moved.translation / moved.scale);
+}
+
 // Angle of the rotation between two orientations, in degrees.
 inline double RotationAngleDeg(const Eigen::Quaterniond& a,
                                const Eigen::Quaterniond& b) {

@@ -98,7 +98,7 @@ constexpr EventType kEvents[] = {EventType::kInit,           EventType::kReinit,
                                  EventType::kRelocalization, EventType::kLost,
                                  EventType::kRecoveryStart,  EventType::kRecoveryEnd,
                                  EventType::kResume,         EventType::kMapLoaded,
-                                 EventType::kLoop};
+                                 EventType::kLoop,           EventType::kMerge};
 
 bool IsPosed(FrameStatus s) {
   return s == FrameStatus::kTracked || s == FrameStatus::kRecovered;
@@ -114,6 +114,18 @@ std::string Swatch(const char* color) {
   return std::string("<span class=\"sw\" style=\"background:") + color + "\"></span>";
 }
 
+// The legend of the loop and merge markers (spans, not SVGs: the page's
+// SVGs are its plots).
+std::string MarkerLegend() {
+  return std::string("<b>markers</b> <span class=\"mksw mksw-loop\" style=\"background:") +
+         EventColor(EventType::kLoop) +
+         "\"></span>loop (at the new keyframe) <span class=\"mksw mksw-merge\" "
+         "style=\"background:" +
+         EventColor(EventType::kMerge) +
+         "\"></span>merge (at the keyframe of the merged map; on the trajectory a dashed line "
+         "to the keyframe it recognized)";
+}
+
 std::string Legend() {
   std::ostringstream s;
   s << "<div class=\"legend\"><b>status</b> ";
@@ -122,7 +134,7 @@ std::string Legend() {
   for (FailureReason r : kReasons) s << Swatch(ReasonColor(r)) << ToString(r) << " ";
   s << "&nbsp; <b>events</b> ";
   for (EventType e : kEvents) s << Swatch(EventColor(e)) << ToString(e) << " ";
-  s << "</div>\n";
+  s << "&nbsp; " << MarkerLegend() << "</div>\n";
   return s.str();
 }
 
@@ -203,6 +215,15 @@ class Svg {
     if (!stroke.empty()) s_ << " stroke=\"" << stroke << "\" stroke-width=\"1.5\"";
     if (!extra.empty()) s_ << ' ' << extra;
     s_ << "/>\n";
+  }
+
+  // `d`: path data; `title`: tooltip text.
+  void Path(const std::string& d, const std::string& fill, const std::string& stroke,
+            const std::string& cls, const std::string& extra, const std::string& title) {
+    s_ << "<path class=\"" << cls << "\" d=\"" << d << "\" fill=\"" << fill << "\" stroke=\""
+       << stroke << '"';
+    if (!extra.empty()) s_ << ' ' << extra;
+    s_ << "><title>" << HtmlEscape(title) << "</title></path>\n";
   }
 
   // anchor: "start", "middle" or "end".
@@ -306,6 +327,92 @@ void DrawStatusBand(const ReportRun& run, const FrameAxis& axis, double y, doubl
               title);
     i = j;
   }
+}
+
+// ---------------------------------------------------------------------------
+// Loop and merge markers (trajectory plots and timelines).
+
+struct EventMarker {
+  EventType type = EventType::kLoop;  // kLoop or kMerge.
+  frame_t frame_id = kInvalidFrameId;
+  frame_t other_frame_id = kInvalidFrameId;  // A merge's into_keyframe_id.
+  std::string title;
+};
+
+std::string MergeText(const MapMergeRecord& m) {
+  return "map " + Int(m.from_map_id) + " \u2192 " + Int(m.into_map_id) + " at frame " +
+         Int(m.frame_id) + " (scale " + Fixed(m.into_from_from.scale, 4) + ")";
+}
+
+// The run's loop events and merges, in that order.
+std::vector<EventMarker> LoopAndMergeMarkers(const ReportRun& run) {
+  std::vector<EventMarker> markers;
+  for (const EventRecord& e : run.events) {
+    if (e.type != EventType::kLoop || e.frame_id == kInvalidFrameId) continue;
+    std::string title = "loop at frame " + Int(e.frame_id);
+    if (e.map_id != kInvalidMapId) title += ", map " + Int(e.map_id);
+    if (!e.detail.empty()) title += ": " + e.detail;
+    markers.push_back({EventType::kLoop, e.frame_id, kInvalidFrameId, title});
+  }
+  for (const MapMergeRecord& m : run.figures.merges) {
+    markers.push_back({EventType::kMerge, m.frame_id, m.into_keyframe_id,
+                       "merge: " + MergeText(m) + ", keyframe " + Int(m.frame_id) +
+                           " recognized keyframe " + Int(m.into_keyframe_id) + " of map " +
+                           Int(m.into_map_id) + ", " + Int(m.num_inliers) + " inliers"});
+  }
+  return markers;
+}
+
+// A diamond (loop) or a square (merge) of half-size r centred on (x, y).
+void DrawMarker(const EventMarker& m, double x, double y, double r, Svg* svg) {
+  const std::string d =
+      m.type == EventType::kLoop
+          ? "M" + Px(x) + " " + Px(y - r) + "L" + Px(x + r) + " " + Px(y) + "L" + Px(x) + " " +
+                Px(y + r) + "L" + Px(x - r) + " " + Px(y) + "Z"
+          : "M" + Px(x - r) + " " + Px(y - r) + "H" + Px(x + r) + "V" + Px(y + r) + "H" +
+                Px(x - r) + "Z";
+  svg->Path(d, EventColor(m.type), "#212121", std::string("mk mk-") + ToString(m.type),
+            "stroke-width=\"1\" data-frame=\"" + Int(m.frame_id) + "\"", m.title);
+}
+
+// The markers at their frames' plot positions (`where`: nullopt for a frame
+// not drawn); a merge also gets a dashed line to the keyframe it recognized.
+void DrawTrajectoryMarkers(
+    const ReportRun& run,
+    const std::function<std::optional<std::pair<double, double>>(frame_t)>& where, Svg* svg) {
+  for (const EventMarker& m : LoopAndMergeMarkers(run)) {
+    const auto at = where(m.frame_id);
+    if (!at) continue;
+    if (const auto other = m.other_frame_id == kInvalidFrameId
+                               ? std::nullopt
+                               : where(m.other_frame_id)) {
+      svg->Line(at->first, at->second, other->first, other->second, EventColor(m.type), 1.2,
+                "mk-link", "stroke-dasharray=\"4,3\"");
+    }
+    DrawMarker(m, at->first, at->second, 5, svg);
+  }
+}
+
+// The markers in the events lane (y to y + h); a merge also as a faint line
+// down to `bottom` (the frames after it are in the other map).
+void DrawTimelineMarkers(const ReportRun& run, const FrameAxis& axis, double y, double h,
+                         double bottom, Svg* svg) {
+  for (const EventMarker& m : LoopAndMergeMarkers(run)) {
+    const double x = axis.X(m.frame_id) + axis.dx() / 2;
+    if (m.type == EventType::kMerge) {
+      svg->Line(x, y, x, bottom, EventColor(m.type), 0.8, "mkline",
+                "stroke-opacity=\"0.5\" stroke-dasharray=\"3,3\"");
+    }
+    DrawMarker(m, x, y + h / 2, h / 2 - 1.5, svg);
+  }
+}
+
+// The frame with id `id` (frames are by frame_id), or nullptr.
+const ReportFrame* FindFrame(const ReportRun& run, frame_t id) {
+  const auto it = std::lower_bound(
+      run.frames.begin(), run.frames.end(), id,
+      [](const ReportFrame& f, frame_t value) { return f.frame_id < value; });
+  return it != run.frames.end() && it->frame_id == id ? &*it : nullptr;
 }
 
 // ---------------------------------------------------------------------------
@@ -435,6 +542,14 @@ std::string TrajectorySvg(const ReportRun& run, size_t run_index, const Eigen::M
                  hollow ? StatusColor(status) : "", cls, "data-f=\"" + Int(f.frame_id) + "\"");
     }
   }
+  DrawTrajectoryMarkers(
+      run,
+      [&](frame_t id) -> std::optional<std::pair<double, double>> {
+        const ReportFrame* f = FindFrame(run, id);
+        if (f == nullptr || f->position_source == PlotPosition::kNone) return std::nullopt;
+        return to_px(project(f->position));
+      },
+      &svg);
   return svg.Finish();
 }
 
@@ -493,6 +608,7 @@ std::string TimelineSvg(const ReportRun& run, size_t run_index) {
     svg.Line(x, events_y, x, events_y + events_h, EventColor(e.type), 2.5,
              std::string("ev ev-") + ToString(e.type), "", title);
   }
+  DrawTimelineMarkers(run, axis, events_y, events_h, axis_y, &svg);
 
   svg.Rect(axis.x0, status_y, axis.width, status_h, kNoMapColor, "bg");
   DrawStatusBand(run, axis, status_y, status_h, "", &svg);
@@ -683,6 +799,15 @@ std::string SummaryTable(const std::vector<ReportRun>& runs) {
        [](const ReportFigures& f) { return std::optional<double>(f.matched); }},
       {"maps", "maps", [](const ReportFigures& f) { return Int(f.maps); },
        [](const ReportFigures& f) { return std::optional<double>(f.maps); }},
+      {"maps at the end", "maps_at_end", [](const ReportFigures& f) { return Int(f.maps_at_end); },
+       [](const ReportFigures& f) { return std::optional<double>(f.maps_at_end); }},
+      {"merges", "merges",
+       [](const ReportFigures& f) {
+         std::string text;
+         for (const MapMergeRecord& m : f.merges) text += (text.empty() ? "" : "; ") + MergeText(m);
+         return text.empty() ? std::string("none") : text;
+       },
+       [](const ReportFigures& f) { return std::optional<double>(f.merges.size()); }},
       {"keyframes", "keyframes", [](const ReportFigures& f) { return Int(f.keyframes); },
        [](const ReportFigures& f) { return std::optional<double>(f.keyframes); }},
       {"map points", "map_points", [](const ReportFigures& f) { return Int(f.map_points); },
@@ -759,20 +884,26 @@ std::string TrajectorySection(const ReportRun& run, size_t run_index) {
     }
   }
   const Eigen::Matrix3d axes = PlotAxes(basis);
-  size_t aligned = 0;
-  for (const ReportMap& m : run.maps) aligned += m.aligned;
+  // Merged maps hold no frames: they are not counted.
+  size_t aligned = 0, maps = 0;
+  for (const ReportMap& m : run.maps) {
+    aligned += m.aligned;
+    maps += m.merged_into == kInvalidMapId;
+  }
   std::ostringstream s;
   s << "<div class=\"plots\">\n<figure>" << TrajectorySvg(run, run_index, axes, 1, "top")
     << "<figcaption>Top view (principal axes 1 and 2)</figcaption></figure>\n<figure>"
     << TrajectorySvg(run, run_index, axes, 2, "side")
     << "<figcaption>Side view (principal axes 1 and 3)</figcaption></figure>\n</div>\n";
+  s << "<div class=\"legend\">" << MarkerLegend() << "</div>\n";
   s << "<p class=\"note\">";
   if (run.has_ground_truth()) {
     s << "Grey line: ground truth. Filled markers: the estimate of each posed frame after its "
          "map's alignment onto the ground truth (slamdb_eval's, "
-      << aligned << " of " << run.maps.size()
-      << " maps aligned). Hollow markers: frames without an aligned pose (lost, unrecoverable, "
-         "or in a map that could not be aligned), at their ground-truth position.";
+      << aligned << " of " << maps << " maps aligned"
+      << (maps < run.maps.size() ? ", merged maps not counted" : "")
+      << "). Hollow markers: frames without an aligned pose (lost, unrecoverable, or in a map "
+         "that could not be aligned), at their ground-truth position.";
   } else {
     s << "No ground truth: each map is drawn in its own coordinates (not aligned); frames "
          "without a pose are shown on the timeline only.";
@@ -808,7 +939,8 @@ std::string MapTable(const ReportRun& run) {
   if (run.maps.empty()) return "<p>No map was made.</p>\n";
   s << "<table class=\"list maps\">\n<thead><tr><th>map</th><th>created at frame</th>"
        "<th>reason</th><th>posed frames</th><th>keyframes</th><th>map points</th>"
-       "<th>aligned</th><th>scale</th><th>RMS ATE [m]</th></tr></thead>\n<tbody>\n";
+       "<th>aligned</th><th>scale</th><th>RMS ATE [m]</th><th>merged into</th></tr></thead>\n"
+       "<tbody>\n";
   std::map<map_t, size_t> index;
   for (const ReportMap& m : run.maps) {
     const size_t k = index.size();
@@ -816,8 +948,15 @@ std::string MapTable(const ReportRun& run) {
     s << "<tr><td>" << Swatch(kMapPalette[k % std::size(kMapPalette)]) << m.map_id
       << "</td><td>" << m.created_frame_id << "</td><td>" << ToString(m.reason) << "</td><td>"
       << m.posed_frames << "</td><td>" << m.keyframes << "</td><td>" << m.points << "</td><td>"
-      << (run.has_ground_truth() ? (m.aligned ? "yes" : "no") : "n/a") << "</td><td>"
-      << Fixed(m.scale, 4) << "</td><td>" << Fixed(m.ate_rmse_m, 4) << "</td></tr>\n";
+      << (!run.has_ground_truth() || m.merged_into != kInvalidMapId ? "n/a"
+          : m.aligned                                             ? "yes"
+                                                                  : "no")
+      << "</td><td>"
+      << Fixed(m.scale, 4) << "</td><td>" << Fixed(m.ate_rmse_m, 4) << "</td><td>"
+      << (m.merged_into == kInvalidMapId
+              ? std::string()
+              : "map " + Int(m.merged_into) + " at frame " + Int(m.merged_at_frame))
+      << "</td></tr>\n";
   }
   s << "</tbody></table>\n";
   return s.str();
@@ -873,7 +1012,21 @@ std::string DataJson(const std::vector<ReportRun>& runs) {
     w.Field("mean_track_ms", f.mean_track_ms);
     w.Field("mean_recover_ms", f.mean_recover_ms);
     w.Field("recover_frames", f.recover_frames);
+    w.Field("maps_at_end", f.maps_at_end);
+    w.Field("merges", f.merges.size());
     w.EndObject();
+    w.Key("merges").BeginArray();
+    for (const MapMergeRecord& m : f.merges) {
+      w.BeginObject();
+      w.Field("from_map_id", m.from_map_id);
+      w.Field("into_map_id", m.into_map_id);
+      w.Field("frame_id", m.frame_id);
+      w.Field("into_keyframe_id", m.into_keyframe_id);
+      w.Field("scale", m.into_from_from.scale);
+      w.Field("num_inliers", m.num_inliers);
+      w.EndObject();
+    }
+    w.EndArray();
     w.Key("frames").BeginObject();
     const auto column = [&](const char* key, const std::function<void(const ReportFrame&)>& v) {
       w.Key(key).BeginArray();
@@ -936,6 +1089,8 @@ th { background: #f5f5f5; }
 table.summary tbody th, table.list td:last-child { text-align: left; }
 .sw { display: inline-block; width: 10px; height: 10px; margin: 0 3px 0 6px; border: 1px solid #9e9e9e; vertical-align: middle; }
 .legend { font-size: 12px; margin: 4px 0 8px; line-height: 20px; }
+.mksw { display: inline-block; width: 8px; height: 8px; margin: 0 5px 0 8px; border: 1px solid #212121; vertical-align: middle; }
+.mksw-loop { transform: rotate(45deg); }
 .note { font-size: 12px; color: #616161; max-width: 1160px; }
 .plots { display: flex; flex-wrap: wrap; gap: 12px; }
 figure { margin: 0; }
@@ -1111,6 +1266,8 @@ const char* EventColor(EventType type) {
       return "#6a3d9a";
     case EventType::kLoop:
       return "#e7298a";
+    case EventType::kMerge:
+      return "#e6ab02";
   }
   return "#000000";
 }
@@ -1131,7 +1288,10 @@ std::string RenderHtmlReport(const std::vector<ReportRun>& runs,
   s << "<p class=\"note\">TCR: trajectory completeness (online: tracked / frames; overall: "
        "(tracked + recovered) / frames). ATE and RPE after per-map alignment against the "
        "ground truth, as slamdb_eval computes them. Maps, keyframes, map points (not culled) and "
-       "mean track time as slamdb_run's summary; mean recover time over the frames the "
+       "mean track time as slamdb_run's summary; maps at the end: the maps the run ends with, "
+       "merged ones not counted (the database's maps_at_end view); merges: the map that moved "
+       "\u2192 the map it moved into, at the keyframe that recognized it, and the scale between "
+       "them; mean recover time over the frames the "
        "recovery worker processed. n/a: the figure does not apply (no ground truth, no "
        "aligned map, no recovered frame).</p>\n";
 

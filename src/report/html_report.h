@@ -4,7 +4,8 @@
 //
 // - the summary table, one column per run (the recovery paper's Table 2:
 //   online / overall TCR, RMS ATE, RMS RPE, maps, keyframes, map points,
-//   mean track and recover time, and a few more);
+//   mean track and recover time, and a few more: the maps at the end and
+//   the merges, "map A -> B at frame N (scale s)");
 // - the frame status of every run on one frame axis (where the losses were,
 //   which frames recovery brought back);
 // - per run: top and side view of the trajectory (the estimate after its
@@ -12,7 +13,10 @@
 //   status colour; frames without an aligned pose are hollow markers at their
 //   ground-truth position), the per-frame timeline (events, status, the
 //   tracker's reason, map, keyframes, matched map points, map points, track
-//   and recover time), the loss stretches, the maps and the events.
+//   and recover time), the loss stretches, the maps and the events. Loops
+//   (at the loop event's frame) and merges (at the merged map's keyframe,
+//   map_merges.frame_id) are marked on both trajectory views and in the
+//   timeline's events lane (class "mk mk-loop" / "mk mk-merge").
 //
 // Every text from the inputs (paths, details) is HTML-escaped. The output is
 // a pure function of the runs and options (no date, no randomness), so equal

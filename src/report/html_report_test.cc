@@ -143,6 +143,72 @@ TEST(RenderHtmlReport, SummaryTableHasOneColumnPerRunWithTheExactFigures) {
   EXPECT_EQ(Occurrences(html, "\"figures\":"), 2u);
 }
 
+// kPattern's run with map 1 (made at frame 18) merged into map 0 at its
+// keyframe 25, which recognized keyframe 10, and a loop at keyframe 35.
+ReportSource MakeSourceWithLoopAndMerge() {
+  ReportSource source = MakeSource(kPattern);
+  source.maps.push_back({1, 18, MapReason::kReinit});
+  source.events.push_back({EventType::kMerge, 25, 0, "map 1 into map 0"});
+  source.events.push_back({EventType::kLoop, 35, 0, "sees keyframe 5"});
+  MapMergeRecord merge;
+  merge.from_map_id = 1;
+  merge.into_map_id = 0;
+  merge.frame_id = 25;
+  merge.into_keyframe_id = 10;
+  merge.into_from_from.scale = 1.25;
+  merge.num_inliers = 42;
+  source.merges.push_back(merge);
+  return source;
+}
+
+TEST(RenderHtmlReport, MarksLoopsAndMergesOnTheTrajectoriesAndTheTimeline) {
+  const ReportSource source = MakeSourceWithLoopAndMerge();
+  const ReportRun run = BuildReportRun(source, MakeEvaluation(source, true), "run");
+  const std::string html = RenderHtmlReport({run}, {});
+  // Top view, side view and timeline: one marker each, at the event's frame.
+  EXPECT_EQ(Occurrences(html, "<path class=\"mk mk-loop\""), 3u);
+  EXPECT_EQ(Occurrences(html, "<path class=\"mk mk-merge\""), 3u);
+  EXPECT_EQ(Occurrences(html, "data-frame=\"35\""), 3u);
+  EXPECT_EQ(Occurrences(html, "data-frame=\"25\""), 3u);
+  EXPECT_NE(html.find("fill=\"" + std::string(EventColor(EventType::kMerge)) + "\""),
+            std::string::npos);
+  // The merge's link to the keyframe it recognized (both plots), its line
+  // across the timeline, and the event ticks as before.
+  EXPECT_EQ(Occurrences(html, "<line class=\"mk-link\""), 2u);
+  EXPECT_EQ(Occurrences(html, "<line class=\"mkline\""), 1u);
+  EXPECT_EQ(Occurrences(html, "<line class=\"ev ev-"), run.events.size());
+  EXPECT_EQ(Occurrences(html, "<line class=\"ev ev-merge\""), 1u);
+  EXPECT_NE(html.find("keyframe 25 recognized keyframe 10 of map 0, 42 inliers"),
+            std::string::npos);
+  // A legend entry (page legend and trajectory section), and no extra SVG.
+  EXPECT_EQ(Occurrences(html, "<span class=\"mksw mksw-merge\""), 2u);
+  EXPECT_EQ(Occurrences(html, "<span class=\"mksw mksw-loop\""), 2u);
+  EXPECT_EQ(Occurrences(html, "<svg "), 4u);
+  // The summary: maps at the end and the merges; the map table.
+  EXPECT_EQ(SummaryValue(html, "maps_at_end", 0), "1");
+  EXPECT_EQ(SummaryValue(html, "merges", 0), "1");
+  EXPECT_NE(html.find(">map 1 \u2192 0 at frame 25 (scale 1.2500)</td>"), std::string::npos);
+  EXPECT_NE(html.find("<td>map 0 at frame 25</td>"), std::string::npos);
+  EXPECT_NE(html.find("\"maps_at_end\":1"), std::string::npos);
+  EXPECT_NE(html.find("\"merges\":[{\"from_map_id\":1,\"into_map_id\":0,\"frame_id\":25,"),
+            std::string::npos);
+}
+
+TEST(RenderHtmlReport, MarkersOfFramesWithoutAPositionAreOnTheTimelineOnly) {
+  ReportSource source = MakeSourceWithLoopAndMerge();
+  source.events.push_back({EventType::kLoop, 1, 0, ""});  // Lost: no pose, no GT.
+  const ReportRun run = BuildReportRun(source, MakeEvaluation(source, false), "run");
+  const std::string html = RenderHtmlReport({run}, {});
+  EXPECT_EQ(Occurrences(html, "<path class=\"mk mk-loop\""), 2u + 2u);
+  EXPECT_EQ(Occurrences(html, "data-frame=\"1\""), 1u);
+  EXPECT_EQ(Occurrences(html, "<path class=\"mk mk-merge\""), 3u);
+  // Without merges: "none", and no marker.
+  const std::string plain = RenderHtmlReport({MakeRun(kPattern, false, "plain")}, {});
+  EXPECT_EQ(Occurrences(plain, "<path class=\"mk "), 0u);
+  EXPECT_EQ(SummaryValue(plain, "merges", 0), "0");
+  EXPECT_NE(plain.find(">none</td>"), std::string::npos);
+}
+
 TEST(RenderHtmlReport, RunsWithoutFramesOrGroundTruth) {
   const ReportSource empty;
   ReportEvaluation eval;

@@ -89,6 +89,8 @@ ReportSource ReadReportSource(const Database& db) {
   s.events = db.ReadEvents();
   s.maps = db.ReadMaps();
   s.points = db.ReadMapPoints();
+  s.merges = db.ReadMapMerges();
+  s.maps_at_end = db.ReadMapsAtEnd();
   return s;
 }
 
@@ -123,6 +125,8 @@ ReportFigures ComputeReportFigures(const ReportSource& source,
   }
   f.mean_recover_ms = Mean(recover_ms);
   f.recover_frames = static_cast<int64_t>(recover_ms.size());
+  f.maps_at_end = static_cast<int64_t>(source.maps_at_end.size());
+  f.merges = source.merges;
   return f;
 }
 
@@ -310,6 +314,11 @@ ReportRun BuildReportRun(const ReportSource& source,
       rm.aligned = e->gt_from_estimate.has_value();
       if (e->gt_from_estimate) rm.scale = e->gt_from_estimate->scale;
       if (e->ate) rm.ate_rmse_m = e->ate->rmse;
+    }
+    for (const MapMergeRecord& merge : source.merges) {
+      if (merge.from_map_id != m.map_id) continue;
+      rm.merged_into = merge.into_map_id;
+      rm.merged_at_frame = merge.frame_id;
     }
     run.maps.push_back(rm);
   }

@@ -35,6 +35,8 @@ struct ReportSource {
   std::vector<EventRecord> events;    // By event id.
   std::vector<MapRecord> maps;
   std::vector<MapPointRecord> points;
+  std::vector<MapMergeRecord> merges;  // The run's, in order.
+  std::vector<MapAtEnd> maps_at_end;   // The maps_at_end view.
 };
 
 // Reads every table the report needs. Throws InputError (malformed rows).
@@ -127,6 +129,10 @@ struct ReportFigures {
   // (recovered or unrecoverable), and how many those are.
   std::optional<double> mean_recover_ms;
   int64_t recover_frames = 0;
+  // The maps the run ends with (the maps_at_end view: not merged into
+  // another) and the run's merges, in order.
+  int64_t maps_at_end = 0;
+  std::vector<MapMergeRecord> merges;
 };
 
 // A maximal run of consecutive frames the tracker did not track.
@@ -155,6 +161,10 @@ struct ReportMap {
   bool aligned = false;
   std::optional<double> scale;
   std::optional<double> ate_rmse_m;
+  // The map it was merged into and the keyframe that recognized it
+  // (kInvalid* when it was not merged in this run).
+  map_t merged_into = kInvalidMapId;
+  frame_t merged_at_frame = kInvalidFrameId;
 };
 
 struct ReportRun {

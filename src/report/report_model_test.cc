@@ -108,6 +108,68 @@ TEST(BuildReportRun, WithGroundTruthTheEstimateIsDrawnAlignedAndLossesOnTheGroun
   EXPECT_LT((run.ground_truth_positions.front() - TruePosition(0)).norm(), 1e-12);
 }
 
+TEST(BuildReportRun, MapsAtTheEndAndMerges) {
+  ReportSource source = MakeSource(kPattern);
+  source.maps.push_back({1, 18, MapReason::kReinit});
+  MapMergeRecord merge;
+  merge.from_map_id = 1;
+  merge.into_map_id = 0;
+  merge.frame_id = 25;
+  merge.into_keyframe_id = 10;
+  merge.into_from_from.scale = 0.5;
+  source.merges.push_back(merge);
+  const ReportRun run = BuildReportRun(source, MakeEvaluation(source, false), "run");
+  EXPECT_EQ(run.figures.maps_at_end, 1);
+  ASSERT_EQ(run.figures.merges.size(), 1u);
+  EXPECT_EQ(run.figures.merges[0].into_from_from.scale, 0.5);
+  ASSERT_EQ(run.maps.size(), 2u);
+  EXPECT_EQ(run.maps[0].merged_into, kInvalidMapId);
+  EXPECT_EQ(run.maps[1].merged_into, 0);
+  EXPECT_EQ(run.maps[1].merged_at_frame, 25);
+}
+
+// From a database: the run's merges and the maps_at_end view.
+TEST(ReadReportSource, ReadsTheMergesAndTheMapsAtTheEnd) {
+  Database db(":memory:", Database::Mode::kCreate);
+  RunInfo info;
+  info.program_version = "test";
+  db.WriteRun(info);
+  Camera camera;
+  camera.width = 640;
+  camera.height = 480;
+  camera.fx = camera.fy = 500;
+  camera.cx = 319.5;
+  camera.cy = 239.5;
+  db.WriteCamera(camera);
+  db.WriteMap({0, 0, MapReason::kInit});
+  db.WriteMap({1, 2, MapReason::kReinit});
+  for (frame_t i = 0; i < 4; ++i) {
+    FrameRecord f;
+    f.frame_id = i;
+    f.camera_id = 1;
+    f.timestamp = 0.1 * static_cast<double>(i);
+    f.image_path = std::to_string(i) + ".png";
+    f.status = FrameStatus::kTracked;
+    f.map_id = i < 2 ? 0 : 1;
+    f.cam_from_world = Rigid3d();
+    db.WriteFrame(f);
+  }
+  MapMergeRecord merge;
+  merge.from_map_id = 1;
+  merge.into_map_id = 0;
+  merge.frame_id = 3;
+  merge.into_keyframe_id = 0;
+  merge.into_from_from.scale = 2;
+  db.WriteMapMerge(merge);
+  const ReportSource source = ReadReportSource(db);
+  ASSERT_EQ(source.merges.size(), 1u);
+  EXPECT_EQ(source.merges[0].frame_id, 3);
+  ASSERT_EQ(source.maps_at_end.size(), 1u);
+  EXPECT_EQ(source.maps_at_end[0].map_id, 0);
+  EXPECT_EQ(source.maps_at_end[0].frames, 4);
+  for (const FrameRow& row : source.frames) EXPECT_EQ(row.map_id, 0);
+}
+
 TEST(BuildReportRun, PointsPerFrameAreCumulative) {
   const ReportSource source = MakeSource(kPattern);
   const ReportRun run = BuildReportRun(source, MakeEvaluation(source, false), "run");

@@ -41,6 +41,7 @@ inline Sim3d MapFromWorld() {
 // 'U' unrecoverable. Posed frames get the exact pose in map 0 (seen through
 // MapFromWorld()); every fifth posed frame is a keyframe. An init event at the
 // first tracked frame; two points created per keyframe, one of them culled.
+// Map 0 is the one map at the end (maps_at_end; its counts are not filled).
 inline ReportSource MakeSource(const std::string& pattern) {
   ReportSource s;
   s.db_path = "run.db";
@@ -87,6 +88,7 @@ inline ReportSource MakeSource(const std::string& pattern) {
         initialized = true;
         s.events.push_back({EventType::kInit, i, 0, "first map"});
         s.maps.push_back({0, i, MapReason::kInit});
+        s.maps_at_end.push_back({0, i, MapReason::kInit});
       }
       if (row.is_keyframe) {
         for (int p = 0; p < 2; ++p) {

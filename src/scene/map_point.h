@@ -40,4 +40,17 @@ struct MapRecord {
   MapReason reason = MapReason::kInit;
 };
 
+// A map merge (the history the database keeps): map `from_map_id` was
+// recognized in map `into_map_id` by keyframe `frame_id` (of the merged map)
+// against keyframe `into_keyframe_id`, and all of it moved into that map
+// through `into_from_from` (x_into_world = s R x_from_world + t).
+struct MapMergeRecord {
+  map_t from_map_id = kInvalidMapId;
+  map_t into_map_id = kInvalidMapId;
+  frame_t frame_id = kInvalidFrameId;
+  frame_t into_keyframe_id = kInvalidFrameId;
+  Sim3d into_from_from;
+  int num_inliers = 0;
+};
+
 }  // namespace slamdb

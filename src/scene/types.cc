@@ -57,6 +57,7 @@ constexpr std::pair<EventType, const char*> kEvent[] = {
     {EventType::kResume, "resume"},
     {EventType::kMapLoaded, "map_loaded"},
     {EventType::kLoop, "loop"},
+    {EventType::kMerge, "merge"},
 };
 
 constexpr std::pair<MapReason, const char*> kMapReason[] = {

@@ -45,6 +45,7 @@ enum class EventType {
   kResume,
   kMapLoaded,
   kLoop,
+  kMerge,
 };
 
 enum class MapReason { kInit, kReinit, kResume, kLoaded };

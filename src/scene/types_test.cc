@@ -14,7 +14,7 @@ TEST(Types, StringCodesRoundTrip) {
     const auto reason = static_cast<FailureReason>(r);
     EXPECT_EQ(FailureReasonFromString(ToString(reason)), reason);
   }
-  for (int e = 0; e <= static_cast<int>(EventType::kLoop); ++e) {
+  for (int e = 0; e <= static_cast<int>(EventType::kMerge); ++e) {
     const auto ev = static_cast<EventType>(e);
     EXPECT_EQ(EventTypeFromString(ToString(ev)), ev);
   }
