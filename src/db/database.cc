@@ -321,6 +321,16 @@ struct Database::Statements {
 
 namespace {
 
+// A maps row's reason code; InputError naming the file and the map.
+MapReason ParseMapReason(const std::string& path, map_t map_id, const std::string& reason) {
+  const std::optional<MapReason> parsed = MapReasonFromString(reason);
+  if (!parsed) {
+    throw InputError(path + ": map " + std::to_string(map_id) + ": unknown reason '" + reason +
+                     "'");
+  }
+  return *parsed;
+}
+
 // Reads the SLAMDB_FRAME_COLUMNS of the current row.
 FrameRow ReadFrameColumns(const Statement& s, const std::string& path) {
   FrameRow row;
@@ -947,13 +957,7 @@ std::vector<MapRecord> Database::ReadMaps() const {
     MapRecord m;
     m.map_id = s.ColumnInt64(0);
     m.created_frame_id = s.ColumnInt64(1);
-    const std::string reason = s.ColumnText(2);
-    const std::optional<MapReason> parsed = MapReasonFromString(reason);
-    if (!parsed) {
-      throw InputError(path_ + ": map " + std::to_string(m.map_id) +
-                       ": unknown reason '" + reason + "'");
-    }
-    m.reason = *parsed;
+    m.reason = ParseMapReason(path_, m.map_id, s.ColumnText(2));
     maps.push_back(m);
   }
   return maps;
@@ -1203,13 +1207,7 @@ std::vector<MapAtEnd> Database::ReadMapsAtEnd() const {
     MapAtEnd m;
     m.map_id = s.ColumnInt64(0);
     m.created_frame_id = s.ColumnInt64(1);
-    const std::string reason = s.ColumnText(2);
-    const std::optional<MapReason> parsed = MapReasonFromString(reason);
-    if (!parsed) {
-      throw InputError(path_ + ": map " + std::to_string(m.map_id) + ": unknown reason '" +
-                       reason + "'");
-    }
-    m.reason = *parsed;
+    m.reason = ParseMapReason(path_, m.map_id, s.ColumnText(2));
     m.frames = s.ColumnInt64(3);
     m.posed_frames = s.ColumnInt64(4);
     m.keyframes = s.ColumnInt64(5);

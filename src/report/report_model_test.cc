@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "db/db_test_util.h"
 #include "report/report_test_util.h"
 #include "util/check.h"
 
@@ -131,17 +132,7 @@ TEST(BuildReportRun, MapsAtTheEndAndMerges) {
 // From a database: the run's merges and the maps_at_end view.
 TEST(ReadReportSource, ReadsTheMergesAndTheMapsAtTheEnd) {
   Database db(":memory:", Database::Mode::kCreate);
-  RunInfo info;
-  info.program_version = "test";
-  db.WriteRun(info);
-  Camera camera;
-  camera.width = 640;
-  camera.height = 480;
-  camera.fx = camera.fy = 500;
-  camera.cx = 319.5;
-  camera.cy = 239.5;
-  db.WriteCamera(camera);
-  db.WriteMap({0, 0, MapReason::kInit});
+  test::WriteSmallRunHeader(&db);
   db.WriteMap({1, 2, MapReason::kReinit});
   for (frame_t i = 0; i < 4; ++i) {
     FrameRecord f;
