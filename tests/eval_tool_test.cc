@@ -176,6 +176,7 @@ TEST_F(EvalToolTest, GroundTruthAgainstItselfHasZeroErrorAndScaleOne) {
     // A trajectory file says nothing about unposed frames.
     EXPECT_FALSE(JsonNumber(run.out, "online_tcr").has_value());
     EXPECT_FALSE(JsonNumber(run.out, "overall_tcr").has_value());
+    EXPECT_FALSE(JsonNumber(run.out, "maps_at_end").has_value());
     EXPECT_FALSE(JsonNumber(run.out, "ate_recovered_rmse_m").has_value());
 
     // The table is the default output.
@@ -350,6 +351,10 @@ TEST_F(EvalToolTest, DatabaseRunGivesTcrAndPerMapAte) {
               1e-12);
   EXPECT_NEAR(JsonNumber(run.out, "overall_tcr").value_or(0), 185.0 / 200,
               1e-12);
+  // Two maps, never merged: both are there at the end.
+  EXPECT_EQ(JsonNumber(run.out, "maps_at_end"), 2.0);
+  EXPECT_EQ(JsonNumber(run.out, "merges"), 0.0);
+  EXPECT_EQ(JsonNumber(run.out, "loops"), 0.0);
   // The five displaced recovered frames (5 cm each) move map 1's fit by at
   // most 5 * 5 cm / 95 frames in translation (rotation and scale likewise),
   // so their error stays within 1 cm of 5 cm; every other frame is exact up to

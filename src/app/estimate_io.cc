@@ -19,7 +19,13 @@ void RequireFile(const std::string& path) {
 Estimate ReadDatabaseEstimate(const std::string& path) {
   RequireFile(path);
   const Database db(path, Database::Mode::kReadOnly);
-  return EstimateFromFrameRows(db.ReadFrames(), path);
+  Estimate est = EstimateFromFrameRows(db.ReadFrames(), path);
+  est.maps_at_end = static_cast<int64_t>(db.ReadMapsAtEnd().size());
+  est.merges = static_cast<int64_t>(db.ReadMapMerges().size());
+  int64_t loops = 0;
+  for (const EventRecord& e : db.ReadEvents()) loops += e.type == EventType::kLoop;
+  est.loops = loops;
+  return est;
 }
 
 Estimate EstimateFromFrameRows(const std::vector<FrameRow>& rows,

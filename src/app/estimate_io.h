@@ -21,6 +21,9 @@ struct Estimate {
   // The frame of each pose (a database's rows; empty for a trajectory file).
   std::vector<frame_t> frame_ids;
   std::optional<TcrStats> tcr;  // Only a database knows the unposed frames.
+  // A database's maps at the end of the run (merged ones left out), its map
+  // merges and its loop events; nullopt for a trajectory file.
+  std::optional<int64_t> maps_at_end, merges, loops;
 };
 
 // Every frame row with a pose (cam_from_world inverted to world_from_cam),

@@ -9,7 +9,8 @@
 //   frame_range ("FIRST:LAST" or null) and ate_frame_range_rmse_m (the ATE
 //   of the poses of frames FIRST..LAST, each under its map's alignment;
 //   null without --frames or when none of them has an aligned pose),
-//   tracked, recovered, online_tcr, overall_tcr (null for a trajectory file),
+//   tracked, recovered, online_tcr, overall_tcr, maps_at_end, merges, loops
+//   (null for a trajectory file),
 //   the scale-consistency fields of app/estimate_io.h (ate_global_rmse_m,
 //   window_scale_ratio, displacement_rmse_m, short_stretch_share, ...),
 //   maps: [{map_id, poses, matched, aligned, ate_rmse_m, rpe_trans_rmse_m,
@@ -149,6 +150,9 @@ std::string JsonReport(const Estimate& est, const std::string& gt_path,
           Apply(est.tcr, [](const TcrStats& t) { return t.recovered; }));
   w.Field("online_tcr", est.tcr ? est.tcr->online_tcr : std::nullopt);
   w.Field("overall_tcr", est.tcr ? est.tcr->overall_tcr : std::nullopt);
+  w.Field("maps_at_end", est.maps_at_end);
+  w.Field("merges", est.merges);
+  w.Field("loops", est.loops);
   WriteConsistencyFields(r.consistency, options, true, &w);
   w.Key("maps").BeginArray();
   for (const MapEval& m : r.maps) {
@@ -220,6 +224,11 @@ std::string TableReport(const Estimate& est, const std::string& gt_path,
                    std::to_string(est.tcr->tracked) + ", recovered " +
                    std::to_string(est.tcr->recovered) + " of " +
                    std::to_string(est.tcr->frames) + " frames)");
+  }
+  if (est.maps_at_end) {
+    row("maps", std::to_string(*est.maps_at_end) + " at the end, " +
+                    std::to_string(est.merges.value_or(0)) + " merged into another, " +
+                    std::to_string(est.loops.value_or(0)) + " loops");
   }
   s << "\n";
   char buf[160];
