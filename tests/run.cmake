@@ -11,3 +11,11 @@ slamdb_add_test(map_reuse_test
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/map_reuse_test.cc
   LIBS slamdb_app)
 add_dependencies(map_reuse_test slamdb_run_tool slamdb_export_colmap_tool)
+
+# Map merging end to end on a synthetic room with a jump (slamdb_synth,
+# slamdb_compose, slamdb_run).
+slamdb_add_test(map_merge_test
+  LABELS integration
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/map_merge_test.cc
+  LIBS slamdb_db slamdb_util)
+add_dependencies(map_merge_test slamdb_run_tool slamdb_synth_tool slamdb_compose_tool)

@@ -12,6 +12,7 @@ add_library(slamdb_app
   eval_tool.cc
   export_tool.cc
   frame_pose_links.cc
+  merged_maps.cc
   map_loader.cc
   perturb_tool.cc
   recover_tool.cc

@@ -1,5 +1,7 @@
 #include "app/frame_pose_links.h"
 
+#include <set>
+
 #include "util/check.h"
 
 namespace slamdb {
@@ -45,6 +47,21 @@ void FramePoseLinks::AddFrameLink(frame_t frame, frame_t keyframe,
                                   const Rigid3d& cam_from_keyframe) {
   std::lock_guard<std::mutex> lock(mutex_);
   frames_.push_back({frame, keyframe, cam_from_keyframe});
+}
+
+void FramePoseLinks::MergeMap(map_t from, map_t into, const Sim3d& into_from_from) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::set<frame_t> moved;
+  for (auto& [id, e] : keyframes_) {
+    if (e.map != from) continue;
+    moved.insert(id);
+    e.map = into;
+    e.cam_from_world = MovePose(e.cam_from_world, into_from_from);
+    e.cam_from_parent.translation *= into_from_from.scale;
+  }
+  for (FrameLink& link : frames_) {
+    if (moved.count(link.keyframe)) link.cam_from_keyframe.translation *= into_from_from.scale;
+  }
 }
 
 std::optional<Rigid3d> FramePoseLinks::KeyframePose(frame_t keyframe) const {

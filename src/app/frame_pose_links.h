@@ -36,6 +36,10 @@ class FramePoseLinks {
   // that map from now on (and keeps its last pose when there is none, or
   // without chain_culled_keyframes).
   void EraseKeyframe(frame_t keyframe);
+  // Map `from` was merged into `into` through `into_from_from`: its
+  // keyframes' poses move with it (the surviving ones get theirs from the
+  // merge's delta too), relative poses to them scale with it.
+  void MergeMap(map_t from, map_t into, const Sim3d& into_from_from);
   // `frame`'s pose is cam_from_keyframe * the keyframe's final pose.
   void AddFrameLink(frame_t frame, frame_t keyframe, const Rigid3d& cam_from_keyframe);
 

@@ -89,5 +89,33 @@ TEST(FramePoseLinksTest, WithoutChainingCulledKeyframesKeepTheirLastPose) {
   ExpectPoseNear(final_poses.at(7), frame);
 }
 
+TEST(FramePoseLinksTest, FramesOfAMergedMapMoveWithItsSimilarity) {
+  FramePoseLinks links(/*chain_culled_keyframes=*/true);
+  const Rigid3d kf = Pose(0.1, 0.2, 0, 1);
+  const Rigid3d frame = Pose(0.3, 0.1, 0.05, 1.1);
+  const Rigid3d other = Pose(-0.2, 1, 2, 3);
+  links.SetKeyframePose(10, 1, kf);
+  links.SetKeyframePose(20, 2, other);
+  links.AddFrameLink(12, 10, frame * kf.Inverse());
+  links.AddFrameLink(22, 20, Pose(0.1, 0.1, 0, 0));
+  Sim3d s;
+  s.scale = 2.5;
+  s.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitY()));
+  s.translation = Eigen::Vector3d(1, -2, 0.5);
+  links.MergeMap(1, 2, s);
+  ExpectPoseNear(*links.KeyframePose(10), MovePose(kf, s));
+  ExpectPoseNear(*links.KeyframePose(20), other);  // Of the surviving map.
+  // The frame is where the merged map's world puts it: a world point seen at
+  // x in the old frame is seen at s * x in the new one.
+  const auto final_poses = Final(links);
+  const Eigen::Vector3d world(0.3, -0.4, 2.0);
+  const Eigen::Vector3d seen = frame * world;
+  EXPECT_LT((final_poses.at(12) * (s * world) - s.scale * seen).norm(), 1e-9);
+  ExpectPoseNear(final_poses.at(22), Pose(0.1, 0.1, 0, 0) * other);
+  // Culled keyframes of the moved map now chain to survivors of the new one.
+  links.EraseKeyframe(10);
+  EXPECT_EQ(Final(links).count(10), 1u);
+}
+
 }  // namespace
 }  // namespace slamdb

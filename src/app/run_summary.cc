@@ -64,6 +64,8 @@ RunSummary SummarizeRun(const Database& db, const std::vector<FrameRow>& rows,
   s.online_tcr = est.tcr->online_tcr;
   s.overall_tcr = est.tcr->overall_tcr;
   s.maps = static_cast<int64_t>(db.ReadMaps().size());
+  s.merges = static_cast<int64_t>(db.ReadMapMerges().size());
+  s.maps_at_end = static_cast<int64_t>(db.ReadMapsAtEnd().size());
   for (const MapPointRecord& p : db.ReadMapPoints()) s.map_points += !p.culled;
   const size_t tenth = track_ms.size() / 10;
   if (tenth > 0) {
@@ -100,6 +102,8 @@ void WriteRunSummaryFields(const RunSummary& s, JsonWriter* json) {
       .Field("online_tcr", s.online_tcr)
       .Field("overall_tcr", s.overall_tcr)
       .Field("maps", s.maps)
+      .Field("maps_at_end", s.maps_at_end)
+      .Field("merges", s.merges)
       .Field("keyframes", s.keyframes)
       .Field("map_points", s.map_points)
       .Field("mean_track_ms", s.mean_track_ms)
@@ -143,6 +147,8 @@ void WriteRunSummaryFields(const RunSummary& s, JsonWriter* json) {
       .Field("local_bas_stopped", static_cast<double>(t.local_bas_stopped))
       .Field("loops_detected", t.loops_detected)
       .Field("loops_corrected", t.loops_corrected)
+      .Field("global_bas", t.global_bas)
+      .Field("global_ba_ms", t.global_ba_ms)
       .Field("loop_detection_ms_per_keyframe",
              t.mapping_keyframes > 0 ? t.loop_detection_ms / t.mapping_keyframes : 0.0)
       .Field("local_ba_ms_per_keyframe",
@@ -156,8 +162,10 @@ void PrintRunSummary(const RunSummary& s) {
   std::printf("TCR            online %s  overall %s\n",
               FormatOptional("%.1f%%", s.online_tcr ? std::optional<double>(*s.online_tcr * 100) : std::nullopt).c_str(),
               FormatOptional("%.1f%%", s.overall_tcr ? std::optional<double>(*s.overall_tcr * 100) : std::nullopt).c_str());
-  std::printf("map            %lld maps, %lld keyframes, %lld map points\n",
-              static_cast<long long>(s.maps), static_cast<long long>(s.keyframes),
+  std::printf("map            %lld maps at the end (%lld made, %lld merged into another), "
+              "%lld keyframes, %lld map points\n",
+              static_cast<long long>(s.maps_at_end), static_cast<long long>(s.maps),
+              static_cast<long long>(s.merges), static_cast<long long>(s.keyframes),
               static_cast<long long>(s.map_points));
   std::printf("track time     mean %s  median %s  p95 %s ms\n",
               FormatOptional("%.1f", s.mean_track_ms).c_str(), FormatOptional("%.1f", s.median_track_ms).c_str(),
@@ -197,10 +205,13 @@ void PrintRunSummary(const RunSummary& s) {
           t.ba_fixed_keyframes / b, t.ba_points / b, t.ba_observations / b,
           static_cast<long long>(t.local_bas_stopped));
     }
-    std::printf("loops          %lld detected (events of type loop), %lld corrected; "
-                "detection and correction %.2f ms per keyframe\n",
+    std::printf("loops          %lld detected (events of type loop), %lld corrected, %lld "
+                "maps merged, %lld global BAs (%.0f ms); place recognition, corrections "
+                "and merges %.2f ms per keyframe\n",
                 static_cast<long long>(t.loops_detected),
-                static_cast<long long>(t.loops_corrected), t.loop_detection_ms / k);
+                static_cast<long long>(t.loops_corrected), static_cast<long long>(t.merges),
+                static_cast<long long>(t.global_bas), t.global_ba_ms,
+                t.loop_detection_ms / k);
     if (t.mapping_waits > 0) {
       std::printf(
           "mapping wait   %.1f s in %lld waits: the tracker waited for a keyframe's new "

@@ -21,7 +21,9 @@ namespace slamdb {
 struct RunSummary {
   int64_t frames = 0, tracked = 0, recovered = 0, lost = 0;
   std::optional<double> online_tcr, overall_tcr;
-  int64_t maps = 0, keyframes = 0, map_points = 0;
+  // Maps made (initializations, loaded maps), and left at the end: those not
+  // merged into another.
+  int64_t maps = 0, maps_at_end = 0, merges = 0, keyframes = 0, map_points = 0;
   std::optional<double> mean_track_ms, median_track_ms, p95_track_ms;
   // Mean track time over the first and the last tenth of the frames (does
   // the cost grow with the map?).

@@ -10,6 +10,7 @@
 #include <unordered_map>
 
 #include "app/frame_pose_links.h"
+#include "app/merged_maps.h"
 #include "app/map_loader.h"
 #include "app/walk_triangulator.h"
 #include "db/database_writer.h"
@@ -65,6 +66,22 @@ std::string DescribeLoop(const DetectedLoop& loop, const LoopCorrectionReport& c
                        std::to_string(correction.merged_points) + " points merged")
                           .c_str()
                     : "not corrected");
+  return text;
+}
+
+// The detail of a merge event: the maps, the evidence, the scale between
+// them, and what moved.
+std::string DescribeMerge(const MapMergeRecord& m, const LocalMappingReport& r) {
+  char text[320];
+  std::snprintf(text, sizeof(text),
+                "map %lld merged into map %lld: keyframe %lld sees keyframe %lld, %d "
+                "Sim(3) inliers, scale %.3f; %d keyframes and %d points moved, %d "
+                "points made one",
+                static_cast<long long>(m.from_map_id), static_cast<long long>(m.into_map_id),
+                static_cast<long long>(m.frame_id),
+                static_cast<long long>(m.into_keyframe_id), m.num_inliers,
+                m.into_from_from.scale, r.map_merge.moved_keyframes,
+                r.map_merge.moved_points, r.map_merge.merged_points);
   return text;
 }
 
@@ -222,16 +239,23 @@ struct SlamSystem::Impl {
 
     void FrameDone(const RecoveryTrigger& trigger,
                    const FrameRecovery& f) override {
-      impl_->writer.Push([f, map_id = trigger.map_id](Database& db) {
-        WriteFrameRecovery(f, map_id, &db);
-      });
-      if (f.recovered && !f.is_keyframe && f.best_keyframe != kInvalidFrameId &&
-          map_->HasKeyframe(f.best_keyframe)) {
-        // Its final pose follows the keyframe, as a tracked frame's does.
-        impl_->pose_links.AddFrameLink(
-            f.frame_id, f.best_keyframe,
-            f.cam_from_world *
-                map_->keyframe(f.best_keyframe).cam_from_world.Inverse());
+      {
+        // The worker's map may have been merged since its snapshot.
+        std::lock_guard<std::mutex> lock(impl_->merged_maps.mutex());
+        const auto [map_id, moved] = impl_->merged_maps.Survivor(trigger.map_id);
+        FrameRecovery moved_f = f;
+        moved_f.cam_from_world = MovePose(f.cam_from_world, moved);
+        impl_->writer.Push([moved_f, map_id = map_id](Database& db) {
+          WriteFrameRecovery(moved_f, map_id, &db);
+        });
+        if (f.recovered && !f.is_keyframe && f.best_keyframe != kInvalidFrameId &&
+            map_->HasKeyframe(f.best_keyframe)) {
+          // Its final pose follows the keyframe, as a tracked frame's does.
+          Rigid3d link = f.cam_from_world *
+                         map_->keyframe(f.best_keyframe).cam_from_world.Inverse();
+          link.translation *= moved.scale;
+          impl_->pose_links.AddFrameLink(f.frame_id, f.best_keyframe, link);
+        }
       }
       std::lock_guard<std::mutex> lock(impl_->times_mutex);
       StageTimes& t = impl_->times;
@@ -263,7 +287,11 @@ struct SlamSystem::Impl {
       const int64_t ticket = impl_->SendProposal(
           KeyframeProposal{trigger.map_id, std::move(keyframe)});
       impl_->WaitForProposal(ticket);
-      map_ = impl_->mapper.Snapshot();
+      // The worker goes on in its map's frame: a snapshot of another map (a
+      // merge or a new map since) would mix two frames; its proposals to
+      // a merged map reach the survivor anyway.
+      const MapSnapshot latest = impl_->mapper.Snapshot();
+      if (latest != nullptr && latest->id() == map_->id()) map_ = latest;
       const double mapping_ms = timer.ElapsedMs();
       std::lock_guard<std::mutex> lock(impl_->times_mutex);
       StageTimes& t = impl_->times;
@@ -391,6 +419,9 @@ struct SlamSystem::Impl {
     const Timer timer;
     ApplyDelta(mapper.Process(std::move(proposal)));
     const LocalMappingReport& r = mapper.LastReport();
+    if (std::optional<LocalMapper::MergeChange> merge = mapper.TakeMerge()) {
+      ApplyMerge(std::move(*merge), r);
+    }
     std::lock_guard<std::mutex> lock(times_mutex);
     ++times.mapping_jobs;
     times.mapping_ms += timer.ElapsedMs();
@@ -410,6 +441,8 @@ struct SlamSystem::Impl {
                           DescribeLoop(*r.loop, r.loop_correction)};
       writer.Push([e](Database& db) { db.WriteEvent(e); });
     }
+    times.global_bas += r.global_ba.ran;
+    times.global_ba_ms += r.global_ba_ms;
     times.local_bas_stopped += r.local_ba.stopped;
     if (r.local_ba.ran) {
       ++times.local_bas;
@@ -457,6 +490,28 @@ struct SlamSystem::Impl {
     }
     for (frame_t id : delta.erased_keyframes) pose_links.EraseKeyframe(id);
     writer.Push([delta = std::move(delta)](Database& db) { WriteMapDelta(delta, &db); });
+  }
+
+  // A merge: frames and points of the merged map move in the database
+  // (frame rows pushed later are moved by merged_maps), then the surviving
+  // map's delta.
+  void ApplyMerge(LocalMapper::MergeChange merge, const LocalMappingReport& r) {
+    const MapMergeRecord record = merge.record;
+    const EventRecord e{EventType::kMerge, record.frame_id, record.into_map_id,
+                        DescribeMerge(record, r)};
+    LogEvent(e);
+    {
+      std::lock_guard<std::mutex> lock(merged_maps.mutex());
+      merged_maps.Add(record.from_map_id, record.into_map_id, record.into_from_from);
+      pose_links.MergeMap(record.from_map_id, record.into_map_id, record.into_from_from);
+      writer.Push([record, e](Database& db) {
+        db.WriteMapMerge(record);
+        db.WriteEvent(e);
+      });
+    }
+    ApplyDelta(std::move(merge.delta));
+    std::lock_guard<std::mutex> lock(times_mutex);
+    ++times.merges;
   }
 
   std::optional<Rigid3d> KeyframePose(frame_t id, const MapSnapshot& map) {
@@ -517,7 +572,7 @@ struct SlamSystem::Impl {
       frame.extract_ms = extract.ElapsedMs();
     }
     const MapSnapshot snapshot = mapper.Snapshot();
-    TrackOutput out = tracker.Track(frame, snapshot, MappingIdle());
+    TrackOutput out = tracker.Track(frame, snapshot, mapper.OtherSnapshots(), MappingIdle());
     if (out.keyframe_deferred) mapper.StopLocalBundleAdjustment();
 
     FrameRecord& record = out.record;
@@ -546,7 +601,11 @@ struct SlamSystem::Impl {
         new_map = true;
       }
     }
-    for (const TrackOutput::RowUpdate& u : out.row_updates) {
+    std::unique_lock<std::mutex> merge_lock(merged_maps.mutex());
+    for (TrackOutput::RowUpdate u : out.row_updates) {
+      const auto [survivor, moved] = merged_maps.Survivor(u.map_id);
+      u.map_id = survivor;
+      u.cam_from_world = MovePose(u.cam_from_world, moved);
       writer.Push([u](Database& db) {
         db.UpdateFrameTracked(u.frame_id, u.map_id, u.cam_from_world,
                               u.is_keyframe);
@@ -556,10 +615,13 @@ struct SlamSystem::Impl {
         record.cam_from_world &&
         record.reference_keyframe_id != kInvalidFrameId) {
       if (auto kf = KeyframePose(record.reference_keyframe_id, snapshot)) {
-        pose_links.AddFrameLink(frame_id, record.reference_keyframe_id,
-                                *record.cam_from_world * kf->Inverse());
+        // Both in the snapshot's map; a merge since then scales the link.
+        Rigid3d link = *record.cam_from_world * kf->Inverse();
+        link.translation *= merged_maps.Survivor(record.map_id).second.scale;
+        pose_links.AddFrameLink(frame_id, record.reference_keyframe_id, link);
       }
     }
+    merged_maps.MoveToSurvivor(&record);
     const bool frame_tracked = record.status == FrameStatus::kTracked;
     const map_t frame_map = record.map_id;
     if (!readable) LogWarning(image_file + ": " + error + " (frame lost)");
@@ -571,6 +633,7 @@ struct SlamSystem::Impl {
                FormatMs(record_track_ms) + " ms");
     }
     writer.PushFrame(std::move(record));
+    merge_lock.unlock();
     for (const EventRecord& e : out.events) {
       LogEvent(e);
       writer.Push([e](Database& db) { db.WriteEvent(e); });
@@ -660,6 +723,8 @@ struct SlamSystem::Impl {
   // Keyframe poses (kept after culling) and the links of tracked and
   // recovered non-keyframes to them; thread-safe.
   FramePoseLinks pose_links;
+  // Merges so far, for rows of merged maps pushed after their merge.
+  MergedMaps merged_maps;
 
   // Serializes the senders of proposals (tracker, recovery).
   std::mutex send_mutex;

@@ -82,6 +82,9 @@ struct StageTimes {
   // (mapping.correct_loops), and the time of loop detection and correction
   // (ms, summed over keyframes).
   int64_t loops_detected = 0, loops_corrected = 0;
+  int64_t merges = 0;  // Maps merged into another.
+  int64_t global_bas = 0;  // After loops and merges (LocalMapperOptions).
+  double global_ba_ms = 0;
   double loop_detection_ms = 0;
   // SlamSystemOptions::wait_for_mapping: time the tracker waited for a
   // keyframe's points between frames (not in track_ms), and how many times.

@@ -7,6 +7,7 @@ add_library(slamdb_mapping
   local_ba.cc
   local_mapper.cc
   loop_correction.cc
+  map_merge.cc
   loop_detection.cc
   map_editor.cc
   mapping_context.cc

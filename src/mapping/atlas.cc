@@ -50,6 +50,29 @@ const MapEntry* Atlas::active() const {
   return active_ == kInvalidMapId ? nullptr : maps_.at(active_).get();
 }
 
+void Atlas::Activate(map_t map_id) {
+  THROW_CHECK_MSG(HasMap(map_id), "no map " << map_id);
+  active_ = map_id;
+}
+
+void Atlas::RetireMerged(map_t from, map_t into) {
+  THROW_CHECK_NE(from, into);
+  THROW_CHECK(HasMap(from) && HasMap(into));
+  maps_.erase(from);
+  merged_into_[from] = into;
+  active_ = into;
+}
+
+map_t Atlas::Survivor(map_t map_id) const {
+  for (size_t hops = 0; hops <= merged_into_.size(); ++hops) {
+    if (HasMap(map_id)) return map_id;
+    auto it = merged_into_.find(map_id);
+    if (it == merged_into_.end()) return kInvalidMapId;
+    map_id = it->second;
+  }
+  return kInvalidMapId;
+}
+
 std::vector<map_t> Atlas::MapIds() const {
   std::vector<map_t> ids;
   for (const auto& [id, e] : maps_) ids.push_back(id);

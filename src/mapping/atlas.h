@@ -62,8 +62,18 @@ class Atlas {
   std::vector<map_t> MapIds() const;
   size_t NumMaps() const { return maps_.size(); }
 
+  // Makes a map of the atlas the active one (the tracker relocalized in it).
+  void Activate(map_t map_id);
+  // Map `from` was merged into `into` (its content moved there): `from`
+  // leaves the atlas and `into` becomes the active map.
+  void RetireMerged(map_t from, map_t into);
+  // The map of the atlas that `map_id` lives on in: itself, or the map it
+  // was merged into (following merges); kInvalidMapId when unknown.
+  map_t Survivor(map_t map_id) const;
+
  private:
   std::map<map_t, std::unique_ptr<MapEntry>> maps_;
+  std::map<map_t, map_t> merged_into_;
   map_t active_ = kInvalidMapId;
 };
 

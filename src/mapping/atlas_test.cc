@@ -58,6 +58,29 @@ TEST(Atlas, NewMapsBecomeActiveAndOldOnesStay) {
   EXPECT_THROW(atlas.AddMap(Map(9)), CheckError);  // No keyframe.
 }
 
+TEST(Atlas, MergedMapsLiveOnInTheirSurvivor) {
+  Atlas atlas;
+  atlas.AddMap(TwoKeyframeMap(1));
+  atlas.AddMap(TwoKeyframeMap(2));
+  atlas.AddMap(TwoKeyframeMap(3));
+  atlas.RetireMerged(3, 2);  // The newest into an older one...
+  EXPECT_EQ(atlas.active_map_id(), 2);
+  EXPECT_FALSE(atlas.HasMap(3));
+  EXPECT_EQ(atlas.Survivor(3), 2);
+  atlas.RetireMerged(2, 1);  // ...and that one into the first.
+  EXPECT_EQ(atlas.Survivor(3), 1);
+  EXPECT_EQ(atlas.Survivor(2), 1);
+  EXPECT_EQ(atlas.Survivor(1), 1);
+  EXPECT_EQ(atlas.Survivor(7), kInvalidMapId);
+  EXPECT_EQ(atlas.MapIds(), std::vector<map_t>({1}));
+  EXPECT_THROW(atlas.RetireMerged(1, 1), CheckError);
+  atlas.AddMap(TwoKeyframeMap(4));
+  atlas.Activate(1);
+  EXPECT_EQ(atlas.active_map_id(), 1);
+  EXPECT_THROW(atlas.Activate(3), CheckError);
+  EXPECT_THROW(atlas.RetireMerged(2, 1), CheckError);  // Gone already.
+}
+
 TEST(MapEntry, ResolveFollowsMerges) {
   MapEntry e(TwoKeyframeMap(0));
   e.map.AddPoint(MakePoint(11));

@@ -1,5 +1,6 @@
 #include "mapping/local_ba.h"
 
+#include <algorithm>
 #include <unordered_set>
 
 #include "util/check.h"
@@ -72,15 +73,45 @@ BundleAdjustmentProblem BuildLocalProblem(const Map& map,
   return problem;
 }
 
+LocalWindow WholeMapWindow(const Map& map) {
+  LocalWindow w;
+  w.local_keyframes = map.KeyframeIds();
+  for (const auto& [pid, point] : map.points()) {
+    if (!point.observations.empty()) w.points.push_back(pid);
+  }
+  std::sort(w.points.begin(), w.points.end());
+  return w;
+}
+
 LocalBundleAdjustmentSummary LocalBundleAdjust(
     frame_t keyframe_id, frame_t gauge_keyframe, const MappingContext& context,
     const LocalBundleAdjustmentOptions& options,
     int min_observations_after_erase, MapEditor* editor) {
   THROW_CHECK(options.Check());
+  const LocalWindow window = GatherLocalWindow(editor->map(), keyframe_id, context,
+                                               options.max_local_keyframes);
+  return AdjustWindow(window, gauge_keyframe, context, options.ba,
+                      min_observations_after_erase, editor);
+}
+
+LocalBundleAdjustmentSummary GlobalBundleAdjust(frame_t gauge_keyframe,
+                                                const MappingContext& context,
+                                                const BundleAdjustmentOptions& options,
+                                                int min_observations_after_erase,
+                                                MapEditor* editor) {
+  THROW_CHECK(editor->map().HasKeyframe(gauge_keyframe));
+  return AdjustWindow(WholeMapWindow(editor->map()), gauge_keyframe, context, options,
+                      min_observations_after_erase, editor);
+}
+
+LocalBundleAdjustmentSummary AdjustWindow(const LocalWindow& window, frame_t gauge_keyframe,
+                                          const MappingContext& context,
+                                          const BundleAdjustmentOptions& options,
+                                          int min_observations_after_erase,
+                                          MapEditor* editor) {
+  THROW_CHECK(options.Check());
   const Map& map = editor->map();
   LocalBundleAdjustmentSummary s;
-  const LocalWindow window = GatherLocalWindow(map, keyframe_id, context,
-                                               options.max_local_keyframes);
   const BundleAdjustmentProblem problem =
       BuildLocalProblem(map, window, gauge_keyframe);
   s.num_fixed_keyframes = static_cast<int>(problem.fixed_pose_ids.size());
@@ -97,7 +128,7 @@ LocalBundleAdjustmentSummary LocalBundleAdjust(
     return s;
   }
 
-  BundleAdjustmentOptions ba = options.ba;
+  BundleAdjustmentOptions ba = options;
   ba.scale_factor = context.scale_factor;
   const BundleAdjustmentResult result = BundleAdjust(problem, context.K, ba);
   s.initial_cost = result.initial_cost;

@@ -78,6 +78,10 @@ struct LocalBundleAdjustmentSummary {
   bool stopped = false;  // options.ba.stop ended it early.
 };
 
+// Every keyframe of the map free (ids ascending) and every observed point
+// (ids ascending), nothing fixed: with the gauge keyframe, a global BA.
+LocalWindow WholeMapWindow(const Map& map);
+
 // Runs local BA around `keyframe_id` and applies it: free poses and point
 // positions are updated, outlier observations (chi2 above the threshold or
 // behind the camera) are erased, and points left with fewer than
@@ -88,5 +92,22 @@ LocalBundleAdjustmentSummary LocalBundleAdjust(
     frame_t keyframe_id, frame_t gauge_keyframe, const MappingContext& context,
     const LocalBundleAdjustmentOptions& options,
     int min_observations_after_erase, MapEditor* editor);
+
+// Adjusts `window` (as BuildLocalProblem, with `gauge_keyframe` fixed) and
+// applies the result as LocalBundleAdjust does. Throws CheckError if
+// !options.Check().
+LocalBundleAdjustmentSummary AdjustWindow(const LocalWindow& window, frame_t gauge_keyframe,
+                                          const MappingContext& context,
+                                          const BundleAdjustmentOptions& options,
+                                          int min_observations_after_erase,
+                                          MapEditor* editor);
+
+// Global bundle adjustment (ORB-SLAM's GlobalBundleAdjustemnt after a loop or
+// a merge): every keyframe and point of the map, the gauge keyframe fixed.
+LocalBundleAdjustmentSummary GlobalBundleAdjust(frame_t gauge_keyframe,
+                                                const MappingContext& context,
+                                                const BundleAdjustmentOptions& options,
+                                                int min_observations_after_erase,
+                                                MapEditor* editor);
 
 }  // namespace slamdb

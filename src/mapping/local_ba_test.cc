@@ -140,6 +140,33 @@ TEST_F(LocalBaTest, RecoversPerturbedPosesAndPointsWithTheGaugeFixed) {
   EXPECT_EQ(delta.upserted_points.size(), map_->NumPoints());
 }
 
+// The global BA (after a loop or a merge): every keyframe free but the
+// gauge, every point, nothing else fixed.
+TEST_F(LocalBaTest, GlobalBundleAdjustmentFreesEveryKeyframeButTheGauge) {
+  const std::vector<frame_t> moved = {1, 2, 3, 4, 5};
+  const std::vector<point3d_t> points = AllPoints();
+  Perturb(moved, points);
+  const Rigid3d first = map_->keyframe(0).cam_from_world;
+  const auto [pose_before, point_before] = Errors(moved, points, true);
+  const LocalWindow whole = WholeMapWindow(*map_);
+  EXPECT_EQ(whole.local_keyframes, (std::vector<frame_t>{0, 1, 2, 3, 4, 5}));
+  EXPECT_TRUE(whole.fixed_keyframes.empty());
+  EXPECT_EQ(whole.points, points);
+  MapEditor editor(map_.get(), world_.scale_factors);
+  BundleAdjustmentOptions options;
+  options.max_iterations = 20;
+  const LocalBundleAdjustmentSummary s =
+      GlobalBundleAdjust(/*gauge=*/0, context_, options, 3, &editor);
+  ASSERT_TRUE(s.ran) << s.skipped_reason;
+  EXPECT_EQ(s.num_fixed_keyframes, 1);
+  EXPECT_EQ(s.num_free_keyframes, 5);
+  const auto [pose_after, point_after] = Errors(moved, points, true);
+  EXPECT_LT(pose_after, 0.25 * pose_before);
+  EXPECT_LT(point_after, 0.25 * point_before);
+  EXPECT_EQ(map_->keyframe(0).cam_from_world.translation, first.translation);
+  EXPECT_EQ(editor.Finish().keyframe_poses.size(), 5u);
+}
+
 TEST_F(LocalBaTest, FixedKeyframesHoldTheGauge) {
   // Three local keyframes; the others see their points and stay fixed at
   // the truth, so the free ones must come back to the truth itself, and the

@@ -18,8 +18,11 @@ bool LocalMapperOptions::Check() const {
          min_keyframes_for_local_ba >= 2 && point_culling.Check() &&
          point_creation.Check() && fusion.Check() && local_ba.Check() &&
          keyframe_culling.Check() && loop_detection.Check() && loop_correction.Check() &&
+         map_merge.Check() && global_ba_options.Check() &&
          (vocabulary == nullptr || !vocabulary->empty());
 }
+
+using MergeChange = LocalMapper::MergeChange;
 
 struct LocalMapper::Impl {
   Impl(const LocalMapperOptions& o, const Camera& camera,
@@ -38,8 +41,22 @@ struct LocalMapper::Impl {
   MapDelta ProcessPointStats(const PointStatsProposal& proposal);
   // Replaces the proposal's point ids by the live points they stand for.
   void ResolvePointIds(const MapEntry& entry, Keyframe* keyframe);
+  // The map of the atlas a proposal for `map_id` goes to (the map it was
+  // merged into, if it was), and the move of its poses (identity if none).
+  map_t LiveMap(map_t map_id, Sim3d* live_from_proposed) const;
+  // Step 7 for keyframe kf_id of `entry`: merge, or loop and correction.
+  void RecognizePlace(MapEntry& entry, frame_t kf_id, MapEditor* editor);
+  // The global BA after a loop or a merge (options.global_ba).
+  void AdjustWholeMap(const MapEntry& entry, MapEditor* editor);
+  // Moves the active map into report.merge's map (see TakeMerge).
+  void MergeActiveMap(map_t from_id, frame_t kf_id);
   // Copies the active map into a new snapshot.
   void Publish();
+  // Brings the other maps' snapshots to the atlas: maps no longer there or
+  // now active dropped, new ones and `changed` copied.
+  void PublishOthers(map_t changed);
+  // A tracker proposal for another map than the active one activates it.
+  void ActivateForTracker(map_t map_id);
 
   const LocalMapperOptions options;
   const MappingContext context;
@@ -51,12 +68,14 @@ struct LocalMapper::Impl {
   std::function<void()> published_before_ba;
   // Null without a vocabulary.
   std::unique_ptr<LoopDetector> loops;
+  std::optional<MergeChange> merge_change;
   // Set by StopLocalBundleAdjustment (any thread), cleared per keyframe.
   std::atomic<bool> stop_ba{false};
 
   // Guards the published snapshot (written by Process, read by Snapshot).
   mutable std::mutex snapshot_mutex;
   MapSnapshot snapshot;  // GUARDED_BY(snapshot_mutex)
+  std::map<map_t, MapSnapshot> other_snapshots;  // GUARDED_BY(snapshot_mutex)
 };
 
 void LocalMapper::Impl::Publish() {
@@ -65,6 +84,30 @@ void LocalMapper::Impl::Publish() {
       active ? std::make_shared<const Map>(active->map) : MapSnapshot();
   std::lock_guard<std::mutex> lock(snapshot_mutex);
   snapshot = std::move(copy);
+}
+
+void LocalMapper::Impl::PublishOthers(map_t changed) {
+  std::map<map_t, MapSnapshot> before;
+  {
+    std::lock_guard<std::mutex> lock(snapshot_mutex);
+    before = other_snapshots;
+  }
+  std::map<map_t, MapSnapshot> after;
+  for (map_t id : atlas.MapIds()) {
+    if (id == atlas.active_map_id()) continue;
+    auto it = before.find(id);
+    after[id] = it != before.end() && id != changed
+                    ? it->second
+                    : std::make_shared<const Map>(atlas.entry(id).map);
+  }
+  std::lock_guard<std::mutex> lock(snapshot_mutex);
+  other_snapshots = std::move(after);
+}
+
+void LocalMapper::Impl::ActivateForTracker(map_t map_id) {
+  Sim3d unused;
+  const map_t live = LiveMap(map_id, &unused);
+  if (live != atlas.active_map_id()) atlas.Activate(live);
 }
 
 MapDelta LocalMapper::Impl::ProcessInitialMap(InitialMapProposal proposal) {
@@ -108,6 +151,10 @@ void LocalMapper::Impl::ResolvePointIds(const MapEntry& entry,
 MapDelta LocalMapper::Impl::ProcessKeyframe(KeyframeProposal proposal) {
   // A stop asked for while an earlier proposal ran is stale.
   stop_ba.store(false, std::memory_order_relaxed);
+  Sim3d live_from_proposed;
+  proposal.map_id = LiveMap(proposal.map_id, &live_from_proposed);
+  proposal.keyframe.cam_from_world =
+      MovePose(proposal.keyframe.cam_from_world, live_from_proposed);
   MapEntry& entry = atlas.entry(proposal.map_id);
   Map& map = entry.map;
   const frame_t kf_id = proposal.keyframe.frame_id;
@@ -190,33 +237,113 @@ MapDelta LocalMapper::Impl::ProcessKeyframe(KeyframeProposal proposal) {
   for (frame_t id : editor.erased_keyframes()) entry.grids.Erase(id);
   report.keyframe_culling_ms = timer.ElapsedMs();
 
-  // 7. Loops.
+  // 7. Places: another map, or a loop.
   timer.Restart();
-  if (loops != nullptr) {
-    for (frame_t id : editor.erased_keyframes()) loops->Erase(id);
-    if (entry.map.HasKeyframe(kf_id)) {
-      report.loop = loops->Process(entry.map, kf_id, &report.loop_stats);
-    }
-    if (report.loop && options.correct_loops) {
-      report.loop_correction = CorrectLoop(*report.loop, options.loop_correction, &editor);
-      if (report.loop_correction.corrected && options.fuse_points) {
-        report.num_fusions +=
-            SearchInNeighbors(kf_id, context, options.fusion, &entry.grids, &editor);
-      }
-    }
-  }
+  RecognizePlace(entry, kf_id, &editor);
   report.loop_detection_ms = timer.ElapsedMs();
 
   for (const auto& [from, into] : editor.merges()) {
     entry.replaced_by[from] = into;
   }
-  return editor.Finish();
+  MapDelta delta = editor.Finish();
+  if (report.merge && options.merge_maps) MergeActiveMap(proposal.map_id, kf_id);
+  return delta;
+}
+
+map_t LocalMapper::Impl::LiveMap(map_t map_id, Sim3d* live_from_proposed) const {
+  const map_t live = atlas.Survivor(map_id);
+  THROW_CHECK_MSG(live != kInvalidMapId, "no map " << map_id);
+  *live_from_proposed = Sim3d();
+  if (live != map_id) {
+    const MergedMap* merged = atlas.entry(live).map.FindMergedMap(map_id);
+    THROW_CHECK(merged != nullptr);
+    *live_from_proposed = merged->this_from_merged;
+  }
+  return live;
+}
+
+void LocalMapper::Impl::RecognizePlace(MapEntry& entry, frame_t kf_id, MapEditor* editor) {
+  if (loops == nullptr) return;
+  for (frame_t id : editor->erased_keyframes()) loops->Erase(id);
+  if (!entry.map.HasKeyframe(kf_id)) return;
+  // Merges only from the active map (a recovered keyframe of an older map
+  // is indexed and checked for loops).
+  std::vector<const Map*> others;
+  if (options.merge_maps && entry.map.id() == atlas.active_map_id()) {
+    for (map_t id : atlas.MapIds()) {
+      if (id != entry.map.id()) others.push_back(&atlas.entry(id).map);
+    }
+  }
+  PlaceRecognitionResult found = loops->Recognize(entry.map, kf_id, others, &report.loop_stats);
+  report.merge = std::move(found.merge);
+  report.loop = std::move(found.loop);
+  if (report.loop && options.correct_loops) {
+    report.loop_correction = CorrectLoop(*report.loop, options.loop_correction, editor);
+    if (report.loop_correction.corrected && options.fuse_points) {
+      report.num_fusions +=
+          SearchInNeighbors(kf_id, context, options.fusion, &entry.grids, editor);
+    }
+    if (report.loop_correction.corrected) AdjustWholeMap(entry, editor);
+  }
+}
+
+void LocalMapper::Impl::AdjustWholeMap(const MapEntry& entry, MapEditor* editor) {
+  if (!options.global_ba) return;
+  const Timer timer;
+  BundleAdjustmentOptions ba = options.global_ba_options;
+  ba.stop = &stop_ba;
+  report.global_ba = GlobalBundleAdjust(entry.first_keyframe, context, ba,
+                                        options.min_observations_after_erase, editor);
+  report.global_ba_ms = timer.ElapsedMs();
+}
+
+void LocalMapper::Impl::MergeActiveMap(map_t from_id, frame_t kf_id) {
+  const DetectedMerge& merge = *report.merge;
+  MapEntry& from = atlas.entry(from_id);
+  MapEntry& into = atlas.entry(merge.into_map_id);
+  MapEditor editor(&into.map, context.scale_factors);
+  report.map_merge = MergeMaps(merge, from.map, options.map_merge, &editor);
+  if (!report.map_merge.merged) return;
+  // The welding window: duplicates around the keyframe, then its local BA
+  // (the older map's gauge keyframe stays fixed).
+  if (options.fuse_points) {
+    report.num_fusions += SearchInNeighbors(kf_id, context, options.fusion, &into.grids, &editor);
+  }
+  if (options.run_local_ba) {
+    LocalBundleAdjust(kf_id, into.first_keyframe, context, options.local_ba,
+                      options.min_observations_after_erase, &editor);
+  }
+  AdjustWholeMap(into, &editor);
+  for (frame_t id : editor.erased_keyframes()) {
+    into.grids.Erase(id);
+    loops->Erase(id);
+  }
+  // Whoever holds a pose or a point id of the merged map finds it here.
+  into.replaced_by.insert(from.replaced_by.begin(), from.replaced_by.end());
+  for (const auto& [a, b] : editor.merges()) into.replaced_by[a] = b;
+  for (const MergedMap& m : from.map.merged_maps()) {
+    into.map.AddMergedMap({m.map_id, m.frame_id, merge.into_from_from * m.this_from_merged});
+  }
+  into.map.AddMergedMap({from_id, kf_id, merge.into_from_from});
+  into.num_keyframes_inserted += from.num_keyframes_inserted;
+
+  MergeChange change;
+  change.record = {from_id, merge.into_map_id, kf_id, merge.match.loop_keyframe_id,
+                   merge.into_from_from, merge.match.num_inliers};
+  change.delta = editor.Finish();
+  change.delta.map_id = merge.into_map_id;
+  merge_change = std::move(change);
+  report.merged_map_id = from_id;
+  report.map_id = merge.into_map_id;
+  loops->MapMerged(from_id, merge.into_map_id);
+  atlas.RetireMerged(from_id, merge.into_map_id);
 }
 
 MapDelta LocalMapper::Impl::ProcessPointStats(
     const PointStatsProposal& proposal) {
-  MapEntry& entry = atlas.entry(proposal.map_id);
-  report.map_id = proposal.map_id;
+  Sim3d unused;
+  MapEntry& entry = atlas.entry(LiveMap(proposal.map_id, &unused));
+  report.map_id = entry.map.id();
   for (point3d_t pid : proposal.visible) {
     const point3d_t live = entry.Resolve(pid);
     if (live != kInvalidPoint3dId) ++entry.map.point(live).visible;
@@ -252,21 +379,32 @@ void LocalMapper::StopLocalBundleAdjustment() {
 MapDelta LocalMapper::Process(MapProposal proposal) {
   Impl& impl = *impl_;
   impl.report = LocalMappingReport();
+  impl.merge_change.reset();
   Timer total;
   MapDelta delta;
   bool publish = false;
+  const map_t active_before = impl.atlas.active_map_id();
+  if (auto* kf = std::get_if<KeyframeProposal>(&proposal)) {
+    if (!kf->keyframe.from_recovery) impl.ActivateForTracker(kf->map_id);
+  } else if (auto* stats = std::get_if<PointStatsProposal>(&proposal)) {
+    impl.ActivateForTracker(stats->map_id);
+  }
   if (auto* init = std::get_if<InitialMapProposal>(&proposal)) {
     delta = impl.ProcessInitialMap(std::move(*init));
     publish = true;
   } else if (auto* kf = std::get_if<KeyframeProposal>(&proposal)) {
-    const map_t map_id = kf->map_id;
     delta = impl.ProcessKeyframe(std::move(*kf));
-    publish = map_id == impl.atlas.active_map_id();
+    publish = impl.report.map_id == impl.atlas.active_map_id();
   } else {
     const auto& stats = std::get<PointStatsProposal>(proposal);
     delta = impl.ProcessPointStats(stats);
     publish = impl.options.publish_after_point_stats &&
-              stats.map_id == impl.atlas.active_map_id();
+              impl.report.map_id == impl.atlas.active_map_id();
+  }
+  const map_t active = impl.atlas.active_map_id();
+  if (active != active_before) publish = true;
+  if (active != active_before || impl.report.map_id != active) {
+    impl.PublishOthers(impl.report.map_id);
   }
   if (publish) {
     Timer timer;
@@ -275,6 +413,19 @@ MapDelta LocalMapper::Process(MapProposal proposal) {
   }
   impl.report.total_ms = total.ElapsedMs();
   return delta;
+}
+
+std::optional<LocalMapper::MergeChange> LocalMapper::TakeMerge() {
+  std::optional<MergeChange> change = std::move(impl_->merge_change);
+  impl_->merge_change.reset();
+  return change;
+}
+
+std::vector<MapSnapshot> LocalMapper::OtherSnapshots() const {
+  std::lock_guard<std::mutex> lock(impl_->snapshot_mutex);
+  std::vector<MapSnapshot> maps;
+  for (const auto& [id, map] : impl_->other_snapshots) maps.push_back(map);
+  return maps;
 }
 
 MapSnapshot LocalMapper::Snapshot() const {

@@ -16,11 +16,20 @@
 //   4. SearchInNeighbors (fusion of duplicates);
 //   5. LocalBundleAdjustment (when the map has min_keyframes_for_local_ba);
 //   6. KeyFrameCulling;
-//   7. loop detection (loop_detection.h), when a vocabulary is given: the
-//      keyframe is indexed and a loop it closes is reported, and corrected
-//      with correct_loops (loop_correction.h).
-// A proposal for a map other than the active one (e.g. from recovery) is
-// applied to that map the same way; only the active map is published.
+//   7. place recognition (loop_detection.h), when a vocabulary is given:
+//      the keyframe is indexed; a keyframe of the active map recognized in
+//      another map merges the active map into that one (merge_maps,
+//      map_merge.h: duplicates fused around the keyframe, then a local BA
+//      of the welding window), else a loop it closes is reported, and
+//      corrected with correct_loops (loop_correction.h).
+// After a merge, proposals naming the merged map (made from older
+// snapshots, or by recovery) are applied to the map it went into, their
+// poses moved by the merge's Sim(3).
+// A proposal for a map other than the active one is applied to that map the
+// same way. One from the tracker (a point-stats proposal, or a keyframe not
+// from recovery) makes that map the active one first: the tracker has
+// relocalized in it. The active map is published by Snapshot(), the others
+// by OtherSnapshots() (republished when they change).
 //
 // Thread safety: Process() from one thread (the owner); Snapshot() from any.
 // Deterministic for a fixed sequence of proposals.
@@ -38,6 +47,7 @@
 #include "mapping/local_ba.h"
 #include "mapping/loop_correction.h"
 #include "mapping/loop_detection.h"
+#include "mapping/map_merge.h"
 #include "mapping/point_creation.h"
 #include "scene/map_proposal.h"
 
@@ -76,6 +86,19 @@ struct LocalMapperOptions {
   // duplicates are fused again with its new neighbours.
   bool correct_loops = true;
   LoopCorrectionOptions loop_correction;
+  // A keyframe of the active map recognized in another map of the atlas
+  // merges the two (needs the vocabulary).
+  bool merge_maps = true;
+  MapMergeOptions map_merge;
+  // After a corrected loop or a merge, a bundle adjustment of the whole map
+  // (ORB-SLAM: 10 iterations, robust, in its own thread). Here it runs in
+  // the mapping thread, stopped like local BA by StopLocalBundleAdjustment.
+  bool global_ba = true;
+  BundleAdjustmentOptions global_ba_options = [] {
+    BundleAdjustmentOptions o;
+    o.max_iterations = 10;
+    return o;
+  }();
 
   bool Check() const;
 };
@@ -94,6 +117,13 @@ struct LocalMappingReport {
   LoopDetectionStats loop_stats;
   std::optional<DetectedLoop> loop;  // A loop the keyframe closes.
   LoopCorrectionReport loop_correction;
+  // Another map the keyframe was recognized in, and the merge, if made
+  // (then map_id is the map that survived).
+  std::optional<DetectedMerge> merge;
+  MapMergeReport map_merge;
+  map_t merged_map_id = kInvalidMapId;
+  LocalBundleAdjustmentSummary global_ba;  // After a loop or a merge.
+  double global_ba_ms = 0;
   double insert_ms = 0, point_culling_ms = 0, creation_ms = 0, fusion_ms = 0,
          local_ba_ms = 0, keyframe_culling_ms = 0, loop_detection_ms = 0,
          snapshot_ms = 0, total_ms = 0;
@@ -114,6 +144,15 @@ class LocalMapper {
   // PointStatsProposal must name a map in the atlas (CheckError otherwise).
   MapDelta Process(MapProposal proposal);
 
+  // A merge made by the last Process(): its record and the surviving map's
+  // delta, which the database applies after Process()'s own delta (that one
+  // still names the merged map). Taken once.
+  struct MergeChange {
+    MapMergeRecord record;
+    MapDelta delta;
+  };
+  std::optional<MergeChange> TakeMerge();
+
   // Thread-safe (ORB-SLAM's InterruptBA): the local bundle adjustment of the
   // keyframe being processed stops after its current iteration, so a
   // tracker that needs a keyframe finds local mapping idle sooner. No effect
@@ -131,6 +170,9 @@ class LocalMapper {
   // an immutable copy whose keyframes share their features with the live
   // map. See LocalMapperOptions::publish_after_point_stats.
   MapSnapshot Snapshot() const;
+  // The other maps of the atlas as of the last Process(), by id ascending
+  // (for relocalization in every map).
+  std::vector<MapSnapshot> OtherSnapshots() const;
 
   // The owner thread's view (not thread-safe): the report of the last
   // Process(), the maps in the atlas (ascending) and the active map id.

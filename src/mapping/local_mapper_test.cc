@@ -415,15 +415,36 @@ TEST_F(LocalMapperTest, NewMapsBecomeActiveAndOldMapsStay) {
   EXPECT_EQ(mapper->Snapshot()->id(), second);
   EXPECT_EQ(mapper->map(first).NumKeyframes(), num_first);
 
-  // A keyframe for the older map (e.g. from recovery) is mapped there; the
-  // published snapshot stays the active map's.
+  // The older map is published among the others.
+  std::vector<MapSnapshot> others = mapper->OtherSnapshots();
+  ASSERT_EQ(others.size(), 1u);
+  EXPECT_EQ(others[0]->id(), first);
+  EXPECT_EQ(others[0]->NumKeyframes(), num_first);
+
+  // A keyframe from recovery for the older map is mapped there; the
+  // published snapshot stays the active map's, the other one is renewed.
   const MapSnapshot snapshot = mapper->Snapshot();
   KeyframeProposal old =
       test::ProposeKeyframe(kfs_.at(4), mapper->map(first), truth_);
+  old.keyframe.from_recovery = true;
   const MapDelta od = mapper->Process(std::move(old));
   EXPECT_EQ(od.map_id, first);
   EXPECT_TRUE(mapper->map(first).HasKeyframe(4));
   EXPECT_EQ(mapper->Snapshot(), snapshot);
+  others = mapper->OtherSnapshots();
+  ASSERT_EQ(others.size(), 1u);
+  EXPECT_TRUE(others[0]->HasKeyframe(4));
+
+  // The tracker's proposals for the older map (it relocalized there) make
+  // it the active map again.
+  PointStatsProposal stats;
+  stats.map_id = first;
+  mapper->Process(stats);
+  EXPECT_EQ(mapper->ActiveMapId(), first);
+  EXPECT_EQ(mapper->Snapshot()->id(), first);
+  others = mapper->OtherSnapshots();
+  ASSERT_EQ(others.size(), 1u);
+  EXPECT_EQ(others[0]->id(), second);
 }
 
 TEST_F(LocalMapperTest, PointStatsSkipCulledPointsAndArePublishedOnRequest) {

@@ -15,6 +15,10 @@
 // A detected loop names both keyframes and the Sim(3) that takes the loop
 // keyframe's camera coordinates to the new keyframe's (the drift to undo).
 //
+// Merge detection (ORB-SLAM3's DetectCommonRegions, merge first): the same
+// three steps against the keyframes of the other maps of the atlas. A merge
+// names the other map and the Sim(3) from the keyframe's map to it.
+//
 // Thread safety: none (one owner, the map owner's thread). Deterministic.
 #pragma once
 
@@ -47,6 +51,9 @@ struct LoopDetectionOptions {
   // Map-point matches needed to try a Sim(3) (ORB-SLAM: 20).
   int min_matches = 20;
   Sim3Options sim3;
+  // Merges are looked for once both maps have this many keyframes (a map
+  // that has just begun is merged as soon as its Sim(3) is reliable).
+  int min_keyframes_to_merge = 5;
 
   bool Check() const;
 };
@@ -72,9 +79,26 @@ struct DetectedLoop {
   std::vector<std::pair<point3d_t, point3d_t>> point_matches;
 };
 
+struct DetectedMerge {
+  map_t into_map_id = kInvalidMapId;
+  // keyframe_id is the keyframe of the map being merged, loop_keyframe_id
+  // the keyframe of into_map_id it was recognized in (drift is unused).
+  DetectedLoop match;
+  // x_into_world = S * x_world of the keyframe's map.
+  Sim3d into_from_from;
+};
+
+// What place recognition found for a keyframe: at most one of the two.
+struct PlaceRecognitionResult {
+  std::optional<DetectedMerge> merge;
+  std::optional<DetectedLoop> loop;
+};
+
 struct LoopDetectionStats {
   int candidates = 0;             // After the score and group filters.
   int consistent_candidates = 0;  // After the consistency check.
+  int merge_candidates = 0;       // In other maps, after the filters.
+  int consistent_merge_candidates = 0;
 };
 
 class LoopDetector {
@@ -88,8 +112,17 @@ class LoopDetector {
   // loop it closes, if any.
   std::optional<DetectedLoop> Process(const Map& map, frame_t keyframe_id,
                                       LoopDetectionStats* stats = nullptr);
+  // As Process, looking first for a merge with one of `other_maps` (the
+  // atlas's maps but `map`, whose keyframes were indexed by Process); a
+  // merge found, no loop is looked for.
+  PlaceRecognitionResult Recognize(const Map& map, frame_t keyframe_id,
+                                   const std::vector<const Map*>& other_maps,
+                                   LoopDetectionStats* stats = nullptr);
   // Forgets a keyframe (culled or moved).
   void Erase(frame_t keyframe_id);
+  // Map `from` was merged into `into`: its keyframes are found there, and no
+  // loop is looked for in `into` for min_keyframes_since_loop keyframes.
+  void MapMerged(map_t from, map_t into);
 
  private:
   struct ConsistentGroup {
@@ -99,11 +132,29 @@ class LoopDetector {
 
   std::vector<frame_t> Candidates(const Map& map, frame_t keyframe_id,
                                   const BowVector& bow) const;
-  std::vector<frame_t> ConsistentCandidates(const Map& map,
-                                            const std::vector<frame_t>& candidates);
-  // `bow`: the keyframe's, not yet in the database.
+  // Candidates in the other maps, with the map each is in.
+  std::vector<std::pair<const Map*, frame_t>> MergeCandidates(
+      const Map& map, frame_t keyframe_id, const BowVector& bow,
+      const std::vector<const Map*>& other_maps) const;
+  // The lowest score of `bow` against the keyframe's covisible keyframes
+  // (nullopt when none is indexed): a candidate must score at least that.
+  std::optional<double> MinScore(const Map& map, frame_t keyframe_id,
+                                 const BowVector& bow) const;
+  // `candidate_maps[k]` holds candidates[k]; `groups` the state kept.
+  std::vector<frame_t> ConsistentCandidates(const std::vector<const Map*>& candidate_maps,
+                                            const std::vector<frame_t>& candidates,
+                                            std::vector<ConsistentGroup>* groups) const;
+  std::optional<DetectedMerge> FindMerge(const Map& map, frame_t keyframe_id,
+                                         const BowVector& bow,
+                                         const std::vector<const Map*>& other_maps,
+                                         LoopDetectionStats* stats);
+  std::optional<DetectedLoop> FindLoop(const Map& map, frame_t keyframe_id,
+                                       const BowVector& bow, LoopDetectionStats* stats);
+  // `bow`: the keyframe's, not yet in the database. `candidate_map` holds
+  // candidate_id (`map` for a loop).
   std::optional<DetectedLoop> Verify(const Map& map, frame_t keyframe_id,
-                                     const BowVector& bow, frame_t candidate_id) const;
+                                     const BowVector& bow, const Map& candidate_map,
+                                     frame_t candidate_id) const;
 
   LoopDetectionOptions options_;
   std::shared_ptr<const Vocabulary> vocabulary_;
@@ -111,6 +162,7 @@ class LoopDetector {
   KeyframeDatabase database_;  // Also holds the keyframes' BoW vectors (BowOf).
   std::unordered_map<frame_t, FeatureVector> nodes_;
   std::vector<ConsistentGroup> groups_;
+  std::vector<ConsistentGroup> merge_groups_;
   std::unordered_map<map_t, int64_t> keyframes_seen_;  // Per map.
   std::unordered_map<map_t, int64_t> last_loop_;       // keyframes_seen_ then.
 };

@@ -2,6 +2,7 @@
 
 #include "mapping/loop_correction.h"
 #include "mapping/map_editor.h"
+#include "mapping/map_merge.h"
 
 #include <gtest/gtest.h>
 
@@ -46,7 +47,8 @@ class LoopDetectionTest : public ::testing::Test {
   // are `point_id_base + world index`, created at `drift * X` (an existing
   // point is reused), and its map pose is consistent with them.
   void AddKeyframe(frame_t id, int place, const Rigid3d& truth, point3d_t point_id_base,
-                   const Sim3d& drift = Sim3d()) {
+                   const Sim3d& drift = Sim3d(), Map* target = nullptr) {
+    Map& map = target != nullptr ? *target : map_;
     Sim3d scale_only;
     scale_only.scale = drift.scale;
     const Sim3d pose = scale_only * Sim3d::FromRigid(truth) * drift.Inverse();
@@ -71,17 +73,17 @@ class LoopDetectionTest : public ::testing::Test {
       features->keypoints.push_back(kp);
       features->descriptors.insert(features->descriptors.end(), d.begin(), d.end());
       const point3d_t pid = point_id_base + i;
-      if (!map_.HasPoint(pid)) {
+      if (!map.HasPoint(pid)) {
         MapPoint point;
         point.id = pid;
         point.position = drift * points_[i];
         point.descriptor = descriptors_[i];
-        map_.AddPoint(point);
+        map.AddPoint(point);
       }
       kf.point_ids.push_back(pid);
     }
     kf.features = features;
-    map_.AddKeyframe(kf);
+    map.AddKeyframe(kf);
   }
 
   Camera camera_;
@@ -206,6 +208,92 @@ TEST_F(LoopDetectionTest, NoLoopWithoutARevisitOrWithTooShortARevisit) {
   EXPECT_GE(stats.candidates, 1);
   AddKeyframe(id, 1, PoseAt(52, 0), 0);
   EXPECT_FALSE(detector.Process(map_, id++));
+}
+
+// A second map, begun after a loss, sees place 0 again in its own frame
+// (scaled, turned, shifted): it is recognized in the first map, and merging
+// puts its keyframes where they truly are, in the first map's frame.
+TEST_F(LoopDetectionTest, ASecondMapSeeingAnOldPlaceMergesIntoTheFirst) {
+  LoopDetector detector(LoopDetectionOptions(), Shipped(), context_);
+  frame_t id = 0;
+  for (int k = 0; k < 5; ++k) {
+    AddKeyframe(id, 0, PoseAt(0.2 * k, 2.0 * k), 0);
+    detector.Process(map_, id++);
+  }
+  for (int k = 0; k < 6; ++k) {
+    AddKeyframe(id, 1, PoseAt(50 + 0.2 * k, -2.0 * k), 0);
+    detector.Process(map_, id++);
+  }
+  Sim3d frame_of_second;  // Second map's world = this * true world.
+  frame_of_second.scale = 0.4;
+  frame_of_second.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(0.6, Eigen::Vector3d::UnitY()));
+  frame_of_second.translation = Eigen::Vector3d(2.0, 0.5, -1.0);
+  Map second(1);
+  std::optional<DetectedMerge> merge;
+  std::vector<std::pair<frame_t, Rigid3d>> truths;
+  LoopDetectionStats stats;
+  for (int k = 0; k < 10 && !merge; ++k) {
+    const Rigid3d truth = PoseAt(0.1 + 0.2 * k, 1.0 + 2.0 * k);
+    AddKeyframe(id, 0, truth, 100000, frame_of_second, &second);
+    truths.emplace_back(id, truth);
+    const PlaceRecognitionResult found = detector.Recognize(second, id++, {&map_}, &stats);
+    EXPECT_FALSE(found.loop.has_value());
+    merge = found.merge;
+  }
+  ASSERT_TRUE(merge.has_value());
+  EXPECT_GE(truths.size(), 5u);  // min_keyframes_to_merge keyframes first.
+  EXPECT_EQ(merge->into_map_id, 0);
+  EXPECT_LT(merge->match.loop_keyframe_id, 5);
+  EXPECT_GE(merge->match.num_inliers, 100);
+  EXPECT_NEAR(merge->into_from_from.scale, 1.0 / frame_of_second.scale, 0.02 / 0.4);
+
+  const size_t keyframes_before = map_.NumKeyframes();
+  MapEditor editor(&map_, context_.scale_factors);
+  const MapMergeReport report = MergeMaps(*merge, second, MapMergeOptions(), &editor);
+  ASSERT_TRUE(report.merged);
+  EXPECT_EQ(report.moved_keyframes, static_cast<int>(truths.size()));
+  EXPECT_EQ(map_.NumKeyframes(), keyframes_before + truths.size());
+  EXPECT_GE(report.merged_points, 100);
+  for (const auto& [kf, truth] : truths) {
+    EXPECT_LT((map_.keyframe(kf).Center() - truth.Inverse().translation).norm(), 0.02) << kf;
+    EXPECT_LT(RotationAngleDeg(map_.keyframe(kf).cam_from_world.rotation, truth.rotation), 0.3)
+        << kf;
+  }
+  // Moved points are where they are in the world; merged ones are gone.
+  int moved = 0;
+  for (const auto& [pid, point] : map_.points()) {
+    if (pid < 100000) continue;
+    EXPECT_LT((point.position - points_[pid - 100000]).norm(), 0.05) << pid;
+    EXPECT_FALSE(point.observations.empty());
+    ++moved;
+  }
+  EXPECT_EQ(moved + report.merged_points, static_cast<int>(second.NumPoints()));
+  // The old keyframes now share points with the moved ones.
+  EXPECT_FALSE(map_.Covisible(merge->match.keyframe_id).empty());
+  bool sees_old = false;
+  for (const auto& [other, shared] : map_.Covisible(merge->match.keyframe_id)) {
+    sees_old |= other < 5;
+  }
+  EXPECT_TRUE(sees_old);
+  const MapDelta delta = editor.Finish();
+  EXPECT_EQ(delta.new_keyframes.size(), truths.size());
+  for (const MapPointRecord& p : delta.upserted_points) EXPECT_EQ(p.map_id, 0);
+}
+
+TEST_F(LoopDetectionTest, NoMergeWhenTheOtherMapNeverSawThePlace) {
+  LoopDetector detector(LoopDetectionOptions(), Shipped(), context_);
+  frame_t id = 0;
+  for (int k = 0; k < 8; ++k) {
+    AddKeyframe(id, 1, PoseAt(50 + 0.2 * k, -2.0 * k), 0);
+    detector.Process(map_, id++);
+  }
+  Map second(1);
+  for (int k = 0; k < 10; ++k) {
+    AddKeyframe(id, 0, PoseAt(0.1 + 0.2 * k, 1.0 + 2.0 * k), 100000, Sim3d(), &second);
+    const PlaceRecognitionResult found = detector.Recognize(second, id++, {&map_});
+    EXPECT_FALSE(found.merge.has_value()) << id - 1;
+    EXPECT_FALSE(found.loop.has_value()) << id - 1;
+  }
 }
 
 }  // namespace

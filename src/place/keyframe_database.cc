@@ -106,7 +106,9 @@ std::vector<PlaceCandidate> KeyframeDatabase::Query(
   int max_common = 0;
   for (uint32_t slot : touched) {
     const Entry& e = *slots_[slot];
-    if ((query.map_id && e.map_id != *query.map_id) || excluded.count(e.frame_id)) {
+    if ((query.map_id && e.map_id != *query.map_id) ||
+        (query.exclude_map_id && e.map_id == *query.exclude_map_id) ||
+        excluded.count(e.frame_id)) {
       common_[slot] = -common_[slot];  // Marked out; reset below.
       continue;
     }

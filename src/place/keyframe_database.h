@@ -39,6 +39,8 @@ struct KeyframeDatabaseOptions {
 struct PlaceQuery {
   // Only keyframes of this map, when set.
   std::optional<map_t> map_id;
+  // No keyframes of this map, when set (merge detection looks in the others).
+  std::optional<map_t> exclude_map_id;
   // Keyframes not to return (e.g. the query keyframe and its neighbours).
   std::vector<frame_t> exclude;
   // Keyframes sharing fewer words than this share of the best one's are

@@ -70,6 +70,18 @@ TEST(KeyframeDatabaseTest, QueriesOneMapOrExcludeKeyframes) {
   EXPECT_EQ(Ids(db.Query(Bow({1, 2, 3}), query)), (std::vector<frame_t>{10, 20, 21}));
 }
 
+TEST(KeyframeDatabaseTest, QueriesEveryMapButOne) {
+  KeyframeDatabase db(100, {});
+  db.Add(0, 10, Bow({1, 2, 3}));
+  db.Add(1, 20, Bow({1, 2, 3}));
+  db.Add(2, 30, Bow({1, 2, 4}));
+  PlaceQuery query = AnyCommon();
+  query.exclude_map_id = 1;
+  EXPECT_EQ(Ids(db.Query(Bow({1, 2, 3}), query)), (std::vector<frame_t>{10, 30}));
+  query.map_id = 1;  // Both: nothing is left.
+  EXPECT_TRUE(db.Query(Bow({1, 2, 3}), query).empty());
+}
+
 TEST(KeyframeDatabaseTest, ErasedKeyframesAreNotFoundAndTheirSlotIsReused) {
   KeyframeDatabase db(100, {});
   db.Add(0, 10, Bow({1, 2}));

@@ -260,4 +260,11 @@ void MapPoint::SetDistanceRange(const Keyframe& ref, int keypoint_idx,
   min_distance = max_distance / scale_factors.back();
 }
 
+const MergedMap* Map::FindMergedMap(map_t map_id) const {
+  for (const MergedMap& m : merged_maps_) {
+    if (m.map_id == map_id) return &m;
+  }
+  return nullptr;
+}
+
 }  // namespace slamdb

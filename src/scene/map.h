@@ -85,6 +85,16 @@ struct MapPoint {
                         const std::vector<double>& scale_factors);
 };
 
+// A map merged into this one (ORB-SLAM3's MergeLocal): its keyframes and
+// points now live here, moved by this_from_merged (x_this = s R x_merged +
+// t). Holders of poses in the merged map's frame (the tracker, proposals in
+// flight) carry them over with it.
+struct MergedMap {
+  map_t map_id = kInvalidMapId;
+  frame_t frame_id = kInvalidFrameId;  // The keyframe that recognized this map.
+  Sim3d this_from_merged;
+};
+
 class Map {
  public:
   explicit Map(map_t id) : id_(id) {}
@@ -128,6 +138,13 @@ class Map {
   // Keyframe ids in increasing order.
   std::vector<frame_t> KeyframeIds() const;
 
+  // Maps merged into this one, in merge order; a map merged into one that
+  // was merged here later is listed with the composed transform.
+  void AddMergedMap(const MergedMap& merged) { merged_maps_.push_back(merged); }
+  const std::vector<MergedMap>& merged_maps() const { return merged_maps_; }
+  // The entry of `map_id`, or null when it was not merged into this map.
+  const MergedMap* FindMergedMap(map_t map_id) const;
+
   // Keyframes sharing at least `min_shared` points with `frame_id`, sorted by
   // the number shared (descending, ties by id). Excludes `frame_id` itself.
   // From the covisibility graph the map keeps up to date with every
@@ -159,6 +176,7 @@ class Map {
   std::unordered_map<point3d_t, MapPoint> points_;
   // Keyframe -> keyframe -> points both observe (> 0; symmetric).
   std::unordered_map<frame_t, std::unordered_map<frame_t, int>> covisibility_;
+  std::vector<MergedMap> merged_maps_;
 };
 
 }  // namespace slamdb

@@ -1,6 +1,7 @@
 #include "tracking/tracker.h"
 
 #include <algorithm>
+#include <map>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -74,7 +75,7 @@ struct Tracker::Impl {
   }
 
   TrackOutput Track(const Frame& frame, const MapSnapshot& active_map,
-                    bool mapping_idle);
+                    const std::vector<MapSnapshot>& other_maps, bool mapping_idle);
 
   // One frame in each mode.
   void Initialize(const Frame& frame, TrackOutput* out);
@@ -112,11 +113,17 @@ struct Tracker::Impl {
     return last_relocalization_id != kInvalidFrameId &&
            timestamp - last_relocalization_time < options.recent_relocalization_s;
   }
+  // The active map was merged into `merged_into` (the snapshot's map): the
+  // tracker's poses move with it and tracking goes on there.
+  void FollowMerge(const MapSnapshot& merged_into, const MergedMap& merged);
   // Gives up the active map: `frame` is the new initialization reference.
   void StartNewInitialization(const Frame& frame);
   // Relocalization in map_; on success tracking goes on in it, on failure
   // failed_relocalizations counts one more.
   bool TryRelocalize(const Frame& frame, bool mapping_idle, TrackOutput* out);
+  // Relocalization of `frame` in the other maps (others_, by id); on
+  // success map_ is the map it worked in, `result` its result.
+  bool RelocalizeInOtherMaps(TrackedFrame* frame, RelocalizationResult* result);
   // The reference keyframe as of the current map: the snapshot's copy once
   // the owner applied it.
   void RefreshReferenceKeyframe();
@@ -133,6 +140,11 @@ struct Tracker::Impl {
   int64_t frames_seen = 0;  // Frames given to Track, this one included.
   Mode mode = Mode::kInitializing;
   bool had_map = false;  // A later map is a re-initialization.
+
+  // The other maps of the atlas given with this frame, and a relocalizer
+  // for each (each caches its map's keyframe database).
+  std::vector<MapSnapshot> others_;
+  std::map<map_t, Relocalizer> other_relocalizers_;
 
   // The active map: its id and the latest snapshot of it (at first the
   // initial map as proposed, until the owner's snapshot shows it).
@@ -163,6 +175,7 @@ struct Tracker::Impl {
 
 TrackOutput Tracker::Impl::Track(const Frame& frame,
                                  const MapSnapshot& active_map,
+                                 const std::vector<MapSnapshot>& other_maps,
                                  bool mapping_idle) {
   const Timer timer;
   THROW_CHECK_GT(frame.id, last_input_id);
@@ -171,9 +184,25 @@ TrackOutput Tracker::Impl::Track(const Frame& frame,
   TrackOutput out;
   out.record = StartRecord(frame);
   if (frame.features != nullptr) {
-    if ((mode != Mode::kInitializing || relocalize_in_lost_map) &&
-        active_map != nullptr && active_map->id() == map_id) {
+    const bool has_map = mode != Mode::kInitializing || relocalize_in_lost_map;
+    if (has_map && active_map != nullptr && active_map->id() != map_id) {
+      if (const MergedMap* merged = active_map->FindMergedMap(map_id)) {
+        FollowMerge(active_map, *merged);
+      }
+    }
+    if (has_map && active_map != nullptr && active_map->id() == map_id) {
       map_ = active_map;
+    }
+    others_.clear();
+    for (const MapSnapshot& other : other_maps) {
+      if (other == nullptr) continue;
+      // The tracker's map may be one of them until its proposals make it
+      // the active one.
+      if (has_map && other->id() == map_id) {
+        map_ = other;
+      } else {
+        others_.push_back(other);
+      }
     }
     switch (mode) {
       case Mode::kInitializing: {
@@ -201,7 +230,23 @@ TrackOutput Tracker::Impl::Track(const Frame& frame,
     }
   }
   out.record.track_ms = frame.extract_ms + timer.ElapsedMs();
+  others_.clear();
   return out;
+}
+
+void Tracker::Impl::FollowMerge(const MapSnapshot& merged_into, const MergedMap& merged) {
+  const Sim3d& s = merged.this_from_merged;
+  map_id = merged_into->id();
+  map_ = merged_into;
+  last_frame.cam_from_world = MovePose(last_frame.cam_from_world, s);
+  lost_pose = MovePose(lost_pose, s);
+  if (velocity) velocity->translation *= s.scale;  // A motion between cameras.
+  if (map_->HasKeyframe(reference_keyframe.frame_id)) {
+    RefreshReferenceKeyframe();
+  } else {
+    reference_keyframe.cam_from_world = MovePose(reference_keyframe.cam_from_world, s);
+  }
+  keyframes_in_map = static_cast<int>(map_->NumKeyframes());
 }
 
 void Tracker::Impl::Initialize(const Frame& frame, TrackOutput* out) {
@@ -433,9 +478,15 @@ bool Tracker::Impl::TryRelocalize(const Frame& frame, bool mapping_idle,
       map_, camera, options.local_map, options.pose_optimization,
       relocalize_in_lost_map ? lost_pose : last_frame.cam_from_world, &tracked);
   out->record.rough_cam_from_world = result.pnp_cam_from_world;
+  map_t lost_map = kInvalidMapId;
   if (!result.success) {
-    ++failed_relocalizations;
-    return false;
+    if (!RelocalizeInOtherMaps(&tracked, &result)) {
+      ++failed_relocalizations;
+      return false;
+    }
+    lost_map = map_id;
+    map_id = map_->id();
+    keyframes_in_map = static_cast<int>(map_->NumKeyframes());
   }
   if (relocalize_in_lost_map) {
     // The new map's initialization is dropped: nothing of it was proposed.
@@ -445,6 +496,7 @@ bool Tracker::Impl::TryRelocalize(const Frame& frame, bool mapping_idle,
   std::ostringstream detail;
   detail << result.num_inliers << " inliers after "
          << failed_relocalizations << " failed frames";
+  if (lost_map != kInvalidMapId) detail << ", in map " << map_id << " (lost in map " << lost_map << ")";
   out->events.push_back(
       {EventType::kRelocalization, frame.id, map_id, detail.str()});
   last_relocalization_id = frame.id;
@@ -457,6 +509,25 @@ bool Tracker::Impl::TryRelocalize(const Frame& frame, bool mapping_idle,
               std::move(result.visible), mapping_idle,
               /*update_velocity=*/false, /*weak_tracking=*/false, out);
   return true;
+}
+
+bool Tracker::Impl::RelocalizeInOtherMaps(TrackedFrame* frame, RelocalizationResult* result) {
+  for (const MapSnapshot& other : others_) {
+    auto it = other_relocalizers_.find(other->id());
+    if (it == other_relocalizers_.end()) {
+      it = other_relocalizers_.emplace(other->id(), Relocalizer(options.relocalization)).first;
+    }
+    TrackedFrame attempt = *frame;
+    RelocalizationResult r = it->second.Relocalize(other, camera, options.local_map,
+                                                   options.pose_optimization, std::nullopt,
+                                                   &attempt);
+    if (!r.success) continue;
+    *frame = std::move(attempt);
+    *result = std::move(r);
+    map_ = other;
+    return true;
+  }
+  return false;
 }
 
 void Tracker::Impl::AcceptFrame(TrackedFrame frame, frame_t best_keyframe,
@@ -607,8 +678,13 @@ void Tracker::ResumeLost(const MapSnapshot& map, frame_t last_frame_id) {
 }
 
 TrackOutput Tracker::Track(const Frame& frame, const MapSnapshot& active_map,
+                           const std::vector<MapSnapshot>& other_maps, bool mapping_idle) {
+  return impl_->Track(frame, active_map, other_maps, mapping_idle);
+}
+
+TrackOutput Tracker::Track(const Frame& frame, const MapSnapshot& active_map,
                            bool mapping_idle) {
-  return impl_->Track(frame, active_map, mapping_idle);
+  return impl_->Track(frame, active_map, {}, mapping_idle);
 }
 
 }  // namespace slamdb

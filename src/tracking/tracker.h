@@ -26,8 +26,9 @@
 //    or too_few_matches; event lost) and starts relocalization, or a new
 //    initialization when the map has fewer than min_keyframes_to_keep_map
 //    keyframes.
-//  - lost: relocalization every frame (relocalization_failed until it works:
-//    event relocalization); after reinit_after_frames failures, a new
+//  - lost: relocalization every frame, in the lost map, then in the other
+//    maps of the atlas (relocalization_failed until it works: event
+//    relocalization); after reinit_after_frames failures, a new
 //    initialization (MapReason::kReinit), during which the lost map is still
 //    tried first (relocalize_while_initializing).
 // Unreadable frames (no features) are lost with unreadable_image and change
@@ -183,6 +184,13 @@ class Tracker {
   // Frame ids must increase from call to call.
   TrackOutput Track(const Frame& frame, const MapSnapshot& active_map,
                     bool mapping_idle);
+  // The same with the other maps of the atlas (the map owner's
+  // OtherSnapshots()): a lost frame that no relocalization in the tracker's
+  // map places is relocalized in each of them, and tracking goes on in the
+  // first that works (event relocalization naming it; its proposals then
+  // make it the active map).
+  TrackOutput Track(const Frame& frame, const MapSnapshot& active_map,
+                    const std::vector<MapSnapshot>& other_maps, bool mapping_idle);
 
   // A resumed run: `map` (rebuilt from the database, with keyframes) is the
   // active map and the tracker is lost in it, so the next frame relocalizes;

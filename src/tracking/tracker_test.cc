@@ -456,6 +456,110 @@ TEST_F(TrackerTest, WithoutRelocalizingWhileInitializingTheSameFramesMakeANewMap
   EXPECT_EQ(back.back().record.map_id, 1);
 }
 
+// Local mapping merges the active map into another one (scaled, turned,
+// shifted): the tracker carries its poses over and goes on in that map.
+TEST_F(TrackerTest, FollowsItsMapIntoTheMapItWasMergedInto) {
+  auto tracker = MakeTracker();
+  std::vector<TrackOutput> outputs =
+      test::RunSequence(tracker.get(), &owner_, PathFrames(0, 40));
+  ASSERT_EQ(outputs.back().record.map_id, 0);
+  Sim3d into_from_old;
+  into_from_old.scale = 2.5;
+  into_from_old.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(0.8, Eigen::Vector3d(0.3, 1, 0).normalized()));
+  into_from_old.translation = Eigen::Vector3d(1, -2, 3);
+  owner_.MergeInto(5, into_from_old, 39);
+  const std::vector<TrackOutput> after =
+      test::RunSequence(tracker.get(), &owner_, PathFrames(40, 80));
+  for (const TrackOutput& out : after) {
+    ASSERT_EQ(out.record.status, FrameStatus::kTracked) << out.record.frame_id;
+    EXPECT_EQ(out.record.map_id, 5);
+    for (const EventRecord& e : out.events) EXPECT_NE(e.type, EventType::kLost);
+  }
+  // Both stretches align to the world, and the two maps' frames differ by
+  // the merge's similarity: the scale did not jump.
+  const std::optional<Sim3d> world_from_old = AlignMap(outputs, 0);
+  const std::optional<Sim3d> world_from_into = AlignMap(after, 5);
+  ASSERT_TRUE(world_from_old && world_from_into);
+  EXPECT_NEAR(world_from_into->scale * into_from_old.scale / world_from_old->scale, 1.0, 0.03);
+  const double path = PathLength(40, 79);
+  double max_error = 0;
+  for (const TrackOutput& out : after) {
+    const Eigen::Vector3d c = *world_from_into * CenterOf(*out.record.cam_from_world);
+    max_error = std::max(max_error, (c - CenterOf(truth_.at(out.record.frame_id))).norm());
+  }
+  EXPECT_LT(max_error, 0.02 * path);
+  // The first frame after the merge continues the last one before it.
+  const Eigen::Vector3d last_before = *world_from_old * CenterOf(*outputs.back().record.cam_from_world);
+  const Eigen::Vector3d first_after = *world_from_into * CenterOf(*after.front().record.cam_from_world);
+  EXPECT_LT((first_after - last_before).norm(),
+            3 * (CenterOf(truth_.at(40)) - CenterOf(truth_.at(39))).norm() + 0.01 * path);
+}
+
+// Lost in its map, the tracker relocalizes in another map of the atlas: a
+// first map of one place, a loss, a second map of a place 100 m away, then
+// the camera is back at the first place, which the second map never saw.
+TEST_F(TrackerTest, RelocalizesInAnotherMapOfTheAtlas) {
+  const size_t n = world_.points.size();
+  std::mt19937_64 rng(11);
+  for (size_t i = 0; i < n; ++i) {  // The second place: same layout, new looks.
+    world_.points.push_back(world_.points[i] + Eigen::Vector3d(100, 0, 0));
+    world_.descriptors.push_back(test::RandomDescriptor(&rng));
+    world_.angles_deg.push_back(world_.angles_deg[i]);
+    world_.octave_distance.push_back(world_.octave_distance[i]);
+  }
+  const auto far_pose = [](double t) {
+    Rigid3d p = PathPose(t);
+    p.translation -= p.rotation * Eigen::Vector3d(100, 0, 0);
+    return p;
+  };
+  TrackerOptions options;
+  options.min_keyframes_to_keep_map = 0;
+  options.reinit_after_frames = 5;
+  auto tracker = MakeTracker(options);
+  std::vector<TrackOutput> first = test::RunSequence(tracker.get(), &owner_, PathFrames(0, 30));
+  const MapSnapshot first_map = owner_.Snapshot();
+  ASSERT_EQ(first_map->id(), 0);
+  std::vector<TrackOutput> outputs;
+  const auto run = [&](frame_t id, const Rigid3d& pose) {
+    outputs.push_back(tracker->Track(Render(id, pose).frame, owner_.Snapshot(), {first_map}, true));
+    owner_.Apply(outputs.back());
+  };
+  for (frame_t id = 30; id < 40; ++id) {
+    outputs.push_back(tracker->Track(test::GarbageFrame(id, id * kDt).frame, owner_.Snapshot(),
+                                     {first_map}, true));
+  }
+  for (frame_t id = 40; id < 80; ++id) run(id, far_pose(static_cast<double>(id - 40)));
+  ASSERT_EQ(owner_.Snapshot()->id(), 1) << "no second map at the far place";
+  ASSERT_EQ(outputs.back().record.map_id, 1);
+  for (frame_t id = 80; id < 100; ++id) run(id, PathPose(static_cast<double>(id - 70)));
+
+  frame_t relocalized = kInvalidFrameId;
+  for (const TrackOutput& out : outputs) {
+    for (const EventRecord& e : out.events) {
+      if (e.type == EventType::kRelocalization && e.map_id == 0 && relocalized == kInvalidFrameId) {
+        relocalized = e.frame_id;
+        EXPECT_NE(e.detail.find("lost in map 1"), std::string::npos) << e.detail;
+      }
+    }
+  }
+  ASSERT_NE(relocalized, kInvalidFrameId);
+  EXPECT_LE(relocalized, 83);  // Within a few frames of coming back.
+  // From then on tracked in the first map, where that map puts the camera.
+  const std::optional<Sim3d> world_from_first = AlignMap(first, 0);
+  ASSERT_TRUE(world_from_first.has_value());
+  int tracked = 0;
+  for (const TrackOutput& out : outputs) {
+    const FrameRecord& r = out.record;
+    if (r.frame_id < relocalized) continue;
+    ASSERT_EQ(r.status, FrameStatus::kTracked) << r.frame_id;
+    EXPECT_EQ(r.map_id, 0);
+    const Eigen::Vector3d c = *world_from_first * CenterOf(*r.cam_from_world);
+    EXPECT_LT((c - CenterOf(truth_.at(r.frame_id))).norm(), 0.05) << r.frame_id;
+    ++tracked;
+  }
+  EXPECT_GE(tracked, 15);
+}
+
 TEST_F(TrackerTest, StaleSnapshotsAsInThreadedMode) {
   // The owner lags: the tracker sees the map as it was three frames ago
   // (null right after the initialization), as when local mapping runs in

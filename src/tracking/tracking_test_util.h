@@ -304,6 +304,28 @@ class TestMapOwner {
   const MapSnapshot& Snapshot() const { return map_; }
   int num_points_created = 0;
 
+  // As a map merge does (mapping/map_merge.h): the map becomes map
+  // `new_id`, moved by `new_from_old`, which records the merge.
+  void MergeInto(map_t new_id, const Sim3d& new_from_old, frame_t frame) {
+    auto moved = std::make_shared<Map>(new_id);
+    for (const auto& [id, point] : map_->points()) {
+      MapPoint p = point;
+      p.observations.clear();
+      p.position = new_from_old * p.position;
+      moved->AddPoint(std::move(p));
+    }
+    for (frame_t id : map_->KeyframeIds()) {
+      Keyframe kf = map_->keyframe(id);
+      kf.cam_from_world = MovePose(kf.cam_from_world, new_from_old);
+      moved->AddKeyframe(std::move(kf));
+    }
+    for (const auto& [id, point] : moved->points()) {
+      moved->UpdateNormalAndDepth(id, TestScaleFactors());
+    }
+    moved->AddMergedMap({map_->id(), frame, new_from_old});
+    map_ = std::move(moved);
+  }
+
   int num_maps = 0;
   int num_keyframes = 0;  // Keyframe proposals applied.
   int num_stats = 0;

@@ -1,0 +1,45 @@
+// Map merging (ORB-SLAM3's LoopClosing::MergeLocal, monocular): when a
+// keyframe of the active map is recognized in an older map
+// (loop_detection.h, DetectedMerge), every keyframe and point of the active
+// map moves into the older one through the Sim(3) of the recognition, scale
+// included, and the scene points the Sim(3) matched become one (the older
+// map's). The caller then fuses duplicates around the keyframe and adjusts
+// the welding window (the keyframe and its new neighbours) by local BA.
+//
+// The older map survives: its frame, its gauge keyframe, its ids. All
+// changes go through the MapEditor of the surviving map, so they reach the
+// database as one MapDelta (moved points upserted with the survivor's map
+// id, moved keyframes as new keyframes with their new poses).
+//
+// Thread safety: none (the map owner's thread). Deterministic.
+#pragma once
+
+#include <vector>
+
+#include "mapping/loop_detection.h"
+#include "mapping/map_editor.h"
+
+namespace slamdb {
+
+struct MapMergeOptions {
+  // Recognitions with fewer Sim(3) inliers are not merged (as loops are not
+  // corrected: loop_correction.h).
+  int min_inliers = 40;
+
+  bool Check() const { return min_inliers >= 0; }
+};
+
+struct MapMergeReport {
+  bool merged = false;
+  int moved_keyframes = 0;
+  int moved_points = 0;
+  int merged_points = 0;  // Sim(3) matches made one point.
+};
+
+// Moves `from` (the keyframe's map of `merge`, not the editor's) into the
+// editor's map (merge.into_map_id). `from` is left as it was; the caller
+// drops it. Preconditions: the two maps share no keyframe or point id.
+MapMergeReport MergeMaps(const DetectedMerge& merge, const Map& from,
+                         const MapMergeOptions& options, MapEditor* into);
+
+}  // namespace slamdb

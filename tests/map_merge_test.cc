@@ -1,0 +1,106 @@
+// Map merging end to end: slamdb_synth renders a room circled by an
+// outward-looking camera (exact ground truth), slamdb_compose cuts a jump
+// into it (frames 0-250, then 500-999: the camera reappears on the far side,
+// where the first map never looked), so relocalization fails and a second
+// map begins; when the camera comes round to where the first map began, the
+// second map is recognized in it and merged. slamdb_run --sequential twice,
+// with and without merging: one map at the end, every frame in it, the
+// merge in the database, and the ATE under one Sim(3) over the whole run far
+// below the run whose maps stay apart.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <string>
+
+#include "db/database.h"
+#include "temp_dir_test.h"
+#include "test_paths.h"
+#include "test_util.h"
+#include "util/output_path.h"
+#include "util/yaml.h"
+
+namespace slamdb {
+namespace {
+
+std::string Tool(const std::string& name) {
+  return std::string(SLAMDB_TOOLS_DIR) + "/" + name;
+}
+
+class MapMergeTest : public TempDirTest {
+ protected:
+  MapMergeTest() : TempDirTest("slamdb_map_merge_test_") {}
+
+  // Renders the room (56 s here) and cuts the jump into it.
+  void MakeJump() {
+    const CommandResult synth = RunCommand(
+        Tool("slamdb_synth") + " --out " + Path("room") +
+        " --loop --frames 1000 --width 480 --height 360 2>&1");
+    ASSERT_EQ(synth.exit_code, 0) << synth.output;
+    const CommandResult compose = RunCommand(Tool("slamdb_compose") + " --in " + Path("room") +
+                                             " --out " + Path("jump") +
+                                             " --ranges 0:250,500:999 2>&1");
+    ASSERT_EQ(compose.exit_code, 0) << compose.output;
+  }
+
+  // slamdb_run --sequential on the jump, merging or not; its summary.
+  std::map<std::string, std::string> Run(bool merge_maps) {
+    const std::string config = Path("config.yaml");
+    std::ofstream(config) << "mapping:\n  merge_maps: " << (merge_maps ? "true" : "false")
+                          << "\n";
+    const std::string seq = Path("jump");
+    const CommandResult r = RunCommand(
+        Tool("slamdb_run") + " --dataset " + seq + " --db " + Path("run.db") +
+        " --gt " + seq + "/groundtruth.txt --sequential --overwrite --config " + config +
+        " --summary-json " + Path("s.json") + " 2>&1");
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    std::cout << r.output;
+    const YamlNode root = ParseYaml(ReadFileToString(Path("s.json")), Path("s.json"));
+    std::map<std::string, std::string> out;
+    for (size_t i = 0; i < root.size(); ++i) out[root.keys()[i]] = root[i].AsString();
+    return out;
+  }
+};
+
+TEST_F(MapMergeTest, TheSecondMapIsMergedIntoTheFirstWhenTheCameraComesBack) {
+  MakeJump();
+  std::map<std::string, std::string> apart = Run(/*merge_maps=*/false);
+  ASSERT_FALSE(apart.empty());
+  // The premise: the jump forces a second map, and apart they do not fit one
+  // frame.
+  EXPECT_EQ(apart.at("maps_at_end"), "2");
+  const double apart_ate = std::stod(apart.at("ate_global_rmse_m"));
+
+  std::map<std::string, std::string> merged = Run(/*merge_maps=*/true);
+  ASSERT_FALSE(merged.empty());
+  EXPECT_EQ(merged.at("maps"), "2");
+  EXPECT_EQ(merged.at("merges"), "1");
+  EXPECT_EQ(merged.at("maps_at_end"), "1");
+  const double merged_ate = std::stod(merged.at("ate_global_rmse_m"));
+  // Measured: 0.62 m apart, 0.12 m merged (per map, 0.11-0.12 m either way:
+  // the 90 frames recovered before the first initialization dominate).
+  EXPECT_LT(merged_ate, 0.4 * apart_ate) << apart_ate;
+  EXPECT_LT(std::stod(merged.at("overall_tcr")), 1.0001);
+  EXPECT_GE(std::stod(merged.at("overall_tcr")), 0.99);
+
+  // The database: every posed frame in the surviving map, the merge's row
+  // and event, the view of the maps left.
+  const Database db(Path("run.db"), Database::Mode::kReadOnly);
+  const std::vector<MapMergeRecord> merges = db.ReadMapMerges();
+  ASSERT_EQ(merges.size(), 1u);
+  EXPECT_EQ(merges[0].from_map_id, 1);
+  EXPECT_EQ(merges[0].into_map_id, 0);
+  EXPECT_GE(merges[0].num_inliers, 40);
+  EXPECT_GT(merges[0].into_from_from.scale, 0);
+  const CommandResult sql = RunCommand(
+      "sqlite3 " + Path("run.db") +
+      " \"SELECT count(*) FROM maps_at_end; SELECT count(DISTINCT map_id) FROM frames"
+      " WHERE qw IS NOT NULL; SELECT count(*) FROM events WHERE type = 'merge';"
+      " SELECT count(*) FROM map_points WHERE map_id = 1; PRAGMA integrity_check;\"");
+  EXPECT_EQ(sql.output, "1\n1\n1\n0\nok\n");
+}
+
+}  // namespace
+}  // namespace slamdb
