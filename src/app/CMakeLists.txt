@@ -32,5 +32,5 @@ target_link_libraries(slamdb_app PUBLIC slamdb_db slamdb_eval slamdb_export slam
 target_compile_definitions(slamdb_app PRIVATE SLAMDB_VERSION="${PROJECT_VERSION}")
 
 slamdb_add_test(app_test
-  SOURCES config_test.cc frame_pose_links_test.cc
+  SOURCES config_test.cc frame_pose_links_test.cc merged_maps_test.cc
   LIBS slamdb_app)
