@@ -4,7 +4,9 @@
 #               (-O1); the ctest suite runs on it, tools included, and any
 #               report (leaks too) fails the test that triggered it. Left out
 #               unless SLAMDB_ASAN_ALL=1: eight runs over long stretches of
-#               real sequences, the sample re-render and the self-calibration
+#               real sequences, the sample re-render, the two runs of a
+#               1,000-frame synthetic room with a merge (its code runs under
+#               ASan in LoopDetectionTest and TrackerTest) and the self-calibration
 #               of a wrong camera (one global BA, 100 s under ASan; the unit
 #               tests of RefineIntrinsics run the same code): the slowest under
 #               ASan (the whole suite took 23.5 min of ctest here); the
@@ -31,6 +33,7 @@ if [ "$PART" = all ] || [ "$PART" = asan ]; then
   cmake --build build-asan -j2
   long='^(RunToolTest\.(VamrDeskInitializesEarlyAndTracksAccurately|KittiIsTrackedThroughout|KittiWithAMovingObjectIsTrackedThroughout)'
   long+='|DataSample\.ShippedSequenceIsWhatSlamdbSynthRenders'
+  long+='|MapMergeTest\.TheSecondMapIsMergedIntoTheFirstWhenTheCameraComesBack'
   long+='|MapReuseTest\.LocalizesALaterStretchInTheMapOfAnEarlierRun'
   long+='|CrashTest\.ResumedRunMatchesAnUninterruptedOne'
   long+='|ColmapCheckToolTest\.(KittiPrefix|VamrPrefix).*'
