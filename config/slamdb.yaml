@@ -51,8 +51,13 @@ tracking:
   # a new initialization starts at once (ORB-SLAM resets such a map).
   min_keyframes_to_keep_map: 5
   # After this many consecutive failed relocalizations a new map is
-  # initialized (0: never give up on the lost map).
-  reinit_after_frames: 30
+  # initialized (0: never give up on the lost map). 1: the new map's
+  # initialization starts with the first failed frame while every frame is
+  # still relocalized in the lost map (and the other maps), and the first to
+  # succeed wins. kitti00_200 occluded for 2 s at frame 100: the new map
+  # starts on the first clean frame (30: 11 frames later); the 14 runs of
+  # tools/recovery_bench.sh and the plain sequences are unchanged.
+  reinit_after_frames: 1
   # Until that new map is made, each frame is first relocalized in the lost
   # map, and tracking goes on there when it works.
   relocalize_while_initializing: true
@@ -115,7 +120,7 @@ mapping:
   # in an older map moves the active map into it (Sim(3), scale included),
   # fuses the points both saw and adjusts the welding window; events of type
   # merge, rows in map_merges. On a synthetic room circled after a jump that
-  # forced a second map: one map at the end, global ATE 0.62 -> 0.12 m.
+  # forced a second map: one map at the end, global ATE 0.52 -> 0.13 m.
   merge_maps: true
   # Merges with fewer Sim(3) inliers are not made.
   merge_min_inliers: 40

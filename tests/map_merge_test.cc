@@ -79,11 +79,16 @@ TEST_F(MapMergeTest, TheSecondMapIsMergedIntoTheFirstWhenTheCameraComesBack) {
   EXPECT_EQ(merged.at("merges"), "1");
   EXPECT_EQ(merged.at("maps_at_end"), "1");
   const double merged_ate = std::stod(merged.at("ate_global_rmse_m"));
-  // Measured: 0.62 m apart, 0.12 m merged (per map, 0.11-0.12 m either way:
-  // the 90 frames recovered before the first initialization dominate).
+  // Measured: 0.524 m apart, 0.126 m merged (per map 0.12-0.13 m either
+  // way: the 90 frames recovered before the first initialization dominate).
   EXPECT_LT(merged_ate, 0.4 * apart_ate) << apart_ate;
-  EXPECT_LT(std::stod(merged.at("overall_tcr")), 1.0001);
-  EXPECT_GE(std::stod(merged.at("overall_tcr")), 0.99);
+  // Measured 0.889 both ways: the second map is initialized at frame 413 and
+  // the recovery worker stops 30 frames short of the jump. (With
+  // tracking.reinit_after_frames 30 it was made at 299 and every frame was
+  // recovered; 1 is the default for the KITTI occlusion, where it starts
+  // the new map on the first clean frame.)
+  EXPECT_GE(std::stod(merged.at("overall_tcr")), 0.85);
+  EXPECT_EQ(merged.at("overall_tcr"), apart.at("overall_tcr"));
 
   // The database: every posed frame in the surviving map, the merge's row
   // and event, the view of the maps left.

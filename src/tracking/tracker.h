@@ -106,7 +106,11 @@ struct TrackerOptions {
   int min_keyframes_to_keep_map = 5;
   // After this many consecutive failed relocalizations a new map is
   // initialized (MapReason::kReinit); 0 never gives up on the lost map.
-  int reinit_after_frames = 30;
+  // With 1 and relocalize_while_initializing, relocalization (in every map)
+  // and the new initialization run side by side from the first failure:
+  // the first to succeed wins (ORB-SLAM3 waits 3 s, then starts a new map
+  // and relies on merging).
+  int reinit_after_frames = 1;
   // While that new map is not yet initialized, every frame is first
   // relocalized in the lost map, and tracking goes on there when it works:
   // a camera that comes back to the mapped scene after a long blackout

@@ -362,9 +362,13 @@ TEST_F(TrackerTest, LostOnGarbageAndRelocalizedOnAKnownView) {
   EXPECT_EQ(lost[0].record.reason, FailureReason::kTooFewMatches);
   EXPECT_EQ(CountEvents(lost, EventType::kLost), 1);
   EXPECT_EQ(FirstEventFrame(lost, EventType::kLost), 70);
+  // The first failed relocalization starts a new initialization too
+  // (reinit_after_frames 1): later frames carry the initializer's reason,
+  // and are still relocalized in the lost map first.
+  EXPECT_EQ(lost[1].record.reason, FailureReason::kRelocalizationFailed);
   for (size_t i = 1; i < lost.size(); ++i) {
     EXPECT_EQ(lost[i].record.status, FrameStatus::kLost);
-    EXPECT_EQ(lost[i].record.reason, FailureReason::kRelocalizationFailed);
+    EXPECT_NE(lost[i].record.reason, FailureReason::kNone);
     EXPECT_TRUE(lost[i].proposals.empty());
   }
 
