@@ -79,7 +79,7 @@ TEST_F(MapMergeTest, TheSecondMapIsMergedIntoTheFirstWhenTheCameraComesBack) {
   EXPECT_EQ(merged.at("merges"), "1");
   EXPECT_EQ(merged.at("maps_at_end"), "1");
   const double merged_ate = std::stod(merged.at("ate_global_rmse_m"));
-  // Measured: 0.524 m apart, 0.126 m merged (per map 0.12-0.13 m either
+  // Measured: 0.524 m apart, 0.127 m merged (per map 0.12-0.13 m either
   // way: the 90 frames recovered before the first initialization dominate).
   EXPECT_LT(merged_ate, 0.4 * apart_ate) << apart_ate;
   // Measured 0.889 both ways: the second map is initialized at frame 413 and
@@ -103,8 +103,12 @@ TEST_F(MapMergeTest, TheSecondMapIsMergedIntoTheFirstWhenTheCameraComesBack) {
       "sqlite3 " + Path("run.db") +
       " \"SELECT count(*) FROM maps_at_end; SELECT count(DISTINCT map_id) FROM frames"
       " WHERE qw IS NOT NULL; SELECT count(*) FROM events WHERE type = 'merge';"
-      " SELECT count(*) FROM map_points WHERE map_id = 1; PRAGMA integrity_check;\"");
-  EXPECT_EQ(sql.output, "1\n1\n1\n0\nok\n");
+      " SELECT count(*) FROM map_points WHERE map_id = 1;"
+      " SELECT count(*) FROM (SELECT frame_id, keypoint_idx FROM observations"
+      " GROUP BY frame_id, keypoint_idx HAVING count(*) > 1); PRAGMA integrity_check;\"");
+  // The last count: no keypoint observes two points (the points made one by
+  // the merge are culled in the database too).
+  EXPECT_EQ(sql.output, "1\n1\n1\n0\n0\nok\n");
 }
 
 }  // namespace

@@ -1,7 +1,5 @@
 #include "app/frame_pose_links.h"
 
-#include <set>
-
 #include "util/check.h"
 
 namespace slamdb {
@@ -44,23 +42,27 @@ void FramePoseLinks::EraseKeyframe(frame_t keyframe) {
 }
 
 void FramePoseLinks::AddFrameLink(frame_t frame, frame_t keyframe,
-                                  const Rigid3d& cam_from_keyframe) {
+                                  const Rigid3d& cam_from_keyframe, map_t map) {
   std::lock_guard<std::mutex> lock(mutex_);
-  frames_.push_back({frame, keyframe, cam_from_keyframe});
+  if (map == kInvalidMapId) {
+    auto it = keyframes_.find(keyframe);
+    if (it != keyframes_.end()) map = it->second.map;
+  }
+  frames_.push_back({frame, keyframe, cam_from_keyframe, map});
 }
 
 void FramePoseLinks::MergeMap(map_t from, map_t into, const Sim3d& into_from_from) {
   std::lock_guard<std::mutex> lock(mutex_);
-  std::set<frame_t> moved;
   for (auto& [id, e] : keyframes_) {
     if (e.map != from) continue;
-    moved.insert(id);
     e.map = into;
     e.cam_from_world = MovePose(e.cam_from_world, into_from_from);
     e.cam_from_parent.translation *= into_from_from.scale;
   }
   for (FrameLink& link : frames_) {
-    if (moved.count(link.keyframe)) link.cam_from_keyframe.translation *= into_from_from.scale;
+    if (link.map != from) continue;
+    link.map = into;
+    link.cam_from_keyframe.translation *= into_from_from.scale;
   }
 }
 

@@ -38,10 +38,15 @@ class FramePoseLinks {
   void EraseKeyframe(frame_t keyframe);
   // Map `from` was merged into `into` through `into_from_from`: its
   // keyframes' poses move with it (the surviving ones get theirs from the
-  // merge's delta too), relative poses to them scale with it.
+  // merge's delta too), links in its units scale with it (a link added in
+  // the survivor's units before this call, by a tracker that already
+  // followed the merge, does not).
   void MergeMap(map_t from, map_t into, const Sim3d& into_from_from);
-  // `frame`'s pose is cam_from_keyframe * the keyframe's final pose.
-  void AddFrameLink(frame_t frame, frame_t keyframe, const Rigid3d& cam_from_keyframe);
+  // `frame`'s pose is cam_from_keyframe * the keyframe's final pose;
+  // `map` is the map in whose units cam_from_keyframe is (default: the
+  // keyframe's map as of now).
+  void AddFrameLink(frame_t frame, frame_t keyframe, const Rigid3d& cam_from_keyframe,
+                    map_t map = kInvalidMapId);
 
   // The latest pose of a keyframe ever set, culled ones included.
   std::optional<Rigid3d> KeyframePose(frame_t keyframe) const;
@@ -63,6 +68,7 @@ class FramePoseLinks {
     frame_t frame = kInvalidFrameId;
     frame_t keyframe = kInvalidFrameId;
     Rigid3d cam_from_keyframe;
+    map_t map = kInvalidMapId;  // Whose units cam_from_keyframe is in.
   };
 
   // The final pose of a keyframe, through its chain of parents.

@@ -112,6 +112,17 @@ TEST(FramePoseLinksTest, FramesOfAMergedMapMoveWithItsSimilarity) {
   const Eigen::Vector3d seen = frame * world;
   EXPECT_LT((final_poses.at(12) * (s * world) - s.scale * seen).norm(), 1e-9);
   ExpectPoseNear(final_poses.at(22), Pose(0.1, 0.1, 0, 0) * other);
+  // A link added in the survivor's units after the move is not scaled by a
+  // later merge of another map.
+  links.AddFrameLink(14, 10, Pose(0.1, 0.2, 0, 0), 2);
+  links.MergeMap(1, 2, s);
+  bool found = false;
+  for (const auto& [id, pose] : links.FinalPoses()) {
+    if (id != 14) continue;
+    found = true;
+    ExpectPoseNear(pose, Pose(0.1, 0.2, 0, 0) * MovePose(kf, s));
+  }
+  EXPECT_TRUE(found);
   // Culled keyframes of the moved map now chain to survivors of the new one.
   links.EraseKeyframe(10);
   EXPECT_EQ(Final(links).count(10), 1u);

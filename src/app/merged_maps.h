@@ -3,10 +3,11 @@
 // has just merged into another (they worked from an older snapshot). Such a
 // frame is written in the surviving map, its poses moved by the merge.
 //
-// Thread-safe. The caller that pushes a merge's database writes and the
-// callers that push frame rows hold mutex() around Add / Survivor and their
-// push, so every frame row lands either before the merge's rows move (and is
-// moved with them) or after it, already in the surviving map.
+// Thread safety: callers hold mutex(). The caller that pushes a merge's
+// database writes and the callers that push frame rows hold it around Add /
+// Survivor and their push, so every frame row lands either before the
+// merge's rows move (and is moved with them) or after it, already in the
+// surviving map.
 #pragma once
 
 #include <map>

@@ -254,7 +254,7 @@ struct SlamSystem::Impl {
           Rigid3d link = f.cam_from_world *
                          map_->keyframe(f.best_keyframe).cam_from_world.Inverse();
           link.translation *= moved.scale;
-          impl_->pose_links.AddFrameLink(f.frame_id, f.best_keyframe, link);
+          impl_->pose_links.AddFrameLink(f.frame_id, f.best_keyframe, link, map_id);
         }
       }
       std::lock_guard<std::mutex> lock(impl_->times_mutex);
@@ -617,8 +617,9 @@ struct SlamSystem::Impl {
       if (auto kf = KeyframePose(record.reference_keyframe_id, snapshot)) {
         // Both in the snapshot's map; a merge since then scales the link.
         Rigid3d link = *record.cam_from_world * kf->Inverse();
-        link.translation *= merged_maps.Survivor(record.map_id).second.scale;
-        pose_links.AddFrameLink(frame_id, record.reference_keyframe_id, link);
+        const auto [survivor, moved] = merged_maps.Survivor(record.map_id);
+        link.translation *= moved.scale;
+        pose_links.AddFrameLink(frame_id, record.reference_keyframe_id, link, survivor);
       }
     }
     merged_maps.MoveToSurvivor(&record);

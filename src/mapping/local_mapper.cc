@@ -32,7 +32,10 @@ struct LocalMapper::Impl {
                                        o.min_covisibility_weight)),
         ids(id_source) {
     if (o.vocabulary != nullptr) {
-      loops = std::make_unique<LoopDetector>(o.loop_detection, o.vocabulary, context);
+      LoopDetectionOptions detection = o.loop_detection;
+      // A recognition too weak to merge does not stop the search.
+      detection.min_merge_inliers = o.map_merge.min_inliers;
+      loops = std::make_unique<LoopDetector>(detection, o.vocabulary, context);
     }
   }
 
@@ -297,6 +300,31 @@ void LocalMapper::Impl::AdjustWholeMap(const MapEntry& entry, MapEditor* editor)
   report.global_ba_ms = timer.ElapsedMs();
 }
 
+namespace {
+
+// Both maps' recently triangulated points stay watched by point culling,
+// each as old (in keyframes inserted since) as it was; the survivor's
+// counter goes on from both maps' keyframes.
+void MergeRecentPoints(MapEntry* from, MapEntry* into) {
+  const int64_t n_from = from->num_keyframes_inserted, n_into = into->num_keyframes_inserted;
+  std::vector<RecentPoint> merged;
+  for (RecentPoint p : into->recent_points) {
+    p.created_index += n_from;
+    merged.push_back(p);
+  }
+  for (RecentPoint p : from->recent_points) {
+    p.created_index += n_into;
+    merged.push_back(p);
+  }
+  std::stable_sort(merged.begin(), merged.end(), [](const RecentPoint& a, const RecentPoint& b) {
+    return a.created_index < b.created_index;
+  });
+  into->recent_points = std::move(merged);
+  into->num_keyframes_inserted = n_into + n_from;
+}
+
+}  // namespace
+
 void LocalMapper::Impl::MergeActiveMap(map_t from_id, frame_t kf_id) {
   const DetectedMerge& merge = *report.merge;
   MapEntry& from = atlas.entry(from_id);
@@ -325,7 +353,7 @@ void LocalMapper::Impl::MergeActiveMap(map_t from_id, frame_t kf_id) {
     into.map.AddMergedMap({m.map_id, m.frame_id, merge.into_from_from * m.this_from_merged});
   }
   into.map.AddMergedMap({from_id, kf_id, merge.into_from_from});
-  into.num_keyframes_inserted += from.num_keyframes_inserted;
+  MergeRecentPoints(&from, &into);
 
   MergeChange change;
   change.record = {from_id, merge.into_map_id, kf_id, merge.match.loop_keyframe_id,

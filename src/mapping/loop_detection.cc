@@ -40,7 +40,7 @@ bool LoopDetectionOptions::Check() const {
   return min_keyframes >= 0 && min_keyframes_since_loop >= 0 && consistency >= 0 &&
          candidates.Check() &&
          node_levels_up >= 0 && matching.Check() && min_matches >= 3 && sim3.Check() &&
-         min_keyframes_to_merge >= 1;
+         min_keyframes_to_merge >= 1 && min_merge_inliers >= 0;
 }
 
 LoopDetector::LoopDetector(const LoopDetectionOptions& options,
@@ -140,7 +140,7 @@ std::optional<DetectedMerge> LoopDetector::FindMerge(const Map& map, frame_t key
     const Map& other = *maps[std::find(candidates.begin(), candidates.end(), candidate) -
                              candidates.begin()];
     std::optional<DetectedLoop> match = Verify(map, keyframe_id, bow, other, candidate);
-    if (!match) continue;
+    if (!match || match->num_inliers < options_.min_merge_inliers) continue;
     DetectedMerge merge;
     merge.into_map_id = other.id();
     // x_into = T_b^-1 S^-1 T_a x: through both keyframes' cameras.

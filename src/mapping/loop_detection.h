@@ -51,9 +51,12 @@ struct LoopDetectionOptions {
   // Map-point matches needed to try a Sim(3) (ORB-SLAM: 20).
   int min_matches = 20;
   Sim3Options sim3;
-  // Merges are looked for once both maps have this many keyframes (a map
-  // that has just begun is merged as soon as its Sim(3) is reliable).
+  // Merges are looked for once both maps have this many keyframes (fewer
+  // than loops need: a map that has just begun should join an old one soon).
   int min_keyframes_to_merge = 5;
+  // A recognition in another map with fewer Sim(3) inliers is no merge, and
+  // the next candidate is tried (LocalMapper sets it to MapMergeOptions').
+  int min_merge_inliers = 40;
 
   bool Check() const;
 };

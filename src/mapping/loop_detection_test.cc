@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <set>
 
 #include "place/shipped_vocabulary.h"
 
@@ -276,8 +277,31 @@ TEST_F(LoopDetectionTest, ASecondMapSeeingAnOldPlaceMergesIntoTheFirst) {
   }
   EXPECT_TRUE(sees_old);
   const MapDelta delta = editor.Finish();
-  EXPECT_EQ(delta.new_keyframes.size(), truths.size());
+  // The moved rows exist (the database moves them): the delta has their new
+  // poses and positions, the points made one as culled and their moved
+  // observations, no new keyframe.
+  EXPECT_TRUE(delta.new_keyframes.empty());
+  EXPECT_EQ(delta.keyframe_poses.size(), truths.size());
+  EXPECT_EQ(delta.culled_points.size(), static_cast<size_t>(report.merged_points));
+  for (point3d_t pid : delta.culled_points) EXPECT_FALSE(map_.HasPoint(pid));
   for (const MapPointRecord& p : delta.upserted_points) EXPECT_EQ(p.map_id, 0);
+  for (const auto& [pid, kf] : delta.erased_observations) {
+    EXPECT_FALSE(map_.HasPoint(pid) && map_.point(pid).observations.count(kf)) << pid;
+  }
+  // Every live observation of a moved keyframe is in the database after the
+  // move plus the delta: unchanged (the moved row) or added.
+  std::set<std::pair<point3d_t, frame_t>> added;
+  for (const Observation& o : delta.added_observations) added.insert({o.point_id, o.frame_id});
+  for (const auto& [kf, truth] : truths) {
+    const Keyframe& k = map_.keyframe(kf);
+    for (size_t i = 0; i < k.point_ids.size(); ++i) {
+      const point3d_t pid = k.point_ids[i];
+      if (pid == kInvalidPoint3dId) continue;
+      const bool unchanged = second.HasKeyframe(kf) && second.keyframe(kf).point_ids.size() > i &&
+                             second.keyframe(kf).point_ids[i] == pid;
+      EXPECT_TRUE(unchanged || added.count({pid, kf})) << pid << " " << kf;
+    }
+  }
 }
 
 TEST_F(LoopDetectionTest, NoMergeWhenTheOtherMapNeverSawThePlace) {

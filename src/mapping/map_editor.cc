@@ -79,6 +79,25 @@ void MapEditor::AddPoint(MapPoint point) {
   map_->AddPoint(std::move(point));
 }
 
+void MapEditor::AdoptPoint(MapPoint point) {
+  THROW_CHECK(point.observations.empty());
+  point_existed_.emplace(point.id, true);
+  map_->AddPoint(std::move(point));
+}
+
+void MapEditor::AdoptKeyframe(Keyframe keyframe) {
+  const frame_t id = keyframe.frame_id;
+  THROW_CHECK(!map_->HasKeyframe(id));
+  for (size_t k = 0; k < keyframe.point_ids.size(); ++k) {
+    const point3d_t pid = keyframe.point_ids[k];
+    // A point listed twice keeps its last keypoint, in the map as in the
+    // database.
+    if (pid != kInvalidPoint3dId) observation_before_[{pid, id}] = static_cast<int32_t>(k);
+  }
+  map_->AddKeyframe(std::move(keyframe));
+  moved_keyframes_.insert(id);
+}
+
 void MapEditor::AddObservation(point3d_t point_id, frame_t frame_id,
                                int32_t keypoint_idx) {
   const Keyframe& kf = map_->keyframe(frame_id);

@@ -42,6 +42,13 @@ class MapEditor {
   // Map mutations, as the Map functions of the same name.
   void AddKeyframe(Keyframe keyframe);
   void AddPoint(MapPoint point);
+  // The same for a point or keyframe the database already holds (moved in
+  // from another map by a merge, whose rows the database moves itself): it
+  // is journaled as existing, with the observations it brings, so the delta
+  // lists only what changes afterwards (its new position or pose, points
+  // merged away as culled, observations moved or erased).
+  void AdoptPoint(MapPoint point);
+  void AdoptKeyframe(Keyframe keyframe);
   void AddObservation(point3d_t point_id, frame_t frame_id,
                       int32_t keypoint_idx);
   void ErasePoint(point3d_t point_id);

@@ -17,7 +17,8 @@ MapMergeReport MergeMaps(const DetectedMerge& merge, const Map& from,
   const Sim3d& s = merge.into_from_from;
 
   // Points first (without observations), then the keyframes that observe
-  // them: Map::AddKeyframe registers the observations.
+  // them: Map::AddKeyframe registers the observations. Adopted: their rows
+  // exist and the database moves them (Database::WriteMapMerge).
   std::vector<point3d_t> point_ids;
   for (const auto& [id, point] : from.points()) point_ids.push_back(id);
   std::sort(point_ids.begin(), point_ids.end());
@@ -26,13 +27,13 @@ MapMergeReport MergeMaps(const DetectedMerge& merge, const Map& from,
     MapPoint point = from.point(pid);
     point.observations.clear();
     point.position = s * point.position;
-    into->AddPoint(std::move(point));
+    into->AdoptPoint(std::move(point));
   }
   for (frame_t id : from.KeyframeIds()) {
     THROW_CHECK_MSG(!map.HasKeyframe(id), "keyframe " << id << " in both maps");
     Keyframe keyframe = from.keyframe(id);
     keyframe.cam_from_world = MovePose(keyframe.cam_from_world, s);
-    into->AddKeyframe(std::move(keyframe));
+    into->AdoptKeyframe(std::move(keyframe));
   }
   report.moved_keyframes = static_cast<int>(from.NumKeyframes());
   report.moved_points = static_cast<int>(point_ids.size());

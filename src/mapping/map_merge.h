@@ -6,10 +6,12 @@
 // map's). The caller then fuses duplicates around the keyframe and adjusts
 // the welding window (the keyframe and its new neighbours) by local BA.
 //
-// The older map survives: its frame, its gauge keyframe, its ids. All
-// changes go through the MapEditor of the surviving map, so they reach the
-// database as one MapDelta (moved points upserted with the survivor's map
-// id, moved keyframes as new keyframes with their new poses).
+// The older map survives: its frame, its gauge keyframe, its ids. The
+// database moves the merged map's rows itself (Database::WriteMapMerge);
+// the moved points and keyframes are adopted by the surviving map's
+// MapEditor as existing, so its MapDelta lists what changes after the move:
+// positions and poses (all of them), the points made one as culled, their
+// observations moved.
 //
 // Thread safety: none (the map owner's thread). Deterministic.
 #pragma once

@@ -194,6 +194,13 @@ TrackOutput Tracker::Impl::Track(const Frame& frame,
       map_ = active_map;
     }
     others_.clear();
+    std::map<map_t, Relocalizer> relocalizers;  // Only for maps still there.
+    for (const MapSnapshot& other : other_maps) {
+      if (other == nullptr) continue;
+      auto it = other_relocalizers_.find(other->id());
+      if (it != other_relocalizers_.end()) relocalizers.emplace(it->first, std::move(it->second));
+    }
+    other_relocalizers_ = std::move(relocalizers);
     for (const MapSnapshot& other : other_maps) {
       if (other == nullptr) continue;
       // The tracker's map may be one of them until its proposals make it
@@ -487,6 +494,8 @@ bool Tracker::Impl::TryRelocalize(const Frame& frame, bool mapping_idle,
     lost_map = map_id;
     map_id = map_->id();
     keyframes_in_map = static_cast<int>(map_->NumKeyframes());
+    out->record.rough_cam_from_world = result.pnp_cam_from_world;
+    reference_pending = false;  // A keyframe proposed to the lost map.
   }
   if (relocalize_in_lost_map) {
     // The new map's initialization is dropped: nothing of it was proposed.
