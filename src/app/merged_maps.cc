@@ -19,6 +19,12 @@ std::pair<map_t, Sim3d> MergedMaps::Survivor(map_t map_id) const {
   return {map_id, moved};
 }
 
+map_t MergedMaps::MoveToSurvivor(map_t map_id, Rigid3d* cam_from_world) const {
+  const auto [survivor, moved] = Survivor(map_id);
+  if (survivor != map_id) *cam_from_world = MovePose(*cam_from_world, moved);
+  return survivor;
+}
+
 void MergedMaps::MoveToSurvivor(FrameRecord* record) const {
   if (record->map_id == kInvalidMapId) return;
   const auto [survivor, moved] = Survivor(record->map_id);

@@ -30,6 +30,9 @@ class MergedMaps {
   // (map_id itself and the identity when it was not merged). Caller holds
   // mutex().
   std::pair<map_t, Sim3d> Survivor(map_t map_id) const;
+  // A pose in map `map_id` as a pose in its surviving map, which it returns.
+  // Caller holds mutex().
+  map_t MoveToSurvivor(map_t map_id, Rigid3d* cam_from_world) const;
   // The record's map and poses (final and rough) in the surviving map.
   // Caller holds mutex().
   void MoveToSurvivor(FrameRecord* record) const;

@@ -242,19 +242,17 @@ struct SlamSystem::Impl {
       {
         // The worker's map may have been merged since its snapshot.
         std::lock_guard<std::mutex> lock(impl_->merged_maps.mutex());
-        const auto [map_id, moved] = impl_->merged_maps.Survivor(trigger.map_id);
         FrameRecovery moved_f = f;
-        moved_f.cam_from_world = MovePose(f.cam_from_world, moved);
-        impl_->writer.Push([moved_f, map_id = map_id](Database& db) {
+        const map_t map_id =
+            impl_->merged_maps.MoveToSurvivor(trigger.map_id, &moved_f.cam_from_world);
+        impl_->writer.Push([moved_f, map_id](Database& db) {
           WriteFrameRecovery(moved_f, map_id, &db);
         });
         if (f.recovered && !f.is_keyframe && f.best_keyframe != kInvalidFrameId &&
             map_->HasKeyframe(f.best_keyframe)) {
           // Its final pose follows the keyframe, as a tracked frame's does.
-          Rigid3d link = f.cam_from_world *
-                         map_->keyframe(f.best_keyframe).cam_from_world.Inverse();
-          link.translation *= moved.scale;
-          impl_->pose_links.AddFrameLink(f.frame_id, f.best_keyframe, link, map_id);
+          impl_->AddFrameLink(f.frame_id, trigger.map_id, f.cam_from_world, f.best_keyframe,
+                              map_->keyframe(f.best_keyframe).cam_from_world);
         }
       }
       std::lock_guard<std::mutex> lock(impl_->times_mutex);
@@ -514,6 +512,43 @@ struct SlamSystem::Impl {
     ++times.merges;
   }
 
+  // The tracker's rows of one frame (the row updates, then the frame), each
+  // moved to the surviving map if its map was merged since the tracker's
+  // snapshot, and the frame's link to its reference keyframe; returns the
+  // frame's map.
+  map_t PushFrameRows(const std::vector<TrackOutput::RowUpdate>& row_updates,
+                      const MapSnapshot& snapshot, FrameRecord record) {
+    std::lock_guard<std::mutex> lock(merged_maps.mutex());
+    for (TrackOutput::RowUpdate u : row_updates) {
+      u.map_id = merged_maps.MoveToSurvivor(u.map_id, &u.cam_from_world);
+      writer.Push([u](Database& db) {
+        db.UpdateFrameTracked(u.frame_id, u.map_id, u.cam_from_world, u.is_keyframe);
+      });
+    }
+    if (record.status == FrameStatus::kTracked && !record.is_keyframe &&
+        record.cam_from_world && record.reference_keyframe_id != kInvalidFrameId) {
+      if (auto kf = KeyframePose(record.reference_keyframe_id, snapshot)) {
+        AddFrameLink(record.frame_id, record.map_id, *record.cam_from_world,
+                     record.reference_keyframe_id, *kf);
+      }
+    }
+    merged_maps.MoveToSurvivor(&record);
+    const map_t map_id = record.map_id;
+    writer.PushFrame(std::move(record));
+    return map_id;
+  }
+
+  // Links a frame to a keyframe, both posed in map `map_id` (a merge since
+  // scales the link to the surviving map's units). Caller holds
+  // merged_maps.mutex().
+  void AddFrameLink(frame_t frame_id, map_t map_id, const Rigid3d& cam_from_world,
+                    frame_t keyframe_id, const Rigid3d& keyframe_from_world) {
+    Rigid3d link = cam_from_world * keyframe_from_world.Inverse();
+    const auto [survivor, moved] = merged_maps.Survivor(map_id);
+    link.translation *= moved.scale;
+    pose_links.AddFrameLink(frame_id, keyframe_id, link, survivor);
+  }
+
   std::optional<Rigid3d> KeyframePose(frame_t id, const MapSnapshot& map) {
     if (map && map->HasKeyframe(id)) return map->keyframe(id).cam_from_world;
     return pose_links.KeyframePose(id);
@@ -529,6 +564,39 @@ struct SlamSystem::Impl {
     // is called from here once. Its delta is dropped: the rows exist.
     mapper.Process(InitialMapProposal{std::move(map), MapReason::kResume});
     tracker.ResumeLost(mapper.Snapshot(), last_frame_id);
+  }
+
+  // One live frame in the stage totals and counts: `tracked` rows turned
+  // tracked, the frame's map (kInvalidMapId: none).
+  void CountFrame(int64_t tracked, map_t map_id, double read_ms, double extract_ms,
+                  double track_ms, const TrackTimings& t) {
+    std::lock_guard<std::mutex> lock(times_mutex);
+    ++times.frames;
+    ++counts.frames;
+    counts.tracked += tracked;
+    if (map_id != kInvalidMapId) counts.map_id = map_id;
+    times.read_ms += read_ms;
+    times.extract_ms += extract_ms;
+    times.initialize_ms += t.initialize_ms;
+    times.frame_ms += t.frame_ms;
+    times.local_map_ms += t.local_map_ms;
+    times.search_ms += t.search_ms;
+    times.pose_ms += t.pose_ms;
+    times.relocalize_ms += t.relocalize_ms;
+    times.keyframe_ms += t.keyframe_ms;
+    times.track_ms += track_ms;
+  }
+
+  // Decodes the frame's image; false (and why) when it is unreadable or of
+  // another size than the camera's: one odd image mid-sequence costs that
+  // frame, not the run.
+  bool ReadFrameImage(const std::string& image_file, cv::Mat* grey, std::string* error) const {
+    if (!ReadGreyImage(image_file, grey, error)) return false;
+    if (grey->cols == camera.width && grey->rows == camera.height) return true;
+    *error = "image is " + std::to_string(grey->cols) + "x" + std::to_string(grey->rows) +
+             ", the camera " + std::to_string(camera.width) + "x" +
+             std::to_string(camera.height);
+    return false;
   }
 
   void ProcessFrame(frame_t frame_id, double timestamp,
@@ -550,17 +618,10 @@ struct SlamSystem::Impl {
     frame.id = frame_id;
     frame.timestamp = timestamp;
     frame.image_path = image_path;
-    cv::Mat grey;
     std::string error;
     const Timer read;
-    bool readable = ReadGreyImage(image_file, &grey, &error);
-    if (readable && (grey.cols != camera.width || grey.rows != camera.height)) {
-      // One odd image mid-sequence costs that frame, not the run.
-      readable = false;
-      error = "image is " + std::to_string(grey.cols) + "x" + std::to_string(grey.rows) +
-              ", the camera " + std::to_string(camera.width) + "x" +
-              std::to_string(camera.height);
-    }
+    cv::Mat grey;
+    const bool readable = ReadFrameImage(image_file, &grey, &error);
     const double read_ms = read.ElapsedMs();
     const Timer total;
     if (readable) {
@@ -601,63 +662,24 @@ struct SlamSystem::Impl {
         new_map = true;
       }
     }
-    std::unique_lock<std::mutex> merge_lock(merged_maps.mutex());
-    for (TrackOutput::RowUpdate u : out.row_updates) {
-      const auto [survivor, moved] = merged_maps.Survivor(u.map_id);
-      u.map_id = survivor;
-      u.cam_from_world = MovePose(u.cam_from_world, moved);
-      writer.Push([u](Database& db) {
-        db.UpdateFrameTracked(u.frame_id, u.map_id, u.cam_from_world,
-                              u.is_keyframe);
-      });
-    }
-    if (record.status == FrameStatus::kTracked && !record.is_keyframe &&
-        record.cam_from_world &&
-        record.reference_keyframe_id != kInvalidFrameId) {
-      if (auto kf = KeyframePose(record.reference_keyframe_id, snapshot)) {
-        // Both in the snapshot's map; a merge since then scales the link.
-        Rigid3d link = *record.cam_from_world * kf->Inverse();
-        const auto [survivor, moved] = merged_maps.Survivor(record.map_id);
-        link.translation *= moved.scale;
-        pose_links.AddFrameLink(frame_id, record.reference_keyframe_id, link, survivor);
-      }
-    }
-    merged_maps.MoveToSurvivor(&record);
-    const bool frame_tracked = record.status == FrameStatus::kTracked;
-    const map_t frame_map = record.map_id;
     if (!readable) LogWarning(image_file + ": " + error + " (frame lost)");
     if (LogEnabled(LogLevel::kDebug)) {
-      LogDebug("frame " + std::to_string(frame_id) + ": " +
-               ToString(record.status) +
-               (frame_tracked ? "" : std::string(" (") + ToString(record.reason) + ")") +
+      LogDebug("frame " + std::to_string(frame_id) + ": " + ToString(record.status) +
+               (record.status == FrameStatus::kTracked
+                    ? ""
+                    : std::string(" (") + ToString(record.reason) + ")") +
                ", " + std::to_string(record.num_matched_points) + " map points, " +
                FormatMs(record_track_ms) + " ms");
     }
-    writer.PushFrame(std::move(record));
-    merge_lock.unlock();
+    const bool frame_tracked = record.status == FrameStatus::kTracked;
+    const map_t frame_map = PushFrameRows(out.row_updates, snapshot, std::move(record));
     for (const EventRecord& e : out.events) {
       LogEvent(e);
       writer.Push([e](Database& db) { db.WriteEvent(e); });
     }
-    {
-      std::lock_guard<std::mutex> lock(times_mutex);
-      ++times.frames;
-      ++counts.frames;
-      // The reference frame of a new map turns tracked with this frame.
-      counts.tracked +=
-          frame_tracked + static_cast<int64_t>(out.row_updates.size());
-      if (frame_map != kInvalidMapId) counts.map_id = frame_map;
-      times.read_ms += read_ms;
-      times.extract_ms += frame.extract_ms;
-      times.initialize_ms += out.timings.initialize_ms;
-      times.frame_ms += out.timings.frame_ms;
-      times.local_map_ms += out.timings.local_map_ms;
-      times.search_ms += out.timings.search_ms;
-      times.pose_ms += out.timings.pose_ms;
-      times.relocalize_ms += out.timings.relocalize_ms;
-      times.keyframe_ms += out.timings.keyframe_ms;
-      times.track_ms += record_track_ms;
-    }
+    // The reference frame of a new map turns tracked with this frame.
+    CountFrame(frame_tracked + static_cast<int64_t>(out.row_updates.size()), frame_map,
+               read_ms, frame.extract_ms, record_track_ms, out.timings);
     for (MapProposal& p : out.proposals) {
       const bool keyframe = std::holds_alternative<KeyframeProposal>(p);
       const int64_t ticket = SendProposal(std::move(p));
