@@ -32,7 +32,7 @@ if(SLAMDB_SANITIZE)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d videoio)
 find_package(Ceres REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(Threads REQUIRED)

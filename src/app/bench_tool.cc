@@ -142,7 +142,7 @@ BenchRun RunOne(const BenchSequence& seq, bool recovery, BenchMode mode,
   ScopedOutput db_out(db_path, ScopedOutput::Kind::kFile, /*overwrite=*/true);
   RunInfo run;
   run.program_version = SLAMDB_VERSION;
-  run.dataset_path = dataset.root;
+  run.dataset_path = dataset.source;
   run.command_line = command_line;
   run.config_yaml = ConfigToYaml(config);
   SequenceRunOptions options;

@@ -13,7 +13,7 @@
 
 #include "app/map_loader.h"
 #include "util/output_path.h"
-#include "io/image.h"
+#include "io/video.h"
 #include "util/check.h"
 #include "util/timer.h"
 
@@ -30,12 +30,25 @@ double DatasetFrameRate(const Dataset& dataset) {
   return step > 0 ? 1.0 / step : 30;
 }
 
+Camera GuessCameraFromFirstFrame(const Dataset& dataset) {
+  THROW_CHECK(!dataset.frames.empty());
+  cv::Mat first;
+  std::string error;
+  FrameReader reader;
+  if (!reader.Read(dataset.ImagePath(0), &first, &error)) {
+    throw InputError(dataset.ImagePath(0) + ": " + error +
+                     " (the first frame gives the image size of the guessed camera)");
+  }
+  return GuessedCamera(first.cols, first.rows);
+}
+
 void PrepareRun(const Dataset& dataset, const Camera& camera,
                 const std::string& camera_source, SlamdbConfig* config) {
   if (!dataset.frames.empty()) {
     cv::Mat first;
     std::string error;
-    if (ReadGreyImage(dataset.ImagePath(0), &first, &error) &&
+    FrameReader reader;
+    if (reader.Read(dataset.ImagePath(0), &first, &error) &&
         (first.cols != camera.width || first.rows != camera.height)) {
       throw InputError(dataset.ImagePath(0) + ": image is " +
                        std::to_string(first.cols) + "x" + std::to_string(first.rows) +

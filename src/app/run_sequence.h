@@ -28,6 +28,10 @@ namespace slamdb {
 // frame or with non-increasing timestamps).
 double DatasetFrameRate(const Dataset& dataset);
 
+// GuessedCamera for the size of the dataset's first frame; InputError naming
+// it when it cannot be read.
+Camera GuessCameraFromFirstFrame(const Dataset& dataset);
+
 // Throws InputError naming the first image and `camera_source` when the first
 // image's size is not the camera's; fills config->tracking.keyframes.max_frames
 // when it is 0.

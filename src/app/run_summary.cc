@@ -51,6 +51,8 @@ RunSummary SummarizeRun(const Database& db, const std::vector<FrameRow>& rows,
   RunSummary s;
   s.wall_s = wall_s;
   s.stages = stages;
+  const auto cameras = db.ReadCameras();
+  if (!cameras.empty()) s.camera = cameras.front().second;
   std::vector<double> track_ms;
   for (const FrameRow& row : rows) {
     s.keyframes += row.is_keyframe;
@@ -116,6 +118,22 @@ void WriteRunSummaryFields(const RunSummary& s, JsonWriter* json) {
       .Field("ate_recovered_rmse_m", s.ate_recovered_rmse_m)
       .Field("first10_track_ms", s.first10_track_ms)
       .Field("last10_track_ms", s.last10_track_ms);
+  if (s.camera) {
+    w.Key("camera").BeginObject();
+    w.Field("origin", s.camera_origin)
+        .Field("width", s.camera->width)
+        .Field("height", s.camera->height)
+        .Field("fx", s.camera->fx)
+        .Field("fy", s.camera->fy)
+        .Field("cx", s.camera->cx)
+        .Field("cy", s.camera->cy)
+        .Field("k1", s.camera->k1)
+        .Field("k2", s.camera->k2)
+        .Field("p1", s.camera->p1)
+        .Field("p2", s.camera->p2)
+        .Field("k3", s.camera->k3);
+    w.EndObject();
+  }
   WriteConsistencyFields(s.consistency.value_or(ScaleConsistency{}), {}, false, &w);
   // Mean per frame of each tracking stage (ms), local mapping per keyframe.
   const StageTimes& t = s.stages;
@@ -156,6 +174,15 @@ void WriteRunSummaryFields(const RunSummary& s, JsonWriter* json) {
 }
 
 void PrintRunSummary(const RunSummary& s) {
+  if (s.camera) {
+    const Camera& c = *s.camera;
+    std::printf("camera         %s: %dx%d, fx %.2f fy %.2f cx %.2f cy %.2f", s.camera_origin.c_str(),
+                c.width, c.height, c.fx, c.fy, c.cx, c.cy);
+    if (c.HasDistortion()) {
+      std::printf(", k1 %.4f k2 %.4f p1 %.4f p2 %.4f k3 %.4f", c.k1, c.k2, c.p1, c.p2, c.k3);
+    }
+    std::printf("\n");
+  }
   std::printf("frames         %lld (tracked %lld, recovered %lld, lost %lld)\n",
               static_cast<long long>(s.frames), static_cast<long long>(s.tracked),
               static_cast<long long>(s.recovered), static_cast<long long>(s.lost));

@@ -35,6 +35,10 @@ struct RunSummary {
   // Window scales and 1-s stretches under one alignment (with ground truth).
   std::optional<ScaleConsistency> consistency;
   StageTimes stages;
+  // The camera the run used (the database's) and where it came from: "FILE",
+  // "guessed", "guessed, self-calibrated", "FILE, self-calibrated".
+  std::optional<Camera> camera;
+  std::string camera_origin;
 };
 
 // The summary of a finished run from its database (`rows` are its frames);

@@ -156,10 +156,14 @@ int RunSlamdbRun(int argc, char** argv) {
                    "[--camera FILE] [--config FILE] "
                    "[--trajectory OUT.txt] [--gt FILE] [--summary-json FILE] "
                    "[--sequential] [--realtime] [--no-recovery] "
-                   "[--recovery-policy N|unlimited] [--self-calibrate [--calibration-frames N]] [--overwrite] [--progress] "
+                   "[--recovery-policy N|unlimited] [--self-calibrate [--calibration-frames N] | --no-self-calibrate] [--overwrite] [--progress] "
                    "[--log-level LEVEL]");
-    args.AddOption("dataset", "image sequence (rgb.txt, EuRoC, KITTI or a folder)");
-    args.AddOption("camera", "camera file (default: the dataset's own)");
+    args.AddOption("dataset",
+                   "image sequence (rgb.txt, EuRoC, KITTI or a folder of images) or a video "
+                   "file (.mp4 .m4v .mov .avi .mkv .webm)");
+    args.AddOption("camera",
+                   "camera file (default: the dataset's own; without one, a guessed pinhole "
+                   "camera, refined by --self-calibrate)");
     args.AddOption("config", "parameters (YAML, see config/slamdb.yaml)");
     args.AddOption("db", "output database (must not exist unless --overwrite)");
     args.AddOption("resume",
@@ -174,7 +178,9 @@ int RunSlamdbRun(int argc, char** argv) {
     args.AddOption("trajectory", "write a TUM trajectory of every posed frame");
     args.AddOption("gt", "ground truth (TUM) for ATE/RPE in the summary");
     args.AddOption("summary-json", "write the summary as JSON");
-    args.AddOption("fps", "frame rate of a plain image folder");
+    args.AddOption("fps",
+                   "frame rate of a plain image folder (default: its camera.yaml's, else 30) "
+                   "or of a video (default: its own frame times)");
     args.AddOption("max-frames", "process only the first N frames");
     args.AddFlag("sequential", "run every stage in one thread, deterministically");
     args.AddFlag("realtime", "feed frames at their timestamps");
@@ -186,6 +192,8 @@ int RunSlamdbRun(int argc, char** argv) {
                  "run the sequence twice: a first, sequential pass without recovery "
                  "whose map refines the camera's fx, cx, cy (as slamdb_calibrate), "
                  "then the run itself with the refined camera");
+    args.AddFlag("no-self-calibrate",
+                 "keep the guessed camera of a dataset without a camera file as it is");
     args.AddOption("calibration-frames",
                    "with --self-calibrate: the first pass covers only the first N frames "
                    "(default: all)");
@@ -213,10 +221,14 @@ int RunSlamdbRun(int argc, char** argv) {
       }
     }
     const std::optional<std::string> resume_db = args.GetOptional("resume");
-    const bool self_calibrate = args.Has("self-calibrate");
+    bool self_calibrate = args.Has("self-calibrate");
+    bool camera_guessed = false;
     if (self_calibrate && (resume_db || args.Has("map"))) {
       throw UsageError(std::string("--self-calibrate makes a new camera; --") +
                        (resume_db ? "resume" : "map") + " keeps the database's");
+    }
+    if (self_calibrate && args.Has("no-self-calibrate")) {
+      throw UsageError("--self-calibrate and --no-self-calibrate exclude each other");
     }
     int calibration_frames = 0;
     if (args.Has("calibration-frames")) {
@@ -268,9 +280,25 @@ int RunSlamdbRun(int argc, char** argv) {
     } else if (dataset.camera) {
       camera = dataset.camera->camera;
       camera_source = dataset.camera_path;
+    } else if (auto base = args.GetOptional("map")) {
+      const auto cameras = Database(*base, Database::Mode::kReadOnly).ReadCameras();
+      if (cameras.empty()) throw InputError(*base + ": holds no camera");
+      camera = cameras.front().second;
+      camera_source = *base;
     } else {
-      throw InputError(dataset.root +
-                       ": no camera file in the dataset; pass --camera FILE");
+      camera = GuessCameraFromFirstFrame(dataset);
+      camera_source = "guessed";
+      camera_guessed = true;
+      if (!args.Has("no-self-calibrate")) self_calibrate = true;
+      LogWarning(dataset.source + ": no camera file; starting from a guessed pinhole (focal " +
+                 std::to_string(static_cast<int>(std::lround(camera.fx))) +
+                 " px, 1.2 x the larger image side)" +
+                 (self_calibrate ? ", refined by --self-calibrate" : ""));
+    }
+    if (dataset.frame_rate_assumed && !resume_db) {
+      LogWarning(dataset.source + ": no frame rate given; " +
+                 std::to_string(static_cast<int>(kAssumedFrameRate)) +
+                 " fps assumed (--fps sets it)");
     }
     PrepareRun(dataset, camera, camera_source, &config);
     const std::optional<std::string> base_map = args.GetOptional("map");
@@ -315,7 +343,7 @@ int RunSlamdbRun(int argc, char** argv) {
     const Timer wall;
     RunInfo run;
     run.program_version = SLAMDB_VERSION;
-    run.dataset_path = dataset.root;
+    run.dataset_path = dataset.source;
     run.command_line = args.command_line();
     run.config_yaml = ConfigToYaml(config);
     SequenceRunOptions options;
@@ -347,6 +375,7 @@ int RunSlamdbRun(int argc, char** argv) {
       const Database db(db_path, Database::Mode::kReadOnly);
       const std::vector<FrameRow> rows = db.ReadFrames();
       summary = SummarizeRun(db, rows, wall_s, stages, gt ? &*gt : nullptr);
+      summary.camera_origin = camera_source + (self_calibrate ? ", self-calibrated" : "");
       if (trajectory_out) {
         WriteTrajectories(rows, trajectory_out->temp_path(),
                           keyframes_out->temp_path());

@@ -15,7 +15,7 @@
 #include "app/walk_triangulator.h"
 #include "db/database_writer.h"
 #include "features/orb_extractor.h"
-#include "io/image.h"
+#include "io/video.h"
 #include "mapping/local_mapper.h"
 #include "place/shipped_vocabulary.h"
 #include "recovery/recovery_worker.h"
@@ -590,8 +590,8 @@ struct SlamSystem::Impl {
   // Decodes the frame's image; false (and why) when it is unreadable or of
   // another size than the camera's: one odd image mid-sequence costs that
   // frame, not the run.
-  bool ReadFrameImage(const std::string& image_file, cv::Mat* grey, std::string* error) const {
-    if (!ReadGreyImage(image_file, grey, error)) return false;
+  bool ReadFrameImage(const std::string& image_file, cv::Mat* grey, std::string* error) {
+    if (!frame_reader.Read(image_file, grey, error)) return false;
     if (grey->cols == camera.width && grey->rows == camera.height) return true;
     *error = "image is " + std::to_string(grey->cols) + "x" + std::to_string(grey->rows) +
              ", the camera " + std::to_string(camera.width) + "x" +
@@ -736,6 +736,7 @@ struct SlamSystem::Impl {
   camera_t camera_id;
   SlamSystemOptions options;
   OrbExtractor extractor;
+  FrameReader frame_reader;  // Image files and video frames; the caller's thread only.
   IdSource ids;
   Tracker tracker;
   LocalMapper mapper;

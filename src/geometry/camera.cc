@@ -1,11 +1,24 @@
 #include "geometry/camera.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
 #include <Eigen/LU>
 
 namespace slamdb {
+
+Camera GuessedCamera(int width, int height) {
+  Camera c;
+  c.width = width;
+  c.height = height;
+  c.fx = c.fy = 1.2 * std::max(width, height);
+  // Pixel centres are at integers (slamdb's convention), so the centre of
+  // the image is at (w - 1) / 2: COLMAP's w / 2 with its corner origin.
+  c.cx = 0.5 * (width - 1);
+  c.cy = 0.5 * (height - 1);
+  return c;
+}
 
 std::string Camera::ModelName() const {
   if (!HasDistortion()) return "PINHOLE";

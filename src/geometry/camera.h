@@ -56,4 +56,9 @@ struct Camera {
   Eigen::Matrix3d K() const;
 };
 
+// The camera to start from when none is given: COLMAP's guess for an image
+// without EXIF, a pinhole with focal 1.2 x the larger side and the principal
+// point at the image centre, no distortion.
+Camera GuessedCamera(int width, int height);
+
 }  // namespace slamdb

@@ -31,6 +31,18 @@ TEST(Camera, UndistortInvertsDistortOverTheImage) {
   }
 }
 
+TEST(Camera, GuessedCameraIsColmapsGuess) {
+  const Camera c = GuessedCamera(752, 480);
+  EXPECT_DOUBLE_EQ(c.fx, 1.2 * 752);
+  EXPECT_DOUBLE_EQ(c.fy, c.fx);
+  // The centre of 752 pixels numbered 0..751.
+  EXPECT_DOUBLE_EQ(c.cx, 375.5);
+  EXPECT_DOUBLE_EQ(c.cy, 239.5);
+  EXPECT_FALSE(c.HasDistortion());
+  EXPECT_EQ(c.Validate(), "");
+  EXPECT_DOUBLE_EQ(GuessedCamera(480, 640).fx, 1.2 * 640);
+}
+
 TEST(Camera, PinholeHasNoDistortion) {
   Camera c = VamrLike();
   c.k1 = c.k2 = c.p1 = c.p2 = 0;

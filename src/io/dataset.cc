@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "io/image.h"
+#include "io/video.h"
 #include "util/check.h"
 #include "util/output_path.h"
 #include "util/string_util.h"
@@ -167,9 +168,8 @@ void ReadImageFolder(const DatasetOptions& options, Dataset* dataset) {
   std::optional<double> fps = options.fps;
   if (!fps && dataset->camera) fps = dataset->camera->fps;
   if (!fps) {
-    throw InputError(dataset->root +
-                     ": a plain image folder needs a frame "
-                     "rate: pass one (--fps) or add a camera.yaml with 'fps'");
+    fps = kAssumedFrameRate;
+    dataset->frame_rate_assumed = true;
   }
   for (size_t i = 0; i < names.size(); ++i) {
     dataset->frames.push_back({static_cast<double>(i) / *fps, names[i]});
@@ -189,6 +189,39 @@ void LoadCameraIfPresent(const std::string& path, Dataset* dataset) {
   if (!IsRegularFile(path)) return;
   dataset->camera = LoadCameraFile(path);
   dataset->camera_path = path;
+}
+
+// The video's frames; camera from STEM.yaml or camera.yaml beside it.
+void ReadVideo(const std::string& file, const DatasetOptions& options, Dataset* dataset) {
+  const fs::path path(file);
+  LoadCameraIfPresent(JoinPath(dataset->root, path.stem().string() + ".yaml"), dataset);
+  if (!dataset->camera) LoadCameraIfPresent(JoinPath(dataset->root, "camera.yaml"), dataset);
+  const VideoInfo video = ProbeVideo(file);
+  std::optional<double> fps = options.fps;
+  if (!fps && video.timestamps.empty()) {
+    if (video.container_fps > 0) {
+      fps = video.container_fps;
+    } else if (dataset->camera && dataset->camera->fps) {
+      fps = dataset->camera->fps;
+    } else {
+      fps = kAssumedFrameRate;
+      dataset->frame_rate_assumed = true;
+    }
+  }
+  const std::string name = path.filename().string();
+  for (int64_t i = 0; i < video.frames; ++i) {
+    const double t = fps ? static_cast<double>(i) / *fps : video.timestamps[i];
+    dataset->frames.push_back({t, VideoFramePath(name, i)});
+  }
+}
+
+Dataset OpenVideoDataset(const fs::path& file, const DatasetOptions& options) {
+  Dataset dataset;
+  dataset.format = "video";
+  dataset.source = file.string();
+  dataset.root = file.parent_path().string();
+  ReadVideo(dataset.source, options, &dataset);
+  return dataset;
 }
 
 }  // namespace
@@ -233,17 +266,21 @@ std::string Dataset::ImagePath(size_t i) const {
 
 Dataset OpenDataset(const std::string& dir, const DatasetOptions& options) {
   THROW_CHECK(options.Check());
-  if (!PathExists(dir)) throw InputError(dir + ": no such folder");
-  if (!IsDirectory(dir)) throw InputError(dir + ": not a folder");
-  Dataset dataset;
+  if (!PathExists(dir)) throw InputError(dir + ": no such folder or video file");
   std::error_code ec;
   fs::path root = fs::absolute(dir, ec).lexically_normal();
   if (ec) throw InputError(dir + ": cannot resolve the path: " + ec.message());
+  if (IsRegularFile(dir) && HasVideoExtension(dir)) return OpenVideoDataset(root, options);
+  if (!IsDirectory(dir)) {
+    throw InputError(dir + ": not a folder, nor a video file (.mp4 .m4v .mov .avi .mkv .webm)");
+  }
+  Dataset dataset;
   if (root.filename().empty() && root.has_parent_path() &&
       root != root.root_path()) {
     root = root.parent_path();  // Drop a trailing '/'.
   }
   dataset.root = root.string();
+  dataset.source = dataset.root;
   const std::string& r = dataset.root;
   std::string index_path;  // The file that lists the frames.
 

@@ -208,10 +208,10 @@ TEST(OpenDataset, PlainFolder) {
     WriteImage(dir, name, 0);
   }
   dir.Write("notes.txt", "not an image");
-  EXPECT_EQ(InputErrorOf([&] { OpenDataset(dir.path()); }),
-            dir.path() +
-                ": a plain image folder needs a frame rate: pass one "
-                "(--fps) or add a camera.yaml with 'fps'");
+  // Nothing gives the frame rate: 30 fps, and the dataset says so.
+  const Dataset assumed = OpenDataset(dir.path());
+  EXPECT_TRUE(assumed.frame_rate_assumed);
+  EXPECT_DOUBLE_EQ(assumed.frames[3].timestamp, 3.0 / kAssumedFrameRate);
   DatasetOptions options;
   options.fps = 4;
   const Dataset d = OpenDataset(dir.path(), options);
@@ -222,6 +222,7 @@ TEST(OpenDataset, PlainFolder) {
   EXPECT_EQ(d.frames[2].image_path, "img_9.jpg");
   EXPECT_EQ(d.frames[3].image_path, "img_10.png");
   EXPECT_EQ(d.frames[3].timestamp, 0.75);
+  EXPECT_FALSE(d.frame_rate_assumed);
   EXPECT_FALSE(d.camera.has_value());
 
   dir.Write("camera.yaml", kCameraYaml);
@@ -239,9 +240,10 @@ TEST(OpenDataset, PlainFolder) {
 TEST(OpenDataset, FolderErrors) {
   TempDir dir;
   EXPECT_EQ(InputErrorOf([&] { OpenDataset(dir.Path("none")); }),
-            dir.Path("none") + ": no such folder");
+            dir.Path("none") + ": no such folder or video file");
   const std::string file = dir.Write("file.txt", "x");
-  EXPECT_EQ(InputErrorOf([&] { OpenDataset(file); }), file + ": not a folder");
+  EXPECT_EQ(InputErrorOf([&] { OpenDataset(file); }),
+            file + ": not a folder, nor a video file (.mp4 .m4v .mov .avi .mkv .webm)");
   EXPECT_EQ(InputErrorOf([&] { OpenDataset(dir.path()); }),
             dir.path() +
                 ": no recognised dataset layout (expected rgb.txt, "
