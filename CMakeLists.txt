@@ -36,6 +36,8 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3
 find_package(Ceres REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(Threads REQUIRED)
+# Header-only command-line parser of the tools (src/app/cli.cc); Debian ships 2.1.2.
+find_package(CLI11 2.1 REQUIRED CONFIG)
 
 # Where the tests find the shipped schema, the default config and ../shared/data.
 set(SLAMDB_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})

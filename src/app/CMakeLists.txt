@@ -29,8 +29,10 @@ add_library(slamdb_app
 target_include_directories(slamdb_app PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(slamdb_app PUBLIC slamdb_db slamdb_eval slamdb_export slamdb_io slamdb_mapping slamdb_recovery
   slamdb_place slamdb_report slamdb_synth slamdb_tracking)
+# CLI11 only in cli.cc: the tools' headers see ArgParser, not CLI::App.
+target_link_libraries(slamdb_app PRIVATE CLI11::CLI11)
 target_compile_definitions(slamdb_app PRIVATE SLAMDB_VERSION="${PROJECT_VERSION}")
 
 slamdb_add_test(app_test
-  SOURCES config_test.cc frame_pose_links_test.cc merged_maps_test.cc
+  SOURCES cli_test.cc config_test.cc frame_pose_links_test.cc merged_maps_test.cc
   LIBS slamdb_app)

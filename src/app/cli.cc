@@ -1,5 +1,6 @@
 #include "app/cli.h"
 
+#include <CLI/CLI.hpp>
 #include <glog/logging.h>
 
 #include <cstdio>
@@ -12,17 +13,140 @@
 
 namespace slamdb {
 
-ArgParser::ArgParser(std::string program, std::string usage)
-    : program_(std::move(program)), usage_(std::move(usage)) {
-  AddFlag("help", "print this help");
+namespace {
+
+// Help lines are at most this wide; option help starts at kHelpColumn.
+constexpr size_t kHelpWidth = 100;
+constexpr size_t kHelpColumn = 30;
+
+// Greedy word wrap at `width` columns; keeps the text's own line breaks.
+// (CLI11 2.1.2's formatter does not wrap: it prints each description on one
+// line, however long.)
+std::string Wrap(const std::string& text, size_t width) {
+  std::string out;
+  std::istringstream lines(text);
+  std::string line;
+  bool first_line = true;
+  while (std::getline(lines, line)) {
+    if (!first_line) out += '\n';
+    first_line = false;
+    std::istringstream words(line);
+    std::string word;
+    size_t column = 0;
+    while (words >> word) {
+      if (column > 0 && column + 1 + word.size() > width) {
+        out += '\n';
+        column = 0;
+      } else if (column > 0) {
+        out += ' ';
+        ++column;
+      }
+      out += word;
+      column += word.size();
+    }
+  }
+  return out;
 }
 
+std::string JoinFlags(const std::vector<std::string>& names) {
+  std::string out;
+  for (const std::string& name : names) out += (out.empty() ? "--" : ", --") + name;
+  return out;
+}
+
+}  // namespace
+
+// CLI11's formatter with the descriptions wrapped and "Needs"/"Excludes"
+// said after the description, in declaration order. (The stock formatter
+// prints them in the name column, ordered by Option pointer, which need not
+// be the same in two runs; the generated docs/tools_reference.md must be.)
+class HelpFormatter : public CLI::Formatter {
+ public:
+  HelpFormatter() { column_width(kHelpColumn); }
+
+  std::string make_description(const CLI::App* app) const override {
+    const std::string desc = app->get_description();
+    return desc.empty() ? std::string() : Wrap(desc, kHelpWidth) + "\n\n";
+  }
+
+  std::string make_option_opts(const CLI::Option* opt) const override {
+    std::string out;
+    if (opt->get_type_size() != 0) out += " " + opt->get_type_name();
+    if (opt->get_required()) out += " REQUIRED";
+    return out;
+  }
+
+  std::string make_option_desc(const CLI::Option* opt) const override {
+    std::string desc = opt->get_description();
+    auto say = [&](const char* verb, const std::map<const CLI::Option*,
+                                                    std::vector<std::string>>& m) {
+      auto it = m.find(opt);
+      if (it == m.end()) return;
+      if (!desc.empty()) desc += desc.back() == '.' ? " " : ". ";
+      desc += std::string(verb) + " " + JoinFlags(it->second) + ".";
+    };
+    say("Needs", needs_);
+    say("Excludes", excludes_);
+    return Wrap(desc, kHelpWidth - kHelpColumn);
+  }
+
+  void AddNeeds(const CLI::Option* opt, const std::string& other) {
+    needs_[opt].push_back(other);
+  }
+  void AddExcludes(const CLI::Option* opt, const std::string& other) {
+    excludes_[opt].push_back(other);
+  }
+
+ private:
+  std::map<const CLI::Option*, std::vector<std::string>> needs_;
+  std::map<const CLI::Option*, std::vector<std::string>> excludes_;
+};
+
+ArgParser::ArgParser(std::string program, std::string description)
+    : app_(std::make_unique<CLI::App>(std::move(description), std::move(program))),
+      formatter_(std::make_shared<HelpFormatter>()) {
+  app_->formatter(formatter_);
+  app_->set_help_flag("-h,--help", "print this help and exit");
+}
+
+ArgParser::~ArgParser() = default;
+
 void ArgParser::AddFlag(const std::string& name, const std::string& help) {
-  decl_[name] = {false, help};
+  THROW_CHECK_MSG(name != "help" && !options_.count(name),
+                  "option --" << name << " declared twice");
+  // "--flag=value" stays an error, as "--flag value" is.
+  options_[name] = app_->add_flag("--" + name, help)->disable_flag_override();
 }
 
 void ArgParser::AddOption(const std::string& name, const std::string& help) {
-  decl_[name] = {true, help};
+  THROW_CHECK_MSG(name != "help" && !options_.count(name),
+                  "option --" << name << " declared twice");
+  options_[name] = app_->add_option("--" + name, help)
+                       ->type_name("VALUE")
+                       ->expected(1)
+                       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+}
+
+void ArgParser::Needs(const std::string& name, const std::string& other) {
+  CLI::Option* opt = Find(name);
+  opt->needs(Find(other));
+  formatter_->AddNeeds(opt, other);
+}
+
+void ArgParser::Excludes(const std::string& a, const std::string& b) {
+  CLI::Option* opt_a = Find(a);
+  CLI::Option* opt_b = Find(b);
+  opt_a->excludes(opt_b);  // Both ways.
+  formatter_->AddExcludes(opt_a, b);
+  formatter_->AddExcludes(opt_b, a);
+}
+
+void ArgParser::Required(const std::string& name) { Find(name)->required(); }
+
+CLI::Option* ArgParser::Find(const std::string& name) const {
+  auto it = options_.find(name);
+  THROW_CHECK_MSG(it != options_.end(), "undeclared option " << name);
+  return it->second;
 }
 
 void ArgParser::Parse(int argc, char** argv) {
@@ -30,43 +154,25 @@ void ArgParser::Parse(int argc, char** argv) {
     if (i) command_line_ += ' ';
     command_line_ += argv[i];
   }
-  for (int i = 1; i < argc; ++i) {
-    std::string arg = argv[i];
-    if (!StartsWith(arg, "--")) {
-      throw UsageError("unexpected argument '" + arg + "'");
-    }
-    std::string name = arg.substr(2);
-    std::optional<std::string> value;
-    const size_t eq = name.find('=');
-    if (eq != std::string::npos) {
-      value = name.substr(eq + 1);
-      name = name.substr(0, eq);
-    }
-    auto it = decl_.find(name);
-    if (it == decl_.end()) throw UsageError("unknown option --" + name);
-    if (it->second.first) {
-      if (!value) {
-        if (i + 1 >= argc) throw UsageError("--" + name + " needs a value");
-        value = argv[++i];
-      }
-      values_[name].push_back(*value);
-    } else {
-      if (value) throw UsageError("--" + name + " takes no value");
-      values_[name].push_back("1");
-    }
+  try {
+    app_->parse(argc, argv);
+  } catch (const CLI::CallForHelp&) {
+    help_given_ = true;
+  } catch (const CLI::ParseError& e) {
+    throw UsageError(e.what());
   }
 }
 
 bool ArgParser::ParseOrPrintHelp(int argc, char** argv) {
   Parse(argc, argv);
-  if (!Has("help")) return true;
+  if (!help_given_) return true;
   std::cout << Usage();
   return false;
 }
 
 bool ArgParser::Has(const std::string& name) const {
-  THROW_CHECK_MSG(decl_.count(name), "undeclared option " << name);
-  return values_.count(name) > 0;
+  if (name == "help") return help_given_;
+  return Find(name)->count() > 0;
 }
 
 std::string ArgParser::Get(const std::string& name) const {
@@ -77,13 +183,18 @@ std::string ArgParser::Get(const std::string& name) const {
 
 std::optional<std::string> ArgParser::GetOptional(
     const std::string& name) const {
-  if (!Has(name)) return std::nullopt;
-  return values_.at(name).back();
+  const std::vector<std::string> all = GetAll(name);
+  if (all.empty()) return std::nullopt;
+  return all.back();
 }
 
 std::vector<std::string> ArgParser::GetAll(const std::string& name) const {
-  if (!Has(name)) return {};
-  return values_.at(name);
+  if (name == "help") {
+    return help_given_ ? std::vector<std::string>{"1"} : std::vector<std::string>{};
+  }
+  const CLI::Option* opt = Find(name);
+  if (opt->get_type_size() == 0) return std::vector<std::string>(opt->count(), "1");  // A flag.
+  return opt->results();
 }
 
 double ArgParser::GetDouble(const std::string& name,
@@ -104,13 +215,12 @@ int ArgParser::GetInt(const std::string& name, int default_value) const {
 }
 
 std::string ArgParser::Usage() const {
-  std::ostringstream s;
-  s << "usage: " << program_ << " " << usage_ << "\n";
-  for (const auto& [name, d] : decl_) {
-    s << "  --" << name << (d.first ? " VALUE" : "") << "\t" << d.second
-      << "\n";
+  // CLI11 ends the help with a blank line (before its empty footer).
+  std::string help = app_->help();
+  while (help.size() >= 2 && help[help.size() - 1] == '\n' && help[help.size() - 2] == '\n') {
+    help.pop_back();
   }
-  return s.str();
+  return help;
 }
 
 int RunTool(const std::string& program, const std::function<int()>& body) {
