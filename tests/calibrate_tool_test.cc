@@ -220,12 +220,11 @@ TEST_F(CalibrateToolTest, ErrorsAreOneLineAndLeaveNothing) {
   EXPECT_EQ(r.exit_code, 2);
   r = RunTool("slamdb_run", "--resume " + small + " --self-calibrate");
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_THAT(r.output, HasSubstr("--self-calibrate makes a new camera; --resume keeps the "
-                                  "database's"));
+  EXPECT_THAT(r.output, HasSubstr("--resume excludes --self-calibrate"));
   r = RunTool("slamdb_run", "--dataset " + kSample + " --db " + Path("x.db") +
                                 " --calibration-frames 50");
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_THAT(r.output, HasSubstr("--calibration-frames needs --self-calibrate"));
+  EXPECT_THAT(r.output, HasSubstr("--calibration-frames requires --self-calibrate"));
   r = RunTool("slamdb_run", "--dataset " + kSample + " --db " + Path("x.db") +
                                 " --self-calibrate --calibration-frames 1");
   EXPECT_EQ(r.exit_code, 2);

@@ -408,7 +408,7 @@ TEST_F(EvalToolTest, DatabaseRunGivesTcrAndPerMapAte) {
   const ToolRun trajectory = Run("--gt '" + gt_path.string() + "' --trajectory '" +
                                  gt_path.string() + "' --frames 0:9");
   EXPECT_EQ(trajectory.exit_code, 2);
-  EXPECT_NE(trajectory.err.find("--frames needs --db"), std::string::npos)
+  EXPECT_NE(trajectory.err.find("--frames requires --db"), std::string::npos)
       << trajectory.err;
 }
 

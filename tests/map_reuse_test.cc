@@ -209,7 +209,7 @@ TEST_F(MapReuseTest, RefusesWhatItCannotLocalizeIn) {
       {base + " --map-id 9", Path("base.db") + ": holds no map 9"},
       {base + " --camera " + Path("other_camera.yaml"), Path("base.db") + ": its camera"},
       {base + " --config " + Path("levels.yaml"), Path("base.db") + ": its map has 8 pyramid levels"},
-      {" --map-id 0", "--map-id needs --map"},
+      {" --map-id 0", "--map-id requires --map"},
   };
   for (const Case& c : cases) {
     r = Tool("slamdb_run", "--dataset " + kSample + " --db " + Path("out.db") + c.args);
@@ -226,7 +226,7 @@ TEST_F(MapReuseTest, RefusesWhatItCannotLocalizeIn) {
   EXPECT_TRUE(fs::exists(Path("base.db")));
   r = Tool("slamdb_run", "--resume " + Path("unfinished.db") + base);
   EXPECT_NE(r.exit_code, 0);
-  EXPECT_NE(r.output.find("not --map"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--resume excludes --map"), std::string::npos) << r.output;
 }
 
 }  // namespace

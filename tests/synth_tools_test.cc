@@ -310,7 +310,7 @@ TEST_F(SynthToolsTest, SynthRejectsBadOptions) {
   const ToolRun period =
       Run("slamdb_synth", "--out " + Quote(Path("x")) + " --loop-period 10");
   EXPECT_EQ(period.exit_code, 2);
-  EXPECT_NE(period.err.find("--loop-period needs --loop"), std::string::npos) << period.err;
+  EXPECT_NE(period.err.find("--loop-period requires --loop"), std::string::npos) << period.err;
   const ToolRun short_period =
       Run("slamdb_synth", "--out " + Quote(Path("x")) + " --loop --loop-period 0.5");
   EXPECT_EQ(short_period.exit_code, 2);

@@ -270,21 +270,25 @@ std::string BenchJson(const std::vector<BenchRun>& runs, BenchMode mode) {
 int RunSlamdbBench(int argc, char** argv) {
   return RunTool(kProgram, [&]() {
     ArgParser args(kProgram,
-                   "--data DIR --work DIR [--sequences A,B] "
-                   "[--perturb SEQ:KIND:FIRST:COUNT[:PARAM]]... "
-                   "[--mode sequential|threaded|realtime] [--config FILE] "
-                   "[--json FILE] [--max-frames N] [--log-level LEVEL]");
+                   "Runs every sequence of --data (or those of --sequences) and each perturbed "
+                   "variant with and without recovery, and prints the comparison table and the "
+                   "per-stage time split of the recovery paper's Table 1. Databases: "
+                   "WORK/NAME.recovery.db and WORK/NAME.no_recovery.db; perturbed sequences in "
+                   "WORK/sequences.");
     args.AddOption("data", "folder of sequences (../shared/data layout)");
     args.AddOption("work", "folder for perturbed sequences and databases");
     args.AddOption("sequences", "comma-separated sub-folders of --data (default: all)");
     args.AddOption("perturb",
-                   "add a perturbed variant SEQ+KIND (slamdb_perturb's --spec), "
-                   "repeatable");
+                   "add a perturbed variant SEQ+KIND of sequence SEQ, SEQ:KIND:FIRST:COUNT[:PARAM] "
+                   "(slamdb_perturb's --spec), made into WORK/sequences and reused while "
+                   "its perturbations.json holds the same spec; repeatable");
     args.AddOption("mode", "sequential (default, deterministic), threaded or realtime");
     args.AddOption("config", "parameters (YAML, see config/slamdb.yaml)");
     args.AddOption("json", "also write the results as JSON");
     args.AddOption("max-frames", "run only the first N frames of each sequence");
     args.AddOption("log-level", "error, warning (default), info or debug");
+    args.Required("data");
+    args.Required("work");
     if (!args.ParseOrPrintHelp(argc, argv)) return 0;
     ApplyLogOptions(kProgram, args);
     BenchMode mode = BenchMode::kSequential;

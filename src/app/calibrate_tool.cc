@@ -36,8 +36,12 @@ double Percent(double from, double to) { return 100.0 * (to - from) / from; }
 int RunSlamdbCalibrate(int argc, char** argv) {
   return RunTool(kProgram, [&]() {
     ArgParser args(kProgram,
-                   "--db RUN.db --out CAMERA.yaml [--map N] [--refine-aspect-ratio] "
-                   "[--fixed-principal-point] [--json] [--overwrite]");
+                   "Refines the run camera's intrinsics from the run's map (self-calibration, "
+                   "images only, no ground truth): one global bundle adjustment of the keyframe "
+                   "poses, points and fx, cx, cy. Prints the given and refined values with their "
+                   "standard deviation, the reprojection error before and after and the next "
+                   "slamdb_run --camera command; writes the camera in the slamdb camera.yaml "
+                   "format.");
     args.AddOption("db", "database of a finished slamdb run (not changed)");
     args.AddOption("out", "camera file to write (slamdb camera.yaml format)");
     args.AddOption("map", "the map to calibrate from (default: the one with most keyframes)");
@@ -47,6 +51,8 @@ int RunSlamdbCalibrate(int argc, char** argv) {
     args.AddFlag("fixed-principal-point", "keep the given cx, cy");
     args.AddFlag("json", "print one JSON object instead of a table");
     args.AddFlag("overwrite", "replace an existing --out");
+    args.Required("db");
+    args.Required("out");
     if (!args.ParseOrPrintHelp(argc, argv)) return 0;
     const Timer wall;
 

@@ -544,9 +544,12 @@ std::string TableReport(const std::string& db_path, const std::string& images,
 int RunSlamdbColmapCheck(int argc, char** argv) {
   return RunTool(kProgram, [&]() {
     ArgParser args(kProgram,
-                   "--db RUN.db --work DIR [--images DATASET] [--full-pipeline] [--json] "
-                   "[--colmap PATH] [--mapper-option NAME=VALUE ...] [--max-rotation-deg D] "
-                   "[--max-position-rel F] [--min-common-frames N] [--reuse | --overwrite]");
+                   "Cross-checks a run with COLMAP (the colmap binary, run as a subprocess): "
+                   "exports the run into WORK/export, runs colmap mapper on slamdb's own "
+                   "features and matches and, with --full-pipeline, COLMAP's own SIFT pipeline; "
+                   "aligns each COLMAP model to each slamdb map by Sim(3) and reports the frames "
+                   "registered by each and a verdict per recovered frame. COLMAP's output goes "
+                   "to WORK/colmap.log.");
     args.AddOption("db", "database of a slamdb run (not changed)");
     args.AddOption("work",
                    "folder for COLMAP's files: export/, mapped/N, full/, colmap.log, check.json "
@@ -571,10 +574,10 @@ int RunSlamdbColmapCheck(int argc, char** argv) {
     args.AddFlag("reuse",
                  "keep the COLMAP results already in WORK and run only the missing steps");
     args.AddFlag("overwrite", "replace the tool's earlier results in WORK");
+    args.Required("db");
+    args.Required("work");
+    args.Excludes("reuse", "overwrite");
     if (!args.ParseOrPrintHelp(argc, argv)) return 0;
-    if (args.Has("reuse") && args.Has("overwrite")) {
-      throw UsageError("--reuse and --overwrite exclude each other");
-    }
     const std::vector<std::string> mapper_flags = MapperOptionFlags(args.GetAll("mapper-option"));
     ColmapCheckOptions options;
     options.max_rotation_deg = args.GetDouble("max-rotation-deg", options.max_rotation_deg);

@@ -12,17 +12,23 @@ namespace slamdb {
 int RunSlamdbCompose(int argc, char** argv) {
   return RunTool("slamdb_compose", [&]() {
     ArgParser args("slamdb_compose",
-                   "--in SEQ --out SEQ2 --ranges A:B[,C:D...] [--overwrite]\n"
-                   "  A:B are inclusive 0-based input frame indices (A > B "
-                   "plays backwards); the ranges are\n"
-                   "  concatenated at the input's frame period, e.g. "
-                   "--ranges 0:389,388:0,1:389");
+                   "Composes a long sequence that revisits places (loop closing, "
+                   "map merging) from ranges of a real one. Output frame k is at t0 + k * period "
+                   "(the input's first stamp and frame period) and is the source frame's file "
+                   "byte for byte (a hard link where possible), with the source frame's "
+                   "ground-truth row. Writes composition.json (the source of every output frame) "
+                   "and README.txt.");
     args.AddOption("in",
                    "input sequence folder (rgb.txt, camera.yaml, "
                    "groundtruth.txt)");
     args.AddOption("out", "output sequence folder (must not exist)");
-    args.AddOption("ranges", "comma-separated frame ranges A:B, in order");
+    args.AddOption("ranges", "comma-separated frame ranges A:B, in order: A:B are inclusive "
+                   "0-based input frame indices, A > B plays them backwards; e.g. --ranges "
+                   "0:389,388:0,1:389");
     args.AddFlag("overwrite", "replace an existing output folder");
+    args.Required("in");
+    args.Required("out");
+    args.Required("ranges");
     if (!args.ParseOrPrintHelp(argc, argv)) return 0;
     ComposeOptions options;
     options.input_dir = args.Get("in");

@@ -241,11 +241,14 @@ BenchResult RunOne(const BenchOptions& options, const Dataset& dataset, const Ca
 
 int Run(int argc, char** argv) {
   ArgParser args(kProgram,
-                 "--dataset DIR [--frames N] [--features 1000,2000] [--db-dir DIR]");
+                 "Prints the database write cost per frame next to the ORB extraction time: what "
+                 "the SLAM thread pays to hand a frame to the writer thread, the writer thread's "
+                 "own cost and the bytes per frame.");
   args.AddOption("dataset", "image sequence (any layout OpenDataset reads)");
   args.AddOption("frames", "frames to use from the start (default 100)");
   args.AddOption("features", "comma-separated ORB feature counts (default 1000,2000)");
   args.AddOption("db-dir", "folder for the temporary databases (default: system temp)");
+  args.Required("dataset");
   if (!args.ParseOrPrintHelp(argc, argv)) return 0;
   BenchOptions options;
   options.dataset = args.Get("dataset");

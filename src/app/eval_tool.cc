@@ -258,9 +258,12 @@ std::string TableReport(const Estimate& est, const std::string& gt_path,
 int RunSlamdbEval(int argc, char** argv) {
   return RunTool(kProgram, [&]() {
     ArgParser args(kProgram,
-                   "--gt GT.txt (--db RUN.db | --trajectory EST.txt) [--json] "
-                   "[--se3] [--max-diff S] [--rpe-delta S] [--frames FIRST:LAST] "
-                   "[--only-frames FIRST:LAST] [--window-poses N] [--stretch S]");
+                   "Evaluates a trajectory against ground truth: ATE (RMSE, mean, median, max) "
+                   "after Sim(3) Umeyama alignment (SE(3) with --se3), RPE, online and overall "
+                   "trajectory completeness, and the scale consistency (all maps under one "
+                   "Sim(3), the scale per window, the displacement error over stretches). "
+                   "Association by timestamp; with several maps each is aligned on its own and "
+                   "the combined figure is reported too.");
     args.AddOption("gt", "ground truth, TUM format (camera-to-world)");
     args.AddOption("db", "slamdb database of the run");
     args.AddOption("trajectory",
@@ -283,13 +286,16 @@ int RunSlamdbEval(int argc, char** argv) {
                    "matched poses per window of the window-scale fit (100)");
     args.AddOption("stretch",
                    "length of the displacement stretches, s (1.0)");
+    args.Required("gt");
+    args.Excludes("db", "trajectory");
+    args.Needs("frames", "db");
+    args.Needs("only-frames", "db");
     if (!args.ParseOrPrintHelp(argc, argv)) return 0;
     if (args.Has("db") == args.Has("trajectory")) {
       throw UsageError("give exactly one of --db and --trajectory");
     }
     std::optional<FrameRange> range;
     if (args.Has("frames")) {
-      if (!args.Has("db")) throw UsageError("--frames needs --db");
       range = ParseFrameRange(args.Get("frames"), "--frames");
     }
     TrajectoryEvalOptions options;
@@ -307,9 +313,6 @@ int RunSlamdbEval(int argc, char** argv) {
 
     const std::string gt_path = args.Get("gt");
     const std::vector<GroundTruthPose> gt = ReadGroundTruth(gt_path);
-    if (args.Has("only-frames") && !args.Has("db")) {
-      throw UsageError("--only-frames needs --db");
-    }
     Estimate est = args.Has("db") ? ReadDatabaseEstimate(args.Get("db"))
                                   : ReadTrajectoryEstimate(args.Get("trajectory"));
     if (args.Has("only-frames")) {

@@ -73,7 +73,12 @@ void PrintSummary(const ColmapExportSummary& s, const std::string& out,
 int RunSlamdbExportColmap(int argc, char** argv) {
   return RunTool(kProgram, [&]() {
     ArgParser args(kProgram,
-                   "--db RUN.db --out DIR [--map N | --all-maps] [--undistorted] [--overwrite]");
+                   "Writes a run in COLMAP 3.8's formats: OUT/database.db with every frame's ORB "
+                   "keypoints, descriptors and slamdb's matches as verified two-view geometries, "
+                   "and OUT/sparse/N/{cameras,images,points3D}.{txt,bin}, one model per map. "
+                   "COLMAP ids are slamdb's + 1; keypoints are shifted by +0.5 to COLMAP's pixel "
+                   "convention. Prints the colmap mapper command that reconstructs from slamdb's "
+                   "own matches.");
     args.AddOption("db", "database of a slamdb run (not changed)");
     args.AddOption("out", "output folder: database.db and sparse/N (must not exist or be empty)");
     args.AddOption("map", "export only map N, into sparse/0");
@@ -82,10 +87,10 @@ int RunSlamdbExportColmap(int argc, char** argv) {
                  "PINHOLE camera with the undistorted keypoints (default: the run's camera "
                  "model with the keypoints as detected in the images)");
     args.AddFlag("overwrite", "replace a non-empty output folder");
+    args.Required("db");
+    args.Required("out");
+    args.Excludes("map", "all-maps");
     if (!args.ParseOrPrintHelp(argc, argv)) return 0;
-    if (args.Has("map") && args.Has("all-maps")) {
-      throw UsageError("--map and --all-maps exclude each other");
-    }
     const Timer wall;
 
     // Check every input before creating any output.

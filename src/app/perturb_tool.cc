@@ -14,30 +14,29 @@ namespace slamdb {
 int RunSlamdbPerturb(int argc, char** argv) {
   return RunTool("slamdb_perturb", [&]() {
     ArgParser args("slamdb_perturb",
-                   "--in SEQ --out SEQ2 --spec KIND:FIRST:COUNT[:PARAM] "
-                   "[--spec ...] [options]\n"
-                   "  kinds: standby[:JITTER_PX=0.3] rotation[:DEG=15] "
-                   "(insert COUNT frames before FIRST),\n"
-                   "         blur[:SIGMA_PX=6] dark[:GAIN=0.15] "
-                   "noise[:SIGMA=25] occlusion[:FRACTION=0.8] "
-                   "object[:SIZE=0.35] (modify FIRST..FIRST+COUNT-1)");
+                   "Makes the recovery worker's failure cases out of a real sequence: inserts or "
+                   "modifies frames as each --spec says and writes perturbations.json.");
     args.AddOption("in",
                    "input sequence folder (rgb.txt, camera.yaml, "
                    "groundtruth.txt)");
     args.AddOption("out", "output sequence folder (must not exist)");
     args.AddOption("spec",
-                   "a perturbation KIND:FIRST:COUNT[:PARAM]; repeat "
-                   "for several (non-overlapping)");
+                   "a perturbation KIND:FIRST:COUNT[:PARAM]; repeat for several "
+                   "(non-overlapping). standby[:JITTER_PX=0.3] and rotation[:DEG=15] insert "
+                   "COUNT frames before FIRST; blur[:SIGMA_PX=6], dark[:GAIN=0.15], "
+                   "noise[:SIGMA=25], occlusion[:FRACTION=0.8] and object[:SIZE=0.35] modify "
+                   "frames FIRST..FIRST+COUNT-1");
     args.AddOption("frames", "keep only the first N input frames (all)");
     args.AddOption("seed", "random seed, a non-negative integer (0)");
     args.AddFlag("overwrite", "replace an existing output folder");
+    args.Required("in");
+    args.Required("out");
+    args.Required("spec");
     if (!args.ParseOrPrintHelp(argc, argv)) return 0;
     PerturbOptions options;
     options.input_dir = args.Get("in");
     options.output_dir = args.Get("out");
     options.specs = args.GetAll("spec");
-    if (options.specs.empty())
-      throw UsageError("at least one --spec is needed");
     options.max_frames = args.GetInt("frames", 0);
     if (args.Has("frames") && options.max_frames < 1) {
       throw UsageError("--frames needs a positive integer");

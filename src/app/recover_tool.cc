@@ -78,14 +78,21 @@ class DatabaseSink : public RecoverySink {
 int RunSlamdbRecover(int argc, char** argv) {
   return RunTool(kProgram, [&]() {
     ArgParser args(kProgram,
-                   "--db IN.db --out OUT.db [--config FILE] [--gt FILE] "
-                   "[--summary-json FILE] [--overwrite]");
+                   "Re-runs the recovery worker on a finished run from its rows alone (no "
+                   "dataset, no image decoding, no feature extraction): OUT.db is a copy of "
+                   "IN.db in which the lost and unrecoverable frames before every init, reinit "
+                   "and relocalization event are registered against the map as the run left it. "
+                   "For tuning the recovery keys of config/slamdb.yaml without rerunning the "
+                   "SLAM.");
     args.AddOption("db", "database of a finished slamdb_run (not changed)");
     args.AddOption("out", "output database: IN.db with recovery re-run");
-    args.AddOption("config", "recovery parameters (YAML, see config/slamdb.yaml)");
+    args.AddOption("config", "recovery parameters (YAML, see config/slamdb.yaml); its recovery "
+                   "section replaces the run's");
     args.AddOption("gt", "ground truth (TUM) for the ATE of the result");
     args.AddOption("summary-json", "write the summary as JSON");
     args.AddFlag("overwrite", "replace existing outputs");
+    args.Required("db");
+    args.Required("out");
     if (!args.ParseOrPrintHelp(argc, argv)) return 0;
     const bool overwrite = args.Has("overwrite");
 

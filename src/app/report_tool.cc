@@ -67,8 +67,11 @@ ReportRun ReadRun(const std::string& db_path, const std::string& gt_path,
 int RunSlamdbReport(int argc, char** argv) {
   return RunTool(kProgram, [&]() {
     ArgParser args(kProgram,
-                   "--db RUN.db [--db RUN2.db ...] [--gt GT.txt [--gt GT2.txt ...]] "
-                   "--out REPORT.html [--title TEXT] [--overwrite]");
+                   "Writes one self-contained HTML page (inline CSS, SVG and a small script; no "
+                   "network) of one run, or of several side by side: the summary table, the "
+                   "status of every frame, and per run the trajectory's top and side views, the "
+                   "per-frame timeline, the loss stretches, the maps and the events. ATE, RPE "
+                   "and TCR equal slamdb_eval --json's.");
     args.AddOption("db",
                    "database of a slamdb run (not changed); repeat for a side-by-side "
                    "comparison (e.g. with and without recovery)");
@@ -78,10 +81,11 @@ int RunSlamdbReport(int argc, char** argv) {
     args.AddOption("out", "the HTML page to write (must not exist unless --overwrite)");
     args.AddOption("title", "page title (default: slamdb report and the database names)");
     args.AddFlag("overwrite", "replace an existing output file");
+    args.Required("db");
+    args.Required("out");
     if (!args.ParseOrPrintHelp(argc, argv)) return 0;
     const std::vector<std::string> dbs = args.GetAll("db");
     const std::vector<std::string> gts = args.GetAll("gt");
-    if (dbs.empty()) throw UsageError("--db is required");
     if (gts.size() > 1 && gts.size() != dbs.size()) {
       throw UsageError("give one --gt for all databases or one per --db (" +
                        std::to_string(dbs.size()) + " --db, " + std::to_string(gts.size()) +

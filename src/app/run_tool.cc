@@ -152,12 +152,10 @@ Camera SelfCalibrate(const Dataset& dataset, const Camera& camera,
 int RunSlamdbRun(int argc, char** argv) {
   return RunTool(kProgram, [&]() {
     ArgParser args(kProgram,
-                   "(--dataset DIR --db OUT.db [--map BASE.db [--map-id N]] | --resume RUN.db) "
-                   "[--camera FILE] [--config FILE] "
-                   "[--trajectory OUT.txt] [--gt FILE] [--summary-json FILE] "
-                   "[--sequential] [--realtime] [--no-recovery] "
-                   "[--recovery-policy N|unlimited] [--self-calibrate [--calibration-frames N]] [--overwrite] [--progress] "
-                   "[--log-level LEVEL]");
+                   "Runs the monocular SLAM on an image sequence: writes the database, one row "
+                   "per input frame, and prints the run's summary. Tracking, local mapping, the "
+                   "recovery worker and the database writer run in threads of their own. Needs "
+                   "--dataset and --db, or --resume alone. See docs/tools.md.");
     args.AddOption("dataset", "image sequence (rgb.txt, EuRoC, KITTI or a folder)");
     args.AddOption("camera", "camera file (default: the dataset's own)");
     args.AddOption("config", "parameters (YAML, see config/slamdb.yaml)");
@@ -185,7 +183,8 @@ int RunSlamdbRun(int argc, char** argv) {
     args.AddFlag("self-calibrate",
                  "run the sequence twice: a first, sequential pass without recovery "
                  "whose map refines the camera's fx, cx, cy (as slamdb_calibrate), "
-                 "then the run itself with the refined camera");
+                 "then the run itself with the refined camera (--resume and --map keep the "
+                 "database's camera)");
     args.AddOption("calibration-frames",
                    "with --self-calibrate: the first pass covers only the first N frames "
                    "(default: all)");
@@ -195,6 +194,17 @@ int RunSlamdbRun(int argc, char** argv) {
     args.AddOption("log-level",
                    "error, warning (default), info (events as they happen) or "
                    "debug (every frame)");
+    args.Excludes("resume", "dataset");
+    args.Excludes("resume", "db");
+    args.Excludes("resume", "config");
+    args.Excludes("resume", "camera");
+    args.Excludes("resume", "overwrite");
+    args.Excludes("resume", "map");
+    args.Excludes("resume", "map-id");
+    args.Excludes("self-calibrate", "resume");
+    args.Excludes("self-calibrate", "map");
+    args.Needs("calibration-frames", "self-calibrate");
+    args.Needs("map-id", "map");
     if (!args.ParseOrPrintHelp(argc, argv)) return 0;
     ApplyLogOptions(kProgram, args);
     // Check every input before creating any output.
@@ -214,24 +224,10 @@ int RunSlamdbRun(int argc, char** argv) {
     }
     const std::optional<std::string> resume_db = args.GetOptional("resume");
     const bool self_calibrate = args.Has("self-calibrate");
-    if (self_calibrate && (resume_db || args.Has("map"))) {
-      throw UsageError(std::string("--self-calibrate makes a new camera; --") +
-                       (resume_db ? "resume" : "map") + " keeps the database's");
-    }
     int calibration_frames = 0;
     if (args.Has("calibration-frames")) {
-      if (!self_calibrate) throw UsageError("--calibration-frames needs --self-calibrate");
       calibration_frames = args.GetInt("calibration-frames", 0);
       if (calibration_frames < 2) throw UsageError("--calibration-frames must be >= 2");
-    }
-    if (resume_db) {
-      for (const char* flag : {"dataset", "db", "config", "camera", "overwrite", "map",
-                               "map-id"}) {
-        if (args.Has(flag)) {
-          throw UsageError(std::string("--resume takes the dataset, camera and "
-                                       "config from the database, not --") + flag);
-        }
-      }
     }
     SlamdbConfig config;
     if (auto path = args.GetOptional("config")) config = LoadConfig(*path);
@@ -276,7 +272,6 @@ int RunSlamdbRun(int argc, char** argv) {
     const std::optional<std::string> base_map = args.GetOptional("map");
     map_t base_map_id = kInvalidMapId;
     if (args.Has("map-id")) {
-      if (!base_map) throw UsageError("--map-id needs --map");
       base_map_id = args.GetInt("map-id", 0);
       if (base_map_id < 0) throw UsageError("--map-id must be >= 0");
     }

@@ -28,7 +28,11 @@ void ThrowIfInterrupted() {
 
 int RunSlamdbSynth(int argc, char** argv) {
   return RunTool("slamdb_synth", [&]() {
-    ArgParser args("slamdb_synth", "--out DIR [options]");
+    ArgParser args("slamdb_synth",
+                   "Renders a textured 3-D room with exact ground truth, in the "
+                   "../shared/data layout. The camera sweeps back and forth over the same views "
+                   "(period 12 s), or with --loop circles the room's centre looking outward: a "
+                   "loop to close.");
     args.AddOption("out", "output sequence folder (must not exist)");
     args.AddOption("frames", "number of frames (300)");
     args.AddOption("width", "image width in pixels (640)");
@@ -39,6 +43,8 @@ int RunSlamdbSynth(int argc, char** argv) {
     args.AddFlag("loop", "the camera circles the room looking outward (a loop to close)");
     args.AddOption("loop-period", "seconds per lap of --loop (25)");
     args.AddFlag("overwrite", "replace an existing output folder");
+    args.Required("out");
+    args.Needs("loop-period", "loop");
     if (!args.ParseOrPrintHelp(argc, argv)) return 0;
     SynthSequenceOptions options;
     options.frames = args.GetInt("frames", options.frames);
@@ -48,9 +54,6 @@ int RunSlamdbSynth(int argc, char** argv) {
     options.distortion = args.Has("distortion");
     options.loop = args.Has("loop");
     options.loop_period_s = args.GetDouble("loop-period", options.loop_period_s);
-    if (args.Has("loop-period") && !options.loop) {
-      throw UsageError("--loop-period needs --loop");
-    }
     if (const auto seed = args.GetOptional("seed")) {
       const std::optional<long long> v = ParseInt(*seed);
       if (!v || *v < 0) {

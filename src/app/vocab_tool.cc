@@ -77,16 +77,19 @@ TrainingSet ExtractTrainingSet(const std::vector<std::string>& files,
 int RunSlamdbVocab(int argc, char** argv) {
   return RunTool("slamdb_vocab", [&]() {
     ArgParser args("slamdb_vocab",
-                   "--images DIR [--images DIR ...] --out FILE [options]");
+                   "Trains the ORB vocabulary tree of place recognition on every "
+                   "image of the folders (k-means++ with the Hamming distance, tf-idf weights); "
+                   "tools/train_vocabulary.sh makes the shipped data/orb_vocabulary.bin with it.");
     args.AddOption("images", "a folder of training images; repeat for several");
     args.AddOption("out", "the vocabulary file to write");
     args.AddOption("features", "ORB features per image (2000)");
     args.AddOption("branching", "children per tree node (10)");
     args.AddOption("levels", "tree levels below the root (5)");
     args.AddOption("seed", "k-means seed, a non-negative integer (0)");
+    args.Required("images");
+    args.Required("out");
     if (!args.ParseOrPrintHelp(argc, argv)) return 0;
     const std::vector<std::string> dirs = args.GetAll("images");
-    if (dirs.empty()) throw UsageError("at least one --images folder is needed");
     const std::string out = args.Get("out");
     VocabularyOptions options;
     options.branching = args.GetInt("branching", options.branching);
