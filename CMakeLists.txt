@@ -62,7 +62,7 @@ endif()
 # GoogleTest binary registered with ctest, one ctest test per GoogleTest test;
 # ONE_PROCESS registers the binary as one test instead (for suites that share
 # one expensive SetUpTestSuite). LABELS (default unit) are the tiers ctest -L
-# selects: unit (no tool run, no real data), integration (runs the tools),
+# selects: unit (no tool run but --help, no real data), integration (runs the tools),
 # real_data (reads ../shared/data), external (runs colmap or chromium).
 function(slamdb_add_test name)
   if(NOT SLAMDB_BUILD_TESTS)
