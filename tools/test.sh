@@ -7,7 +7,7 @@
 #       under AddressSanitizer + UBSan and a threaded run under
 #       ThreadSanitizer (tools/sanitize.sh, their own build folders).
 #   bash tools/test.sh --quick  the inner loop: the Release build and the
-#       tests labelled unit (ctest -L unit; no tool runs, a few minutes).
+#       tests labelled unit (ctest -L unit; no tool runs but --help, a few minutes).
 # Test labels: unit, integration, real_data (reads ../shared/data),
 # external (runs colmap or chromium); `ctest --test-dir build -L LABEL`.
 set -euo pipefail
