@@ -14,6 +14,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 
 #include "db/database.h"
 #include "util/output_path.h"
@@ -137,6 +138,45 @@ TEST_F(BadInputTest, BadListsAndCamerasEndTheRunWithOneLine) {
                            "/" + camera,
                        kCorpus + "/" + camera);
   }
+}
+
+TEST_F(BadInputTest, VideosThatDoNotDecodeEndTheRunWithOneLine) {
+  ExpectOneLineError("slamdb_run",
+                     "--dataset " + kCorpus + "/not_a_video.mp4 --db " + Path("x.db"),
+                     kCorpus + "/not_a_video.mp4: not a video FFmpeg can read");
+  // The sample's first 30 frames as an MJPEG AVI, cut in half: it opens, but
+  // decodes fewer frames than it declares.
+  const std::string whole = Path("whole.avi");
+  {
+    cv::VideoWriter writer(whole, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
+                           10, cv::Size(480, 360), true);
+    ASSERT_TRUE(writer.isOpened());
+    std::ifstream in(kSample + "/rgb.txt");
+    std::string line;
+    for (int i = 0; i < 30 && std::getline(in, line);) {
+      if (line.empty() || line[0] == '#') continue;
+      const cv::Mat image = cv::imread(kSample + "/" + line.substr(line.find(' ') + 1));
+      ASSERT_EQ(image.cols, 480);
+      writer.write(image);
+      ++i;
+    }
+  }
+  const fs::path cut = dir_ / "cut" / "clip.avi";
+  fs::create_directories(cut.parent_path());
+  {
+    std::ifstream in(whole, std::ios::binary);
+    std::string bytes(fs::file_size(whole) / 2, '\0');
+    in.read(&bytes[0], static_cast<std::streamsize>(bytes.size()));
+    std::ofstream(cut, std::ios::binary) << bytes;
+  }
+  fs::remove(whole);
+  fs::copy_file(kSample + "/camera.yaml", cut.parent_path() / "camera.yaml");
+  ExpectOneLineError("slamdb_run", "--dataset " + cut.string() + " --db " + Path("x.db"),
+                     cut.string() + ": truncated or corrupt video");
+  // A file that is neither a folder nor a video.
+  ExpectOneLineError("slamdb_run",
+                     "--dataset " + kCorpus + "/rgb_bad_line.txt --db " + Path("x.db"),
+                     kCorpus + "/rgb_bad_line.txt: not a folder, nor a video file");
 }
 
 TEST_F(BadInputTest, DatabasesOfAnotherKindAreRefused) {

@@ -19,3 +19,10 @@ slamdb_add_test(map_merge_test
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/map_merge_test.cc
   LIBS slamdb_db slamdb_util)
 add_dependencies(map_merge_test slamdb_run_tool slamdb_synth_tool slamdb_compose_tool)
+
+# Video files as datasets, with and without a camera file (issue 19).
+slamdb_add_test(video_test
+  LABELS integration real_data
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/video_test.cc
+  LIBS slamdb_db slamdb_util ${OpenCV_LIBS})
+add_dependencies(video_test slamdb_run_tool slamdb_report_tool slamdb_export_colmap_tool)

@@ -24,6 +24,7 @@
 #include "db/colmap_database.h"
 #include "db/database.h"
 #include "export/colmap_check.h"
+#include "io/video.h"
 #include "export/colmap_export.h"
 #include "export/colmap_model.h"
 #include "util/check.h"
@@ -607,8 +608,12 @@ int RunSlamdbColmapCheck(int argc, char** argv) {
       }
       images = run->dataset_path;
     }
-    if (!IsDirectory(images)) throw InputError(images + ": no such folder");
+    // A video's frames go to WORK/images as image files once WORK is made.
+    const std::string video = HasVideoExtension(images) ? images : "";
+    if (!video.empty() && !IsRegularFile(video)) throw InputError(video + ": no such file");
+    if (video.empty() && !IsDirectory(images)) throw InputError(images + ": no such folder");
     for (const FrameRow& f : frames) {
+      if (!video.empty()) break;
       if (!IsRegularFile(JoinPath(images, f.image_path))) {
         throw InputError(images + ": no image " + f.image_path + " (frame " +
                          std::to_string(f.frame_id) + "); --images must be the run's dataset");
@@ -618,6 +623,18 @@ int RunSlamdbColmapCheck(int argc, char** argv) {
     const std::string work = WithoutTrailingSlashes(args.Get("work"));
     const bool reuse = args.Has("reuse");
     PrepareWork(work, reuse, args.Has("overwrite"));
+    if (!video.empty()) {
+      images = work + "/images";
+      if (!(reuse && IsDirectory(images))) {
+        Progress("writing the video's frames to " + images);
+        ScopedOutput out(images, ScopedOutput::Kind::kDirectory, /*overwrite=*/true);
+        std::vector<std::string> names;
+        for (const FrameRow& f : frames) names.push_back(f.image_path);
+        WriteVideoFramesAsImages(std::filesystem::path(video).parent_path().string(), names,
+                                 out.temp_path());
+        out.Commit();
+      }
+    }
     const ColmapRunner runner(colmap, work + "/colmap.log");
     const int maps = static_cast<int>(db.ReadMaps().size());
 

@@ -4,11 +4,13 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "app/cli.h"
 #include "app/config.h"
 #include "db/database.h"
 #include "export/colmap_export.h"
+#include "io/video.h"
 #include "util/check.h"
 #include "util/output_path.h"
 #include "util/timer.h"
@@ -34,8 +36,10 @@ bool MayReplace(const std::string& out, bool overwrite) {
   throw InputError(out + ": exists and is not empty (refusing to overwrite; pass --overwrite)");
 }
 
+// `images`: the folder COLMAP's --image_path should name (the dataset's, or
+// OUT/images holding `frames_written` video frames).
 void PrintSummary(const ColmapExportSummary& s, const std::string& out,
-                  const std::optional<RunInfo>& run, double wall_s) {
+                  const std::string& images, size_t frames_written, double wall_s) {
   std::printf(
       "database.db    %d images, %d camera%s, %lld keypoints; %d image pairs (%d with "
       "both frames posed in one map), %lld matches",
@@ -59,7 +63,9 @@ void PrintSummary(const ColmapExportSummary& s, const std::string& out,
     std::printf("map %lld        no posed frame, no model\n", static_cast<long long>(id));
   }
   std::printf("wall time      %.2f s\n", wall_s);
-  const std::string images = run && !run->dataset_path.empty() ? run->dataset_path : "DATASET";
+  if (frames_written > 0) {
+    std::printf("images         %zu video frames written to %s\n", frames_written, images.c_str());
+  }
   // The camera is calibrated: COLMAP should keep it fixed.
   std::printf(
       "reconstruct    mkdir %s/mapped && colmap mapper --database_path %s/database.db "
@@ -109,8 +115,21 @@ int RunSlamdbExportColmap(int argc, char** argv) {
                         MayReplace(out, args.Has("overwrite")));
 
     const ColmapExportSummary summary = ExportColmap(db, output.temp_path(), options);
+    // A video's frames are no files COLMAP can read: they go out as images.
+    const std::optional<RunInfo> run = db.ReadRun();
+    std::string images = run && !run->dataset_path.empty() ? run->dataset_path : "DATASET";
+    size_t frames_written = 0;
+    if (run && HasVideoExtension(run->dataset_path)) {
+      const std::string dir = output.temp_path() + "/images";
+      std::filesystem::create_directories(dir);
+      std::vector<std::string> names;
+      for (const FrameRow& f : db.ReadFrames()) names.push_back(f.image_path);
+      frames_written = WriteVideoFramesAsImages(
+          std::filesystem::path(run->dataset_path).parent_path().string(), names, dir);
+      images = out + "/images";
+    }
     output.Commit();
-    PrintSummary(summary, out, db.ReadRun(), wall.ElapsedSeconds());
+    PrintSummary(summary, out, images, frames_written, wall.ElapsedSeconds());
     return 0;
   });
 }

@@ -95,21 +95,50 @@ void WriteTrajectories(const std::vector<FrameRow>& rows,
   WriteTumTrajectory(keyframe_path, keyframes, "slamdb_run: keyframes");
 }
 
-// slamdb_run --self-calibrate: a first pass over the dataset, or over its
-// first `calibration_frames` frames when > 0 (sequential, no recovery, into a
-// database next to `db_path` that is removed again), then RefineIntrinsics
-// over its largest map. Returns the refined camera, or
-// `camera` when the refinement fails (said on stdout); prints the change.
+// One pass of --self-calibrate: `camera` over the dataset prefix of
+// `options` into `pass_db` (replaced), then RefineIntrinsics over its largest
+// map; nullopt with `failure` set when it gives no camera.
+std::optional<RunCalibration> CalibrationPass(const Dataset& dataset, const Camera& camera,
+                                              const SlamdbConfig& config, const RunInfo& run,
+                                              const std::string& pass_db,
+                                              const SequenceRunOptions& options,
+                                              std::string* failure) {
+  RemoveDatabaseFiles(pass_db);
+  RunSequence(dataset, camera, config, run, pass_db, options);
+  const Database db(pass_db, Database::Mode::kReadOnly);
+  if (db.ReadMaps().empty()) {
+    *failure = "the pass made no map";
+    return std::nullopt;
+  }
+  RunCalibration c = CalibrateFromRun(db, std::nullopt, IntrinsicsRefinementOptions());
+  if (!c.result.success) {
+    *failure = c.result.failure;
+    return std::nullopt;
+  }
+  return c;
+}
+
+// slamdb_run --self-calibrate: passes over the dataset, or over its first
+// `calibration_frames` frames when > 0 (sequential, no recovery, into a
+// database next to `db_path` that is removed again), each refining the
+// camera it ran with over its largest map, until the refinement keeps the
+// focal length (FocalLengthConverged) or after `max_passes`: a map made with
+// a wrong focal length refines it only part of the way (kitti00_200 from
+// 745: 706, then 702; true 719). More passes need not converge: on
+// vamr_desk, whose distortion the guessed camera lacks, they went 451 -> 431
+// -> 419 -> 395 -> 391 -> 375 -> 359 (true 421), hence a default of 2.
+// Returns the last refined camera, or `camera` when the first pass fails
+// (said on stdout); prints each pass.
+
 Camera SelfCalibrate(const Dataset& dataset, const Camera& camera,
                      const SlamdbConfig& config, const RunInfo& run,
                      const std::string& db_path, size_t calibration_frames,
-                     SequenceRunOptions options) {
+                     int max_passes, SequenceRunOptions options) {
   const std::string pass_db = db_path + ".calibration-pass";
   struct Remover {
     std::string path;
     ~Remover() { RemoveDatabaseFiles(path); }
   } remover{pass_db};
-  RemoveDatabaseFiles(pass_db);
   options.system.sequential = true;
   options.system.recovery = false;
   options.realtime = false;
@@ -121,30 +150,33 @@ Camera SelfCalibrate(const Dataset& dataset, const Camera& camera,
   const size_t pass_frames = options.max_frames > 0
                                  ? std::min(options.max_frames, dataset.frames.size())
                                  : dataset.frames.size();
-  const Timer timer;
-  RunSequence(dataset, camera, config, run, pass_db, options);
-  const Database db(pass_db, Database::Mode::kReadOnly);
-  std::optional<RunCalibration> c;
-  std::string failure;
-  if (db.ReadMaps().empty()) {
-    failure = "the first pass made no map";
-  } else {
-    c = CalibrateFromRun(db, std::nullopt, IntrinsicsRefinementOptions());
-    if (!c->result.success) failure = c->result.failure;
+  std::vector<std::pair<double, double>> tried;  // (run at fx, refined fx)
+  Camera pass_camera = camera;
+  Camera refined = camera;
+  for (int pass = 1; pass <= max_passes; ++pass) {
+    const Timer timer;
+    std::string failure;
+    const std::optional<RunCalibration> c =
+        CalibrationPass(dataset, pass_camera, config, run, pass_db, options, &failure);
+    if (!c) {
+      std::printf("self-calibration  pass %d failed (%s) in %.1f s; %s\n", pass,
+                  failure.c_str(), timer.ElapsedSeconds(),
+                  pass == 1 ? "the given camera is used" : "the last refined camera is used");
+      break;
+    }
+    const Camera& r = c->result.camera;
+    std::printf(
+        "self-calibration  pass %d (%zu frames) and refinement %.1f s, map %lld (%zu "
+        "keyframes): fx %.3f -> %.3f, fy %.3f -> %.3f, cx %.3f -> %.3f, cy %.3f -> %.3f\n",
+        pass, pass_frames, timer.ElapsedSeconds(), static_cast<long long>(c->map_id),
+        c->num_keyframes, pass_camera.fx, r.fx, pass_camera.fy, r.fy, pass_camera.cx, r.cx,
+        pass_camera.cy, r.cy);
+    refined = r;
+    tried.emplace_back(pass_camera.fx, r.fx);
+    if (FocalLengthConverged(tried)) break;
+    pass_camera = r;
   }
-  if (!failure.empty()) {
-    std::printf("self-calibration failed (%s) in %.1f s; the given camera is used\n",
-                failure.c_str(), timer.ElapsedSeconds());
-    return camera;
-  }
-  const IntrinsicsRefinementResult& r = c->result;
-  std::printf(
-      "self-calibration  first pass (%zu frames) and refinement %.1f s, map %lld (%zu "
-      "keyframes): fx %.3f -> %.3f, fy %.3f -> %.3f, cx %.3f -> %.3f, cy %.3f -> %.3f\n",
-      pass_frames, timer.ElapsedSeconds(), static_cast<long long>(c->map_id), c->num_keyframes,
-      camera.fx, r.camera.fx, camera.fy, r.camera.fy, camera.cx, r.camera.cx, camera.cy,
-      r.camera.cy);
-  return r.camera;
+  return refined;
 }
 
 }  // namespace
@@ -194,6 +226,10 @@ int RunSlamdbRun(int argc, char** argv) {
                  "database's camera)");
     args.AddFlag("no-self-calibrate",
                  "keep the guessed camera of a dataset without a camera file as it is");
+    args.AddOption("calibration-passes",
+                   "with --self-calibrate: passes at most, each run with the camera the last "
+                   "refined, until the focal length moves by less than 1% (default: 2 for a guessed "
+                   "camera, else 1)");
     args.AddOption("calibration-frames",
                    "with --self-calibrate: the first pass covers only the first N frames "
                    "(default: all)");
@@ -214,6 +250,7 @@ int RunSlamdbRun(int argc, char** argv) {
     args.Excludes("self-calibrate", "map");
     args.Needs("calibration-frames", "self-calibrate");
     args.Needs("map-id", "map");
+    args.Excludes("calibration-passes", "no-self-calibrate");
     args.Excludes("self-calibrate", "no-self-calibrate");
     if (!args.ParseOrPrintHelp(argc, argv)) return 0;
     ApplyLogOptions(kProgram, args);
@@ -234,7 +271,10 @@ int RunSlamdbRun(int argc, char** argv) {
     }
     const std::optional<std::string> resume_db = args.GetOptional("resume");
     bool self_calibrate = args.Has("self-calibrate");
-    bool camera_guessed = false;
+    int calibration_passes = args.GetInt("calibration-passes", 0);
+    if (args.Has("calibration-passes") && calibration_passes < 1) {
+      throw UsageError("--calibration-passes must be >= 1");
+    }
     int calibration_frames = 0;
     if (args.Has("calibration-frames")) {
       calibration_frames = args.GetInt("calibration-frames", 0);
@@ -283,13 +323,14 @@ int RunSlamdbRun(int argc, char** argv) {
     } else {
       camera = GuessCameraFromFirstFrame(dataset);
       camera_source = "guessed";
-      camera_guessed = true;
+      if (calibration_passes == 0) calibration_passes = 2;
       if (!args.Has("no-self-calibrate")) self_calibrate = true;
       LogWarning(dataset.source + ": no camera file; starting from a guessed pinhole (focal " +
                  std::to_string(static_cast<int>(std::lround(camera.fx))) +
-                 " px, 1.2 x the larger image side)" +
+                 " px, 0.6 x the larger image side)" +
                  (self_calibrate ? ", refined by --self-calibrate" : ""));
     }
+    if (calibration_passes == 0) calibration_passes = 1;
     if (dataset.frame_rate_assumed && !resume_db) {
       LogWarning(dataset.source + ": no frame rate given; " +
                  std::to_string(static_cast<int>(kAssumedFrameRate)) +
@@ -358,7 +399,8 @@ int RunSlamdbRun(int argc, char** argv) {
     }
     if (self_calibrate) {
       camera = SelfCalibrate(dataset, camera, config, run, db_path,
-                             static_cast<size_t>(calibration_frames), options);
+                             static_cast<size_t>(calibration_frames), calibration_passes,
+                             options);
     }
     const StageTimes stages =
         RunSequence(dataset, camera, config, run, db_path, options);

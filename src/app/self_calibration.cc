@@ -1,6 +1,7 @@
 #include "app/self_calibration.h"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <string>
 #include <vector>
@@ -70,6 +71,13 @@ RunCalibration CalibrateFromRun(const Database& db, std::optional<map_t> map_id,
   options.scale_factor = config.features.scale_factor;
   c.result = RefineIntrinsics(ProblemOf(map), c.given, options);
   return c;
+}
+
+bool FocalLengthConverged(const std::vector<std::pair<double, double>>& tried,
+                          double tolerance) {
+  THROW_CHECK(!tried.empty());
+  const auto& [f, r] = tried.back();
+  return std::abs(r - f) <= tolerance * f;
 }
 
 }  // namespace slamdb

@@ -3,6 +3,8 @@
 #pragma once
 
 #include <optional>
+#include <utility>
+#include <vector>
 
 #include "db/database.h"
 #include "estimators/intrinsics_refinement.h"
@@ -23,5 +25,10 @@ struct RunCalibration {
 // has no or several cameras, no map (or no map `map_id`).
 RunCalibration CalibrateFromRun(const Database& db, std::optional<map_t> map_id,
                                 IntrinsicsRefinementOptions options);
+
+// Whether the last pass of `tried` has converged: its refinement moved the
+// focal length by less than `tolerance` (relative).
+bool FocalLengthConverged(const std::vector<std::pair<double, double>>& tried,
+                          double tolerance = 0.01);
 
 }  // namespace slamdb

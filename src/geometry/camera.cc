@@ -12,7 +12,7 @@ Camera GuessedCamera(int width, int height) {
   Camera c;
   c.width = width;
   c.height = height;
-  c.fx = c.fy = 1.2 * std::max(width, height);
+  c.fx = c.fy = 0.6 * std::max(width, height);
   // Pixel centres are at integers (slamdb's convention), so the centre of
   // the image is at (w - 1) / 2: COLMAP's w / 2 with its corner origin.
   c.cx = 0.5 * (width - 1);

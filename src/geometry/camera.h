@@ -56,9 +56,13 @@ struct Camera {
   Eigen::Matrix3d K() const;
 };
 
-// The camera to start from when none is given: COLMAP's guess for an image
-// without EXIF, a pinhole with focal 1.2 x the larger side and the principal
-// point at the image centre, no distortion.
+// The camera to start from when none is given: a pinhole with focal length
+// 0.6 x the larger image side (a 80-degree field of view across it) and the
+// principal point at the image centre, no distortion. COLMAP guesses 1.2 x
+// (45 degrees) for an image without EXIF; from there slamdb's
+// self-calibration went the wrong way on vamr_desk (true fx 421: 902 -> 991)
+// and a third of the way on kitti00_200 (true 719: 1489 -> 1244, ATE 10 m),
+// while from 0.6 x it reached 431 and 706 in one pass (see issue 19's note).
 Camera GuessedCamera(int width, int height);
 
 }  // namespace slamdb

@@ -31,16 +31,16 @@ TEST(Camera, UndistortInvertsDistortOverTheImage) {
   }
 }
 
-TEST(Camera, GuessedCameraIsColmapsGuess) {
+TEST(Camera, GuessedCameraSeesEightyDegreesAcross) {
   const Camera c = GuessedCamera(752, 480);
-  EXPECT_DOUBLE_EQ(c.fx, 1.2 * 752);
+  EXPECT_DOUBLE_EQ(c.fx, 0.6 * 752);
   EXPECT_DOUBLE_EQ(c.fy, c.fx);
   // The centre of 752 pixels numbered 0..751.
   EXPECT_DOUBLE_EQ(c.cx, 375.5);
   EXPECT_DOUBLE_EQ(c.cy, 239.5);
   EXPECT_FALSE(c.HasDistortion());
   EXPECT_EQ(c.Validate(), "");
-  EXPECT_DOUBLE_EQ(GuessedCamera(480, 640).fx, 1.2 * 640);
+  EXPECT_DOUBLE_EQ(GuessedCamera(480, 640).fx, 0.6 * 640);
 }
 
 TEST(Camera, PinholeHasNoDistortion) {

@@ -1,7 +1,9 @@
 #include "io/video.h"
 
 #include <cstdlib>
+#include <fstream>
 
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -157,6 +159,30 @@ bool FrameReader::Read(const std::string& path, cv::Mat* grey, std::string* erro
   if (!ToGrey(frame, grey)) return fail("frame " + std::to_string(index) + ": unsupported pixel type");
   if (error != nullptr) error->clear();
   return true;
+}
+
+size_t WriteVideoFramesAsImages(const std::string& root,
+                                const std::vector<std::string>& image_paths,
+                                const std::string& dir) {
+  FrameReader reader;
+  size_t written = 0;
+  for (const std::string& name : image_paths) {
+    std::string file;
+    int64_t index = 0;
+    if (!ParseVideoFramePath(name, &file, &index)) continue;
+    const std::string source = JoinPath(root, name);
+    cv::Mat grey;
+    std::string error;
+    if (!reader.Read(source, &grey, &error)) throw InputError(source + ": " + error);
+    std::vector<uchar> png;
+    THROW_CHECK(cv::imencode(".png", grey, png));
+    const std::string out = JoinPath(dir, name);
+    std::ofstream stream(out, std::ios::binary);
+    stream.write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
+    if (!stream) throw InputError(out + ": cannot be written");
+    ++written;
+  }
+  return written;
 }
 
 }  // namespace slamdb
