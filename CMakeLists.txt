@@ -89,8 +89,16 @@ function(slamdb_add_test name)
   endif()
 endfunction()
 
+include(GNUInstallDirs)
 add_subdirectory(src)
 add_subdirectory(tools)
+# cmake --install BUILD --prefix P: the tools in P/bin; the schema, default
+# config, docs and the demo sample in P/share/slamdb. The tools need none of
+# these at run time (schema and vocabulary are compiled in); they are there
+# for the user (SQL, the config to edit, the docs).
+install(DIRECTORY schema config docs DESTINATION ${CMAKE_INSTALL_DATADIR}/slamdb)
+install(DIRECTORY data/synth_room DESTINATION ${CMAKE_INSTALL_DATADIR}/slamdb/data)
+install(FILES README.md DESTINATION ${CMAKE_INSTALL_DATADIR}/slamdb)
 if(SLAMDB_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

@@ -117,7 +117,8 @@ CREATE TABLE frames (
   run_id       INTEGER NOT NULL REFERENCES runs(run_id),
   camera_id    INTEGER NOT NULL REFERENCES cameras(camera_id),
   timestamp    REAL NOT NULL,            -- seconds
-  image_path   TEXT NOT NULL,            -- relative to the dataset folder
+  image_path   TEXT NOT NULL,            -- relative to the dataset folder;
+                                         -- NAME#N: frame N (from 0) of video NAME
   status       TEXT NOT NULL REFERENCES frame_statuses(code),
   reason       TEXT REFERENCES failure_reasons(code),  -- NULL when tracked/recovered
   -- Why the tracker lost the frame: its reason while lost, kept when the

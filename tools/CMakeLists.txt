@@ -5,6 +5,7 @@ function(slamdb_tool name)
   add_executable(${name}_tool ${name}.cc)
   set_target_properties(${name}_tool PROPERTIES OUTPUT_NAME ${name})
   target_link_libraries(${name}_tool PRIVATE slamdb_app)
+  install(TARGETS ${name}_tool RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endfunction()
 
 slamdb_tool(slamdb_bench)
