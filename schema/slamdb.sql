@@ -1,4 +1,4 @@
--- slamdb database schema, version 6 (PRAGMA user_version = 6).
+-- slamdb database schema, version 7 (PRAGMA user_version = 7).
 --
 -- One database holds one slamdb run: the frame ledger (one row per input
 -- frame, tracked or not), the map (map points, observations, keyframes) and
@@ -29,7 +29,7 @@
 -- A schema change bumps user_version; slamdb refuses to open a database of
 -- another version (no silent migration).
 
-PRAGMA user_version = 6;
+PRAGMA user_version = 7;
 
 -- Lookup tables: the codes the columns below may hold, with what they mean.
 CREATE TABLE frame_statuses (
@@ -87,7 +87,9 @@ CREATE TABLE runs (
 
 CREATE TABLE cameras (
   camera_id INTEGER PRIMARY KEY,
-  model     TEXT NOT NULL CHECK (model IN ('PINHOLE', 'OPENCV', 'FULL_OPENCV')),
+  -- COLMAP's model names; OPENCV_FISHEYE is Kannala-Brandt (k1 k2 k3 k4).
+  model     TEXT NOT NULL CHECK (model IN ('PINHOLE', 'OPENCV', 'FULL_OPENCV',
+                                           'OPENCV_FISHEYE')),
   width     INTEGER NOT NULL CHECK (width > 0),
   height    INTEGER NOT NULL CHECK (height > 0),
   fx REAL NOT NULL CHECK (fx > 0),
@@ -98,7 +100,8 @@ CREATE TABLE cameras (
   k2 REAL NOT NULL DEFAULT 0,
   p1 REAL NOT NULL DEFAULT 0,
   p2 REAL NOT NULL DEFAULT 0,
-  k3 REAL NOT NULL DEFAULT 0
+  k3 REAL NOT NULL DEFAULT 0,
+  k4 REAL NOT NULL DEFAULT 0  -- OPENCV_FISHEYE only (version 7)
 );
 
 -- One map per (re)initialization (multi-map, as ORB-SLAM3's Atlas).

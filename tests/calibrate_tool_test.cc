@@ -120,7 +120,7 @@ TEST_F(CalibrateToolTest, WrongCameraIsRefinedToTheRenderedOne) {
                         Path("self.db") + " --gt " + kSample + "/groundtruth.txt --summary-json " +
                         Path("self.json") + " --sequential --self-calibrate");
   ASSERT_EQ(self.exit_code, 0) << self.output;
-  EXPECT_THAT(self.output, HasSubstr("self-calibration  first pass ("));
+  EXPECT_THAT(self.output, HasSubstr("self-calibration  pass 1 ("));
   {
     const Database db(Path("self.db"), Database::Mode::kReadOnly);
     const auto cameras = db.ReadCameras();
@@ -162,7 +162,7 @@ TEST_F(CalibrateToolTest, KittiCameraRefinedOnTheFirstHalfHoldsOnTheSecond) {
                         "/groundtruth.txt --summary-json " + json +
                         " --sequential --self-calibrate --calibration-frames 100");
   ASSERT_EQ(run.exit_code, 0) << run.output;
-  EXPECT_THAT(run.output, HasSubstr("self-calibration  first pass (100 frames)"));
+  EXPECT_THAT(run.output, HasSubstr("self-calibration  pass 1 (100 frames)"));
   std::ifstream in(json);
   const std::string after(std::istreambuf_iterator<char>(in), {});
   std::cout << "given: " << given << "\nrefined on frames 0-99: " << after << "\n";

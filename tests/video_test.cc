@@ -130,11 +130,11 @@ TEST_F(VideoTest, AVideoWithoutCalibrationGetsARunAReportAndAColmapExport) {
   EXPECT_NE(run.output.find("no camera file; starting from a guessed pinhole"), std::string::npos)
       << run.output;
   const std::string json = ReadFile(Path("s.json"));
-  EXPECT_NE(json.find("\"origin\": \"guessed, self-calibrated\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"camera_origin\": \"guessed, self-calibrated\""), std::string::npos) << json;
   // KITTI's fx is 718.856. Measured (2026-12-22): 744 guessed, 704 refined
   // (-2.0%); online TCR 100%, ATE 0.24 m (0.31 m on all 200 frames, where
   // the dataset's own camera gives 1.05 m).
-  EXPECT_NEAR(JsonNumber(json, "fx"), 718.856, 0.05 * 718.856) << run.output;
+  EXPECT_NEAR(JsonNumber(json, "camera_fx"), 718.856, 0.05 * 718.856) << run.output;
   EXPECT_GE(JsonNumber(json, "online_tcr"), 0.99) << run.output;
   EXPECT_LE(JsonNumber(json, "ate_rmse_m"), 0.4) << run.output;
 

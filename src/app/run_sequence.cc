@@ -150,7 +150,7 @@ void CopyDatabase(const std::string& from, const std::string& to) {
 bool SameCamera(const Camera& a, const Camera& b) {
   return a.ModelName() == b.ModelName() && a.width == b.width && a.height == b.height &&
          a.fx == b.fx && a.fy == b.fy && a.cx == b.cx && a.cy == b.cy && a.k1 == b.k1 &&
-         a.k2 == b.k2 && a.p1 == b.p1 && a.p2 == b.p2 && a.k3 == b.k3;
+         a.k2 == b.k2 && a.p1 == b.p1 && a.p2 == b.p2 && a.k3 == b.k3 && a.k4 == b.k4;
 }
 
 std::string Describe(const Camera& c) {

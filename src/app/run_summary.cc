@@ -119,20 +119,22 @@ void WriteRunSummaryFields(const RunSummary& s, JsonWriter* json) {
       .Field("first10_track_ms", s.first10_track_ms)
       .Field("last10_track_ms", s.last10_track_ms);
   if (s.camera) {
-    w.Key("camera").BeginObject();
-    w.Field("origin", s.camera_origin)
-        .Field("width", s.camera->width)
-        .Field("height", s.camera->height)
-        .Field("fx", s.camera->fx)
-        .Field("fy", s.camera->fy)
-        .Field("cx", s.camera->cx)
-        .Field("cy", s.camera->cy)
-        .Field("k1", s.camera->k1)
-        .Field("k2", s.camera->k2)
-        .Field("p1", s.camera->p1)
-        .Field("p2", s.camera->p2)
-        .Field("k3", s.camera->k3);
-    w.EndObject();
+    // Flat, as every other field (readers take the summary as one mapping).
+    const Camera& c = *s.camera;
+    w.Field("camera_origin", s.camera_origin)
+        .Field("camera_model", c.ModelName())
+        .Field("camera_width", c.width)
+        .Field("camera_height", c.height)
+        .Field("camera_fx", c.fx)
+        .Field("camera_fy", c.fy)
+        .Field("camera_cx", c.cx)
+        .Field("camera_cy", c.cy)
+        .Field("camera_k1", c.k1)
+        .Field("camera_k2", c.k2)
+        .Field("camera_p1", c.p1)
+        .Field("camera_p2", c.p2)
+        .Field("camera_k3", c.k3)
+        .Field("camera_k4", c.k4);
   }
   WriteConsistencyFields(s.consistency.value_or(ScaleConsistency{}), {}, false, &w);
   // Mean per frame of each tracking stage (ms), local mapping per keyframe.
@@ -178,7 +180,9 @@ void PrintRunSummary(const RunSummary& s) {
     const Camera& c = *s.camera;
     std::printf("camera         %s: %dx%d, fx %.2f fy %.2f cx %.2f cy %.2f", s.camera_origin.c_str(),
                 c.width, c.height, c.fx, c.fy, c.cx, c.cy);
-    if (c.HasDistortion()) {
+    if (c.IsFisheye()) {
+      std::printf(", Kannala-Brandt k1 %.5f k2 %.5f k3 %.5f k4 %.5f", c.k1, c.k2, c.k3, c.k4);
+    } else if (c.HasDistortion()) {
       std::printf(", k1 %.4f k2 %.4f p1 %.4f p2 %.4f k3 %.4f", c.k1, c.k2, c.p1, c.p2, c.k3);
     }
     std::printf("\n");

@@ -105,8 +105,8 @@ struct Database::Statements {
                    "VALUES (?1, ?2, ?3, ?4, ?5, ?6)"),
         insert_camera(db, path,
                       "INSERT INTO cameras (model, width, height, fx, fy, cx, "
-                      "cy, k1, k2, p1, p2, k3) VALUES (?1, ?2, ?3, ?4, ?5, ?6, "
-                      "?7, ?8, ?9, ?10, ?11, ?12)"),
+                      "cy, k1, k2, p1, p2, k3, k4) VALUES (?1, ?2, ?3, ?4, ?5, ?6, "
+                      "?7, ?8, ?9, ?10, ?11, ?12, ?13)"),
         insert_map(db, path,
                    "INSERT INTO maps (map_id, run_id, created_frame_id, "
                    "reason) VALUES (?1, ?2, ?3, ?4)"),
@@ -209,7 +209,7 @@ struct Database::Statements {
                    "UPDATE runs SET finished_at = ?2 WHERE run_id = ?1"),
         select_cameras(db, path,
                        "SELECT camera_id, width, height, fx, fy, cx, cy, k1, "
-                       "k2, p1, p2, k3 FROM cameras ORDER BY camera_id"),
+                       "k2, p1, p2, k3, k4, model FROM cameras ORDER BY camera_id"),
         select_maps(db, path,
                     "SELECT map_id, created_frame_id, reason FROM maps ORDER "
                     "BY map_id"),
@@ -570,8 +570,8 @@ camera_t Database::WriteCamera(const Camera& camera) {
   s.BindInt64(2, camera.width);
   s.BindInt64(3, camera.height);
   const double values[] = {camera.fx, camera.fy, camera.cx, camera.cy, camera.k1,
-                           camera.k2, camera.p1, camera.p2, camera.k3};
-  for (int i = 0; i < 9; ++i) s.BindDouble(4 + i, values[i]);
+                           camera.k2, camera.p1, camera.p2, camera.k3, camera.k4};
+  for (int i = 0; i < 10; ++i) s.BindDouble(4 + i, values[i]);
   s.Run();
   return sqlite3_last_insert_rowid(db_);
 }
@@ -938,8 +938,9 @@ std::vector<std::pair<camera_t, Camera>> Database::ReadCameras() const {
     c.width = static_cast<int>(s.ColumnInt64(1));
     c.height = static_cast<int>(s.ColumnInt64(2));
     double* values[] = {&c.fx, &c.fy, &c.cx, &c.cy, &c.k1,
-                        &c.k2, &c.p1, &c.p2, &c.k3};
-    for (int i = 0; i < 9; ++i) *values[i] = s.ColumnDouble(3 + i);
+                        &c.k2, &c.p1, &c.p2, &c.k3, &c.k4};
+    for (int i = 0; i < 10; ++i) *values[i] = s.ColumnDouble(3 + i);
+    if (s.ColumnText(13) == "OPENCV_FISHEYE") c.model = CameraModel::kKannalaBrandt;
     const std::string problem = c.Validate();
     if (!problem.empty()) {
       throw InputError(path_ + ": camera " + std::to_string(id) + ": " + problem);

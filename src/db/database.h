@@ -94,7 +94,7 @@ struct Completeness {
 
 class Database {
  public:
-  static constexpr int kSchemaVersion = 6;
+  static constexpr int kSchemaVersion = 7;
   // The run_id default of the writers: the connection's run_id().
   static constexpr int64_t kCurrentRun = -1;
 

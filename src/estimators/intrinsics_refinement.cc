@@ -19,7 +19,7 @@ namespace slamdb {
 namespace {
 
 // Image-pixel reprojection error under free pinhole intrinsics (fx fy cx cy)
-// and fixed OpenCV radial-tangential distortion. Parameter blocks: rotation
+// and the camera's fixed distortion (radial-tangential or Kannala-Brandt). Parameter blocks: rotation
 // (w x y z), translation (3), world point (3), intrinsics (4: fx, the aspect
 // ratio fy / fx, cx, cy).
 class ImageReprojectionFunctor {
@@ -27,8 +27,9 @@ class ImageReprojectionFunctor {
   ImageReprojectionFunctor(const Eigen::Vector2d& observed, const Camera& camera,
                            double sqrt_information)
       : observed_(observed),
+        fisheye_(camera.IsFisheye()),
         k1_(camera.k1), k2_(camera.k2), p1_(camera.p1), p2_(camera.p2),
-        k3_(camera.k3),
+        k3_(camera.k3), k4_(camera.k4),
         sqrt_information_(sqrt_information) {}
 
   template <typename T>
@@ -41,8 +42,11 @@ class ImageReprojectionFunctor {
     p[2] += translation[2];
     if (p[2] <= T(kMinDepth)) return false;
     T xd, yd;
-    DistortNormalized(k1_, k2_, p1_, p2_, k3_, T(p[0] / p[2]), T(p[1] / p[2]), &xd,
-                      &yd);
+    if (fisheye_) {
+      DistortKannalaBrandt(k1_, k2_, k3_, k4_, T(p[0] / p[2]), T(p[1] / p[2]), &xd, &yd);
+    } else {
+      DistortNormalized(k1_, k2_, p1_, p2_, k3_, T(p[0] / p[2]), T(p[1] / p[2]), &xd, &yd);
+    }
     residuals[0] = T(sqrt_information_) *
                    (intrinsics[0] * xd + intrinsics[2] - T(observed_.x()));
     residuals[1] = T(sqrt_information_) *
@@ -61,7 +65,8 @@ class ImageReprojectionFunctor {
 
  private:
   const Eigen::Vector2d observed_;
-  const double k1_, k2_, p1_, p2_, k3_;
+  const bool fisheye_;
+  const double k1_, k2_, p1_, p2_, k3_, k4_;
   const double sqrt_information_;
 };
 

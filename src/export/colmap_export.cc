@@ -334,6 +334,9 @@ ColmapCamera ToColmapCamera(const Camera& camera, camera_t camera_id, Coordinate
   c.params = {camera.fx, camera.fy, camera.cx + 0.5, camera.cy + 0.5};
   if (coordinates == Coordinates::kUndistorted || !camera.HasDistortion()) {
     c.model_id = kColmapPinhole;
+  } else if (camera.IsFisheye()) {
+    c.model_id = kColmapOpenCvFisheye;
+    c.params.insert(c.params.end(), {camera.k1, camera.k2, camera.k3, camera.k4});
   } else if (camera.k3 == 0) {
     c.model_id = kColmapOpenCv;
     c.params.insert(c.params.end(), {camera.k1, camera.k2, camera.p1, camera.p2});

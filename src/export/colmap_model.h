@@ -31,6 +31,7 @@ constexpr int kColmapPinhole = 1;        // fx, fy, cx, cy
 constexpr int kColmapSimpleRadial = 2;   // f, cx, cy, k
 constexpr int kColmapRadial = 3;         // f, cx, cy, k1, k2
 constexpr int kColmapOpenCv = 4;         // fx, fy, cx, cy, k1, k2, p1, p2
+constexpr int kColmapOpenCvFisheye = 5;  // fx, fy, cx, cy, k1, k2, k3, k4 (Kannala-Brandt)
 constexpr int kColmapFullOpenCv = 6;     // ... p2, k3, k4, k5, k6 (rational)
 // nullptr for an id or name COLMAP 3.8 does not know.
 const ColmapCameraModelInfo* FindColmapCameraModel(int id);

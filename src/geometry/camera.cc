@@ -21,6 +21,7 @@ Camera GuessedCamera(int width, int height) {
 }
 
 std::string Camera::ModelName() const {
+  if (IsFisheye()) return "OPENCV_FISHEYE";
   if (!HasDistortion()) return "PINHOLE";
   return k3 == 0 ? "OPENCV" : "FULL_OPENCV";
 }
@@ -37,20 +38,55 @@ std::string Camera::Validate() const {
   } else if (!finite(cx) || !finite(cy)) {
     s << "cx, cy must be finite";
   } else if (!finite(k1) || !finite(k2) || !finite(p1) || !finite(p2) ||
-             !finite(k3)) {
+             !finite(k3) || !finite(k4)) {
     s << "distortion coefficients must be finite";
+  } else if (IsFisheye() && (p1 != 0 || p2 != 0)) {
+    s << "a Kannala-Brandt camera has no p1, p2";
+  } else if (!IsFisheye() && k4 != 0) {
+    s << "k4 is a Kannala-Brandt coefficient (the camera is radial-tangential)";
   }
   return s.str();
 }
 
 Eigen::Vector2d Camera::Distort(const Eigen::Vector2d& n) const {
   Eigen::Vector2d d;
-  DistortNormalized(k1, k2, p1, p2, k3, n.x(), n.y(), &d.x(), &d.y());
+  if (IsFisheye()) {
+    DistortKannalaBrandt(k1, k2, k3, k4, n.x(), n.y(), &d.x(), &d.y());
+  } else {
+    DistortNormalized(k1, k2, p1, p2, k3, n.x(), n.y(), &d.x(), &d.y());
+  }
   return d;
 }
 
+namespace {
+
+// The normalized point whose Kannala-Brandt image is `d`: theta from
+// theta_d(theta) = |d| by Newton (theta_d is monotonic over the lens's
+// field of view), then radius tan(theta). Rays at 90 degrees or more have
+// no normalized point; they come out at the radius of 89.9 degrees.
+Eigen::Vector2d UndistortKannalaBrandt(const Camera& c, const Eigen::Vector2d& d) {
+  const double rd = d.norm();
+  if (rd < 1e-12) return d;
+  constexpr double kMaxTheta = 89.9 * M_PI / 180;
+  double theta = std::min(rd, kMaxTheta);
+  for (int it = 0; it < 30; ++it) {
+    const double t2 = theta * theta;
+    const double f =
+        theta * (1 + t2 * (c.k1 + t2 * (c.k2 + t2 * (c.k3 + t2 * c.k4)))) - rd;
+    const double df = 1 + t2 * (3 * c.k1 + t2 * (5 * c.k2 + t2 * (7 * c.k3 + t2 * 9 * c.k4)));
+    if (!(std::abs(df) > 1e-12)) break;
+    const double step = f / df;
+    theta = std::clamp(theta - step, 0.0, kMaxTheta);
+    if (std::abs(step) < 1e-14) break;
+  }
+  return d * (std::tan(theta) / rd);
+}
+
+}  // namespace
+
 Eigen::Vector2d Camera::Undistort(const Eigen::Vector2d& d) const {
   if (!HasDistortion()) return d;
+  if (IsFisheye()) return UndistortKannalaBrandt(*this, d);
   // Newton iterations on f(u) = Distort(u) - d with a numeric Jacobian.
   Eigen::Vector2d u = d;
   for (int it = 0; it < 50; ++it) {

@@ -1,5 +1,9 @@
-// Camera model: pinhole intrinsics with OpenCV radial-tangential distortion
-// (k1, k2, p1, p2, k3). All zero distortion is the plain pinhole model.
+// Camera models: pinhole intrinsics with OpenCV radial-tangential distortion
+// (k1, k2, p1, p2, k3; all zero is the plain pinhole), or the Kannala-Brandt
+// equidistant fisheye model (OpenCV's cv::fisheye, COLMAP's OPENCV_FISHEYE,
+// ORB-SLAM3's KannalaBrandt8): a ray at angle theta from the axis lands at
+// radius theta_d = theta (1 + k1 theta^2 + k2 theta^4 + k3 theta^6 +
+// k4 theta^8) in normalized coordinates.
 //
 // Coordinates: "image" pixels are what the sensor saw (distorted);
 // "undistorted" pixels are the same rays projected by the ideal pinhole
@@ -23,17 +27,48 @@ void DistortNormalized(double k1, double k2, double p1, double p2, double k3,
   *yd = y * radial + T(p1) * (r2 + T(2) * y * y) + T(2 * p2) * x * y;
 }
 
+// The Kannala-Brandt distortion of the normalized point (x, y) (a ray
+// (x, y, 1)), templated for Ceres jets as DistortNormalized.
+template <typename T>
+void DistortKannalaBrandt(double k1, double k2, double k3, double k4, const T& x, const T& y,
+                          T* xd, T* yd) {
+  using std::atan;
+  using std::sqrt;
+  const T r2 = x * x + y * y;
+  if (r2 < T(1e-16)) {  // theta_d / r -> 1 at the axis.
+    *xd = x;
+    *yd = y;
+    return;
+  }
+  const T r = sqrt(r2);
+  const T theta = atan(r);
+  const T t2 = theta * theta;
+  const T theta_d = theta * (T(1) + t2 * (T(k1) + t2 * (T(k2) + t2 * (T(k3) + t2 * T(k4)))));
+  *xd = x * theta_d / r;
+  *yd = y * theta_d / r;
+}
+
+enum class CameraModel {
+  kRadialTangential,  // Pinhole + OpenCV k1 k2 p1 p2 k3.
+  kKannalaBrandt,     // Equidistant fisheye k1 k2 k3 k4 (p1 = p2 = 0).
+};
+
 struct Camera {
   int width = 0;
   int height = 0;
   double fx = 0, fy = 0, cx = 0, cy = 0;
   double k1 = 0, k2 = 0, p1 = 0, p2 = 0, k3 = 0;
+  double k4 = 0;  // Kannala-Brandt only.
+  // Last, so that Camera{w, h, fx, fy, cx, cy} still reads as before.
+  CameraModel model = CameraModel::kRadialTangential;
 
+  bool IsFisheye() const { return model == CameraModel::kKannalaBrandt; }
+  // Whether image pixels differ from the pinhole K's (always for a fisheye).
   bool HasDistortion() const {
-    return k1 != 0 || k2 != 0 || p1 != 0 || p2 != 0 || k3 != 0;
+    return IsFisheye() || k1 != 0 || k2 != 0 || p1 != 0 || p2 != 0 || k3 != 0;
   }
-  // "PINHOLE" without distortion, else "OPENCV" (COLMAP's names; k3 must be 0
-  // for COLMAP's OPENCV model, "FULL_OPENCV" otherwise).
+  // COLMAP's name: "PINHOLE" without distortion, "OPENCV" (k3 = 0) or
+  // "FULL_OPENCV", "OPENCV_FISHEYE" for Kannala-Brandt.
   std::string ModelName() const;
 
   // Empty when valid, else what is wrong ("fx must be positive", ...).

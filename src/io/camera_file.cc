@@ -78,16 +78,10 @@ CameraFile LoadOrbSlam3(const YamlNode& root) {
   }
   std::string type = "PinHole";
   if (const YamlNode* node = root.Find("Camera.type")) type = node->AsString();
-  if (type == "KannalaBrandt8") {
-    root.Get("Camera.type")
-        .Fail("camera type 'KannalaBrandt8' (fisheye) is not supported: "
-              "slamdb needs a 'PinHole' camera with OpenCV "
-              "radial-tangential distortion");
-  }
-  if (type != "PinHole" && type != "Rectified") {
+  if (type != "PinHole" && type != "Rectified" && type != "KannalaBrandt8") {
     root.Get("Camera.type")
         .Fail("unknown camera type " + QuoteForMessage(type) +
-              " (expected \"PinHole\")");
+              " (expected \"PinHole\" or \"KannalaBrandt8\")");
   }
   const std::string p = v1 ? "Camera1." : "Camera.";
   Camera& c = file.camera;
@@ -102,6 +96,13 @@ CameraFile LoadOrbSlam3(const YamlNode& root) {
     c.p1 = root.GetDouble(p + "p1");
     c.p2 = root.GetDouble(p + "p2");
     c.k3 = GetOptionalOrZero(root, p + "k3");
+  } else if (type == "KannalaBrandt8") {
+    // ORB-SLAM3's KannalaBrandt8: the four fisheye coefficients, all needed.
+    c.model = CameraModel::kKannalaBrandt;
+    c.k1 = root.GetDouble(p + "k1");
+    c.k2 = root.GetDouble(p + "k2");
+    c.k3 = root.GetDouble(p + "k3");
+    c.k4 = root.GetDouble(p + "k4");
   }
   // Camera.width/height, or the short Camera.w/h some settings files use.
   auto size_key = [&root](const char* key, const char* short_key) {
@@ -169,17 +170,37 @@ CameraFile LoadSlamdbYaml(const YamlNode& root) {
   CameraFile file;
   file.format = "slamdb";
   Camera& c = file.camera;
+  std::string model = "pinhole";
+  if (const YamlNode* node = root.Find("model")) model = node->AsString();
+  if (model != "pinhole" && model != "kannala_brandt") {
+    root.Get("model").Fail("unknown camera model " + QuoteForMessage(model) +
+                           " (expected pinhole or kannala_brandt)");
+  }
   c.width = root.GetInt("width");
   c.height = root.GetInt("height");
   c.fx = root.GetDouble("fx");
   c.fy = root.GetDouble("fy");
   c.cx = root.GetDouble("cx");
   c.cy = root.GetDouble("cy");
-  c.k1 = GetOptionalOrZero(root, "k1");
-  c.k2 = GetOptionalOrZero(root, "k2");
-  c.p1 = GetOptionalOrZero(root, "p1");
-  c.p2 = GetOptionalOrZero(root, "p2");
-  c.k3 = GetOptionalOrZero(root, "k3");
+  if (model == "kannala_brandt") {
+    // The fisheye's four coefficients are all needed (0 is a value, not a
+    // default: a missing one is a mistake); p1, p2 have no place.
+    c.model = CameraModel::kKannalaBrandt;
+    c.k1 = root.GetDouble("k1");
+    c.k2 = root.GetDouble("k2");
+    c.k3 = root.GetDouble("k3");
+    c.k4 = root.GetDouble("k4");
+    for (const char* key : {"p1", "p2"}) {
+      if (root.Has(key)) root.Get(key).Fail(std::string(key) + " is not a kannala_brandt coefficient");
+    }
+  } else {
+    c.k1 = GetOptionalOrZero(root, "k1");
+    c.k2 = GetOptionalOrZero(root, "k2");
+    c.p1 = GetOptionalOrZero(root, "p1");
+    c.p2 = GetOptionalOrZero(root, "p2");
+    c.k3 = GetOptionalOrZero(root, "k3");
+    if (root.Has("k4")) root.Get("k4").Fail("k4 needs model: kannala_brandt");
+  }
   file.fps = root.GetOptionalDouble("fps");
   return file;
 }
@@ -257,6 +278,7 @@ void WriteCameraYaml(const std::string& path, const Camera& camera,
   std::istringstream comment_lines(comment);
   std::string line;
   while (std::getline(comment_lines, line)) s << "# " << line << "\n";
+  if (camera.IsFisheye()) s << "model: kannala_brandt\n";
   s << "width: " << camera.width << "\n"
     << "height: " << camera.height << "\n"
     << "fx: " << FormatDouble(camera.fx) << "\n"
@@ -264,10 +286,15 @@ void WriteCameraYaml(const std::string& path, const Camera& camera,
     << "cx: " << FormatDouble(camera.cx) << "\n"
     << "cy: " << FormatDouble(camera.cy) << "\n"
     << "k1: " << FormatDouble(camera.k1) << "\n"
-    << "k2: " << FormatDouble(camera.k2) << "\n"
-    << "p1: " << FormatDouble(camera.p1) << "\n"
-    << "p2: " << FormatDouble(camera.p2) << "\n"
-    << "k3: " << FormatDouble(camera.k3) << "\n";
+    << "k2: " << FormatDouble(camera.k2) << "\n";
+  if (camera.IsFisheye()) {
+    s << "k3: " << FormatDouble(camera.k3) << "\n"
+      << "k4: " << FormatDouble(camera.k4) << "\n";
+  } else {
+    s << "p1: " << FormatDouble(camera.p1) << "\n"
+      << "p2: " << FormatDouble(camera.p2) << "\n"
+      << "k3: " << FormatDouble(camera.k3) << "\n";
+  }
   if (fps) s << "fps: " << FormatDouble(*fps) << "\n";
 
   WriteFileAtomically(path, s.str());

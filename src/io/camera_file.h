@@ -1,8 +1,10 @@
 // Reading camera calibrations. Supported files (auto-detected by content):
 // - slamdb / ../shared/data camera.yaml: fx fy cx cy k1 k2 p1 p2 k3 width
-//   height fps as top-level keys;
+//   height fps as top-level keys; with "model: kannala_brandt" a fisheye
+//   camera of fx fy cx cy k1 k2 k3 k4 (all four required);
 // - ORB-SLAM3 settings (OpenCV YAML, "%YAML:1.0"): Camera.fx ... or the v1.0
 //   Camera1.fx ... keys, Camera.width/height (or Camera.w/h), Camera.fps;
+//   Camera.type "PinHole", "Rectified" or "KannalaBrandt8" (fisheye, k1-k4);
 //   TUM1.yaml / EuRoC.yaml work unchanged;
 // - EuRoC sensor.yaml: intrinsics [fu fv cu cv], distortion_coefficients
 //   [k1 k2 p1 p2], resolution [w h], rate_hz;
@@ -11,8 +13,8 @@
 //
 // The detection is by content: a "P0:" line means KITTI, else the file is
 // parsed as YAML and Camera1.fx / Camera.fx / File.version mean ORB-SLAM3,
-// intrinsics means EuRoC, fx means slamdb. ORB-SLAM3 "KannalaBrandt8"
-// (fisheye) cameras and non-pinhole EuRoC models are rejected. The result is
+// intrinsics means EuRoC, fx means slamdb. Non-pinhole EuRoC models are
+// rejected. The result is
 // checked with Camera::Validate() (size excepted when the file has none).
 //
 // Errors throw InputError with one line naming the file and the problem

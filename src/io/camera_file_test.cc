@@ -237,13 +237,13 @@ TEST(CameraFile, OrbSlam3Errors) {
             path + ":9: Camera.fx: expected a number, got 'abc'");
   EXPECT_EQ(error_of(replaced(euroc, "Camera1.fy: 457.296", "Camera1.fy: -1")),
             path + ": invalid camera: fy must be positive (got -1)");
-  EXPECT_EQ(
-      error_of(replaced(euroc, "Camera.type: \"PinHole\"",
-                        "Camera.type: \"KannalaBrandt8\"")),
-      path +
-          ":20: Camera.type: camera type 'KannalaBrandt8' (fisheye) is not "
-          "supported: slamdb needs a 'PinHole' camera with OpenCV "
-          "radial-tangential distortion");
+  // A fisheye needs its four coefficients.
+  EXPECT_EQ(error_of(replaced(euroc, "Camera.type: \"PinHole\"",
+                              "Camera.type: \"KannalaBrandt8\"")),
+            path + ": missing key 'Camera1.k3'");
+  EXPECT_EQ(error_of(replaced(euroc, "Camera.type: \"PinHole\"", "Camera.type: \"Fish\"")),
+            path + ":20: Camera.type: unknown camera type 'Fish' (expected \"PinHole\" or "
+                   "\"KannalaBrandt8\")");
   EXPECT_EQ(error_of(replaced(euroc, "File.version: \"1.0\"",
                               "File.version: \"2.0\"")),
             path +
@@ -297,6 +297,56 @@ TEST(CameraFile, EuRoCAndKittiErrors) {
   EXPECT_EQ(
       error_of("calib.txt", "P0: -7 0 2 0 0 7 2 0 0 0 1 0\n"),
       dir.Path("calib.txt") + ": invalid camera: fx must be positive (got -7)");
+}
+
+// ORB-SLAM3's TUM-VI settings (Examples/Monocular/TUM-VI.yaml), a
+// KannalaBrandt8 fisheye; and the same camera in slamdb's own file, written
+// and read back.
+TEST(LoadCameraFile, KannalaBrandtFisheyes) {
+  TempDir dir;
+  const std::string orbslam3 = dir.Write("TUM-VI.yaml",
+                                         "%YAML:1.0\n"
+                                         "File.version: \"1.0\"\n"
+                                         "Camera.type: \"KannalaBrandt8\"\n"
+                                         "Camera1.fx: 190.978477\n"
+                                         "Camera1.fy: 190.973307\n"
+                                         "Camera1.cx: 254.931706\n"
+                                         "Camera1.cy: 256.897442\n"
+                                         "Camera1.k1: 0.003482389402\n"
+                                         "Camera1.k2: 0.000715034845\n"
+                                         "Camera1.k3: -0.002053236141\n"
+                                         "Camera1.k4: 0.000202936736\n"
+                                         "Camera.width: 512\n"
+                                         "Camera.height: 512\n"
+                                         "Camera.fps: 20\n");
+  const CameraFile f = LoadCameraFile(orbslam3);
+  EXPECT_EQ(f.format, "orbslam3");
+  EXPECT_TRUE(f.camera.IsFisheye());
+  EXPECT_EQ(f.camera.ModelName(), "OPENCV_FISHEYE");
+  EXPECT_DOUBLE_EQ(f.camera.k3, -0.002053236141);
+  EXPECT_DOUBLE_EQ(f.camera.k4, 0.000202936736);
+  EXPECT_EQ(f.camera.p1, 0);
+
+  const std::string own = dir.Path("camera.yaml");
+  WriteCameraYaml(own, f.camera, 20.0, "fisheye");
+  const CameraFile back = LoadCameraFile(own);
+  EXPECT_EQ(back.format, "slamdb");
+  EXPECT_TRUE(back.camera.IsFisheye());
+  for (double Camera::*field : {&Camera::fx, &Camera::fy, &Camera::cx, &Camera::cy, &Camera::k1,
+                                &Camera::k2, &Camera::k3, &Camera::k4}) {
+    EXPECT_EQ(back.camera.*field, f.camera.*field);
+  }
+  // Missing coefficients and the other model's keys are named.
+  const std::string text = "model: kannala_brandt\nwidth: 512\nheight: 512\nfx: 190\nfy: 190\n"
+                           "cx: 255\ncy: 257\nk1: 0.003\nk2: 0.0007\nk3: -0.002\n";
+  const std::string missing = dir.Write("missing.yaml", text);
+  EXPECT_EQ(InputErrorOf([&] { LoadCameraFile(missing); }), missing + ": missing key 'k4'");
+  const std::string radtan = dir.Write("p1.yaml", text + "k4: 0.0002\np1: 0.001\n");
+  EXPECT_EQ(InputErrorOf([&] { LoadCameraFile(radtan); }),
+            radtan + ":12: p1: p1 is not a kannala_brandt coefficient");
+  const std::string unknown = dir.Write("unknown.yaml", "model: fish\n" + text.substr(22));
+  EXPECT_EQ(InputErrorOf([&] { LoadCameraFile(unknown); }),
+            unknown + ":1: model: unknown camera model 'fish' (expected pinhole or kannala_brandt)");
 }
 
 }  // namespace
