@@ -170,9 +170,43 @@ std::vector<LossStretch> FindLossStretches(
   return stretches;
 }
 
+ReportPointCloud BuildReportPointCloud(const std::vector<MapPointRecord>& points,
+                                       const std::optional<TrajectoryEval>& eval,
+                                       size_t max_points) {
+  ReportPointCloud cloud;
+  std::vector<const MapPointRecord*> drawable;
+  for (const MapPointRecord& p : points) {
+    if (p.culled) continue;
+    ++cloud.points;
+    if (eval) {
+      const MapEval* map = FindMapEval(eval, p.map_id);
+      if (map == nullptr || !map->gt_from_estimate) continue;
+    }
+    drawable.push_back(&p);
+  }
+  std::sort(drawable.begin(), drawable.end(),
+            [](const MapPointRecord* a, const MapPointRecord* b) {
+              return a->point_id < b->point_id;
+            });
+  cloud.drawable = static_cast<int64_t>(drawable.size());
+  const size_t n = drawable.size();
+  const size_t shown = std::min(n, max_points);
+  cloud.positions.reserve(shown);
+  cloud.map_ids.reserve(shown);
+  for (size_t k = 0; k < shown; ++k) {
+    // Integer arithmetic: the same points on every platform.
+    const MapPointRecord& p = *drawable[n <= max_points ? k : k * n / max_points];
+    Eigen::Vector3d x = p.position;
+    if (eval) x = *FindMapEval(eval, p.map_id)->gt_from_estimate * x;
+    cloud.positions.push_back(x);
+    cloud.map_ids.push_back(p.map_id);
+  }
+  return cloud;
+}
+
 ReportRun BuildReportRun(const ReportSource& source,
                          const ReportEvaluation& evaluation,
-                         std::string label) {
+                         std::string label, size_t max_view_points) {
   const std::optional<TrajectoryEval>& eval = evaluation.trajectory;
   THROW_CHECK_MSG(eval.has_value() == !evaluation.ground_truth.empty(),
                   "an evaluation needs ground truth and vice versa");
@@ -229,6 +263,7 @@ ReportRun BuildReportRun(const ReportSource& source,
       if (!eval) {
         f.position_source = PlotPosition::kEstimate;
         f.position = pose.world_from_cam.translation;
+        f.rotation = pose.world_from_cam.rotation;
       }
     }
     run.frames.push_back(f);
@@ -250,12 +285,14 @@ ReportRun BuildReportRun(const ReportSource& source,
       f.ate_error = m.ate_error;
       const MapEval* map = FindMapEval(eval, f.map_id);
       if (map != nullptr && map->gt_from_estimate) {
+        const Rigid3d& world_from_cam = evaluation.poses[m.estimate_index].world_from_cam;
         f.position_source = PlotPosition::kAligned;
-        f.position = *map->gt_from_estimate *
-                     evaluation.poses[m.estimate_index].world_from_cam.translation;
+        f.position = *map->gt_from_estimate * world_from_cam.translation;
+        f.rotation = (map->gt_from_estimate->rotation * world_from_cam.rotation).normalized();
       } else {
         f.position_source = PlotPosition::kGroundTruth;
         f.position = gt.at(m.ground_truth_index).world_from_cam.translation;
+        f.rotation = gt.at(m.ground_truth_index).world_from_cam.rotation;
       }
     }
     // Posed frames of an aligned map without a GT match: still drawable.
@@ -264,9 +301,10 @@ ReportRun BuildReportRun(const ReportSource& source,
       if (matched[i] || pose_of_frame[i] == SIZE_MAX) continue;
       const MapEval* map = FindMapEval(eval, f.map_id);
       if (map != nullptr && map->gt_from_estimate) {
+        const Rigid3d& world_from_cam = evaluation.poses[pose_of_frame[i]].world_from_cam;
         f.position_source = PlotPosition::kAligned;
-        f.position = *map->gt_from_estimate *
-                     evaluation.poses[pose_of_frame[i]].world_from_cam.translation;
+        f.position = *map->gt_from_estimate * world_from_cam.translation;
+        f.rotation = (map->gt_from_estimate->rotation * world_from_cam.rotation).normalized();
       }
     }
     // Frames without a pose: at their ground-truth position.
@@ -284,6 +322,7 @@ ReportRun BuildReportRun(const ReportSource& source,
       ReportFrame& f = run.frames[unposed[u]];
       f.position_source = PlotPosition::kGroundTruth;
       f.position = gt[g].world_from_cam.translation;
+      f.rotation = gt[g].world_from_cam.rotation;
     }
     // The ground-truth path over the run's time span.
     if (!run.frames.empty()) {
@@ -342,6 +381,7 @@ ReportRun BuildReportRun(const ReportSource& source,
   }
 
   run.loss_stretches = FindLossStretches(run.frames, run.events);
+  run.cloud = BuildReportPointCloud(source.points, eval, max_view_points);
   return run;
 }
 

@@ -15,6 +15,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -88,6 +90,10 @@ struct ReportFrame {
   bool is_keyframe = false;
   PlotPosition position_source = PlotPosition::kNone;
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  // Unless kNone.
+  // The camera's orientation in the same frame (world_from_cam rotation):
+  // its map's alignment times its estimate (kAligned), its estimate
+  // (kEstimate) or its ground truth (kGroundTruth). Identity for kNone.
+  Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
   // Distance to the ground truth after the map's alignment (ATE term).
   std::optional<double> ate_error;
   // Map points (all maps) created by the frames up to this one, and those of
@@ -167,6 +173,29 @@ struct ReportMap {
   frame_t merged_at_frame = kInvalidFrameId;
 };
 
+// The map points of a run's 3-D view, in the frames' `position` frame: the
+// ground truth's after each map's alignment (slamdb_eval's per-map Sim(3), as
+// the trajectory plots), or each map's own coordinates without ground truth.
+struct ReportPointCloud {
+  int64_t points = 0;    // Not culled, all maps (the summary's map_points).
+  int64_t drawable = 0;  // Of those, in an aligned map (all without GT).
+  // An even subsample of the drawable points by point_id, at most the
+  // max_points of BuildReportPointCloud: with n drawable, all of them when
+  // n <= max_points, else the (k * n / max_points)-th for k < max_points.
+  std::vector<Eigen::Vector3d> positions;
+  std::vector<map_t> map_ids;  // Of each position.
+};
+
+// At most this many map points in a report's 3-D view (the page size).
+constexpr size_t kReportViewMaxPoints = 20000;
+
+// The points of `points` not culled, of an aligned map of `eval` (every map
+// when `eval` is nullopt: no ground truth), subsampled to max_points.
+// Deterministic: the input's order does not matter (by point_id).
+ReportPointCloud BuildReportPointCloud(const std::vector<MapPointRecord>& points,
+                                       const std::optional<TrajectoryEval>& eval,
+                                       size_t max_points);
+
 struct ReportRun {
   std::string label;  // Column heading, e.g. "A: with.db".
   std::string db_path;
@@ -180,15 +209,18 @@ struct ReportRun {
   std::vector<ReportMap> maps;       // By map_id.
   std::vector<EventRecord> events;   // As stored.
   std::vector<LossStretch> loss_stretches;
+  // The 3-D view's map points (its cameras are `frames`: position, rotation).
+  ReportPointCloud cloud;
 
   bool has_ground_truth() const { return !ground_truth_path.empty(); }
 };
 
 // Throws CheckError when `evaluation.poses` does not correspond to the posed
-// rows of `source` (API misuse).
+// rows of `source` (API misuse). `max_view_points`: BuildReportPointCloud's.
 ReportRun BuildReportRun(const ReportSource& source,
                          const ReportEvaluation& evaluation,
-                         std::string label);
+                         std::string label,
+                         size_t max_view_points = kReportViewMaxPoints);
 
 // The figures alone (BuildReportRun's `figures`).
 ReportFigures ComputeReportFigures(const ReportSource& source,

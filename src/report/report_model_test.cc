@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "db/db_test_util.h"
 #include "report/report_test_util.h"
@@ -107,6 +108,129 @@ TEST(BuildReportRun, WithGroundTruthTheEstimateIsDrawnAlignedAndLossesOnTheGroun
   // both ends).
   ASSERT_EQ(run.ground_truth_positions.size(), kPattern.size());
   EXPECT_LT((run.ground_truth_positions.front() - TruePosition(0)).norm(), 1e-12);
+}
+
+// The 3-D view: every frame's camera where the trajectory plots draw it, with
+// its orientation, and the map points through the same alignment.
+TEST(BuildReportRun, CamerasAndMapPointsOfThe3dViewWithGroundTruth) {
+  const ReportSource source = MakeSource(kPattern);
+  const ReportRun run = BuildReportRun(source, MakeEvaluation(source, true), "run");
+  for (size_t i = 0; i < kPattern.size(); ++i) {
+    const ReportFrame& fr = run.frames[i];
+    const Rigid3d truth = test::TrueWorldFromCam(static_cast<int>(i));
+    // Aligned estimates (exact up to the Sim(3)) and ground-truth poses of
+    // the lost frames alike: the true orientation.
+    EXPECT_LT(fr.rotation.angularDistance(truth.rotation), 1e-9) << i;
+    EXPECT_LT((fr.position - truth.translation).norm(), 1e-9) << i;
+  }
+  // One point kept per keyframe, all in the aligned map 0, shown where the
+  // ground truth has them.
+  const ReportPointCloud& cloud = run.cloud;
+  EXPECT_EQ(cloud.points, run.figures.map_points);
+  EXPECT_EQ(cloud.drawable, cloud.points);
+  ASSERT_EQ(static_cast<int64_t>(cloud.positions.size()), cloud.points);
+  ASSERT_GT(cloud.points, 3);
+  size_t k = 0;
+  for (const MapPointRecord& p : source.points) {
+    if (p.culled) continue;
+    ASSERT_LT(k, cloud.positions.size());
+    EXPECT_LT((cloud.positions[k] - test::TruePointPosition(p.created_frame_id, 0)).norm(), 1e-9)
+        << p.point_id;
+    EXPECT_EQ(cloud.map_ids[k], 0);
+    ++k;
+  }
+}
+
+TEST(BuildReportRun, CamerasOfThe3dViewWithoutGroundTruthAreTheEstimates) {
+  const ReportSource source = MakeSource(kPattern);
+  const ReportRun run = BuildReportRun(source, MakeEvaluation(source, false), "run");
+  for (size_t i = 0; i < kPattern.size(); ++i) {
+    const ReportFrame& fr = run.frames[i];
+    const FrameRow& row = source.frames[i];
+    if (!row.cam_from_world) {
+      EXPECT_EQ(fr.position_source, PlotPosition::kNone) << i;
+      continue;
+    }
+    // The camera centre -R^T t and the rotation R^T of cam_from_world.
+    const Eigen::Matrix3d r = row.cam_from_world->rotation.toRotationMatrix();
+    EXPECT_LT((fr.position - (-r.transpose() * row.cam_from_world->translation)).norm(), 1e-9)
+        << i;
+    EXPECT_LT((fr.rotation.toRotationMatrix() - r.transpose()).norm(), 1e-9) << i;
+  }
+  // Points in the map's own coordinates.
+  ASSERT_FALSE(run.cloud.positions.empty());
+  EXPECT_LT((run.cloud.positions[0] - test::MapFromWorld() * test::TruePointPosition(
+                                          source.points[0].created_frame_id, 0))
+                .norm(),
+            1e-12);
+}
+
+// Many points: an even, deterministic subsample by point_id, at most
+// max_points, of the points not culled in aligned maps.
+TEST(BuildReportPointCloud, SubsamplesEvenlyAndLeavesOutUnalignedMaps) {
+  const ReportSource source = MakeSource(kPattern);
+  const std::optional<TrajectoryEval> eval = MakeEvaluation(source, true).trajectory;
+  ASSERT_TRUE(eval.has_value());
+  std::vector<MapPointRecord> points;
+  for (int i = 0; i < 1000; ++i) {
+    MapPointRecord p;
+    p.point_id = static_cast<point3d_t>(i);
+    p.map_id = i % 10 == 9 ? 7 : 0;  // Map 7 has no alignment.
+    p.culled = i % 10 == 3;
+    p.position = Eigen::Vector3d(i, 0, 0);
+    points.push_back(p);
+  }
+  // Input order does not matter.
+  std::vector<MapPointRecord> reversed(points.rbegin(), points.rend());
+  const ReportPointCloud a = BuildReportPointCloud(points, eval, 80);
+  const ReportPointCloud b = BuildReportPointCloud(reversed, eval, 80);
+  EXPECT_EQ(a.points, 900);
+  EXPECT_EQ(a.drawable, 800);
+  ASSERT_EQ(a.positions.size(), 80u);
+  ASSERT_EQ(b.positions.size(), 80u);
+  const Sim3d& gt_from_map = *eval->maps.at(0).gt_from_estimate;
+  const Sim3d map_from_gt = gt_from_map.Inverse();
+  std::vector<int> ids;
+  for (size_t k = 0; k < a.positions.size(); ++k) {
+    EXPECT_EQ(a.positions[k], b.positions[k]) << k;
+    EXPECT_EQ(a.map_ids[k], 0) << k;
+    ids.push_back(static_cast<int>(std::lround((map_from_gt * a.positions[k]).x())));
+  }
+  // Every 10th of the 800 drawable ones (ids 0, 1, 2, 4, ... 8 of each ten).
+  EXPECT_EQ(ids.front(), 0);
+  EXPECT_TRUE(std::is_sorted(ids.begin(), ids.end()));
+  EXPECT_EQ(std::adjacent_find(ids.begin(), ids.end()), ids.end());
+  for (int id : ids) {
+    EXPECT_NE(id % 10, 3) << id;
+    EXPECT_NE(id % 10, 9) << id;
+  }
+  EXPECT_GE(ids.back(), 985);
+  // Below the bound: all of them; without ground truth, every map's.
+  EXPECT_EQ(BuildReportPointCloud(points, eval, 800).positions.size(), 800u);
+  EXPECT_EQ(BuildReportPointCloud(points, eval, 5000).positions.size(), 800u);
+  const ReportPointCloud no_gt = BuildReportPointCloud(points, std::nullopt, 5000);
+  EXPECT_EQ(no_gt.drawable, 900);
+  ASSERT_EQ(no_gt.positions.size(), 900u);
+  EXPECT_EQ(no_gt.positions[8], Eigen::Vector3d(9, 0, 0));  // Map 7, as stored.
+  EXPECT_EQ(BuildReportPointCloud(points, std::nullopt, 0).positions.size(), 0u);
+}
+
+// BuildReportRun keeps at most kReportViewMaxPoints by default.
+TEST(BuildReportRun, KeepsAtMostTheViewsPointBound) {
+  ReportSource source = MakeSource(kPattern);
+  const size_t n = kReportViewMaxPoints + 5000;
+  for (size_t i = source.points.size(); i < n; ++i) {
+    MapPointRecord p;
+    p.point_id = static_cast<point3d_t>(i);
+    p.map_id = 0;
+    p.created_frame_id = 40;
+    source.points.push_back(p);
+  }
+  ReportEvaluation eval = MakeEvaluation(source, true);
+  const ReportRun run = BuildReportRun(source, eval, "run");
+  EXPECT_EQ(run.cloud.positions.size(), kReportViewMaxPoints);
+  EXPECT_GT(run.cloud.drawable, static_cast<int64_t>(kReportViewMaxPoints));
+  EXPECT_EQ(BuildReportRun(source, eval, "run", 100).cloud.positions.size(), 100u);
 }
 
 TEST(BuildReportRun, MapsAtTheEndAndMerges) {

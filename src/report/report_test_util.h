@@ -28,6 +28,11 @@ inline Rigid3d TrueWorldFromCam(int i) {
 
 inline double FrameTime(int i) { return 100.0 + i / 30.0; }
 
+// The ground-truth position of the p-th point created by frame i.
+inline Eigen::Vector3d TruePointPosition(int i, int p) {
+  return TruePosition(i) + Eigen::Vector3d(0.2 * p, 1.0, 0.5 + 0.1 * i);
+}
+
 // Maps the ground-truth world into a run's map frame.
 inline Sim3d MapFromWorld() {
   Sim3d s;
@@ -40,7 +45,8 @@ inline Sim3d MapFromWorld() {
 // One row per character of `pattern`: 'T' tracked, 'R' recovered, 'L' lost,
 // 'U' unrecoverable. Posed frames get the exact pose in map 0 (seen through
 // MapFromWorld()); every fifth posed frame is a keyframe. An init event at the
-// first tracked frame; two points created per keyframe, one of them culled.
+// first tracked frame; two points created per keyframe, one of them culled,
+// at TruePointPosition (seen through MapFromWorld()).
 // Map 0 is the one map at the end (maps_at_end; its counts are not filled).
 inline ReportSource MakeSource(const std::string& pattern) {
   ReportSource s;
@@ -97,6 +103,7 @@ inline ReportSource MakeSource(const std::string& pattern) {
           point.map_id = 0;
           point.created_frame_id = i;
           point.culled = p == 1;
+          point.position = map_from_world * TruePointPosition(i, p);
           s.points.push_back(point);
         }
       }
