@@ -5,7 +5,8 @@
 // slamdb_eval --json and slamdb_run's summary, and the page in headless
 // Chromium (skipped when chromium is not installed): no console message,
 // status colours drawn in the screenshot, SVG elements counted in the DOM
-// after the scripts ran. Plus the tool's user errors.
+// after the scripts ran, the 3-D view drawn (its canvas's pixels) and turned
+// by a drag. Plus the tool's user errors.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -108,6 +109,85 @@ std::string TooltipProbe(int frame) {
          "  keep('data-marker-tip');\n"
          "  tip.style.display = 'none';\n"
          "})();\n</script>\n";
+}
+
+// A script appended to a copy of a report (test only): counts the pixels of
+// each 3-D view canvas in the page's status and point colours (within 12 per
+// channel) as the viewer drew them on load, then drags on it and turns the
+// wheel, and keeps in attributes of the canvas what the viewer drew first
+// and whether the drag and the wheel changed the view and the picture.
+std::string View3dProbe() {
+  return R"js(<script>
+(function () {
+  var data = JSON.parse(document.getElementById('slamdb-report-data').textContent);
+  var keys = ['tracked', 'recovered', 'lost', 'unrecoverable', 'points'];
+  var targets = keys.map(function (key) {
+    var hex = data.colors[key];
+    return [1, 3, 5].map(function (i) { return parseInt(hex.substr(i, 2), 16); });
+  });
+  Array.prototype.forEach.call(document.querySelectorAll('canvas.view3d'), function (canvas) {
+    var px = canvas.getContext('2d').getImageData(0, 0, canvas.width, canvas.height).data;
+    var counts = keys.map(function () { return 0; });
+    for (var i = 0; i < px.length; i += 4) {
+      for (var k = 0; k < keys.length; ++k) {
+        var t = targets[k];
+        if (Math.abs(px[i] - t[0]) <= 12 && Math.abs(px[i + 1] - t[1]) <= 12 &&
+            Math.abs(px[i + 2] - t[2]) <= 12) {
+          ++counts[k];
+          break;
+        }
+      }
+    }
+    keys.forEach(function (key, k) { canvas.setAttribute('data-px-' + key, counts[k]); });
+    canvas.setAttribute('data-first-points', canvas.getAttribute('data-drawn-points'));
+    canvas.setAttribute('data-first-cameras', canvas.getAttribute('data-drawn-cameras'));
+    var picture = canvas.toDataURL(), view = canvas.getAttribute('data-view');
+    var box = canvas.getBoundingClientRect(), x = box.left + 100, y = box.top + 100;
+    canvas.dispatchEvent(new MouseEvent('mousedown', {clientX: x, clientY: y, bubbles: true}));
+    window.dispatchEvent(new MouseEvent('mousemove', {clientX: x + 120, clientY: y + 40}));
+    window.dispatchEvent(new MouseEvent('mouseup', {clientX: x + 120, clientY: y + 40}));
+    canvas.setAttribute('data-drag', (canvas.getAttribute('data-view') !== view ? 'view' : 'same') +
+                        (canvas.toDataURL() !== picture ? ' redrawn' : ' not redrawn'));
+    var dragged = canvas.getAttribute('data-view');
+    canvas.dispatchEvent(new WheelEvent('wheel', {deltaY: 300, clientX: x, clientY: y,
+                                                  bubbles: true, cancelable: true}));
+    canvas.setAttribute('data-views', view + ' | ' + dragged + ' | ' +
+                        canvas.getAttribute('data-view'));
+  });
+})();
+</script>
+)js";
+}
+
+// The attributes of the 3-D view canvas of run `k` in a DOM dump.
+std::string CanvasTag(const std::string& dom, int k) {
+  const size_t at = dom.find("<canvas class=\"view3d\" data-run=\"" + std::to_string(k) + "\"");
+  if (at == std::string::npos) return "";
+  return dom.substr(at, dom.find('>', at) - at);
+}
+
+// The value of attribute `name` in `tag`; "" when absent.
+std::string Attribute(const std::string& tag, const std::string& name) {
+  const std::string needle = " " + name + "=\"";
+  const size_t at = tag.find(needle);
+  if (at == std::string::npos) return "";
+  const size_t begin = at + needle.size();
+  return tag.substr(begin, tag.find('"', begin) - begin);
+}
+
+int IntAttribute(const std::string& tag, const std::string& name) {
+  const std::string v = Attribute(tag, name);
+  return v.empty() ? -1 : std::stoi(v);
+}
+
+// The view3d-note's attribute `name` of run `k` in the page.
+int NoteAttribute(const std::string& html, int k, const std::string& name) {
+  size_t at = html.find("<p class=\"note view3d-note\"");
+  for (int i = 0; i < k && at != std::string::npos; ++i) {
+    at = html.find("<p class=\"note view3d-note\"", at + 1);
+  }
+  if (at == std::string::npos) return -1;
+  return IntAttribute(html.substr(at, html.find('>', at) - at), name);
 }
 
 // Pixels of `image` (BGR) within `tolerance` per channel of "#rrggbb".
@@ -286,7 +366,7 @@ TEST_F(ReportToolTest, ABReportOfARotatedSampleHasEvalsFiguresAndRendersInChromi
   }
   ASSERT_GE(probe, 0);
   std::string probed = html;
-  probed.insert(probed.rfind("</body>"), TooltipProbe(probe));
+  probed.insert(probed.rfind("</body>"), TooltipProbe(probe) + View3dProbe());
   std::ofstream(Path("probed.html")) << probed;
   const Page page = Load(Path("probed.html"), 1280, 1400);
   EXPECT_TRUE(page.console.empty()) << page.console.front();
@@ -326,6 +406,41 @@ TEST_F(ReportToolTest, ABReportOfARotatedSampleHasEvalsFiguresAndRendersInChromi
   EXPECT_GT(lost_px, band_pixels(0, lost_without) * 9 / 10);
   std::cout << "screenshot pixels: tracked " << tracked_px << ", recovered " << recovered_px
             << ", lost " << lost_px << "\n";
+
+  // The 3-D views: every frame's camera (all have ground truth) in view on
+  // load, the points drawn, each status present in its colour and the
+  // absent ones not; a drag turns the view and redraws it, the wheel zooms
+  // out (the distance grows).
+  for (int k = 0; k < 2; ++k) {
+    const std::string tag = CanvasTag(page.dom, k);
+    ASSERT_FALSE(tag.empty()) << k;
+    const int shown = NoteAttribute(html, k, "data-points-shown");
+    const int first_points = IntAttribute(tag, "data-first-points");
+    std::cout << "3-D view " << k << ": " << tag << "\n";
+    EXPECT_EQ(IntAttribute(tag, "data-first-cameras"), frames) << tag;
+    EXPECT_EQ(NoteAttribute(html, k, "data-cameras"), frames);
+    EXPECT_GT(shown, 100) << k;
+    EXPECT_GE(first_points, shown * 9 / 10) << tag;
+    EXPECT_GE(IntAttribute(tag, "data-px-points"), first_points) << tag;
+    EXPECT_GT(IntAttribute(tag, "data-px-tracked"), 0) << tag;
+    EXPECT_EQ(IntAttribute(tag, "data-px-unrecoverable"), 0) << tag;
+    if (k == 0) {
+      EXPECT_GT(IntAttribute(tag, "data-px-recovered"), 0) << tag;
+    } else {
+      EXPECT_EQ(IntAttribute(tag, "data-px-recovered"), 0) << tag;
+      EXPECT_GT(IntAttribute(tag, "data-px-lost"), 0) << tag;
+    }
+    EXPECT_EQ(Attribute(tag, "data-drag"), "view redrawn") << tag;
+    std::istringstream views(Attribute(tag, "data-views"));
+    double yaw0, pitch0, dist0, yaw1, pitch1, dist1, yaw2, pitch2, dist2;
+    std::string bar;
+    views >> yaw0 >> pitch0 >> dist0 >> bar >> yaw1 >> pitch1 >> dist1 >> bar >> yaw2 >> pitch2 >>
+        dist2;
+    ASSERT_FALSE(views.fail()) << tag;
+    EXPECT_NE(yaw1, yaw0) << tag;
+    EXPECT_EQ(dist1, dist0) << tag;
+    EXPECT_GT(dist2, dist1 * 1.2) << tag;
+  }
 }
 
 // A perturbed real sequence: the first 120 frames of vamr_desk with 20 frames
@@ -365,6 +480,18 @@ TEST_F(ReportToolTest, ABReportOfAnOccludedRealSequence) {
   EXPECT_TRUE(page.console.empty()) << page.console.front();
   EXPECT_EQ(Occurrences(page.dom, "<svg "), 7u);
   EXPECT_GE(Occurrences(page.dom, "<circle class=\"pt st-recovered"), 1u);
+  // The 3-D views on real points: drawn, every camera in view on load.
+  for (int k = 0; k < 2; ++k) {
+    const std::string tag = CanvasTag(page.dom, k);
+    const int shown = NoteAttribute(html, k, "data-points-shown");
+    std::cout << "3-D view " << k << ": " << tag << " of " << shown << " points shown, "
+              << NoteAttribute(html, k, "data-points-drawable") << " drawable, "
+              << NoteAttribute(html, k, "data-points") << " not culled\n";
+    EXPECT_EQ(IntAttribute(tag, "data-drawn-cameras"), NoteAttribute(html, k, "data-cameras"))
+        << tag;
+    EXPECT_GT(shown, 1000) << k;
+    EXPECT_GE(IntAttribute(tag, "data-drawn-points"), shown * 9 / 10) << tag;
+  }
   ASSERT_FALSE(page.screenshot.empty());
   // The status bands of both runs, as in the synthetic case.
   const auto band_pixels = [frames](int n) { return 26 * 990 * n / frames; };

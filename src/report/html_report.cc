@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <functional>
 #include <iterator>
+#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -45,6 +47,33 @@ std::string Exact(const std::optional<double>& v) {
 
 std::string Int(int64_t v) { return std::to_string(v); }
 
+// Base64 of `values` as little-endian IEEE float32 (the 3-D view's arrays:
+// a third of the text of decimals; JS reads them with a DataView).
+std::string Float32Base64(const std::vector<float>& values) {
+  static constexpr char kAlphabet[] =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::vector<uint8_t> bytes;
+  bytes.reserve(values.size() * 4);
+  for (float v : values) {
+    uint32_t u = 0;
+    static_assert(sizeof(u) == sizeof(v));
+    std::memcpy(&u, &v, sizeof(u));
+    for (int b = 0; b < 4; ++b) bytes.push_back(static_cast<uint8_t>(u >> (8 * b)));
+  }
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  for (size_t i = 0; i < bytes.size(); i += 3) {
+    const uint32_t n = (uint32_t{bytes[i]} << 16) |
+                       (i + 1 < bytes.size() ? uint32_t{bytes[i + 1]} << 8 : 0) |
+                       (i + 2 < bytes.size() ? uint32_t{bytes[i + 2]} : 0);
+    out += kAlphabet[(n >> 18) & 63];
+    out += kAlphabet[(n >> 12) & 63];
+    out += i + 1 < bytes.size() ? kAlphabet[(n >> 6) & 63] : '=';
+    out += i + 2 < bytes.size() ? kAlphabet[n & 63] : '=';
+  }
+  return out;
+}
+
 // "%g" of a tick value, without "-0".
 std::string TickLabel(double v) {
   if (std::abs(v) < 1e-12) v = 0;
@@ -83,6 +112,7 @@ constexpr const char* kGroundTruthColor = "#9e9e9e";
 constexpr const char* kTrackTimeColor = "#424242";
 constexpr const char* kPointsCreatedColor = "#9e9e9e";
 constexpr const char* kPointsKeptColor = "#212121";
+constexpr const char* kViewPointColor = "#5f5f5f";
 
 constexpr FrameStatus kStatuses[] = {FrameStatus::kTracked, FrameStatus::kRecovered,
                                      FrameStatus::kLost, FrameStatus::kUnrecoverable};
@@ -876,14 +906,20 @@ std::string RunInputs(const ReportRun& run) {
   return s.str();
 }
 
-std::string TrajectorySection(const ReportRun& run, size_t run_index) {
+// The principal axes of the trajectory plots and the 3-D view: of the ground
+// truth, or of the drawn frames without it.
+Eigen::Matrix3d RunPlotAxes(const ReportRun& run) {
   std::vector<Eigen::Vector3d> basis = run.ground_truth_positions;
   if (basis.empty()) {
     for (const ReportFrame& f : run.frames) {
       if (f.position_source != PlotPosition::kNone) basis.push_back(f.position);
     }
   }
-  const Eigen::Matrix3d axes = PlotAxes(basis);
+  return PlotAxes(basis);
+}
+
+std::string TrajectorySection(const ReportRun& run, size_t run_index) {
+  const Eigen::Matrix3d axes = RunPlotAxes(run);
   // Merged maps hold no frames: they are not counted.
   size_t aligned = 0, maps = 0;
   for (const ReportMap& m : run.maps) {
@@ -910,6 +946,52 @@ std::string TrajectorySection(const ReportRun& run, size_t run_index) {
   }
   s << " Axes: the principal directions of the "
     << (run.has_ground_truth() ? "ground truth" : "estimate") << ".</p>\n";
+  return s.str();
+}
+
+// The 3-D view of a run: a canvas the inline viewer (kViewerScript) draws
+// from the run's "view3d" data, its status line and what it shows.
+std::string View3dSection(const ReportRun& run, size_t run_index) {
+  const ReportPointCloud& c = run.cloud;
+  size_t cameras = 0, at_ground_truth = 0;
+  for (const ReportFrame& f : run.frames) {
+    cameras += f.position_source != PlotPosition::kNone;
+    at_ground_truth += f.position_source == PlotPosition::kGroundTruth;
+  }
+  const std::string k = Int(static_cast<int64_t>(run_index));
+  std::ostringstream s;
+  s << "<div class=\"view3d\" id=\"view3d-" << k << "\">\n<canvas class=\"view3d\" data-run=\"" << k
+    << "\" width=\"" << Int(static_cast<int64_t>(kTimelineWidth)) << "\" height=\"560\"></canvas>\n"
+    << "<div class=\"view3d-status\" data-run=\"" << k
+    << "\">The 3-D view needs JavaScript.</div>\n</div>\n";
+  s << "<div class=\"legend\"><b>cameras</b> ";
+  for (FrameStatus st : kStatuses) s << Swatch(StatusColor(st)) << StatusName(st) << " ";
+  s << "(dashed: drawn at the frame's ground-truth pose) <b>map points</b> "
+    << Swatch(kViewPointColor)
+    << (run.has_ground_truth() ? " <b>ground truth</b> " + Swatch(kGroundTruthColor) : "")
+    << "</div>\n";
+  s << "<p class=\"note view3d-note\" data-points-shown=\"" << c.positions.size()
+    << "\" data-points-drawable=\"" << c.drawable << "\" data-points=\"" << c.points
+    << "\" data-cameras=\"" << cameras << "\">Drag to rotate, shift-drag to pan, wheel to zoom, "
+       "double-click to reset. Map points: "
+    << c.positions.size() << " shown of " << c.points << " not culled";
+  if (run.has_ground_truth() && c.drawable < c.points) {
+    s << " (" << c.points - c.drawable
+      << " in maps not aligned onto the ground truth are left out)";
+  }
+  if (static_cast<int64_t>(c.positions.size()) < c.drawable) {
+    s << ", an even subsample of " << c.drawable;
+  }
+  s << ". Cameras: " << cameras << " of " << run.frames.size() << " frames";
+  if (run.has_ground_truth()) {
+    s << ", " << at_ground_truth
+      << " of them at their ground-truth pose (no aligned pose); the rest and the points after "
+         "their map's alignment, as in the trajectory plots";
+  } else {
+    s << " (frames without a pose are not drawn); no ground truth: each map in its own "
+         "coordinates";
+  }
+  s << ". Up: principal axis 3 of the trajectory plots.</p>\n";
   return s.str();
 }
 
@@ -1057,10 +1139,52 @@ std::string DataJson(const std::vector<ReportRun>& runs) {
     column("track_ms", [&](const ReportFrame& fr) { w.Value(fr.track_ms); });
     column("recover_ms", [&](const ReportFrame& fr) { w.Value(fr.recover_ms); });
     column("ate_m", [&](const ReportFrame& fr) { w.Value(fr.ate_error); });
+    column("position", [&](const ReportFrame& fr) { w.Value(ToString(fr.position_source)); });
+    w.EndObject();
+    // The 3-D view: float32 arrays in base64. cameras: per frame x y z of
+    // its position and w x y z of its rotation (NaN when not drawn).
+    w.Key("view3d").BeginObject();
+    w.Field("points_total", r.cloud.points);
+    w.Field("points_drawable", r.cloud.drawable);
+    w.Field("points_shown", r.cloud.positions.size());
+    const Eigen::Matrix3d axes = RunPlotAxes(r);
+    w.Key("axes").BeginArray();
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) w.Value(axes(i, j));
+    }
+    w.EndArray();
+    std::vector<float> values;
+    for (const Eigen::Vector3d& p : r.cloud.positions) {
+      for (int i = 0; i < 3; ++i) values.push_back(static_cast<float>(p[i]));
+    }
+    w.Field("points", Float32Base64(values));
+    values.clear();
+    for (const ReportFrame& fr : r.frames) {
+      if (fr.position_source == PlotPosition::kNone) {
+        values.insert(values.end(), 7, std::numeric_limits<float>::quiet_NaN());
+        continue;
+      }
+      const Eigen::Quaterniond& q = fr.rotation;
+      for (double v : {fr.position.x(), fr.position.y(), fr.position.z(), q.w(), q.x(), q.y(),
+                       q.z()}) {
+        values.push_back(static_cast<float>(v));
+      }
+    }
+    w.Field("cameras", Float32Base64(values));
+    values.clear();
+    for (const Eigen::Vector3d& p : r.ground_truth_positions) {
+      for (int i = 0; i < 3; ++i) values.push_back(static_cast<float>(p[i]));
+    }
+    w.Field("ground_truth", Float32Base64(values));
     w.EndObject();
     w.EndObject();
   }
   w.EndArray();
+  w.Key("colors").BeginObject();
+  for (FrameStatus st : kStatuses) w.Field(StatusName(st), StatusColor(st));
+  w.Field("points", kViewPointColor);
+  w.Field("ground_truth", kGroundTruthColor);
+  w.EndObject();
   w.EndObject();
   // No '<' inside the script element ("</script" would end it): the JSON
   // escape \u003c reads back as the same text.
@@ -1098,6 +1222,8 @@ figcaption { font-size: 12px; color: #616161; text-align: center; }
 svg text { font-family: sans-serif; font-size: 11px; fill: #424242; }
 svg text.small { font-size: 10px; }
 svg text.lane { font-size: 12px; fill: #212121; }
+canvas.view3d { display: block; border: 1px solid #bdbdbd; cursor: grab; max-width: 100%; }
+.view3d-status { font-size: 12px; color: #424242; margin: 2px 0; }
 #tip { position: absolute; display: none; white-space: pre; background: #ffffe0; border: 1px solid #9e9e9e; padding: 4px 6px; font-size: 12px; pointer-events: none; }
 )css";
 
@@ -1175,6 +1301,228 @@ constexpr char kScript[] = R"js(
       show(e, describe(k, Number(f), true));
     });
     svg.addEventListener('mouseout', hide);
+  });
+})();
+)js";
+
+// The 3-D view (canvas 2-D, own perspective projection): orbit by drag, pan
+// by shift-drag, zoom by wheel, reset by double-click. Each canvas records
+// what it drew in data-drawn-points / data-drawn-cameras and its view in
+// data-view (for tests and the curious).
+constexpr char kViewerScript[] = R"js(
+(function () {
+  'use strict';
+  var source = document.getElementById('slamdb-report-data');
+  if (!source) return;
+  var data = JSON.parse(source.textContent);
+  var kFov = 50 * Math.PI / 180;
+  var kDrawOrder = ['tracked', 'recovered', 'unrecoverable', 'lost'];
+  function floats(b64) {
+    var s = atob(b64), n = s.length >> 2, bytes = new DataView(new ArrayBuffer(s.length));
+    for (var i = 0; i < s.length; ++i) bytes.setUint8(i, s.charCodeAt(i));
+    var out = new Float32Array(n);
+    for (var j = 0; j < n; ++j) out[j] = bytes.getFloat32(4 * j, true);
+    return out;
+  }
+  // Row-major 3x3 times (x, y, z).
+  function mul(m, x, y, z) {
+    return [m[0] * x + m[1] * y + m[2] * z, m[3] * x + m[4] * y + m[5] * z,
+            m[6] * x + m[7] * y + m[8] * z];
+  }
+  function quantile(sorted, q) {
+    return sorted[Math.min(sorted.length - 1, Math.floor(q * sorted.length))];
+  }
+  Array.prototype.forEach.call(document.querySelectorAll('canvas.view3d'), function (canvas) {
+    var k = Number(canvas.getAttribute('data-run'));
+    var run = data.runs[k], view = run.view3d;
+    var status = document.querySelector('.view3d-status[data-run="' + k + '"]');
+    var ctx = canvas.getContext('2d');
+    if (!ctx) { if (status) status.textContent = 'This browser has no canvas 2-D.'; return; }
+    var axes = view.axes;
+    // Everything in the plots' principal axes: x, y the top view, z up.
+    function toAxes(a) {
+      var out = new Float32Array(a.length);
+      for (var i = 0; i + 2 < a.length; i += 3) {
+        var p = mul(axes, a[i], a[i + 1], a[i + 2]);
+        out[i] = p[0]; out[i + 1] = p[1]; out[i + 2] = p[2];
+      }
+      return out;
+    }
+    var points = toAxes(floats(view.points));
+    var gt = toAxes(floats(view.ground_truth));
+    var raw = floats(view.cameras), cams = [];
+    var statuses = run.frames.status, where = run.frames.position;
+    for (var i = 0; i < statuses.length; ++i) {
+      var o = 7 * i;
+      if (!isFinite(raw[o])) continue;
+      var w = raw[o + 3], x = raw[o + 4], y = raw[o + 5], z = raw[o + 6];
+      // world_from_cam rotation, then into the axes.
+      var r = [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+               2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+               2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)];
+      var m = [];
+      for (var a = 0; a < 3; ++a) {
+        for (var b = 0; b < 3; ++b) {
+          m.push(axes[3 * a] * r[b] + axes[3 * a + 1] * r[3 + b] + axes[3 * a + 2] * r[6 + b]);
+        }
+      }
+      cams.push({c: mul(axes, raw[o], raw[o + 1], raw[o + 2]), r: m, status: statuses[i],
+                 gt: where[i] === 'ground_truth'});
+    }
+    // The initial view fits the cameras, the ground truth and the points
+    // between their 2% and 98% quantiles per axis (far outliers aside).
+    var lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
+    function grow(p) {
+      for (var a = 0; a < 3; ++a) { lo[a] = Math.min(lo[a], p[a]); hi[a] = Math.max(hi[a], p[a]); }
+    }
+    cams.forEach(function (c) { grow(c.c); });
+    for (var g = 0; g + 2 < gt.length; g += 3) grow([gt[g], gt[g + 1], gt[g + 2]]);
+    if (points.length >= 3) {
+      var q = [[], [], []];
+      for (var p = 0; p + 2 < points.length; p += 3) {
+        for (var a2 = 0; a2 < 3; ++a2) q[a2].push(points[p + a2]);
+      }
+      q.forEach(function (v) { v.sort(function (u, t) { return u - t; }); });
+      grow([quantile(q[0], 0.02), quantile(q[1], 0.02), quantile(q[2], 0.02)]);
+      grow([quantile(q[0], 0.98), quantile(q[1], 0.98), quantile(q[2], 0.98)]);
+    }
+    var empty = !isFinite(lo[0]);
+    var center = empty ? [0, 0, 0]
+                       : [(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2];
+    var radius = empty ? 1 : Math.max(
+        1e-6, 0.5 * Math.hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]));
+    // A camera's frustum: twice the median step between cameras, within
+    // 0.4% and 2% of the scene.
+    var steps = [];
+    for (var c = 1; c < cams.length; ++c) {
+      steps.push(Math.hypot(cams[c].c[0] - cams[c - 1].c[0], cams[c].c[1] - cams[c - 1].c[1],
+                            cams[c].c[2] - cams[c - 1].c[2]));
+    }
+    steps.sort(function (u, t) { return u - t; });
+    var size = Math.max(0.004 * radius,
+                        Math.min(0.02 * radius, steps.length ? 2 * quantile(steps, 0.5) : 0));
+    var home = {yaw: -0.9, pitch: 0.6, dist: 0.85 * radius / Math.sin(kFov / 2),
+                target: center.slice()};
+    var v = JSON.parse(JSON.stringify(home));
+    function draw() {
+      var width = canvas.width, height = canvas.height;
+      ctx.setLineDash([]);
+      ctx.fillStyle = '#ffffff';
+      ctx.fillRect(0, 0, width, height);
+      var cp = Math.cos(v.pitch), sp = Math.sin(v.pitch);
+      var cy = Math.cos(v.yaw), sy = Math.sin(v.yaw);
+      // Eye on a sphere around the target; f forward, s right, u up.
+      var f = [-cp * cy, -cp * sy, -sp];
+      var eye = [v.target[0] - v.dist * f[0], v.target[1] - v.dist * f[1],
+                 v.target[2] - v.dist * f[2]];
+      var s = [-sy, cy, 0];
+      var u = [s[1] * f[2] - s[2] * f[1], s[2] * f[0] - s[0] * f[2], s[0] * f[1] - s[1] * f[0]];
+      var focal = 0.5 * height / Math.tan(kFov / 2), near = 1e-3 * v.dist;
+      function project(x, y, z) {
+        var dx = x - eye[0], dy = y - eye[1], dz = z - eye[2];
+        var depth = dx * f[0] + dy * f[1] + dz * f[2];
+        if (depth < near) return null;
+        return [width / 2 + focal * (dx * s[0] + dy * s[1] + dz * s[2]) / depth,
+                height / 2 - focal * (dx * u[0] + dy * u[1] + dz * u[2]) / depth];
+      }
+      function inside(q) { return q[0] >= 0 && q[0] < width && q[1] >= 0 && q[1] < height; }
+      // Ground truth.
+      if (gt.length >= 6) {
+        ctx.strokeStyle = data.colors.ground_truth;
+        ctx.lineWidth = 1;
+        ctx.beginPath();
+        var pen = false;
+        for (var g = 0; g + 2 < gt.length; g += 3) {
+          var qg = project(gt[g], gt[g + 1], gt[g + 2]);
+          if (!qg) { pen = false; continue; }
+          if (pen) { ctx.lineTo(qg[0], qg[1]); } else { ctx.moveTo(qg[0], qg[1]); }
+          pen = true;
+        }
+        ctx.stroke();
+      }
+      // Points: 2 x 2 pixels on the pixel grid.
+      var drawn_points = 0;
+      ctx.fillStyle = data.colors.points;
+      for (var p = 0; p + 2 < points.length; p += 3) {
+        var qp = project(points[p], points[p + 1], points[p + 2]);
+        if (!qp || !inside(qp)) continue;
+        ctx.fillRect(Math.round(qp[0]) - 1, Math.round(qp[1]) - 1, 2, 2);
+        ++drawn_points;
+      }
+      // Cameras: a frustum each (apex at the centre, image plane ahead:
+      // x right, y down, z forward), losses on top.
+      var corners = [[-1.33, -1, 1.6], [1.33, -1, 1.6], [1.33, 1, 1.6], [-1.33, 1, 1.6]];
+      var drawn_cameras = 0;
+      ctx.lineWidth = 2;
+      kDrawOrder.forEach(function (st) {
+        [false, true].forEach(function (at_gt) {
+          ctx.strokeStyle = data.colors[st];
+          ctx.setLineDash(at_gt ? [4, 3] : []);
+          ctx.beginPath();
+          cams.forEach(function (c) {
+            if (c.status !== st || c.gt !== at_gt) return;
+            var apex = project(c.c[0], c.c[1], c.c[2]);
+            if (!apex) return;
+            var q = [];
+            for (var j = 0; j < 4; ++j) {
+              var d = mul(c.r, size * corners[j][0], size * corners[j][1], size * corners[j][2]);
+              q.push(project(c.c[0] + d[0], c.c[1] + d[1], c.c[2] + d[2]));
+              if (!q[j]) return;
+            }
+            if (inside(apex)) ++drawn_cameras;
+            for (var e = 0; e < 4; ++e) {
+              ctx.moveTo(apex[0], apex[1]); ctx.lineTo(q[e][0], q[e][1]);
+              ctx.lineTo(q[(e + 1) % 4][0], q[(e + 1) % 4][1]);
+            }
+          });
+          ctx.stroke();
+        });
+      });
+      ctx.setLineDash([]);
+      canvas.setAttribute('data-drawn-points', drawn_points);
+      canvas.setAttribute('data-drawn-cameras', drawn_cameras);
+      canvas.setAttribute('data-view', [v.yaw, v.pitch, v.dist].map(function (t) {
+        return t.toFixed(4);
+      }).join(' '));
+      if (status) {
+        status.textContent = drawn_points + ' of ' + view.points_shown + ' map points and ' +
+            drawn_cameras + ' of ' + cams.length + ' cameras in view';
+      }
+    }
+    var drag = null;
+    canvas.addEventListener('mousedown', function (e) {
+      drag = {x: e.clientX, y: e.clientY, pan: e.shiftKey};
+      e.preventDefault();
+    });
+    window.addEventListener('mouseup', function () { drag = null; });
+    window.addEventListener('mousemove', function (e) {
+      if (!drag) return;
+      var dx = e.clientX - drag.x, dy = e.clientY - drag.y;
+      drag.x = e.clientX; drag.y = e.clientY;
+      if (drag.pan) {
+        var scale = 2 * v.dist * Math.tan(kFov / 2) / canvas.clientHeight;
+        var cy = Math.cos(v.yaw), sy = Math.sin(v.yaw);
+        var cp = Math.cos(v.pitch), sp = Math.sin(v.pitch);
+        // Right (-sy, cy, 0) and up (-sp cy, -sp sy, cp) of the view.
+        v.target[0] += scale * (-dx * -sy + dy * -sp * cy);
+        v.target[1] += scale * (-dx * cy + dy * -sp * sy);
+        v.target[2] += scale * (dy * cp);
+      } else {
+        v.yaw -= 0.01 * dx;
+        v.pitch = Math.max(-1.55, Math.min(1.55, v.pitch + 0.01 * dy));
+      }
+      draw();
+    });
+    canvas.addEventListener('wheel', function (e) {
+      e.preventDefault();
+      v.dist *= Math.exp(0.001 * Math.max(-500, Math.min(500, e.deltaY)));
+      draw();
+    }, {passive: false});
+    canvas.addEventListener('dblclick', function () {
+      v = JSON.parse(JSON.stringify(home));
+      draw();
+    });
+    draw();
   });
 })();
 )js";
@@ -1302,6 +1650,7 @@ std::string RenderHtmlReport(const std::vector<ReportRun>& runs,
     s << "<section class=\"run\" id=\"run-" << k << "\">\n<h2>" << HtmlEscape(r.label)
       << "</h2>\n";
     s << "<h3>Trajectory</h3>\n" << TrajectorySection(r, k);
+    s << "<h3>3-D view</h3>\n" << View3dSection(r, k);
     s << "<h3>Timeline</h3>\n" << TimelineSvg(r, k);
     s << "<h3>Loss stretches</h3>\n" << StretchTable(r);
     s << "<h3>Maps</h3>\n" << MapTable(r);
@@ -1311,7 +1660,7 @@ std::string RenderHtmlReport(const std::vector<ReportRun>& runs,
   s << "<div id=\"tip\"></div>\n";
   s << "<script type=\"application/json\" id=\"slamdb-report-data\">" << DataJson(runs)
     << "</script>\n";
-  s << "<script>" << kScript << "</script>\n</body>\n</html>\n";
+  s << "<script>" << kScript << kViewerScript << "</script>\n</body>\n</html>\n";
   return s.str();
 }
 

@@ -1,6 +1,6 @@
 // The slamdb_report page: one self-contained HTML file (inline CSS, inline SVG
-// and a small inline script for tooltips; no network, no external resource)
-// showing one or more runs (report/report_model.h):
+// and small inline scripts for the tooltips and the 3-D view; no network, no
+// external resource) showing one or more runs (report/report_model.h):
 //
 // - the summary table, one column per run (the recovery paper's Table 2:
 //   online / overall TCR, RMS ATE, RMS RPE, maps, keyframes, map points,
@@ -16,13 +16,25 @@
 //   and recover time), the loss stretches, the maps and the events. Loops
 //   (at the loop event's frame) and merges (at the merged map's keyframe,
 //   map_merges.frame_id) are marked on both trajectory views and in the
-//   timeline's events lane (class "mk mk-loop" / "mk mk-merge").
+//   timeline's events lane (class "mk mk-loop" / "mk mk-merge");
+// - per run: a 3-D view (<canvas class="view3d">, drawn by the page's own
+//   script with canvas 2-D and its own perspective projection; no WebGL, no
+//   library): the map points (ReportRun::cloud, at most kReportViewMaxPoints,
+//   the page says how many of how many) and every drawn frame's camera as a
+//   small frustum in its status colour (dashed at a ground-truth pose), in
+//   the trajectory plots' coordinates, with the ground truth; drag to
+//   rotate, shift-drag to pan, wheel to zoom, double-click to reset. The
+//   canvas records what it drew (data-drawn-points, data-drawn-cameras) and
+//   its view (data-view: yaw, pitch, distance).
 //
 // Every text from the inputs (paths, details) is HTML-escaped. The output is
 // a pure function of the runs and options (no date, no randomness), so equal
 // inputs give byte-identical pages. The figures are also embedded as JSON in
 // <script type="application/json" id="slamdb-report-data"> (keys as in
-// slamdb_eval --json and slamdb_run --summary-json) with per-frame columns.
+// slamdb_eval --json and slamdb_run --summary-json) with per-frame columns,
+// each run's "view3d" (points, cameras and ground truth as base64 of
+// little-endian float32: x y z per point, x y z qw qx qy qz per frame, NaN
+// for frames not drawn) and the page's "colors".
 #pragma once
 
 #include <string>

@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <regex>
 #include <string>
 
@@ -207,6 +209,130 @@ TEST(RenderHtmlReport, MarkersOfFramesWithoutAPositionAreOnTheTimelineOnly) {
   EXPECT_EQ(Occurrences(plain, "<path class=\"mk "), 0u);
   EXPECT_EQ(SummaryValue(plain, "merges", 0), "0");
   EXPECT_NE(plain.find(">none</td>"), std::string::npos);
+}
+
+// The value of "key" (a string) in the "view3d" object of run `k`.
+std::string View3dString(const std::string& html, size_t k, const std::string& key) {
+  size_t at = html.find("\"view3d\":{");
+  for (size_t i = 0; i < k && at != std::string::npos; ++i) at = html.find("\"view3d\":{", at + 1);
+  if (at == std::string::npos) return "<missing>";
+  const std::string needle = "\"" + key + "\":\"";
+  const size_t begin = html.find(needle, at);
+  if (begin == std::string::npos) return "<missing>";
+  const size_t b = begin + needle.size();
+  return html.substr(b, html.find('"', b) - b);
+}
+
+// Base64 of little-endian float32s back to floats (test only).
+std::vector<float> DecodeFloats(const std::string& b64) {
+  static const std::string kAlphabet =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::vector<uint8_t> bytes;
+  uint32_t acc = 0;
+  int bits = 0;
+  for (char c : b64) {
+    if (c == '=') break;
+    const size_t v = kAlphabet.find(c);
+    if (v == std::string::npos) ADD_FAILURE() << "not base64: " << c;
+    acc = (acc << 6) | static_cast<uint32_t>(v);
+    bits += 6;
+    if (bits >= 8) {
+      bits -= 8;
+      bytes.push_back(static_cast<uint8_t>(acc >> bits));
+    }
+  }
+  EXPECT_EQ(bytes.size() % 4, 0u);
+  std::vector<float> out(bytes.size() / 4);
+  for (size_t i = 0; i < out.size(); ++i) {
+    const uint32_t u = uint32_t{bytes[4 * i]} | uint32_t{bytes[4 * i + 1]} << 8 |
+                       uint32_t{bytes[4 * i + 2]} << 16 | uint32_t{bytes[4 * i + 3]} << 24;
+    std::memcpy(&out[i], &u, 4);
+  }
+  return out;
+}
+
+TEST(RenderHtmlReport, Has3dViewWithItsPointsAndCamerasPerRun) {
+  const ReportRun a = MakeRun(kPattern, true, "A");
+  const ReportRun b = MakeRun(kPattern, false, "B");
+  const std::string html = RenderHtmlReport({a, b}, {});
+  EXPECT_EQ(Occurrences(html, "<canvas class=\"view3d\" data-run=\""), 2u);
+  EXPECT_NE(html.find("<canvas class=\"view3d\" data-run=\"1\""), std::string::npos);
+  EXPECT_EQ(Occurrences(html, "<div class=\"view3d-status\""), 2u);
+  EXPECT_EQ(Occurrences(html, "\"view3d\":{"), 2u);
+  // The viewer is in the page's script.
+  EXPECT_NE(html.find("querySelectorAll('canvas.view3d')"), std::string::npos);
+  for (size_t k = 0; k < 2; ++k) {
+    const ReportRun& run = k == 0 ? a : b;
+    // The points, exactly as float32.
+    const std::vector<float> points = DecodeFloats(View3dString(html, k, "points"));
+    ASSERT_EQ(points.size(), 3 * run.cloud.positions.size()) << k;
+    ASSERT_FALSE(run.cloud.positions.empty());
+    for (size_t i = 0; i < run.cloud.positions.size(); ++i) {
+      for (int c = 0; c < 3; ++c) {
+        EXPECT_EQ(points[3 * i + c], static_cast<float>(run.cloud.positions[i][c]))
+            << k << " " << i;
+      }
+    }
+    // A camera per frame: position and rotation, NaN for frames not drawn.
+    const std::vector<float> cameras = DecodeFloats(View3dString(html, k, "cameras"));
+    ASSERT_EQ(cameras.size(), 7 * run.frames.size()) << k;
+    for (size_t i = 0; i < run.frames.size(); ++i) {
+      const ReportFrame& f = run.frames[i];
+      if (f.position_source == PlotPosition::kNone) {
+        EXPECT_TRUE(std::isnan(cameras[7 * i])) << k << " " << i;
+        continue;
+      }
+      EXPECT_EQ(cameras[7 * i], static_cast<float>(f.position.x())) << k << " " << i;
+      EXPECT_EQ(cameras[7 * i + 2], static_cast<float>(f.position.z())) << k << " " << i;
+      EXPECT_EQ(cameras[7 * i + 3], static_cast<float>(f.rotation.w())) << k << " " << i;
+      EXPECT_EQ(cameras[7 * i + 6], static_cast<float>(f.rotation.z())) << k << " " << i;
+    }
+    EXPECT_EQ(DecodeFloats(View3dString(html, k, "ground_truth")).size(),
+              3 * run.ground_truth_positions.size());
+    // The page says how many points it shows of how many.
+    const std::string note = "Map points: " + std::to_string(run.cloud.positions.size()) +
+                             " shown of " + std::to_string(run.cloud.points) + " not culled";
+    EXPECT_NE(html.find(note), std::string::npos) << note;
+  }
+  // Every frame drawn with ground truth; only the posed ones without.
+  EXPECT_NE(html.find("data-cameras=\"" + std::to_string(kPattern.size()) + "\""),
+            std::string::npos);
+  const size_t posed = std::count(kPattern.begin(), kPattern.end(), 'T') +
+                       std::count(kPattern.begin(), kPattern.end(), 'R');
+  EXPECT_NE(html.find("data-cameras=\"" + std::to_string(posed) + "\""), std::string::npos);
+  // The status colours the viewer draws with.
+  EXPECT_NE(html.find("\"colors\":{\"tracked\":\"" +
+                      std::string(StatusColor(FrameStatus::kTracked))),
+            std::string::npos);
+}
+
+// A run with more points than the view keeps: kReportViewMaxPoints shown,
+// said so on the page, and the page grows by the float32 data only (12 bytes
+// a point in base64: 16 characters).
+TEST(RenderHtmlReport, The3dViewKeepsThePageSmall) {
+  ReportSource source = MakeSource(kPattern);
+  const std::string before = RenderHtmlReport(
+      {BuildReportRun(source, MakeEvaluation(source, true), "run")}, {});
+  const size_t n = 3 * kReportViewMaxPoints;
+  for (size_t i = source.points.size(); i < n; ++i) {
+    MapPointRecord p;
+    p.point_id = static_cast<point3d_t>(i);
+    p.map_id = 0;
+    p.created_frame_id = 40;
+    p.position = Eigen::Vector3d(0.001 * i, std::sin(0.01 * i), 2.0);
+    source.points.push_back(p);
+  }
+  const ReportRun run = BuildReportRun(source, MakeEvaluation(source, true), "run");
+  ASSERT_EQ(run.cloud.positions.size(), kReportViewMaxPoints);
+  const std::string html = RenderHtmlReport({run}, {});
+  EXPECT_EQ(DecodeFloats(View3dString(html, 0, "points")).size(), 3 * kReportViewMaxPoints);
+  EXPECT_NE(html.find("Map points: " + std::to_string(kReportViewMaxPoints) + " shown of " +
+                      std::to_string(run.cloud.points) + " not culled, an even subsample of " +
+                      std::to_string(run.cloud.drawable)),
+            std::string::npos);
+  EXPECT_LE(html.size() - before.size(), 16 * kReportViewMaxPoints + 200);
+  std::printf("page: %zu bytes without map points, %zu with %zu shown\n", before.size(),
+              html.size(), kReportViewMaxPoints);
 }
 
 TEST(RenderHtmlReport, RunsWithoutFramesOrGroundTruth) {
