@@ -1370,7 +1370,8 @@ constexpr char kViewerScript[] = R"js(
                  gt: where[i] === 'ground_truth'});
     }
     // The initial view fits the cameras, the ground truth and the points
-    // between their 2% and 98% quantiles per axis (far outliers aside).
+    // between their 10% and 90% quantiles per axis (monocular maps have far
+    // points; the wheel zooms out to them).
     var lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
     function grow(p) {
       for (var a = 0; a < 3; ++a) { lo[a] = Math.min(lo[a], p[a]); hi[a] = Math.max(hi[a], p[a]); }
@@ -1383,8 +1384,8 @@ constexpr char kViewerScript[] = R"js(
         for (var a2 = 0; a2 < 3; ++a2) q[a2].push(points[p + a2]);
       }
       q.forEach(function (v) { v.sort(function (u, t) { return u - t; }); });
-      grow([quantile(q[0], 0.02), quantile(q[1], 0.02), quantile(q[2], 0.02)]);
-      grow([quantile(q[0], 0.98), quantile(q[1], 0.98), quantile(q[2], 0.98)]);
+      grow([quantile(q[0], 0.1), quantile(q[1], 0.1), quantile(q[2], 0.1)]);
+      grow([quantile(q[0], 0.9), quantile(q[1], 0.9), quantile(q[2], 0.9)]);
     }
     var empty = !isFinite(lo[0]);
     var center = empty ? [0, 0, 0]
