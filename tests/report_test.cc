@@ -421,7 +421,8 @@ TEST_F(ReportToolTest, ABReportOfARotatedSampleHasEvalsFiguresAndRendersInChromi
     EXPECT_EQ(NoteAttribute(html, k, "data-cameras"), frames);
     EXPECT_GT(shown, 100) << k;
     // The first view fits the cameras and the points' 10%-90% box; most
-    // points are in it (measured 2026-12-22: 99.9% on the sample, 92% on the vamr_desk prefix below).
+    // points are in it (measured 2026-12-22: 99.9% on the sample, 92% on
+    // the vamr_desk prefix below).
     EXPECT_GE(first_points, shown * 3 / 4) << tag;
     EXPECT_GE(IntAttribute(tag, "data-px-points"), first_points) << tag;
     EXPECT_GT(IntAttribute(tag, "data-px-tracked"), 0) << tag;

@@ -1405,11 +1405,12 @@ constexpr char kViewerScript[] = R"js(
     var home = {yaw: -0.9, pitch: 0.6, dist: 0.85 * radius / Math.sin(kFov / 2),
                 target: center.slice()};
     var v = JSON.parse(JSON.stringify(home));
+    var image = null;
+    var point_rgb = [1, 3, 5].map(function (i) {
+      return parseInt(data.colors.points.substr(i, 2), 16);
+    });
     function draw() {
       var width = canvas.width, height = canvas.height;
-      ctx.setLineDash([]);
-      ctx.fillStyle = '#ffffff';
-      ctx.fillRect(0, 0, width, height);
       var cp = Math.cos(v.pitch), sp = Math.sin(v.pitch);
       var cy = Math.cos(v.yaw), sy = Math.sin(v.yaw);
       // Eye on a sphere around the target; f forward, s right, u up.
@@ -1427,6 +1428,27 @@ constexpr char kViewerScript[] = R"js(
                 height / 2 - focal * (dx * u[0] + dy * u[1] + dz * u[2]) / depth];
       }
       function inside(q) { return q[0] >= 0 && q[0] < width && q[1] >= 0 && q[1] < height; }
+      // Points: 2 x 2 pixels on a white image, written directly (a
+      // fillRect each is ten times slower without a GPU).
+      if (!image || image.width !== width || image.height !== height) {
+        image = ctx.createImageData(width, height);
+      }
+      var pix = image.data;
+      pix.fill(255);
+      var drawn_points = 0;
+      for (var p = 0; p + 2 < points.length; p += 3) {
+        var qp = project(points[p], points[p + 1], points[p + 2]);
+        if (!qp || !inside(qp)) continue;
+        ++drawn_points;
+        var px = Math.round(qp[0]) - 1, py = Math.round(qp[1]) - 1;
+        for (var yy = Math.max(0, py); yy < Math.min(height, py + 2); ++yy) {
+          for (var xx = Math.max(0, px); xx < Math.min(width, px + 2); ++xx) {
+            var at = 4 * (yy * width + xx);
+            pix[at] = point_rgb[0]; pix[at + 1] = point_rgb[1]; pix[at + 2] = point_rgb[2];
+          }
+        }
+      }
+      ctx.putImageData(image, 0, 0);
       // Ground truth.
       if (gt.length >= 6) {
         ctx.strokeStyle = data.colors.ground_truth;
@@ -1440,15 +1462,6 @@ constexpr char kViewerScript[] = R"js(
           pen = true;
         }
         ctx.stroke();
-      }
-      // Points: 2 x 2 pixels on the pixel grid.
-      var drawn_points = 0;
-      ctx.fillStyle = data.colors.points;
-      for (var p = 0; p + 2 < points.length; p += 3) {
-        var qp = project(points[p], points[p + 1], points[p + 2]);
-        if (!qp || !inside(qp)) continue;
-        ctx.fillRect(Math.round(qp[0]) - 1, Math.round(qp[1]) - 1, 2, 2);
-        ++drawn_points;
       }
       // Cameras: a frustum each (apex at the centre, image plane ahead:
       // x right, y down, z forward), losses on top.
