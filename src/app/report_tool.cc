@@ -67,11 +67,12 @@ ReportRun ReadRun(const std::string& db_path, const std::string& gt_path,
 int RunSlamdbReport(int argc, char** argv) {
   return RunTool(kProgram, [&]() {
     ArgParser args(kProgram,
-                   "Writes one self-contained HTML page (inline CSS, SVG and a small script; no "
+                   "Writes one self-contained HTML page (inline CSS, SVG and small scripts; no "
                    "network) of one run, or of several side by side: the summary table, the "
-                   "status of every frame, and per run the trajectory's top and side views, the "
-                   "per-frame timeline, the loss stretches, the maps and the events. ATE, RPE "
-                   "and TCR equal slamdb_eval --json's.");
+                   "status of every frame, and per run the trajectory's top and side views, a "
+                   "rotatable 3-D view of the map points and cameras, the per-frame timeline, "
+                   "the loss stretches, the maps and the events. ATE, RPE and TCR equal "
+                   "slamdb_eval --json's.");
     args.AddOption("db",
                    "database of a slamdb run (not changed); repeat for a side-by-side "
                    "comparison (e.g. with and without recovery)");
