@@ -36,6 +36,8 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3
 find_package(Ceres REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(Threads REQUIRED)
+# The YAML parser under src/util/yaml.cc (camera files, config); Debian ships 0.7.0.
+find_package(yaml-cpp 0.7 REQUIRED CONFIG)
 # Header-only command-line parser of the tools (src/app/cli.cc); Debian ships 2.1.2.
 find_package(CLI11 2.1 REQUIRED CONFIG)
 

@@ -8,7 +8,7 @@ set -euo pipefail
 BUILD_PACKAGES=(
   build-essential cmake pkg-config git ccache
   libopencv-dev libeigen3-dev libceres-dev libsuitesparse-dev
-  libsqlite3-dev sqlite3 libcli11-dev
+  libsqlite3-dev sqlite3 libcli11-dev libyaml-cpp-dev
 )
 # The tests: GoogleTest, the real colmap and chromium the external tests run,
 # clang and its sanitizer runtimes for tools/fuzz.sh.

@@ -198,7 +198,7 @@ TEST(CameraFile, SlamdbErrorsNameTheFile) {
   EXPECT_EQ(error_of(Edited("fps", "fps: 0")),
             path + ": invalid camera: fps must be positive (got 0.0)");
   EXPECT_EQ(error_of(Edited("fy", "  fy: 457.296")),
-            path + ":5: bad indentation (expected a key at column 1)");
+            path + ":5: illegal map value");  // yaml-cpp's message.
   EXPECT_EQ(error_of(Edited("fy", "fx: 457.296")),
             path + ":5: duplicate key 'fx' (first on line 4)");
   EXPECT_EQ(error_of("width: 752\nheight: 480\n"),
@@ -253,7 +253,7 @@ TEST(CameraFile, OrbSlam3Errors) {
   EXPECT_EQ(error_of(replaced(euroc, "Camera1.fx", "Camera.fx")),
             path + ": missing key 'Camera1.fx'");
   EXPECT_EQ(error_of(replaced(euroc, "   cols: 4", "    cols: 4")),
-            path + ":49: bad indentation (expected a key at column 4)");
+            path + ":49: illegal map value");  // yaml-cpp's message.
 
   // ORB-SLAM2 files without a size give width = height = 0.
   std::string no_size = replaced(tum1, "Camera.width: 640\n", "");

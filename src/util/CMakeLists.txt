@@ -6,7 +6,8 @@ add_library(slamdb_util
   yaml.cc
 )
 target_include_directories(slamdb_util PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(slamdb_util PUBLIC Threads::Threads)
+# yaml-cpp reads YAML (yaml.cc only); the YamlNode API hides it.
+target_link_libraries(slamdb_util PUBLIC Threads::Threads PRIVATE yaml-cpp)
 
 slamdb_add_test(util_test
   SOURCES util_test.cc

@@ -1,8 +1,15 @@
 #include "util/yaml.h"
 
+#include <yaml-cpp/eventhandler.h>
+#include <yaml-cpp/exceptions.h>
+#include <yaml-cpp/mark.h>
+#include <yaml-cpp/parser.h>
+
+#include <algorithm>
+#include <cctype>
 #include <climits>
 #include <cmath>
-#include <cstdint>
+#include <sstream>
 #include <unordered_map>
 #include <utility>
 
@@ -19,20 +26,13 @@ constexpr size_t kMaxYamlBytes = 16 << 20;
 // Paths in messages are shortened beyond this many characters.
 constexpr size_t kMaxPathChars = 200;
 constexpr size_t kMaxQuotedChars = 80;
+constexpr size_t kMaxMessageChars = 300;
 
 bool IsBlank(char c) { return c == ' ' || c == '\t'; }
 
 size_t SkipBlanks(std::string_view t, size_t p) {
   while (p < t.size() && IsBlank(t[p])) ++p;
   return p;
-}
-
-// True when nothing but blanks and a comment follows position `p`. A '#'
-// starts a comment only at the line start or after a blank.
-bool RestIsEmpty(std::string_view t, size_t p) {
-  const size_t q = SkipBlanks(t, p);
-  if (q >= t.size()) return true;
-  return t[q] == '#' && (q == 0 || IsBlank(t[q - 1]));
 }
 
 // "---" or "..." at column 0 followed by a blank or the line end.
@@ -79,24 +79,6 @@ std::string ElementPath(const std::string& parent, size_t index) {
   return Shorten(parent + "[" + std::to_string(index) + "]");
 }
 
-void AppendUtf8(uint32_t cp, std::string* out) {
-  if (cp < 0x80) {
-    *out += static_cast<char>(cp);
-  } else if (cp < 0x800) {
-    *out += static_cast<char>(0xc0 | (cp >> 6));
-    *out += static_cast<char>(0x80 | (cp & 0x3f));
-  } else if (cp < 0x10000) {
-    *out += static_cast<char>(0xe0 | (cp >> 12));
-    *out += static_cast<char>(0x80 | ((cp >> 6) & 0x3f));
-    *out += static_cast<char>(0x80 | (cp & 0x3f));
-  } else {
-    *out += static_cast<char>(0xf0 | (cp >> 18));
-    *out += static_cast<char>(0x80 | ((cp >> 12) & 0x3f));
-    *out += static_cast<char>(0x80 | ((cp >> 6) & 0x3f));
-    *out += static_cast<char>(0x80 | (cp & 0x3f));
-  }
-}
-
 const char* TypeName(YamlNode::Type type) {
   switch (type) {
     case YamlNode::Type::kScalar:
@@ -115,610 +97,399 @@ std::string QuoteForMessage(std::string_view s) {
   return "'" + Escape(s, kMaxQuotedChars) + "'";
 }
 
-// Recursive-descent parser over the lines of the document. Block structure is
-// decided per line by its indentation (`col`, the column of its first
-// content); a "- item" line is re-read as the item alone by moving its `col`
-// past the dash, which gives compact nested nodes ("- key: v", "- - x") their
-// YAML indentation. Flow collections are read character by character across
-// lines. `next_` is the first line not consumed yet.
-class YamlParser {
+namespace {
+
+// The text yaml-cpp reads, split into lines, for the few questions its
+// events leave open (where an empty value is, whether a quote is closed).
+// Lines end at '\n', as yaml-cpp's Mark counts them.
+class SourceLines {
  public:
-  YamlParser(std::string_view text, const std::string& source)
-      : source_(std::make_shared<const std::string>(source)) {
-    if (text.size() > kMaxYamlBytes) {
-      throw InputError(source + ": larger than " +
-                       std::to_string(kMaxYamlBytes >> 20) +
-                       " MiB, not a settings file");
+  explicit SourceLines(std::string_view text) : text_(text) {
+    starts_.push_back(0);
+    for (size_t i = 0; i < text.size(); ++i) {
+      if (text[i] == '\n') starts_.push_back(i + 1);
     }
-    if (StartsWith(text, "\xEF\xBB\xBF")) text.remove_prefix(3);
-    SplitLines(text);
   }
 
-  YamlNode ParseDocument() {
-    const size_t first = NextContent(0);
-    if (first == lines_.size()) {
-      YamlNode empty;
-      empty.source_ = source_;
-      return empty;
+  std::string_view text() const { return text_; }
+
+  // The number of the last line (a final '\n' does not start one).
+  int LastLine() const {
+    size_t n = starts_.size();
+    if (n > 1 && starts_.back() == text_.size()) --n;
+    return LineNumber(n - 1);
+  }
+
+  // The 0-based line holding byte `pos` (clamped to the text).
+  size_t LineIndexOf(size_t pos) const {
+    pos = std::min(pos, text_.size());
+    return static_cast<size_t>(
+               std::upper_bound(starts_.begin(), starts_.end(), pos) -
+               starts_.begin()) -
+           1;
+  }
+
+  // The 1-based number of the last line before byte `pos` (the part of its
+  // own line before `pos` included) with something other than blanks or a
+  // comment; looks back at most kMaxLookBack lines, else `pos`'s own line.
+  int ContentLineBefore(size_t pos) const {
+    pos = std::min(pos, text_.size());
+    const size_t line = LineIndexOf(pos);
+    if (HasContent(text_.substr(starts_[line], pos - starts_[line]))) {
+      return LineNumber(line);
     }
-    YamlNode root = ParseBlock(first, -1, "", 0);
-    const size_t rest = NextContent(next_);
-    if (rest != lines_.size()) {
-      Fail(rest,
-           "bad indentation or unexpected content (does not belong to "
-           "the structure above)");
+    for (size_t k = line, n = 0; k > 0 && n < kMaxLookBack; --k, ++n) {
+      if (HasContent(Line(k - 1))) return LineNumber(k - 1);
     }
-    return root;
+    return LineNumber(line);
+  }
+
+  // The content line before `pos` is a "..." document end marker.
+  bool DocumentEndBefore(size_t pos) const {
+    const size_t line = static_cast<size_t>(ContentLineBefore(pos)) - 1;
+    return line < starts_.size() && IsMarker(Line(line), "...");
   }
 
  private:
-  struct Line {
-    std::string_view text;
-    int number = 0;
-    size_t col = 0;           // Column of the first content character.
-    bool content = false;     // Not blank and not only a comment.
-    bool tab_indent = false;  // A tab before `col`.
-  };
+  static constexpr size_t kMaxLookBack = 1000;
 
-  struct KeyScan {
+  static bool HasContent(std::string_view s) {
+    size_t p = 0;
+    while (p < s.size() && (IsBlank(s[p]) || s[p] == '\r')) ++p;
+    return p < s.size() && s[p] != '#';
+  }
+
+  static int LineNumber(size_t index) {
+    return index < static_cast<size_t>(INT_MAX) ? static_cast<int>(index) + 1
+                                                : INT_MAX;
+  }
+
+  std::string_view Line(size_t index) const {
+    const size_t begin = starts_[index];
+    size_t end =
+        index + 1 < starts_.size() ? starts_[index + 1] - 1 : text_.size();
+    if (end > begin && text_[end - 1] == '\r') --end;
+    return text_.substr(begin, end - begin);
+  }
+
+  std::string_view text_;
+  std::vector<size_t> starts_;
+};
+
+}  // namespace
+
+// Builds the YamlNode tree from yaml-cpp's parse events (YAML::Parser and
+// YAML::EventHandler, yaml-cpp's public event API). Events rather than
+// YAML::Load's tree: the events carry what YamlNode needs and YAML::Node
+// hides or loses (anchors, the order and repetition of keys, a Mark on
+// every node), and an alias is refused before it is copied (no "billion
+// laughs" blow-up while converting).
+//
+// yaml-cpp 0.7 accepts a few things YAML does not, or reports them in a way
+// the messages cannot use; each check below says which (all measured on
+// Debian 12's 0.7.0, see yaml_test.cc):
+// - duplicate keys are passed on silently: refused here, naming both lines;
+// - "a: 1\nplain\n" reads as {a: 1, plain: null}: a block-mapping key
+//   without ':' (its null value has the key's own position) is refused;
+// - a quote left open runs silently to the end of the file ("b: \"open\n"
+//   gives "open "): refused;
+// - "  a: 1\nb: 2\n" reads as two documents (a new one starts at a dedent,
+//   without "---"): several documents are refused, with a message that says
+//   which of the three cases it is;
+// - an empty value ("key:" then a newline) is an OnNull at the next token,
+//   often on a later line: its line is the last content line before it.
+class YamlBuilder : public YAML::EventHandler {
+ public:
+  YamlBuilder(const SourceLines& lines,
+              std::shared_ptr<const std::string> source)
+      : lines_(lines), source_(std::move(source)) {}
+
+  // The document's root; an empty mapping for an empty document.
+  YamlNode TakeRoot() {
+    if (root_) return std::move(*root_);
+    YamlNode empty;
+    empty.source_ = source_;
+    return empty;
+  }
+
+  void OnDocumentStart(const YAML::Mark& mark) override {
+    if (++documents_ == 1) return;
+    const size_t pos = Pos(mark);
+    if (lines_.text().substr(pos, 3) == "---") {
+      Fail(mark, "several documents in one file are not supported");
+    }
+    if (lines_.DocumentEndBefore(pos)) {
+      Fail(mark, "content after the end of the document ('...')");
+    }
+    Fail(mark,
+         "bad indentation or unexpected content (does not belong to the "
+         "structure above)");
+  }
+
+  void OnDocumentEnd() override {}
+
+  void OnNull(const YAML::Mark& mark, YAML::anchor_t anchor) override {
+    CheckNoAnchor(mark, anchor);
+    const size_t pos = Pos(mark);
+    YamlNode node = MakeNode(YamlNode::Type::kScalar, Line(mark), "");
+    // "~", "null" written out, or nothing ("key:", "- ", "[1, , 2]"): then
+    // `pos` is already the next token, which may be a key named "null".
+    const size_t length = NullLiteralLength(pos);
+    const bool literal =
+        length > 0 && (InKeyPosition() || !ColonFollows(pos + length));
+    if (literal) {
+      node.scalar_ = std::string(lines_.text().substr(pos, length));
+    } else {
+      node.line_ = lines_.ContentLineBefore(pos);
+    }
+    Add(std::move(node), pos, /*is_null=*/true, /*is_empty=*/!literal);
+  }
+
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override {
+    Fail(mark, kNoAnchors);
+  }
+
+  void OnAnchor(const YAML::Mark& mark, const std::string&) override {
+    Fail(mark, kNoAnchors);
+  }
+
+  void OnScalar(const YAML::Mark& mark, const std::string& tag,
+                YAML::anchor_t anchor, const std::string& value) override {
+    CheckNoAnchor(mark, anchor);
+    const size_t pos = Pos(mark);
+    YamlNode node = MakeNode(YamlNode::Type::kScalar, Line(mark), tag);
+    node.scalar_ = value;
+    const size_t quote = SkipTag(pos);
+    const std::string_view t = lines_.text();
+    node.quoted_ = quote < t.size() && (t[quote] == '"' || t[quote] == '\'');
+    if (node.quoted_ && !QuoteCloses(quote)) {
+      Fail(LineAt(quote), std::string("unterminated ") +
+                              (t[quote] == '"' ? "double" : "single") +
+                              " quote (no closing quote before the end of "
+                              "the file)");
+    }
+    Add(std::move(node), pos, /*is_null=*/false, /*is_empty=*/false);
+  }
+
+  void OnSequenceStart(const YAML::Mark& mark, const std::string& tag,
+                       YAML::anchor_t anchor,
+                       YAML::EmitterStyle::value style) override {
+    Open(mark, tag, anchor, style, YamlNode::Type::kSequence);
+  }
+
+  void OnSequenceEnd() override { Close(); }
+
+  void OnMapStart(const YAML::Mark& mark, const std::string& tag,
+                  YAML::anchor_t anchor,
+                  YAML::EmitterStyle::value style) override {
+    Open(mark, tag, anchor, style, YamlNode::Type::kMap);
+  }
+
+  void OnMapEnd() override { Close(); }
+
+ private:
+  static constexpr const char* kNoAnchors =
+      "anchors and aliases ('&', '*') are not supported";
+
+  // A mapping or sequence whose end event has not come yet.
+  struct OpenNode {
+    YamlNode node;
+    bool block = false;
+    // Mappings: a key was read and its value not yet.
+    bool has_key = false;
     std::string key;
-    size_t value_col = 0;  // Just after the ':'.
+    int key_line = 0;
+    size_t key_pos = 0;
+    std::unordered_map<std::string, int> first_line;  // Key -> line.
   };
 
-  // A position inside a flow collection.
-  struct Pos {
-    size_t line = 0;
-    size_t col = 0;
-  };
-
-  [[noreturn]] void Fail(size_t line_index, const std::string& message) const {
-    const int number = line_index < lines_.size() ? lines_[line_index].number
-                                                  : last_line_number_;
-    throw InputError(*source_ + ":" + std::to_string(number) + ": " + message);
+  [[noreturn]] void Fail(int line, const std::string& message) const {
+    throw InputError(*source_ + ":" + std::to_string(line) + ": " + message);
+  }
+  [[noreturn]] void Fail(const YAML::Mark& mark,
+                         const std::string& message) const {
+    Fail(Line(mark), message);
   }
 
-  void CheckDepth(size_t line_index, int depth) const {
-    if (depth > kMaxYamlDepth) {
-      Fail(line_index,
-           "nesting deeper than " + std::to_string(kMaxYamlDepth) + " levels");
-    }
+  static int Line(const YAML::Mark& mark) {
+    return mark.line >= 0 && mark.line < INT_MAX ? mark.line + 1 : 1;
+  }
+  int LineAt(size_t pos) const {
+    return static_cast<int>(
+        std::min<size_t>(lines_.LineIndexOf(pos) + 1, INT_MAX));
+  }
+  size_t Pos(const YAML::Mark& mark) const {
+    return mark.pos >= 0
+               ? std::min(static_cast<size_t>(mark.pos), lines_.text().size())
+               : lines_.text().size();
   }
 
-  // Splits into lines and keeps the document body: leading directives
-  // ("%YAML:1.0"), comments and one "---" are dropped, "..." ends it.
-  void SplitLines(std::string_view text) {
-    std::vector<Line> all;
-    size_t start = 0;
-    int number = 0;
-    while (start <= text.size()) {
-      size_t end = text.find('\n', start);
-      if (end == std::string_view::npos) end = text.size();
-      std::string_view t = text.substr(start, end - start);
-      if (!t.empty() && t.back() == '\r') t.remove_suffix(1);
-      Line line;
-      line.text = t;
-      line.number = number < INT_MAX ? ++number : INT_MAX;
-      line.col = SkipBlanks(t, 0);
-      line.content = line.col < t.size() && t[line.col] != '#';
-      line.tab_indent = t.substr(0, line.col).find('\t') != std::string::npos;
-      all.push_back(line);
-      if (end == text.size()) break;
-      start = end + 1;
-    }
-    last_line_number_ = number;
+  void CheckNoAnchor(const YAML::Mark& mark, YAML::anchor_t anchor) const {
+    if (anchor != YAML::NullAnchor) Fail(mark, kNoAnchors);
+  }
 
-    size_t begin = 0;
-    bool seen_start_marker = false;
-    for (; begin < all.size(); ++begin) {
-      const std::string_view t = all[begin].text;
-      if (!all[begin].content) continue;
-      if (!seen_start_marker && t[0] == '%') continue;
-      if (!seen_start_marker && IsMarker(t, "---")) {
-        if (!RestIsEmpty(t, 3)) {
-          throw InputError(*source_ + ":" + std::to_string(all[begin].number) +
-                           ": content on the '---' line is not supported");
+  bool InKeyPosition() const {
+    return !open_.empty() && open_.back().node.IsMap() && !open_.back().has_key;
+  }
+
+  // "~", "null", "Null" or "NULL" as a whole token at `pos`: its length,
+  // else 0.
+  size_t NullLiteralLength(size_t pos) const {
+    const std::string_view t = lines_.text();
+    for (const std::string_view literal : {"~", "null", "Null", "NULL"}) {
+      if (t.substr(pos, literal.size()) != literal) continue;
+      const size_t end = pos + literal.size();
+      if (end == t.size() || std::string_view(" \t\r\n,]}:").find(t[end]) !=
+                                 std::string_view::npos) {
+        return literal.size();
+      }
+    }
+    return 0;
+  }
+
+  bool ColonFollows(size_t pos) const {
+    pos = SkipBlanks(lines_.text(), pos);
+    return pos < lines_.text().size() && lines_.text()[pos] == ':';
+  }
+
+  // Past a tag ("!!str 'x'") and the space after it.
+  size_t SkipTag(size_t pos) const {
+    const std::string_view t = lines_.text();
+    if (pos >= t.size() || t[pos] != '!') return pos;
+    while (pos < t.size() && !std::isspace(static_cast<unsigned char>(t[pos])))
+      ++pos;
+    while (pos < t.size() && std::isspace(static_cast<unsigned char>(t[pos])))
+      ++pos;
+    return pos;
+  }
+
+  // Whether the quoted scalar opening at `pos` has its closing quote
+  // (doubled '' in single quotes and \-escapes in double quotes skipped).
+  bool QuoteCloses(size_t pos) const {
+    const std::string_view t = lines_.text();
+    const char quote = t[pos];
+    for (size_t i = pos + 1; i < t.size(); ++i) {
+      if (quote == '"' && t[i] == '\\') {
+        ++i;
+      } else if (t[i] == quote) {
+        if (quote == '\'' && i + 1 < t.size() && t[i + 1] == '\'') {
+          ++i;
+        } else {
+          return true;
         }
-        seen_start_marker = true;
-        continue;
-      }
-      break;
-    }
-    size_t end = begin;
-    for (; end < all.size(); ++end) {
-      const std::string_view t = all[end].text;
-      if (IsMarker(t, "---")) {
-        throw InputError(*source_ + ":" + std::to_string(all[end].number) +
-                         ": several documents in one file are not supported");
-      }
-      if (IsMarker(t, "...")) {
-        for (size_t j = end + 1; j < all.size(); ++j) {
-          if (all[j].content) {
-            throw InputError(*source_ + ":" + std::to_string(all[j].number) +
-                             ": content after the end of the document ('...')");
-          }
-        }
-        break;
       }
     }
-    lines_.assign(all.begin() + begin, all.begin() + end);
+    return false;
   }
 
-  // The first content line at or after `i` (lines_.size() if none); block
-  // lines may not be indented with tabs.
-  size_t NextContent(size_t i) const {
-    while (i < lines_.size() && !lines_[i].content) ++i;
-    if (i < lines_.size() && lines_[i].tab_indent) {
-      Fail(i, "tab character in indentation (use spaces)");
+  // yaml-cpp gives "!!x" as "tag:yaml.org,2002:x"; written back as "!!x".
+  // The non-specific "?" (plain) and "!" (quoted or block) give "".
+  static std::string ShortTag(const std::string& tag) {
+    static constexpr std::string_view kYamlPrefix = "tag:yaml.org,2002:";
+    if (tag == "?" || tag == "!") return "";
+    if (StartsWith(tag, kYamlPrefix)) {
+      return "!!" + tag.substr(kYamlPrefix.size());
     }
-    return i;
+    return tag;
   }
 
-  static bool IsSeqItem(const Line& l) {
-    return l.col < l.text.size() && l.text[l.col] == '-' &&
-           (l.col + 1 == l.text.size() || IsBlank(l.text[l.col + 1]));
+  // The path of the node whose events come next.
+  std::string NextPath() const {
+    if (open_.empty()) return "";
+    const OpenNode& top = open_.back();
+    if (top.node.IsSequence()) {
+      return ElementPath(top.node.path_, top.node.children_.size());
+    }
+    return top.has_key ? ChildPath(top.node.path_, top.key) : top.node.path_;
   }
 
-  YamlNode MakeNode(YamlNode::Type type, int line_number,
-                    const std::string& path) const {
+  YamlNode MakeNode(YamlNode::Type type, int line,
+                    const std::string& tag) const {
     YamlNode node;
     node.type_ = type;
-    node.line_ = line_number;
-    node.path_ = path;
+    node.line_ = line;
+    node.tag_ = ShortTag(tag);
+    node.path_ = NextPath();
     node.source_ = source_;
     return node;
   }
 
-  YamlNode MakeNodeAt(YamlNode::Type type, size_t line_index,
-                      const std::string& path) const {
-    return MakeNode(type, lines_[line_index].number, path);
+  void Open(const YAML::Mark& mark, const std::string& tag,
+            YAML::anchor_t anchor, YAML::EmitterStyle::value style,
+            YamlNode::Type type) {
+    CheckNoAnchor(mark, anchor);
+    if (InKeyPosition()) {
+      Fail(mark,
+           "complex keys (a mapping or sequence as a key) are not supported");
+    }
+    if (open_.size() >= static_cast<size_t>(kMaxYamlDepth)) {
+      Fail(mark,
+           "nesting deeper than " + std::to_string(kMaxYamlDepth) + " levels");
+    }
+    OpenNode open;
+    open.node = MakeNode(type, Line(mark), tag);
+    open.block = style != YAML::EmitterStyle::Flow;
+    open_.push_back(std::move(open));
   }
 
-  // A quoted scalar starting at `col` (the quote); must end on its line.
-  // Returns the value and sets `*end` just after the closing quote.
-  std::string ParseQuoted(size_t line_index, size_t col, size_t* end) const {
-    const std::string_view t = lines_[line_index].text;
-    const char quote = t[col];
-    std::string out;
-    size_t p = col + 1;
-    while (p < t.size()) {
-      const char c = t[p];
-      if (quote == '\'') {
-        if (c == '\'') {
-          if (p + 1 < t.size() && t[p + 1] == '\'') {
-            out += '\'';
-            p += 2;
-            continue;
-          }
-          *end = p + 1;
-          return out;
-        }
-        out += c;
-        ++p;
-        continue;
-      }
-      if (c == '"') {
-        *end = p + 1;
-        return out;
-      }
-      if (c != '\\') {
-        out += c;
-        ++p;
-        continue;
-      }
-      if (p + 1 >= t.size()) break;  // Line continuation: not supported.
-      const char e = t[p + 1];
-      p += 2;
-      switch (e) {
-        case '0':
-          out += '\0';
-          break;
-        case 'a':
-          out += '\a';
-          break;
-        case 'b':
-          out += '\b';
-          break;
-        case 't':
-        case '\t':
-          out += '\t';
-          break;
-        case 'n':
-          out += '\n';
-          break;
-        case 'v':
-          out += '\v';
-          break;
-        case 'f':
-          out += '\f';
-          break;
-        case 'r':
-          out += '\r';
-          break;
-        case 'e':
-          out += '\x1b';
-          break;
-        case ' ':
-        case '"':
-        case '/':
-        case '\\':
-          out += e;
-          break;
-        case 'N':
-          AppendUtf8(0x85, &out);
-          break;
-        case '_':
-          AppendUtf8(0xa0, &out);
-          break;
-        case 'L':
-          AppendUtf8(0x2028, &out);
-          break;
-        case 'P':
-          AppendUtf8(0x2029, &out);
-          break;
-        case 'x':
-        case 'u':
-        case 'U': {
-          const size_t digits = e == 'x' ? 2 : (e == 'u' ? 4 : 8);
-          uint32_t cp = 0;
-          for (size_t k = 0; k < digits; ++k, ++p) {
-            const char h = p < t.size() ? t[p] : '\0';
-            int v = -1;
-            if (h >= '0' && h <= '9') v = h - '0';
-            if (h >= 'a' && h <= 'f') v = h - 'a' + 10;
-            if (h >= 'A' && h <= 'F') v = h - 'A' + 10;
-            if (v < 0) {
-              Fail(line_index, std::string("bad \\") + e +
-                                   " escape: expected " +
-                                   std::to_string(digits) + " hex digits");
-            }
-            cp = cp * 16 + static_cast<uint32_t>(v);
-          }
-          if (cp > 0x10ffff || (cp >= 0xd800 && cp <= 0xdfff)) {
-            Fail(line_index, "escape is not a valid Unicode code point");
-          }
-          AppendUtf8(cp, &out);
-          break;
-        }
-        default:
-          Fail(line_index, "unknown escape " +
-                               QuoteForMessage(std::string("\\") + e) +
-                               " in a double-quoted value");
-      }
+  void Close() {
+    THROW_CHECK(!open_.empty());
+    OpenNode open = std::move(open_.back());
+    open_.pop_back();
+    if (open.has_key) {  // Not seen from yaml-cpp 0.7; kept as a null value.
+      YamlNode value;
+      value.type_ = YamlNode::Type::kScalar;
+      value.line_ = open.key_line;
+      value.path_ = ChildPath(open.node.path_, open.key);
+      value.source_ = source_;
+      open.node.keys_.push_back(std::move(open.key));
+      open.node.children_.push_back(std::move(value));
     }
-    Fail(line_index, std::string("unterminated ") +
-                         (quote == '"' ? "double" : "single") +
-                         " quote (quoted values must end on their line)");
+    Add(std::move(open.node), 0, /*is_null=*/false, /*is_empty=*/false);
   }
 
-  // "key: ..." at the line's `col`: the key and where its value starts, or
-  // nullopt when the line is not a mapping entry.
-  std::optional<KeyScan> ScanKey(size_t line_index) const {
-    const Line& l = lines_[line_index];
-    const std::string_view t = l.text;
-    const size_t col = l.col;
-    const char c0 = t[col];
-    if (c0 == '"' || c0 == '\'') {
-      size_t end = 0;
-      std::string key = ParseQuoted(line_index, col, &end);
-      const size_t p = SkipBlanks(t, end);
-      if (p < t.size() && t[p] == ':' &&
-          (p + 1 == t.size() || IsBlank(t[p + 1]))) {
-        return KeyScan{std::move(key), p + 1};
-      }
-      return std::nullopt;
+  // A complete node (`pos` where its event was): the root, an element, a
+  // key or a key's value.
+  void Add(YamlNode node, size_t pos, bool is_null, bool is_empty) {
+    if (open_.empty()) {
+      if (!is_empty) root_ = std::move(node);
+      return;
     }
-    if (c0 == '[' || c0 == '{' || c0 == '!' || c0 == '&' || c0 == '*' ||
-        c0 == '|' || c0 == '>') {
-      return std::nullopt;
+    OpenNode& top = open_.back();
+    if (top.node.IsSequence()) {
+      top.node.children_.push_back(std::move(node));
+      return;
     }
-    for (size_t p = col; p < t.size(); ++p) {
-      if (t[p] == '#' && p > col && IsBlank(t[p - 1])) break;
-      if (t[p] == ':' && (p + 1 == t.size() || IsBlank(t[p + 1]))) {
-        std::string key = Trim(t.substr(col, p - col));
-        if (key.empty()) Fail(line_index, "empty key");
-        return KeyScan{std::move(key), p + 1};
-      }
-    }
-    return std::nullopt;
-  }
-
-  // The node whose first line is `i`, indented deeper than `parent_indent`.
-  YamlNode ParseBlock(size_t i, int parent_indent, const std::string& path,
-                      int depth) {
-    CheckDepth(i, depth);
-    if (IsSeqItem(lines_[i])) return ParseSequence(i, path, depth);
-    if (ScanKey(i)) return ParseMap(i, path, depth);
-    return ParseValue(i, lines_[i].col, parent_indent, path, depth, false);
-  }
-
-  YamlNode ParseMap(size_t i, const std::string& path, int depth) {
-    const size_t indent = lines_[i].col;
-    YamlNode node = MakeNodeAt(YamlNode::Type::kMap, i, path);
-    std::unordered_map<std::string, int> first_line;
-    size_t j = i;
-    while ((j = NextContent(j)) < lines_.size()) {
-      const Line& l = lines_[j];
-      if (l.col < indent) break;
-      if (l.col > indent) {
-        Fail(j, "bad indentation (expected a key at column " +
-                    std::to_string(indent + 1) + ")");
-      }
-      if (IsSeqItem(l)) Fail(j, "expected 'key: value', got a '- ' item");
-      std::optional<KeyScan> k = ScanKey(j);
-      if (!k) {
-        Fail(j, "expected 'key: value', got " +
-                    QuoteForMessage(Trim(l.text.substr(l.col))));
-      }
-      const auto [it, inserted] = first_line.emplace(k->key, l.number);
+    if (!top.has_key) {
+      THROW_CHECK(node.IsScalar());
+      const auto [it, inserted] =
+          top.first_line.emplace(node.scalar_, node.line_);
       if (!inserted) {
-        Fail(j, "duplicate key " + QuoteForMessage(k->key) +
-                    " (first on line " + std::to_string(it->second) + ")");
-      }
-      YamlNode value = ParseValue(j, k->value_col, static_cast<int>(indent),
-                                  ChildPath(path, k->key), depth + 1, true);
-      node.keys_.push_back(std::move(k->key));
-      node.children_.push_back(std::move(value));
-      j = next_;
-    }
-    next_ = j;
-    return node;
-  }
-
-  YamlNode ParseSequence(size_t i, const std::string& path, int depth) {
-    const size_t indent = lines_[i].col;
-    YamlNode node = MakeNodeAt(YamlNode::Type::kSequence, i, path);
-    size_t j = i;
-    while ((j = NextContent(j)) < lines_.size()) {
-      Line& l = lines_[j];
-      if (l.col < indent) break;
-      if (l.col > indent) {
-        Fail(j, "bad indentation (expected '- ' at column " +
-                    std::to_string(indent + 1) + ")");
-      }
-      if (!IsSeqItem(l)) break;
-      CheckDepth(j, depth + 1);
-      const std::string item_path = ElementPath(path, node.children_.size());
-      YamlNode item;
-      if (RestIsEmpty(l.text, l.col + 1)) {
-        const size_t k = NextContent(j + 1);
-        if (k < lines_.size() && lines_[k].col > indent) {
-          item = ParseBlock(k, static_cast<int>(indent), item_path, depth + 1);
-        } else {
-          item = MakeNodeAt(YamlNode::Type::kScalar, j, item_path);
-          next_ = k;
-        }
-      } else {
-        // Re-read the rest of the line as a line of its own.
-        l.col = SkipBlanks(l.text, l.col + 1);
-        l.tab_indent = false;
-        item = ParseBlock(j, static_cast<int>(indent), item_path, depth + 1);
-      }
-      node.children_.push_back(std::move(item));
-      j = next_;
-    }
-    next_ = j;
-    return node;
-  }
-
-  // The value starting at column `p` of line `i` (after "key:" when
-  // `map_value`, else a node line of its own); an empty rest of the line
-  // means a nested block on the following lines, or an empty scalar.
-  YamlNode ParseValue(size_t i, size_t p, int parent_indent,
-                      const std::string& path, int depth, bool map_value) {
-    CheckDepth(i, depth);
-    const std::string_view t = lines_[i].text;
-    p = SkipBlanks(t, p);
-    if (RestIsEmpty(t, p)) {
-      const size_t k = NextContent(i + 1);
-      if (k < lines_.size()) {
-        const Line& next = lines_[k];
-        if (static_cast<long long>(next.col) > parent_indent) {
-          return ParseBlock(k, parent_indent, path, depth + 1);
-        }
-        if (map_value && static_cast<long long>(next.col) == parent_indent &&
-            IsSeqItem(next)) {
-          return ParseSequence(k, path, depth + 1);
-        }
-      }
-      next_ = k;
-      return MakeNodeAt(YamlNode::Type::kScalar, i, path);
-    }
-    const char c = t[p];
-    const bool indicator_alone = p + 1 == t.size() || IsBlank(t[p + 1]);
-    if (c == '!') {
-      size_t e = p;
-      while (e < t.size() && !IsBlank(t[e])) ++e;
-      YamlNode node =
-          ParseValue(i, e, parent_indent, path, depth + 1, map_value);
-      if (!node.tag_.empty()) Fail(i, "more than one tag on a value");
-      node.tag_ = std::string(t.substr(p, e - p));
-      return node;
-    }
-    if (c == '&' || c == '*') {
-      Fail(i, "anchors and aliases ('&', '*') are not supported");
-    }
-    if (c == '|' || c == '>') {
-      Fail(i, "block scalars ('|', '>') are not supported; use a quoted value");
-    }
-    if ((c == '?' || c == '-') && indicator_alone) {
-      Fail(i, c == '?' ? "complex keys ('? ') are not supported"
-                       : "a '- ' item cannot start on the line of its key");
-    }
-    if (c == '[' || c == '{') {
-      Pos pos{i, p};
-      YamlNode node = ParseFlowNode(&pos, path, depth + 1);
-      if (!RestIsEmpty(lines_[pos.line].text, pos.col)) {
-        Fail(pos.line, "unexpected text after the closing bracket");
-      }
-      next_ = pos.line + 1;
-      return node;
-    }
-    YamlNode node = MakeNodeAt(YamlNode::Type::kScalar, i, path);
-    if (c == '"' || c == '\'') {
-      size_t end = 0;
-      node.scalar_ = ParseQuoted(i, p, &end);
-      node.quoted_ = true;
-      if (!RestIsEmpty(t, end)) {
-        Fail(i, "unexpected text after the closing quote");
-      }
-    } else {
-      size_t e = p;
-      for (; e < t.size(); ++e) {
-        if (t[e] == '#' && e > p && IsBlank(t[e - 1])) break;
-        if (t[e] == ':' && (e + 1 == t.size() || IsBlank(t[e + 1]))) {
-          Fail(i,
-               "unexpected ': ' inside a value (quote the value, or "
-               "check the indentation)");
-        }
-      }
-      std::string value(t.substr(p, e - p));
-      while (!value.empty() && IsBlank(value.back())) value.pop_back();
-      node.scalar_ = std::move(value);
-    }
-    next_ = i + 1;
-    return node;
-  }
-
-  // Moves `pos` to the next token of a flow collection opened on line
-  // `open_line`, across lines and comments.
-  void SkipFlowSpace(Pos* pos, size_t open_line) const {
-    while (true) {
-      const std::string_view t = lines_[pos->line].text;
-      pos->col = SkipBlanks(t, pos->col);
-      if (pos->col < t.size() && t[pos->col] == '#' &&
-          (pos->col == 0 || IsBlank(t[pos->col - 1]))) {
-        pos->col = t.size();
-      }
-      if (pos->col < t.size()) return;
-      if (pos->line + 1 >= lines_.size()) {
-        Fail(open_line, "unterminated flow collection (no closing ']' or '}')");
-      }
-      ++pos->line;
-      pos->col = 0;
-    }
-  }
-
-  static bool IsFlowIndicator(char c) {
-    return c == ',' || c == '[' || c == ']' || c == '{' || c == '}';
-  }
-
-  // A scalar inside a flow collection: quoted, or plain up to a flow
-  // indicator, ": ", " #" or the line end.
-  YamlNode ParseFlowScalar(Pos* pos, const std::string& path) {
-    const std::string_view t = lines_[pos->line].text;
-    YamlNode node = MakeNodeAt(YamlNode::Type::kScalar, pos->line, path);
-    const char c = t[pos->col];
-    if (c == '"' || c == '\'') {
-      size_t end = 0;
-      node.scalar_ = ParseQuoted(pos->line, pos->col, &end);
-      node.quoted_ = true;
-      pos->col = end;
-      return node;
-    }
-    if (c == '&' || c == '*' || c == '|' || c == '>' || c == '#' || c == '?') {
-      Fail(pos->line, "unexpected " + QuoteForMessage(std::string(1, c)) +
-                          " in a flow collection");
-    }
-    size_t e = pos->col;
-    for (; e < t.size(); ++e) {
-      const char d = t[e];
-      if (IsFlowIndicator(d)) break;
-      if (d == '#' && e > pos->col && IsBlank(t[e - 1])) break;
-      if (d == ':' && (e + 1 == t.size() || IsBlank(t[e + 1]) ||
-                       IsFlowIndicator(t[e + 1]))) {
-        break;
-      }
-    }
-    std::string value(t.substr(pos->col, e - pos->col));
-    while (!value.empty() && IsBlank(value.back())) value.pop_back();
-    if (value.empty()) {
-      Fail(pos->line, "expected a value, got " +
-                          QuoteForMessage(std::string(1, t[pos->col])));
-    }
-    node.scalar_ = std::move(value);
-    pos->col = e;
-    return node;
-  }
-
-  YamlNode ParseFlowNode(Pos* pos, const std::string& path, int depth) {
-    CheckDepth(pos->line, depth);
-    SkipFlowSpace(pos, pos->line);
-    const std::string_view t = lines_[pos->line].text;
-    const char c = t[pos->col];
-    if (c == '!') {
-      size_t e = pos->col;
-      while (e < t.size() && !IsBlank(t[e]) && !IsFlowIndicator(t[e])) ++e;
-      const std::string tag(t.substr(pos->col, e - pos->col));
-      pos->col = e;
-      YamlNode node = ParseFlowNode(pos, path, depth + 1);
-      if (!node.tag_.empty()) Fail(pos->line, "more than one tag on a value");
-      node.tag_ = tag;
-      return node;
-    }
-    if (c != '[' && c != '{') return ParseFlowScalar(pos, path);
-
-    const bool is_map = c == '{';
-    const char close = is_map ? '}' : ']';
-    const size_t open_line = pos->line;
-    YamlNode node =
-        MakeNodeAt(is_map ? YamlNode::Type::kMap : YamlNode::Type::kSequence,
-                   open_line, path);
-    std::unordered_map<std::string, int> first_line;
-    ++pos->col;
-    while (true) {
-      SkipFlowSpace(pos, open_line);
-      if (lines_[pos->line].text[pos->col] == close) break;
-      if (!is_map) {
-        node.children_.push_back(ParseFlowNode(
-            pos, ElementPath(path, node.children_.size()), depth + 1));
-      } else {
-        const size_t key_line = pos->line;
-        if (IsFlowIndicator(lines_[pos->line].text[pos->col])) {
-          Fail(pos->line, "expected a key in a flow mapping");
-        }
-        std::string key = ParseFlowScalar(pos, path).scalar_;
-        SkipFlowSpace(pos, open_line);
-        if (lines_[pos->line].text[pos->col] != ':') {
-          Fail(pos->line, "expected ':' after key " + QuoteForMessage(key));
-        }
-        ++pos->col;
-        const auto [it, inserted] =
-            first_line.emplace(key, lines_[key_line].number);
-        if (!inserted) {
-          Fail(key_line, "duplicate key " + QuoteForMessage(key) +
+        Fail(node.line_, "duplicate key " + QuoteForMessage(node.scalar_) +
                              " (first on line " + std::to_string(it->second) +
                              ")");
-        }
-        SkipFlowSpace(pos, open_line);
-        const char v = lines_[pos->line].text[pos->col];
-        YamlNode value =
-            (v == ',' || v == close)
-                ? MakeNodeAt(YamlNode::Type::kScalar, pos->line,
-                             ChildPath(path, key))
-                : ParseFlowNode(pos, ChildPath(path, key), depth + 1);
-        node.keys_.push_back(std::move(key));
-        node.children_.push_back(std::move(value));
       }
-      SkipFlowSpace(pos, open_line);
-      const char d = lines_[pos->line].text[pos->col];
-      if (d == ',') {
-        ++pos->col;
-        continue;
-      }
-      if (d == close) break;
-      Fail(pos->line, std::string("expected ',' or '") + close + "', got " +
-                          QuoteForMessage(std::string(1, d)));
+      top.has_key = true;
+      top.key = std::move(node.scalar_);
+      top.key_line = node.line_;
+      top.key_pos = pos;
+      return;
     }
-    ++pos->col;  // The closing bracket.
-    return node;
+    if (top.block && is_null && pos == top.key_pos) {
+      Fail(top.key_line,
+           "expected 'key: value', got " + QuoteForMessage(top.key));
+    }
+    top.node.keys_.push_back(std::move(top.key));
+    top.node.children_.push_back(std::move(node));
+    top.has_key = false;
   }
 
+  const SourceLines& lines_;
   std::shared_ptr<const std::string> source_;
-  std::vector<Line> lines_;
-  int last_line_number_ = 0;
-  size_t next_ = 0;
+  std::vector<OpenNode> open_;
+  std::optional<YamlNode> root_;
+  int documents_ = 0;
 };
-
 YamlNode::YamlNode() {
   // One shared, immutable name for nodes not made by the parser.
   static const std::shared_ptr<const std::string> kNoSource =
@@ -742,6 +513,10 @@ const std::string& YamlNode::AsString() const {
   return scalar_;
 }
 
+// The scalar conversions are slamdb's own rather than yaml-cpp's as<T>():
+// measured on 0.7.0, as<double>() takes ".nan" and ".inf", as<int>()
+// refuses "640.0" (written by tools that print every number as a float) and
+// as<bool>() refuses 1/0, which the config has always accepted.
 double YamlNode::AsDouble() const {
   if (!IsScalar()) {
     Fail(std::string("expected a number, got ") + TypeName(type_));
@@ -850,7 +625,33 @@ const YamlNode& YamlNode::operator[](size_t i) const {
 }
 
 YamlNode ParseYaml(std::string_view text, const std::string& source) {
-  return YamlParser(text, source).ParseDocument();
+  if (text.size() > kMaxYamlBytes) {
+    throw InputError(source + ": larger than " +
+                     std::to_string(kMaxYamlBytes >> 20) +
+                     " MiB, not a settings file");
+  }
+  // yaml-cpp skips a UTF-8 byte order mark too; removed here so that its
+  // Mark positions index `text`.
+  if (StartsWith(text, "\xEF\xBB\xBF")) text.remove_prefix(3);
+  const SourceLines lines(text);
+  YamlBuilder builder(lines, std::make_shared<const std::string>(source));
+  std::istringstream in{std::string(text)};
+  try {
+    YAML::Parser parser(in);
+    while (parser.HandleNextDocument(builder)) {
+    }
+  } catch (const YAML::Exception& e) {
+    // yaml-cpp's own message, on one line, after FILE:LINE.
+    // At the end of the input its Mark is past the last line; that line is
+    // named instead.
+    std::string where = source;
+    if (!e.mark.is_null()) {
+      where +=
+          ":" + std::to_string(std::min(e.mark.line + 1, lines.LastLine()));
+    }
+    throw InputError(where + ": " + Escape(e.msg, kMaxMessageChars));
+  }
+  return builder.TakeRoot();
 }
 
 YamlNode ReadYamlFile(const std::string& path) {

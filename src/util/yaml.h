@@ -1,23 +1,22 @@
-// A small reader for the YAML subset used by camera files, ORB-SLAM3 settings
-// and slamdb's own config:
-// - "%YAML:1.0" / "%YAML 1.2" directive lines and a "---" start marker are
-//   skipped; "..." ends the document; '#' starts a comment (outside quotes);
-// - block mappings and block sequences ("- x", "- key: v") nested by
-//   indentation (spaces only; a tab in indentation is an error);
-// - plain, "double" (with \ escapes) and 'single' quoted scalars on one line;
-// - flow sequences "[1, 2, 3]" and flow mappings "{a: 1}", which may span
-//   lines;
-// - tags ("!!opencv-matrix") are recorded on the node; an OpenCV matrix is
-//   an ordinary mapping with rows, cols, dt and data (see AsMatrix()).
-// Not supported (clear errors): anchors/aliases, block scalars (| >),
-// multi-line plain or quoted scalars, complex keys, several documents.
+// The YAML reader of camera files, ORB-SLAM3 settings and slamdb's own
+// config: yaml-cpp parses, and its tree comes out as an immutable YamlNode
+// (scalars keep their text, mappings their keys in file order). On top of
+// what yaml-cpp checks, the reader refuses:
+// - duplicate keys ("FILE:LINE: duplicate key 'a' (first on line 1)");
+// - anchors and aliases, more than one document, mappings or sequences as
+//   keys, nesting deeper than kMaxYamlDepth;
+// - a block-mapping line without ':' and a quote left open to the end of the
+//   file, both of which yaml-cpp 0.7 accepts.
+// OpenCV's "%YAML:1.0" first line is read as yaml-cpp reads it (an unknown
+// directive, ignored); tags ("!!opencv-matrix") are recorded on the node,
+// and an OpenCV matrix is an ordinary mapping with rows, cols, dt and data
+// (see AsMatrix()).
 //
-// Keys are plain strings: "Camera.fx" is one key, not a path. Scalars keep
-// their text; the typed accessors convert it and report failures as
-// InputError "FILE:LINE: PATH: expected a number, got 'abc'". Parse errors
-// are InputError "FILE:LINE: what is wrong". Arbitrary input never crashes
-// or hangs the parser: nesting depth is bounded (kMaxYamlDepth) and the work
-// is linear in the input size.
+// Keys are plain strings: "Camera.fx" is one key, not a path. The typed
+// accessors convert the text and report failures as InputError
+// "FILE:LINE: PATH: expected a number, got 'abc'". Parse errors are
+// InputError "FILE:LINE: what is wrong" on one line (yaml-cpp's own message
+// for syntax errors). Arbitrary input never crashes or hangs the reader.
 //
 // Thread safety: YamlNode is an immutable value after parsing; concurrent
 // reads are safe.
@@ -31,7 +30,7 @@
 
 namespace slamdb {
 
-// Deeper nesting (block or flow) is a parse error.
+// Deeper nesting of mappings and sequences is a parse error.
 inline constexpr int kMaxYamlDepth = 64;
 
 // A dense row-major matrix read from a mapping with rows, cols and data (an
@@ -54,7 +53,9 @@ class YamlNode {
   bool IsMap() const { return type_ == Type::kMap; }
   bool IsSequence() const { return type_ == Type::kSequence; }
 
-  // 1-based line where the node starts.
+  // 1-based line where the node starts: its tag if it has one, else its
+  // first key, element or character; for an empty value ("key:") the line
+  // it is missing from.
   int line() const { return line_; }
   // The file (or source name) it was parsed from.
   const std::string& source() const { return *source_; }
@@ -63,9 +64,10 @@ class YamlNode {
   const std::string& path() const { return path_; }
   // "FILE:LINE", the prefix of every message about this node.
   std::string Where() const;
-  // The tag written before the node ("!!opencv-matrix"), or "".
+  // The tag written before the node ("!!opencv-matrix", "!local"), or "";
+  // lost on an empty value ("key: !!str" with nothing after it).
   const std::string& tag() const { return tag_; }
-  // True for a quoted scalar.
+  // True for a quoted scalar ('single' or "double"; not | or > blocks).
   bool quoted() const { return quoted_; }
 
   // Scalar conversions; each throws InputError naming FILE:LINE and the path
@@ -115,7 +117,7 @@ class YamlNode {
   [[noreturn]] void Fail(const std::string& message) const;
 
  private:
-  friend class YamlParser;
+  friend class YamlBuilder;
 
   Type type_ = Type::kMap;
   int line_ = 1;

@@ -71,7 +71,8 @@ TEST(Yaml, OpenCvStyleSettings) {
   EXPECT_EQ(root.GetString("url"), "http://x.org/a#b");
   const YamlNode& m = root.Get("T_b_c1");
   EXPECT_EQ(m.tag(), "!!opencv-matrix");
-  EXPECT_EQ(m.line(), 12);
+  // A tagged node starts at its tag (yaml-cpp's Mark), on the key's line.
+  EXPECT_EQ(m.line(), 11);
   EXPECT_EQ(m.GetString("dt"), "f");
   const YamlMatrix matrix = m.AsMatrix();
   EXPECT_EQ(matrix.rows, 2);
@@ -214,57 +215,137 @@ TEST(Yaml, TypedAccessorErrorsNameFileLineAndKey) {
             "f.yaml:1: a: expected a number, got 'x\\x01y'");
 }
 
-TEST(Yaml, ParseErrorsNameFileAndLine) {
+// Syntax errors are yaml-cpp's messages (0.7.0, Debian 12) after FILE:LINE.
+TEST(Yaml, SyntaxErrorsAreYamlCppMessagesAfterFileAndLine) {
   EXPECT_EQ(ParseError("a: 1\n\tb: 2\n"),
-            "f.yaml:2: tab character in indentation (use spaces)");
-  EXPECT_EQ(ParseError("a:\n  b: 1\n   c: 2\n"),
-            "f.yaml:3: bad indentation (expected a key at column 3)");
-  EXPECT_EQ(ParseError("a: 1\n  b: 2\n"),
-            "f.yaml:2: bad indentation (expected a key at column 1)");
+            "f.yaml:2: illegal tab when looking for indentation");
+  EXPECT_EQ(ParseError("a:\n  b: 1\n   c: 2\n"), "f.yaml:3: illegal map value");
+  EXPECT_EQ(ParseError("a: 1\n  b: 2\n"), "f.yaml:2: illegal map value");
   EXPECT_EQ(ParseError("a:\n    b: 1\n  c: 2\n"),
-            "f.yaml:3: bad indentation (expected a key at column 1)");
-  EXPECT_THAT(ParseError("  a: 1\nb: 2\n"),
-              StartsWith("f.yaml:2: bad indentation or unexpected content"));
-  EXPECT_EQ(ParseError("a: 1\nb: \"open\n"),
-            "f.yaml:2: unterminated double quote (quoted values must end on "
-            "their line)");
-  EXPECT_EQ(ParseError("a: 'open\n"),
-            "f.yaml:1: unterminated single quote (quoted values must end on "
-            "their line)");
+            "f.yaml:3: end of map not found");
+  EXPECT_EQ(ParseError("d: [1] x\n"), "f.yaml:1: end of map not found");
+  EXPECT_EQ(ParseError("a: \"x\" y\n"), "f.yaml:1: end of map not found");
+  EXPECT_EQ(ParseError("a: b: c\n"), "f.yaml:1: illegal map value");
+  EXPECT_EQ(ParseError("just text\nmore: 1\n"), "f.yaml:2: illegal map value");
+  EXPECT_EQ(ParseError("a: 1\n- b\n"), "f.yaml:2: end of map not found");
+  EXPECT_EQ(ParseError("a: - b\n"), "f.yaml:1: illegal block entry");
+  EXPECT_EQ(ParseError("a: \"\\q\"\n"),
+            "f.yaml:1: unknown escape character: q");
+  EXPECT_EQ(ParseError("a: \"\\uD800\"\n"), "f.yaml:1: invalid unicode: 55296");
+  EXPECT_EQ(ParseError("%YAML 2.0\na: 1\n"),
+            "f.yaml:1: YAML major version too large");
+  // At the end of the input yaml-cpp's Mark is one past the last line.
+  EXPECT_EQ(ParseError("a: 1\nd: [1, 2,\n  3\n"),
+            "f.yaml:3: end of sequence flow not found");
+  // Control characters in yaml-cpp's message are escaped: one line.
+  EXPECT_EQ(ParseError("a: \"\\\x01\"\n"),
+            "f.yaml:1: unknown escape character: \\x01");
+}
+
+// What yaml-cpp 0.7 lets through and yaml.cc refuses, with its own messages.
+TEST(Yaml, RefusedOnTopOfYamlCpp) {
   EXPECT_EQ(ParseError("a: 1\nb: 2\na: 3\n"),
             "f.yaml:3: duplicate key 'a' (first on line 1)");
   EXPECT_EQ(ParseError("m: {x: 1,\n  x: 2}\n"),
             "f.yaml:2: duplicate key 'x' (first on line 1)");
-  EXPECT_EQ(ParseError("a: 1\nd: [1, 2,\n  3\n"),
-            "f.yaml:2: unterminated flow collection (no closing ']' or '}')");
-  EXPECT_EQ(ParseError("d: [1 2 : 3]\n"),
-            "f.yaml:1: expected ',' or ']', got ':'");
-  EXPECT_EQ(ParseError("d: [1, , 3]\n"), "f.yaml:1: expected a value, got ','");
-  EXPECT_EQ(ParseError("d: [1] x\n"),
-            "f.yaml:1: unexpected text after the closing bracket");
-  EXPECT_EQ(ParseError("a: \"x\" y\n"),
-            "f.yaml:1: unexpected text after the closing quote");
-  EXPECT_THAT(ParseError("a: b: c\n"),
-              StartsWith("f.yaml:1: unexpected ': ' inside a value"));
-  EXPECT_EQ(ParseError("just text\nmore: 1\n"),
-            "f.yaml:2: bad indentation or unexpected content (does not "
-            "belong to the structure above)");
-  EXPECT_EQ(ParseError("a: 1\n- b\n"),
-            "f.yaml:2: expected 'key: value', got a '- ' item");
+  EXPECT_EQ(ParseError("a:\n  b: 1\nc:\n  b: 2\n"), "");  // Other mappings.
   EXPECT_EQ(ParseError("a: 1\nplain\n"),
             "f.yaml:2: expected 'key: value', got 'plain'");
-  EXPECT_THAT(ParseError("a: &anchor 1\n"), HasSubstr("anchors and aliases"));
-  EXPECT_THAT(ParseError("a: |\n  text\n"), HasSubstr("block scalars"));
+  EXPECT_EQ(ParseError("a: 1\nb: \"open\n"),
+            "f.yaml:2: unterminated double quote (no closing quote before "
+            "the end of the file)");
+  EXPECT_EQ(ParseError("a: 'it''s\nb: 1\n"),
+            "f.yaml:1: unterminated single quote (no closing quote before "
+            "the end of the file)");
+  EXPECT_EQ(ParseError("a: !!str \"open\\\"\n"),
+            "f.yaml:1: unterminated double quote (no closing quote before "
+            "the end of the file)");
+  EXPECT_EQ(ParseError("  a: 1\nb: 2\n"),
+            "f.yaml:2: bad indentation or unexpected content (does not "
+            "belong to the structure above)");
   EXPECT_EQ(ParseError("a: 1\n---\nb: 2\n"),
             "f.yaml:2: several documents in one file are not supported");
-  EXPECT_EQ(ParseError("a: 1\n...\nb: 2\n"),
-            "f.yaml:3: content after the end of the document ('...')");
-  EXPECT_EQ(ParseError("a: \"\\q\"\n"),
-            "f.yaml:1: unknown escape '\\q' in a double-quoted value");
-  EXPECT_EQ(ParseError("a: \"\\uD800\"\n"),
-            "f.yaml:1: escape is not a valid Unicode code point");
-  EXPECT_EQ(ParseError("a: - b\n"),
-            "f.yaml:1: a '- ' item cannot start on the line of its key");
+  EXPECT_EQ(ParseError("a: 1\n...\n# c\n\nb: 2\n"),
+            "f.yaml:5: content after the end of the document ('...')");
+  EXPECT_EQ(ParseError("a: &anchor 1\n"),
+            "f.yaml:1: anchors and aliases ('&', '*') are not supported");
+  // An alias fails at its anchor; one without is yaml-cpp's error.
+  EXPECT_EQ(ParseError("a: &x 1\nb: *x\n"),
+            "f.yaml:1: anchors and aliases ('&', '*') are not supported");
+  EXPECT_EQ(ParseError("a: 1\nb: *anchor\n"),
+            "f.yaml:2: the referenced anchor is not defined");
+  EXPECT_EQ(ParseError("a: 1\n[x, y]: 2\n"),
+            "f.yaml:2: complex keys (a mapping or sequence as a key) are not "
+            "supported");
+  EXPECT_EQ(ParseError("? {x: 1}\n: 2\n"),
+            "f.yaml:1: complex keys (a mapping or sequence as a key) are not "
+            "supported");
+}
+
+// Valid YAML the old hand-written subset refused, and what yaml-cpp makes of
+// two things YAML does not allow.
+TEST(Yaml, YamlCppReadsMoreThanTheOldSubset) {
+  const YamlNode root = ParseYaml(
+      "block: |\n  two\n  lines\n"
+      "folded: >\n  one\n  line\n"
+      "multi: \"a\n  b\"\n"
+      "pair: [1 2 : 3]\n"
+      "holes: [1, , 3]\n"
+      "tagged: !!str 'x'\n",
+      "f.yaml");
+  EXPECT_EQ(root.GetString("block"), "two\nlines\n");
+  EXPECT_FALSE(root.Get("block").quoted());
+  EXPECT_EQ(root.GetString("folded"), "one line\n");
+  EXPECT_EQ(root.GetString("multi"), "a b");
+  EXPECT_EQ(root.Get("multi").line(), 7);
+  EXPECT_EQ(root.Get("pair")[0].GetString("1 2"), "3");
+  // yaml-cpp reads an empty flow entry as an empty value, which no number
+  // accessor takes.
+  EXPECT_EQ(AccessError("holes: [1, , 3]\n",
+                        [](const YamlNode& n) { n.GetDoubleVector("holes"); }),
+            "f.yaml:1: holes[1]: expected a number, got ''");
+  EXPECT_EQ(root.Get("tagged").tag(), "!!str");
+  EXPECT_TRUE(root.Get("tagged").quoted());
+  EXPECT_EQ(root.GetString("tagged"), "x");
+}
+
+// Empty values are on the line of their key or dash; "~" and "null" keep
+// their text, also as keys.
+TEST(Yaml, EmptyAndNullValues) {
+  const YamlNode root = ParseYaml(
+      "e:\n"
+      "null: 1\n"
+      "n: null\n"
+      "t:   ~   # comment\n"
+      "s:\n"
+      "  -\n"
+      "  # comment\n"
+      "\n"
+      "  -\n"
+      "  - ~\n"
+      "f: {g: , h: 2}\n"
+      "last:\n",
+      "f.yaml");
+  ASSERT_EQ(root.keys(), (std::vector<std::string>{"e", "null", "n", "t", "s",
+                                                   "f", "last"}));
+  EXPECT_EQ(root.GetString("e"), "");
+  EXPECT_EQ(root.Get("e").line(), 1);
+  EXPECT_EQ(root.GetInt("null"), 1);
+  EXPECT_EQ(root.GetString("n"), "null");
+  EXPECT_EQ(root.Get("n").line(), 3);
+  EXPECT_EQ(root.GetString("t"), "~");
+  const YamlNode& s = root.Get("s");
+  ASSERT_EQ(s.size(), 3u);
+  EXPECT_EQ(s[0].AsString(), "");
+  EXPECT_EQ(s[0].line(), 6);
+  EXPECT_EQ(s[1].line(), 9);
+  EXPECT_EQ(s[2].AsString(), "~");
+  EXPECT_EQ(s[2].line(), 10);
+  EXPECT_EQ(root.Get("f").GetString("g"), "");
+  EXPECT_EQ(root.Get("f").Get("g").line(), 11);
+  EXPECT_EQ(root.GetString("last"), "");
+  EXPECT_EQ(root.Get("last").line(), 12);
+  EXPECT_EQ(root.Get("last").path(), "last");
 }
 
 TEST(Yaml, DeepNestingIsAnErrorNotACrash) {
@@ -279,7 +360,9 @@ TEST(Yaml, DeepNestingIsAnErrorNotACrash) {
   EXPECT_THAT(ParseError(maps), HasSubstr("nesting deeper"));
   std::string tags;
   for (int i = 0; i < n; ++i) tags += "!t ";
-  EXPECT_THAT(ParseError("a: " + tags + "1\n"), HasSubstr("nesting deeper"));
+  // yaml-cpp refuses the second tag.
+  EXPECT_EQ(ParseError("a: " + tags + "1\n"),
+            "f.yaml:1: cannot assign multiple tags to the same node");
   // Just within the limit parses.
   const int ok = kMaxYamlDepth / 2;
   EXPECT_EQ(ParseError(std::string(ok, '[') + std::string(ok, ']')), "");
