@@ -21,8 +21,12 @@ namespace slamdb {
 
 namespace {
 
-// Settings files are small; larger inputs are refused rather than parsed.
-constexpr size_t kMaxYamlBytes = 16 << 20;
+// Settings files are small (a few KiB); larger inputs are refused rather
+// than parsed. 1 MiB, not more: yaml-cpp 0.7 scans an unclosed flow
+// collection to the end of the input holding every token (measured on this
+// machine, Release: 1 MB of '[' takes 1.1 s and 240 MB, 4 MB 4.3 s and
+// 940 MB), so the cap bounds the worst case.
+constexpr size_t kMaxYamlBytes = 1 << 20;
 // Paths in messages are shortened beyond this many characters.
 constexpr size_t kMaxPathChars = 200;
 constexpr size_t kMaxQuotedChars = 80;

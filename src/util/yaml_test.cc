@@ -368,14 +368,21 @@ TEST(Yaml, DeepNestingIsAnErrorNotACrash) {
   EXPECT_EQ(ParseError(std::string(ok, '[') + std::string(ok, ']')), "");
 }
 
-TEST(Yaml, ManyKeysParse) {
+// 100000 keys fit under the 1 MiB cap and parse; a larger input is refused
+// before yaml-cpp sees it (an unclosed flow collection costs it about 1 s
+// and 240 MB per MB).
+TEST(Yaml, ManyKeysParseAndTheSizeIsCapped) {
   std::string text;
   const int n = 100000;
   for (int i = 0; i < n; ++i)
-    text += "key" + std::to_string(i) + ": " + std::to_string(i) + "\n";
+    text += "k" + std::to_string(i) + ": " + std::to_string(i % 10) + "\n";
+  ASSERT_LE(text.size(), size_t{1} << 20);
   const YamlNode root = ParseYaml(text, "f.yaml");
   ASSERT_EQ(root.size(), static_cast<size_t>(n));
-  EXPECT_EQ(root.GetInt("key99999"), 99999);
+  EXPECT_EQ(root.GetInt("k99999"), 9);
+  EXPECT_EQ(root.Get("k99999").line(), n);
+  EXPECT_EQ(ParseError(std::string((1 << 20) + 1, '[')),
+            "f.yaml: larger than 1 MiB, not a settings file");
 }
 
 // Random bytes and random edits of a valid document either parse or throw
