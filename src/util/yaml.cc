@@ -422,10 +422,6 @@ class YamlBuilder : public YAML::EventHandler {
             YAML::anchor_t anchor, YAML::EmitterStyle::value style,
             YamlNode::Type type) {
     CheckNoAnchor(mark, anchor);
-    if (InKeyPosition()) {
-      Fail(mark,
-           "complex keys (a mapping or sequence as a key) are not supported");
-    }
     if (open_.size() >= static_cast<size_t>(kMaxYamlDepth)) {
       Fail(mark,
            "nesting deeper than " + std::to_string(kMaxYamlDepth) + " levels");
@@ -465,7 +461,14 @@ class YamlBuilder : public YAML::EventHandler {
       return;
     }
     if (!top.has_key) {
-      THROW_CHECK(node.IsScalar());
+      // Refused once complete, not at its start: yaml-cpp also reads an
+      // unclosed "[[" as a flow pair with a sequence key, and its own
+      // syntax error at the end of the input says more.
+      if (!node.IsScalar()) {
+        Fail(node.line_,
+             "complex keys (a mapping or sequence as a key) are not "
+             "supported");
+      }
       const auto [it, inserted] =
           top.first_line.emplace(node.scalar_, node.line_);
       if (!inserted) {

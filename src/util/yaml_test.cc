@@ -237,6 +237,9 @@ TEST(Yaml, SyntaxErrorsAreYamlCppMessagesAfterFileAndLine) {
   // At the end of the input yaml-cpp's Mark is one past the last line.
   EXPECT_EQ(ParseError("a: 1\nd: [1, 2,\n  3\n"),
             "f.yaml:3: end of sequence flow not found");
+  // yaml-cpp reads an unclosed "[[" as a flow pair with a sequence key.
+  EXPECT_EQ(ParseError("a: [[1, 2\n"),
+            "f.yaml:1: end of sequence flow not found");
   // Control characters in yaml-cpp's message are escaped: one line.
   EXPECT_EQ(ParseError("a: \"\\\x01\"\n"),
             "f.yaml:1: unknown escape character: \\x01");
@@ -276,6 +279,9 @@ TEST(Yaml, RefusedOnTopOfYamlCpp) {
             "f.yaml:2: the referenced anchor is not defined");
   EXPECT_EQ(ParseError("a: 1\n[x, y]: 2\n"),
             "f.yaml:2: complex keys (a mapping or sequence as a key) are not "
+            "supported");
+  EXPECT_EQ(ParseError("[[a]: 1]\n"),
+            "f.yaml:1: complex keys (a mapping or sequence as a key) are not "
             "supported");
   EXPECT_EQ(ParseError("? {x: 1}\n: 2\n"),
             "f.yaml:1: complex keys (a mapping or sequence as a key) are not "
