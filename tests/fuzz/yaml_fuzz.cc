@@ -1,6 +1,7 @@
-// libFuzzer target: the YAML-subset reader (camera files, ORB-SLAM3
-// settings, slamdb's config) and every accessor on what it returns. Bad text
-// must throw InputError, never crash or hang.
+// libFuzzer target: the YAML reader (util/yaml.cc on yaml-cpp: camera files,
+// ORB-SLAM3 settings, slamdb's config) and every accessor on what it
+// returns. Bad text must throw InputError, never crash or hang. Debian's
+// yaml-cpp is not instrumented, so coverage guides through yaml.cc only.
 #include <cstddef>
 #include <cstdint>
 #include <string>
