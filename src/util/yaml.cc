@@ -183,11 +183,12 @@ class SourceLines {
 }  // namespace
 
 // Builds the YamlNode tree from yaml-cpp's parse events (YAML::Parser and
-// YAML::EventHandler, yaml-cpp's public event API). Events rather than
-// YAML::Load's tree: the events carry what YamlNode needs and YAML::Node
-// hides or loses (anchors, the order and repetition of keys, a Mark on
-// every node), and an alias is refused before it is copied (no "billion
-// laughs" blow-up while converting).
+// YAML::EventHandler, yaml-cpp's public event API) rather than converting
+// YAML::Load's tree: that tree shares one node between an anchor and its
+// aliases (converting copies each alias, exponentially for nested ones) and
+// gives an alias the anchor's Mark; the events give anchors as they come,
+// so they are refused before anything is copied, and no second tree is
+// built.
 //
 // yaml-cpp 0.7 accepts a few things YAML does not, or reports them in a way
 // the messages cannot use; each check below says which (all measured on

@@ -157,6 +157,28 @@ TEST(Yaml, EmptyDocumentIsAnEmptyMap) {
   }
 }
 
+// OpenCV's "%YAML:1.0" needs no rewriting: yaml-cpp 0.7 ignores it as an
+// unknown directive, "---" or not, and the lines stay the file's.
+TEST(Yaml, OpenCvDirectiveAndByteOrderMark) {
+  const YamlNode root = ParseYaml("%YAML:1.0\n\na: 1\nb:\n", "f.yaml");
+  EXPECT_EQ(root.GetInt("a"), 1);
+  EXPECT_EQ(root.Get("a").line(), 3);
+  EXPECT_EQ(root.Get("b").line(), 4);
+  // A UTF-8 byte order mark is dropped before yaml-cpp, so that the byte
+  // positions in its Marks index the text yaml.cc looks at.
+  const YamlNode bom = ParseYaml(
+      "\xEF\xBB\xBF"
+      "a: 'x'\nb:\nc: 1\n",
+      "f.yaml");
+  EXPECT_TRUE(bom.Get("a").quoted());
+  EXPECT_EQ(bom.GetString("b"), "");
+  EXPECT_EQ(bom.Get("b").line(), 2);
+  EXPECT_EQ(ParseError("\xEF\xBB\xBF"
+                       "a: 1\nb: \"open\n"),
+            "f.yaml:2: unterminated double quote (no closing quote before "
+            "the end of the file)");
+}
+
 TEST(Yaml, CrLfLineEnds) {
   const YamlNode root = ParseYaml("a: 1\r\nb:\r\n  - x\r\n", "f.yaml");
   EXPECT_EQ(root.GetInt("a"), 1);
