@@ -132,7 +132,7 @@ TEST_F(BadInputTest, BadListsAndCamerasEndTheRunWithOneLine) {
   }
   const std::string seq = MakeSequence("cameras");
   for (const char* camera : {"camera_nan.yaml", "camera_fx_zero.yaml", "camera_text.yaml",
-                             "camera_malformed.yaml"}) {
+                             "camera_malformed.yaml", "camera_fisheye_no_k4.yaml"}) {
     ExpectOneLineError("slamdb_run",
                        "--dataset " + seq + " --db " + Path("x.db") + " --camera " + kCorpus +
                            "/" + camera,

@@ -1,6 +1,7 @@
 add_library(slamdb_synth
   compose.cc
   perturb.cc
+  recamera.cc
   scene.cc
   sequence_lookup.cc
   synth_sequence.cc

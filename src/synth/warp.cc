@@ -8,28 +8,34 @@
 
 namespace slamdb {
 
-RotationWarper::RotationWarper(const Camera& camera) : camera_(camera) {
-  THROW_CHECK_MSG(camera.Validate().empty(), camera.Validate());
-  const int w = camera.width, h = camera.height;
+RotationWarper::RotationWarper(const Camera& camera) : RotationWarper(camera, camera) {}
+
+RotationWarper::RotationWarper(const Camera& source, const Camera& output)
+    : source_(source), camera_(output) {
+  THROW_CHECK_MSG(source.Validate().empty(), source.Validate());
+  THROW_CHECK_MSG(output.Validate().empty(), output.Validate());
+  const int w = output.width, h = output.height;
   rays_.resize(static_cast<size_t>(w) * h);
   for (int v = 0; v < h; ++v) {
     for (int u = 0; u < w; ++u) {
       rays_[static_cast<size_t>(v) * w + u] =
-          camera.ImageToNormalized(Eigen::Vector2d(u, v));
+          output.ImageToNormalized(Eigen::Vector2d(u, v));
     }
   }
-  // The border (with half a pixel to spare) bounds the field of view.
+  // The source's border (with half a pixel to spare) bounds its field of
+  // view.
   auto visit = [&](double u, double v) {
     max_radius_ = std::max(
-        max_radius_, camera.ImageToNormalized(Eigen::Vector2d(u, v)).norm());
+        max_radius_, source.ImageToNormalized(Eigen::Vector2d(u, v)).norm());
   };
-  for (int u = 0; u < w; ++u) {
+  const int sw = source.width, sh = source.height;
+  for (int u = 0; u < sw; ++u) {
     visit(u, -0.5);
-    visit(u, h - 0.5);
+    visit(u, sh - 0.5);
   }
-  for (int v = 0; v < h; ++v) {
+  for (int v = 0; v < sh; ++v) {
     visit(-0.5, v);
-    visit(w - 0.5, v);
+    visit(sw - 0.5, v);
   }
 }
 
@@ -38,8 +44,8 @@ std::optional<Eigen::Vector2d> RotationWarper::Project(
   if (ray.z() <= 1e-9) return std::nullopt;
   const Eigen::Vector2d n = ray.head<2>() / ray.z();
   // Beyond the border's radius radtan may fold back into the image.
-  if (camera_.HasDistortion() && n.norm() > max_radius_) return std::nullopt;
-  return camera_.NormalizedToImage(n);
+  if (source_.HasDistortion() && n.norm() > max_radius_) return std::nullopt;
+  return source_.NormalizedToImage(n);
 }
 
 std::optional<Eigen::Vector2d> RotationWarper::SourcePixel(
@@ -53,9 +59,10 @@ cv::Mat RotationWarper::Warp(const cv::Mat& src,
                              const Eigen::Quaterniond& src_from_out,
                              bool clamp_border, double* valid_fraction) const {
   THROW_CHECK_EQ(src.type(), CV_8UC1);
-  THROW_CHECK_EQ(src.cols, camera_.width);
-  THROW_CHECK_EQ(src.rows, camera_.height);
+  THROW_CHECK_EQ(src.cols, source_.width);
+  THROW_CHECK_EQ(src.rows, source_.height);
   const int w = camera_.width, h = camera_.height;
+  const int sw = source_.width, sh = source_.height;
   const Eigen::Matrix3d r = src_from_out.toRotationMatrix();
   cv::Mat out(h, w, CV_8UC1, cv::Scalar(0));
   size_t valid = 0;
@@ -67,14 +74,14 @@ cv::Mat RotationWarper::Warp(const cv::Mat& src,
           Project(r * Eigen::Vector3d(n.x(), n.y(), 1.0));
       if (!p) continue;
       double x = p->x(), y = p->y();
-      const bool inside = x >= 0 && y >= 0 && x <= w - 1 && y <= h - 1;
+      const bool inside = x >= 0 && y >= 0 && x <= sw - 1 && y <= sh - 1;
       if (inside) ++valid;
       if (!inside && !clamp_border) continue;
-      x = std::clamp(x, 0.0, w - 1.0);
-      y = std::clamp(y, 0.0, h - 1.0);
-      const int x0 = std::min(static_cast<int>(x), std::max(w - 2, 0));
-      const int y0 = std::min(static_cast<int>(y), std::max(h - 2, 0));
-      const int x1 = std::min(x0 + 1, w - 1), y1 = std::min(y0 + 1, h - 1);
+      x = std::clamp(x, 0.0, sw - 1.0);
+      y = std::clamp(y, 0.0, sh - 1.0);
+      const int x0 = std::min(static_cast<int>(x), std::max(sw - 2, 0));
+      const int y0 = std::min(static_cast<int>(y), std::max(sh - 2, 0));
+      const int x1 = std::min(x0 + 1, sw - 1), y1 = std::min(y0 + 1, sh - 1);
       const double ax = x - x0, ay = y - y0;
       const uint8_t* r0 = src.ptr<uint8_t>(y0);
       const uint8_t* r1 = src.ptr<uint8_t>(y1);

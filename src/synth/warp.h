@@ -3,7 +3,10 @@
 // Rigid3d(src_from_out, 0)) sees, at output pixel p, the ray
 // src_from_out * [ImageToNormalized(p); 1] of the source camera; projecting
 // that ray with NormalizedToImage gives the source pixel. Without distortion
-// this is the homography K R K^-1; with distortion it stays exact.
+// this is the homography K R K^-1; with distortion it stays exact. With two
+// cameras the output pixel's ray is the output camera's and the source pixel
+// the source camera's: a sequence re-rendered through another lens (a
+// fisheye from a pinhole) from the same centre of projection.
 #pragma once
 
 #include <Eigen/Core>
@@ -21,6 +24,9 @@ class RotationWarper {
   // Precomputes the normalized ray of every output pixel (the costly part
   // with distortion), so warping many frames of one camera is cheap.
   explicit RotationWarper(const Camera& camera);
+  // Output images of `output`'s size and model, sampled from images of
+  // `source`'s.
+  RotationWarper(const Camera& source, const Camera& output);
 
   // Where output pixel `out_px` samples the source, or nullopt when the ray
   // leaves the source camera's field of view (behind it, or, with
@@ -44,14 +50,15 @@ class RotationWarper {
   // (corners included); infinity when a grid point has no source.
   double MaxDisplacementPx(const Eigen::Quaterniond& src_from_out) const;
 
-  const Camera& camera() const { return camera_; }
+  const Camera& camera() const { return camera_; }  // The output camera.
 
  private:
   std::optional<Eigen::Vector2d> Project(const Eigen::Vector3d& ray) const;
 
+  Camera source_;
   Camera camera_;
   std::vector<Eigen::Vector2d> rays_;  // Normalized, per output pixel.
-  double max_radius_ = 0;  // Largest normalized radius on the image border.
+  double max_radius_ = 0;  // Largest normalized radius on the source's border.
 };
 
 }  // namespace slamdb

@@ -87,6 +87,43 @@ void CheckPoseConvention(bool distortion) {
   }
 }
 
+// A pinhole sequence seen through a fisheye (slamdb_perturb --recamera): each
+// output pixel samples where its fisheye ray falls in the source, and a
+// source pixel's content lands where the fisheye sees its ray.
+TEST(WarpTest, TwoCamerasSampleAlongTheOutputCamerasRays) {
+  const Camera source = TestCamera(true);
+  Camera fisheye = source;
+  fisheye.model = CameraModel::kKannalaBrandt;
+  fisheye.p1 = fisheye.p2 = 0;
+  fisheye.k1 = 0.02;
+  fisheye.k2 = -0.005;
+  fisheye.k3 = 0.001;
+  fisheye.k4 = 0;
+  fisheye.width = 300;  // The two sizes may differ.
+  fisheye.cx = 149.5;
+  const RotationWarper warper(source, fisheye);
+  EXPECT_EQ(warper.camera().width, 300);
+  for (const Eigen::Vector2d out_px : {Eigen::Vector2d(10, 12), Eigen::Vector2d(149.5, 119),
+                                       Eigen::Vector2d(290, 230)}) {
+    const std::optional<Eigen::Vector2d> src_px =
+        warper.SourcePixel(out_px, Eigen::Quaterniond::Identity());
+    ASSERT_TRUE(src_px);
+    const Eigen::Vector2d expected =
+        source.NormalizedToImage(fisheye.ImageToNormalized(out_px));
+    EXPECT_LT((*src_px - expected).norm(), 1e-9);
+  }
+  // A bright dot in the source shows at the fisheye pixel of its ray.
+  cv::Mat src(source.height, source.width, CV_8UC1, cv::Scalar(0));
+  const Eigen::Vector2d dot(60, 50);
+  cv::circle(src, cv::Point(60, 50), 2, cv::Scalar(255), cv::FILLED);
+  const cv::Mat out = warper.Warp(src, Eigen::Quaterniond::Identity());
+  EXPECT_EQ(out.cols, 300);
+  const Eigen::Vector2d at = fisheye.NormalizedToImage(source.ImageToNormalized(dot));
+  EXPECT_GT(out.at<uint8_t>(static_cast<int>(std::lround(at.y())),
+                            static_cast<int>(std::lround(at.x()))),
+            200);
+}
+
 TEST(WarpTest, RotatedPoseIsSourceComposedWithR) { CheckPoseConvention(false); }
 
 TEST(WarpTest, RotatedPoseIsSourceComposedWithRWithDistortion) {
