@@ -34,13 +34,6 @@ CommandResult RunTool(const std::string& name, const std::string& args) {
   return RunCommand(std::string(SLAMDB_TOOLS_DIR) + "/" + name + " " + args + " 2>&1");
 }
 
-// The number after "key": in `text` (the --summary-json / --json output).
-double JsonNumber(const std::string& text, const std::string& key) {
-  const size_t at = text.find("\"" + key + "\":");
-  if (at == std::string::npos) return NAN;
-  return std::stod(text.substr(at + key.size() + 3));
-}
-
 class CalibrateToolTest : public TempDirTest {
  protected:
   CalibrateToolTest() : TempDirTest("slamdb_calibrate_test_") {}

@@ -13,11 +13,10 @@
 #include <string>
 
 #include "db/database.h"
-#include "util/output_path.h"
-
 #include "temp_dir_test.h"
-#include "test_util.h"
 #include "test_paths.h"
+#include "test_util.h"
+#include "util/output_path.h"
 
 namespace slamdb {
 namespace {
@@ -25,21 +24,6 @@ namespace {
 namespace fs = std::filesystem;
 
 const std::string kShared = SLAMDB_SHARED_DATA_DIR;
-
-CommandResult Tool(const std::string& name, const std::string& args) {
-  return RunCommand(std::string(SLAMDB_TOOLS_DIR) + "/" + name + " " + args + " 2>&1");
-}
-
-double JsonNumber(const std::string& text, const std::string& key) {
-  const size_t at = text.find("\"" + key + "\":");
-  if (at == std::string::npos) return NAN;
-  return std::stod(text.substr(at + key.size() + 3));
-}
-
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
 
 class FisheyeTest : public TempDirTest {
  protected:
@@ -55,21 +39,21 @@ TEST_F(FisheyeTest, ARealSequenceSeenThroughAFisheyeTracksAsTheOriginal) {
   std::ofstream(fisheye) << "model: kannala_brandt\nwidth: 752\nheight: 480\nfx: 440\nfy: 440\n"
                             "cx: 375.5\ncy: 239.5\nk1: 0.02\nk2: -0.005\nk3: 0.001\nk4: 0.0\n";
   const CommandResult warp =
-      Tool("slamdb_perturb", "--in " + seq + " --out " + Path("fe") + " --recamera " + fisheye +
-                                 " --frames " + std::to_string(kFrames));
+      RunSlamdbTool("slamdb_perturb", "--in " + seq + " --out " + Path("fe") + " --recamera " +
+                                          fisheye + " --frames " + std::to_string(kFrames));
   ASSERT_EQ(warp.exit_code, 0) << warp.output;
   EXPECT_NE(warp.output.find("200 frames seen through OPENCV_FISHEYE"), std::string::npos)
       << warp.output;
 
-  const std::string common = " --sequential --max-frames " + std::to_string(kFrames) +
-                             " --gt " + seq + "/groundtruth.txt --summary-json ";
-  const CommandResult plain = Tool("slamdb_run", "--dataset " + seq + " --db " + Path("p.db") +
-                                                     common + Path("p.json"));
+  const std::string common = " --sequential --max-frames " + std::to_string(kFrames) + " --gt " +
+                             seq + "/groundtruth.txt --summary-json ";
+  const CommandResult plain = RunSlamdbTool(
+      "slamdb_run", "--dataset " + seq + " --db " + Path("p.db") + common + Path("p.json"));
   ASSERT_EQ(plain.exit_code, 0) << plain.output;
-  const CommandResult fe = Tool("slamdb_run", "--dataset " + Path("fe") + " --db " +
-                                                  Path("f.db") + common + Path("f.json"));
+  const CommandResult fe = RunSlamdbTool(
+      "slamdb_run", "--dataset " + Path("fe") + " --db " + Path("f.db") + common + Path("f.json"));
   ASSERT_EQ(fe.exit_code, 0) << fe.output;
-  const std::string pj = ReadFile(Path("p.json")), fj = ReadFile(Path("f.json"));
+  const std::string pj = ReadTextFile(Path("p.json")), fj = ReadTextFile(Path("f.json"));
   EXPECT_NE(fj.find("\"camera_model\": \"OPENCV_FISHEYE\""), std::string::npos) << fj;
   // Measured (2026-12-22, 200 frames): online TCR 81.0% plain, 82.0% fisheye; ATE 1.40 and
   // 1.42 mm. The issue asks for both within 10% of the original.
@@ -88,17 +72,17 @@ TEST_F(FisheyeTest, ARealSequenceSeenThroughAFisheyeTracksAsTheOriginal) {
                              "Camera1.k3: 0.001\nCamera1.k4: 0.0\nCamera.width: 752\n"
                              "Camera.height: 480\nCamera.fps: 30\n";
   const CommandResult orb =
-      Tool("slamdb_run", "--dataset " + Path("fe") + " --camera " + settings + " --db " +
-                             Path("o.db") + common + Path("o.json"));
+      RunSlamdbTool("slamdb_run", "--dataset " + Path("fe") + " --camera " + settings + " --db " +
+                                      Path("o.db") + common + Path("o.json"));
   ASSERT_EQ(orb.exit_code, 0) << orb.output;
   // The same camera, so the same deterministic run.
-  EXPECT_EQ(JsonNumber(ReadFile(Path("o.json")), "ate_rmse_m"), JsonNumber(fj, "ate_rmse_m"));
+  EXPECT_EQ(JsonNumber(ReadTextFile(Path("o.json")), "ate_rmse_m"), JsonNumber(fj, "ate_rmse_m"));
 
   // COLMAP export: an OPENCV_FISHEYE camera with the four coefficients.
   const CommandResult exported =
-      Tool("slamdb_export_colmap", "--db " + Path("f.db") + " --out " + Path("colmap"));
+      RunSlamdbTool("slamdb_export_colmap", "--db " + Path("f.db") + " --out " + Path("colmap"));
   ASSERT_EQ(exported.exit_code, 0) << exported.output;
-  const std::string cameras = ReadFile(Path("colmap/sparse/0/cameras.txt"));
+  const std::string cameras = ReadTextFile(Path("colmap/sparse/0/cameras.txt"));
   // (k2 = -0.005 is written with 17 digits, as COLMAP reads it back exactly.)
   EXPECT_NE(cameras.find("1 OPENCV_FISHEYE 752 480 440 440 376 240 0.02 -0.00500"),
             std::string::npos)

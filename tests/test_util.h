@@ -3,8 +3,13 @@
 
 #include <sys/wait.h>
 
+#include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <iterator>
 #include <string>
+
+#include "test_paths.h"
 
 namespace slamdb {
 
@@ -24,6 +29,25 @@ inline CommandResult RunCommand(const std::string& command) {
   const int status = pclose(pipe);
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return result;
+}
+
+// Runs tools/NAME (of the build being tested) with `args`; stdout and
+// stderr together.
+inline CommandResult RunSlamdbTool(const std::string& name, const std::string& args) {
+  return RunCommand(std::string(SLAMDB_TOOLS_DIR) + "/" + name + " " + args + " 2>&1");
+}
+
+// The number after "key": in a JSON document such as --summary-json's (NaN
+// when the key is absent).
+inline double JsonNumber(const std::string& text, const std::string& key) {
+  const size_t at = text.find("\"" + key + "\":");
+  if (at == std::string::npos) return NAN;
+  return std::stod(text.substr(at + key.size() + 3));
+}
+
+inline std::string ReadTextFile(const std::string& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
 }  // namespace slamdb

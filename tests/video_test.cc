@@ -7,17 +7,15 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <string>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
+#include <string>
 
 #include "db/database.h"
-#include "util/output_path.h"
-
 #include "temp_dir_test.h"
-#include "test_util.h"
 #include "test_paths.h"
+#include "test_util.h"
+#include "util/output_path.h"
 
 namespace slamdb {
 namespace {
@@ -25,22 +23,6 @@ namespace {
 namespace fs = std::filesystem;
 
 const std::string kShared = SLAMDB_SHARED_DATA_DIR;
-
-CommandResult Tool(const std::string& name, const std::string& args) {
-  return RunCommand(std::string(SLAMDB_TOOLS_DIR) + "/" + name + " " + args + " 2>&1");
-}
-
-// The number after "key": in a --summary-json document.
-double JsonNumber(const std::string& text, const std::string& key) {
-  const size_t at = text.find("\"" + key + "\":");
-  if (at == std::string::npos) return NAN;
-  return std::stod(text.substr(at + key.size() + 3));
-}
-
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
 
 class VideoTest : public TempDirTest {
  protected:
@@ -93,13 +75,14 @@ TEST_F(VideoTest, AVideoOfARealSequenceTracksAsItsImagesDo) {
   WriteVideo(seq, kFrames, 30, video);
   fs::copy_file(seq + "/camera.yaml", Path("video/camera.yaml"));
   const std::string gt = " --gt " + seq + "/groundtruth.txt --sequential --summary-json ";
-  const CommandResult v = Tool("slamdb_run", "--dataset " + video + " --db " + Path("v.db") +
-                                                 gt + Path("v.json"));
+  const CommandResult v = RunSlamdbTool(
+      "slamdb_run", "--dataset " + video + " --db " + Path("v.db") + gt + Path("v.json"));
   ASSERT_EQ(v.exit_code, 0) << v.output;
-  const CommandResult i = Tool("slamdb_run", "--dataset " + Prefix(seq, kFrames) + " --db " +
-                                                 Path("i.db") + gt + Path("i.json"));
+  const CommandResult i =
+      RunSlamdbTool("slamdb_run", "--dataset " + Prefix(seq, kFrames) + " --db " + Path("i.db") +
+                                      gt + Path("i.json"));
   ASSERT_EQ(i.exit_code, 0) << i.output;
-  const std::string vj = ReadFile(Path("v.json")), ij = ReadFile(Path("i.json"));
+  const std::string vj = ReadTextFile(Path("v.json")), ij = ReadTextFile(Path("i.json"));
   // Measured (2026-12-22): online TCR 75.3% from the video, 74.7% from the
   // images; ATE 1.4 and 1.1 mm.
   EXPECT_EQ(JsonNumber(vj, "frames"), kFrames);
@@ -123,14 +106,15 @@ TEST_F(VideoTest, AVideoWithoutCalibrationGetsARunAReportAndAColmapExport) {
   constexpr int kFrames = 100;
   const std::string video = Path("drive.mp4");
   WriteVideo(seq, kFrames, 10, video);
-  const CommandResult run =
-      Tool("slamdb_run", "--dataset " + video + " --db " + Path("drive.db") + " --gt " + seq +
-                             "/groundtruth.txt --sequential --summary-json " + Path("s.json"));
+  const CommandResult run = RunSlamdbTool(
+      "slamdb_run", "--dataset " + video + " --db " + Path("drive.db") + " --gt " + seq +
+                        "/groundtruth.txt --sequential --summary-json " + Path("s.json"));
   ASSERT_EQ(run.exit_code, 0) << run.output;
   EXPECT_NE(run.output.find("no camera file; starting from a guessed pinhole"), std::string::npos)
       << run.output;
-  const std::string json = ReadFile(Path("s.json"));
-  EXPECT_NE(json.find("\"camera_origin\": \"guessed, self-calibrated\""), std::string::npos) << json;
+  const std::string json = ReadTextFile(Path("s.json"));
+  EXPECT_NE(json.find("\"camera_origin\": \"guessed, self-calibrated\""), std::string::npos)
+      << json;
   // KITTI's fx is 718.856. Measured (2026-12-22): 744 guessed, 704 refined
   // (-2.0%); online TCR 100%, ATE 0.24 m (0.31 m on all 200 frames, where
   // the dataset's own camera gives 1.05 m).
@@ -139,12 +123,12 @@ TEST_F(VideoTest, AVideoWithoutCalibrationGetsARunAReportAndAColmapExport) {
   EXPECT_LE(JsonNumber(json, "ate_rmse_m"), 0.4) << run.output;
 
   const CommandResult report =
-      Tool("slamdb_report", "--db " + Path("drive.db") + " --out " + Path("drive.html"));
+      RunSlamdbTool("slamdb_report", "--db " + Path("drive.db") + " --out " + Path("drive.html"));
   ASSERT_EQ(report.exit_code, 0) << report.output;
   EXPECT_GT(fs::file_size(Path("drive.html")), 10000u);
 
-  const CommandResult exported =
-      Tool("slamdb_export_colmap", "--db " + Path("drive.db") + " --out " + Path("colmap"));
+  const CommandResult exported = RunSlamdbTool(
+      "slamdb_export_colmap", "--db " + Path("drive.db") + " --out " + Path("colmap"));
   ASSERT_EQ(exported.exit_code, 0) << exported.output;
   EXPECT_NE(exported.output.find("100 video frames written to " + Path("colmap") + "/images"),
             std::string::npos)
