@@ -611,12 +611,13 @@ int RunSlamdbColmapCheck(int argc, char** argv) {
     // A video's frames go to WORK/images as image files once WORK is made.
     const std::string video = HasVideoExtension(images) ? images : "";
     if (!video.empty() && !IsRegularFile(video)) throw InputError(video + ": no such file");
-    if (video.empty() && !IsDirectory(images)) throw InputError(images + ": no such folder");
-    for (const FrameRow& f : frames) {
-      if (!video.empty()) break;
-      if (!IsRegularFile(JoinPath(images, f.image_path))) {
-        throw InputError(images + ": no image " + f.image_path + " (frame " +
-                         std::to_string(f.frame_id) + "); --images must be the run's dataset");
+    if (video.empty()) {
+      if (!IsDirectory(images)) throw InputError(images + ": no such folder");
+      for (const FrameRow& f : frames) {
+        if (!IsRegularFile(JoinPath(images, f.image_path))) {
+          throw InputError(images + ": no image " + f.image_path + " (frame " +
+                           std::to_string(f.frame_id) + "); --images must be the run's dataset");
+        }
       }
     }
     const std::string colmap = FindExecutable(args.GetOptional("colmap").value_or("colmap"));
@@ -630,8 +631,7 @@ int RunSlamdbColmapCheck(int argc, char** argv) {
         ScopedOutput out(images, ScopedOutput::Kind::kDirectory, /*overwrite=*/true);
         std::vector<std::string> names;
         for (const FrameRow& f : frames) names.push_back(f.image_path);
-        WriteVideoFramesAsImages(std::filesystem::path(video).parent_path().string(), names,
-                                 out.temp_path());
+        WriteVideoFramesAsImages(video, names, out.temp_path());
         out.Commit();
       }
     }

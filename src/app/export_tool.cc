@@ -124,8 +124,7 @@ int RunSlamdbExportColmap(int argc, char** argv) {
       std::filesystem::create_directories(dir);
       std::vector<std::string> names;
       for (const FrameRow& f : db.ReadFrames()) names.push_back(f.image_path);
-      frames_written = WriteVideoFramesAsImages(
-          std::filesystem::path(run->dataset_path).parent_path().string(), names, dir);
+      frames_written = WriteVideoFramesAsImages(run->dataset_path, names, dir);
       images = out + "/images";
     }
     output.Commit();

@@ -150,7 +150,6 @@ Camera SelfCalibrate(const Dataset& dataset, const Camera& camera,
   const size_t pass_frames = options.max_frames > 0
                                  ? std::min(options.max_frames, dataset.frames.size())
                                  : dataset.frames.size();
-  std::vector<std::pair<double, double>> tried;  // (run at fx, refined fx)
   Camera pass_camera = camera;
   Camera refined = camera;
   for (int pass = 1; pass <= max_passes; ++pass) {
@@ -172,8 +171,7 @@ Camera SelfCalibrate(const Dataset& dataset, const Camera& camera,
         c->num_keyframes, pass_camera.fx, r.fx, pass_camera.fy, r.fy, pass_camera.cx, r.cx,
         pass_camera.cy, r.cy);
     refined = r;
-    tried.emplace_back(pass_camera.fx, r.fx);
-    if (FocalLengthConverged(tried)) break;
+    if (FocalLengthConverged(pass_camera.fx, r.fx)) break;
     pass_camera = r;
   }
   return refined;
@@ -271,8 +269,8 @@ int RunSlamdbRun(int argc, char** argv) {
     }
     const std::optional<std::string> resume_db = args.GetOptional("resume");
     bool self_calibrate = args.Has("self-calibrate");
-    int calibration_passes = args.GetInt("calibration-passes", 0);
-    if (args.Has("calibration-passes") && calibration_passes < 1) {
+    bool camera_guessed = false;  // No camera file: GuessCameraFromFirstFrame.
+    if (args.Has("calibration-passes") && args.GetInt("calibration-passes", 0) < 1) {
       throw UsageError("--calibration-passes must be >= 1");
     }
     int calibration_frames = 0;
@@ -323,14 +321,14 @@ int RunSlamdbRun(int argc, char** argv) {
     } else {
       camera = GuessCameraFromFirstFrame(dataset);
       camera_source = "guessed";
-      if (calibration_passes == 0) calibration_passes = 2;
+      camera_guessed = true;
       if (!args.Has("no-self-calibrate")) self_calibrate = true;
       LogWarning(dataset.source + ": no camera file; starting from a guessed pinhole (focal " +
                  std::to_string(static_cast<int>(std::lround(camera.fx))) +
                  " px, 0.6 x the larger image side)" +
                  (self_calibrate ? ", refined by --self-calibrate" : ""));
     }
-    if (calibration_passes == 0) calibration_passes = 1;
+    const int calibration_passes = args.GetInt("calibration-passes", camera_guessed ? 2 : 1);
     if (dataset.frame_rate_assumed && !resume_db) {
       LogWarning(dataset.source + ": no frame rate given; " +
                  std::to_string(static_cast<int>(kAssumedFrameRate)) +

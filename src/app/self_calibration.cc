@@ -73,11 +73,8 @@ RunCalibration CalibrateFromRun(const Database& db, std::optional<map_t> map_id,
   return c;
 }
 
-bool FocalLengthConverged(const std::vector<std::pair<double, double>>& tried,
-                          double tolerance) {
-  THROW_CHECK(!tried.empty());
-  const auto& [f, r] = tried.back();
-  return std::abs(r - f) <= tolerance * f;
+bool FocalLengthConverged(double run_fx, double refined_fx, double tolerance) {
+  return std::abs(refined_fx - run_fx) <= tolerance * run_fx;
 }
 
 }  // namespace slamdb

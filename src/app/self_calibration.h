@@ -3,8 +3,6 @@
 #pragma once
 
 #include <optional>
-#include <utility>
-#include <vector>
 
 #include "db/database.h"
 #include "estimators/intrinsics_refinement.h"
@@ -26,9 +24,8 @@ struct RunCalibration {
 RunCalibration CalibrateFromRun(const Database& db, std::optional<map_t> map_id,
                                 IntrinsicsRefinementOptions options);
 
-// Whether the last pass of `tried` has converged: its refinement moved the
-// focal length by less than `tolerance` (relative).
-bool FocalLengthConverged(const std::vector<std::pair<double, double>>& tried,
-                          double tolerance = 0.01);
+// Whether a calibration pass run at focal length `run_fx` has converged: its
+// refinement to `refined_fx` moved it by less than `tolerance` (relative).
+bool FocalLengthConverged(double run_fx, double refined_fx, double tolerance = 0.01);
 
 }  // namespace slamdb

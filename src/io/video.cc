@@ -1,6 +1,7 @@
 #include "io/video.h"
 
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 
 #include <opencv2/imgcodecs.hpp>
@@ -161,9 +162,10 @@ bool FrameReader::Read(const std::string& path, cv::Mat* grey, std::string* erro
   return true;
 }
 
-size_t WriteVideoFramesAsImages(const std::string& root,
+size_t WriteVideoFramesAsImages(const std::string& video_file,
                                 const std::vector<std::string>& image_paths,
                                 const std::string& dir) {
+  const std::string root = std::filesystem::path(video_file).parent_path().string();
   FrameReader reader;
   size_t written = 0;
   for (const std::string& name : image_paths) {

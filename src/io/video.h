@@ -61,13 +61,13 @@ class FrameReader {
   std::unique_ptr<OpenVideo> video_;
 };
 
-// Writes each video frame among `image_paths` ("NAME#N", relative to
-// `root`) to DIR/NAME#N as a PNG (COLMAP and OpenCV tell the format from
+// Writes each frame of `video_file` among `image_paths` ("NAME#N", relative
+// to the video's folder, as a run's frames name them) to DIR/NAME#N as a PNG (COLMAP and OpenCV tell the format from
 // the bytes, not the name), so that `colmap --image_path DIR` finds the
 // frames under the names the database gives them. Image files among them are
 // skipped. Returns how many it wrote; throws InputError naming the frame when
 // one cannot be read, or the file when it cannot be written.
-size_t WriteVideoFramesAsImages(const std::string& root,
+size_t WriteVideoFramesAsImages(const std::string& video_file,
                                 const std::vector<std::string>& image_paths,
                                 const std::string& dir);
 

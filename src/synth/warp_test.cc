@@ -103,7 +103,7 @@ TEST(WarpTest, TwoCamerasSampleAlongTheOutputCamerasRays) {
   fisheye.cx = 149.5;
   const RotationWarper warper(source, fisheye);
   EXPECT_EQ(warper.camera().width, 300);
-  for (const Eigen::Vector2d out_px : {Eigen::Vector2d(10, 12), Eigen::Vector2d(149.5, 119),
+  for (const Eigen::Vector2d& out_px : {Eigen::Vector2d(10, 12), Eigen::Vector2d(149.5, 119),
                                        Eigen::Vector2d(290, 230)}) {
     const std::optional<Eigen::Vector2d> src_px =
         warper.SourcePixel(out_px, Eigen::Quaterniond::Identity());
