@@ -12,12 +12,21 @@
 #include <vector>
 
 #include "app/map_loader.h"
-#include "util/output_path.h"
+#include "io/image_prefetch.h"
 #include "io/video.h"
+#include "util/output_path.h"
 #include "util/check.h"
 #include "util/timer.h"
 
 namespace slamdb {
+namespace {
+
+// Frames decoded ahead of the tracker in threaded mode: enough to hide a slow
+// decode (a JPEG takes 2-10 ms here), few enough to cost little memory (a
+// KITTI frame is 0.47 MB grey).
+constexpr size_t kPrefetchFrames = 4;
+
+}  // namespace
 
 double DatasetFrameRate(const Dataset& dataset) {
   std::vector<double> steps;
@@ -265,6 +274,16 @@ StageTimes RunSequence(const Dataset& dataset, const Camera& camera,
     const size_t n = options.max_frames > 0
                          ? std::min(options.max_frames, dataset.frames.size())
                          : dataset.frames.size();
+    // Threaded mode decodes ahead in a thread of its own (the tracker never
+    // waits for a JPEG); sequential mode reads each image when its frame is
+    // due, in the one thread.
+    std::optional<ImagePrefetcher> prefetcher;
+    FrameReader reader;
+    if (!options.system.sequential) {
+      std::vector<std::string> paths;
+      for (size_t i = first; i < n; ++i) paths.push_back(dataset.ImagePath(i));
+      prefetcher.emplace(std::move(paths), kPrefetchFrames);
+    }
     const Timer elapsed;
     const auto start = std::chrono::steady_clock::now();
     for (size_t i = first; i < n; ++i) {
@@ -276,8 +295,10 @@ StageTimes RunSequence(const Dataset& dataset, const Camera& camera,
                                                       dataset.frames[first].timestamp));
         std::this_thread::sleep_until(due);
       }
+      FrameImage image = prefetcher ? prefetcher->Next()
+                                    : ReadFrameImage(&reader, dataset.ImagePath(i));
       slam.ProcessFrame(first_id + static_cast<frame_t>(i), f.timestamp, f.image_path,
-                        dataset.ImagePath(i));
+                        dataset.ImagePath(i), std::move(image));
       if (options.on_frame) {
         RunProgress p;
         p.frames_done = i + 1 - first;

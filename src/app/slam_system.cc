@@ -15,7 +15,6 @@
 #include "app/walk_triangulator.h"
 #include "db/database_writer.h"
 #include "features/orb_extractor.h"
-#include "io/video.h"
 #include "mapping/local_mapper.h"
 #include "place/shipped_vocabulary.h"
 #include "recovery/recovery_worker.h"
@@ -587,21 +586,20 @@ struct SlamSystem::Impl {
     times.track_ms += track_ms;
   }
 
-  // Decodes the frame's image; false (and why) when it is unreadable or of
-  // another size than the camera's: one odd image mid-sequence costs that
-  // frame, not the run.
-  bool ReadFrameImage(const std::string& image_file, cv::Mat* grey, std::string* error) {
-    if (!frame_reader.Read(image_file, grey, error)) return false;
-    if (grey->cols == camera.width && grey->rows == camera.height) return true;
-    *error = "image is " + std::to_string(grey->cols) + "x" + std::to_string(grey->rows) +
-             ", the camera " + std::to_string(camera.width) + "x" +
-             std::to_string(camera.height);
-    return false;
+  // An image of another size than the camera's is unreadable for the run:
+  // one odd image mid-sequence costs that frame, not the run.
+  void CheckImageSize(FrameImage* image) const {
+    if (!image->readable()) return;
+    const cv::Mat& grey = image->grey;
+    if (grey.cols == camera.width && grey.rows == camera.height) return;
+    image->error = "image is " + std::to_string(grey.cols) + "x" + std::to_string(grey.rows) +
+                   ", the camera " + std::to_string(camera.width) + "x" +
+                   std::to_string(camera.height);
+    image->grey.release();
   }
 
-  void ProcessFrame(frame_t frame_id, double timestamp,
-                    const std::string& image_path,
-                    const std::string& image_file) {
+  void ProcessFrame(frame_t frame_id, double timestamp, const std::string& image_path,
+                    const std::string& image_file, FrameImage image) {
     RethrowMapperError();
     CloseKeyframeWindow();
     // options.wait_for_mapping: the last frame's keyframe points first. Not
@@ -618,16 +616,12 @@ struct SlamSystem::Impl {
     frame.id = frame_id;
     frame.timestamp = timestamp;
     frame.image_path = image_path;
-    std::string error;
-    const Timer read;
-    cv::Mat grey;
-    const bool readable = ReadFrameImage(image_file, &grey, &error);
-    const double read_ms = read.ElapsedMs();
+    CheckImageSize(&image);
     const Timer total;
-    if (readable) {
+    if (image.readable()) {
       const Timer extract;
       auto features = std::make_shared<FrameFeatures>();
-      extractor.Extract(grey, camera, &features->keypoints,
+      extractor.Extract(image.grey, camera, &features->keypoints,
                         &features->descriptors);
       frame.features = std::move(features);
       frame.extract_ms = extract.ElapsedMs();
@@ -662,7 +656,7 @@ struct SlamSystem::Impl {
         new_map = true;
       }
     }
-    if (!readable) LogWarning(image_file + ": " + error + " (frame lost)");
+    if (!image.readable()) LogWarning(image_file + ": " + image.error + " (frame lost)");
     if (LogEnabled(LogLevel::kDebug)) {
       LogDebug("frame " + std::to_string(frame_id) + ": " + ToString(record.status) +
                (record.status == FrameStatus::kTracked
@@ -679,7 +673,7 @@ struct SlamSystem::Impl {
     }
     // The reference frame of a new map turns tracked with this frame.
     CountFrame(frame_tracked + static_cast<int64_t>(out.row_updates.size()), frame_map,
-               read_ms, frame.extract_ms, record_track_ms, out.timings);
+               image.read_ms, frame.extract_ms, record_track_ms, out.timings);
     for (MapProposal& p : out.proposals) {
       const bool keyframe = std::holds_alternative<KeyframeProposal>(p);
       const int64_t ticket = SendProposal(std::move(p));
@@ -736,7 +730,6 @@ struct SlamSystem::Impl {
   camera_t camera_id;
   SlamSystemOptions options;
   OrbExtractor extractor;
-  FrameReader frame_reader;  // Image files and video frames; the caller's thread only.
   IdSource ids;
   Tracker tracker;
   LocalMapper mapper;
@@ -797,9 +790,9 @@ SlamSystem::SlamSystem(const SlamdbConfig& config, const Camera& camera,
 SlamSystem::~SlamSystem() = default;
 
 void SlamSystem::ProcessFrame(frame_t frame_id, double timestamp,
-                              const std::string& image_path,
-                              const std::string& image_file) {
-  impl_->ProcessFrame(frame_id, timestamp, image_path, image_file);
+                              const std::string& image_path, const std::string& image_file,
+                              FrameImage image) {
+  impl_->ProcessFrame(frame_id, timestamp, image_path, image_file, std::move(image));
 }
 
 void SlamSystem::Resume(Map map, frame_t last_frame_id, point3d_t next_point_id,

@@ -6,7 +6,8 @@
 // bounded queue of proposals, the recovery worker in its own thread fed by
 // a queue of triggers (it reads committed rows through its own read-only
 // connection), and the database writer runs in its own thread; the
-// caller's thread reads, extracts and tracks. Sequential mode
+// caller's thread extracts and tracks (the caller decodes the images:
+// RunSequence does it ahead, in a thread of its own). Sequential mode
 // runs every stage in the caller's thread, in order, deterministically.
 //
 // Thread safety: ProcessFrame() and Finish() from one thread.
@@ -20,6 +21,7 @@
 #include "app/config.h"
 #include "db/database.h"
 #include "geometry/camera.h"
+#include "io/image_prefetch.h"
 #include "scene/map.h"
 
 namespace slamdb {
@@ -54,7 +56,7 @@ struct SlamSystemOptions {
 // in ORB-SLAM3's examples, which time TrackMonocular on a decoded image).
 struct StageTimes {
   int64_t frames = 0;
-  double read_ms = 0;  // Image decoding (not in track_ms).
+  double read_ms = 0;  // Image decoding (not in track_ms; threaded: ahead, in its own thread).
   double extract_ms = 0;
   double initialize_ms = 0;
   double frame_ms = 0;
@@ -130,11 +132,12 @@ class SlamSystem {
   void Resume(Map map, frame_t last_frame_id, point3d_t next_point_id,
               map_t next_map_id);
 
-  // Reads `image_file`, extracts features and tracks the frame. An unreadable
-  // image gives a lost row with reason unreadable_image.
-  void ProcessFrame(frame_t frame_id, double timestamp,
-                    const std::string& image_path,
-                    const std::string& image_file);
+  // Extracts features from `image` (decoded from `image_file`, whose name
+  // the ledger keeps as `image_path`) and tracks the frame. An unreadable
+  // image, or one of another size than the camera's, gives a lost row with
+  // reason unreadable_image.
+  void ProcessFrame(frame_t frame_id, double timestamp, const std::string& image_path,
+                    const std::string& image_file, FrameImage image);
 
   // Drains local mapping, moves every non-keyframe pose with its reference
   // keyframe's final pose (as ORB-SLAM's trajectory output does), and commits

@@ -2,6 +2,7 @@ add_library(slamdb_io
   camera_file.cc
   dataset.cc
   image.cc
+  image_prefetch.cc
   trajectory.cc
   video.cc
 )
@@ -11,4 +12,5 @@ target_link_libraries(slamdb_io PUBLIC
 
 slamdb_add_test(io_test
   SOURCES camera_file_test.cc dataset_test.cc image_test.cc trajectory_test.cc video_test.cc
+    image_prefetch_test.cc
   LIBS slamdb_io)
