@@ -59,6 +59,37 @@ std::string EndedBy(frame_t last, const std::vector<ReportFrame>& frames, size_t
   return "tracked again at frame " + std::to_string(next);
 }
 
+// The evaluation's windows with the frames they span. The consistency pairs
+// are eval.matches in order (both by estimate timestamp), so a window's pose
+// k is match k; frame_of_pose maps an estimate index to its frame.
+std::vector<ReportWindowScale> WindowScales(const TrajectoryEval& eval,
+                                            const std::vector<size_t>& frame_of_pose,
+                                            const std::vector<ReportFrame>& frames) {
+  const ScaleConsistency& c = eval.consistency;
+  std::vector<ReportWindowScale> out;
+  const auto frame_of_match = [&](size_t k, double timestamp) {
+    const ReportFrame& f = frames.at(frame_of_pose.at(eval.matches.at(k).estimate_index));
+    THROW_CHECK_MSG(f.timestamp == timestamp, "window pose " << k << " is not frame "
+                                                             << f.frame_id);
+    return f.frame_id;
+  };
+  for (const WindowScale& w : c.windows) {
+    THROW_CHECK_GT(w.poses, 0u);
+    ReportWindowScale r;
+    r.first_frame = frame_of_match(w.first, w.start_time);
+    r.last_frame = frame_of_match(w.first + w.poses - 1, w.end_time);
+    r.start_time = w.start_time;
+    r.end_time = w.end_time;
+    r.poses = w.poses;
+    r.scale = w.scale;
+    if (w.scale && c.gt_from_estimate && c.gt_from_estimate->scale > 0) {
+      r.relative_scale = *w.scale / c.gt_from_estimate->scale;
+    }
+    out.push_back(r);
+  }
+  return out;
+}
+
 }  // namespace
 
 const char* ToString(PlotPosition p) {
@@ -113,6 +144,16 @@ ReportFigures ComputeReportFigures(const ReportSource& source,
       f.rpe_rot_rmse_deg = r->rpe->rot_rmse_deg;
     }
     f.scale = r->scale;
+    const ScaleConsistency& c = r->consistency;
+    if (c.gt_from_estimate) f.global_scale = c.gt_from_estimate->scale;
+    f.window_scale_min = c.min_window_scale;
+    f.window_scale_max = c.max_window_scale;
+    f.window_scale_ratio = c.scale_ratio;
+    f.displacement_rmse_m = c.displacement_rmse;
+    f.stretches = c.stretches;
+    f.counted_stretches = c.counted_stretches;
+    f.short_stretches = c.short_stretches;
+    f.short_stretch_share = c.short_stretch_share;
   }
   f.maps = evaluation.summary.maps;
   f.keyframes = evaluation.summary.keyframes;
@@ -277,6 +318,7 @@ ReportRun BuildReportRun(const ReportSource& source,
     for (size_t i = 0; i < pose_of_frame.size(); ++i) {
       if (pose_of_frame[i] != SIZE_MAX) frame_of_pose[pose_of_frame[i]] = i;
     }
+    run.window_scales = WindowScales(*eval, frame_of_pose, run.frames);
     std::vector<bool> matched(run.frames.size(), false);
     for (const MatchedPose& m : eval->matches) {
       const size_t i = frame_of_pose.at(m.estimate_index);

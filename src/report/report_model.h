@@ -125,6 +125,21 @@ struct ReportFigures {
   std::optional<double> rpe_trans_rmse_m;
   std::optional<double> rpe_rot_rmse_deg;
   std::optional<double> scale;
+  // Scale consistency (eval/scale_consistency.h, slamdb_eval's figures of the
+  // same names): the scale of one alignment over every matched pose of every
+  // map, the smallest and largest window scale (absolute, not relative to
+  // global_scale) and their ratio, the displacement error of the
+  // stretch_seconds stretches and the share of those under half the true
+  // displacement (short / counted).
+  std::optional<double> global_scale;
+  std::optional<double> window_scale_min;
+  std::optional<double> window_scale_max;
+  std::optional<double> window_scale_ratio;
+  std::optional<double> displacement_rmse_m;
+  size_t stretches = 0;
+  size_t counted_stretches = 0;
+  size_t short_stretches = 0;
+  std::optional<double> short_stretch_share;
   // slamdb_run's summary: maps rows, keyframe flags, points not culled, mean
   // track_ms over the frames with one (ReportEvaluation::summary).
   int64_t maps = 0;
@@ -173,6 +188,21 @@ struct ReportMap {
   frame_t merged_at_frame = kInvalidFrameId;
 };
 
+// One window of the scale-consistency evaluation: `poses` consecutive matched
+// poses (timestamp order, across maps) with their own Sim(3) fit onto the
+// ground truth.
+struct ReportWindowScale {
+  frame_t first_frame = kInvalidFrameId;  // Of the window's first pose.
+  frame_t last_frame = kInvalidFrameId;   // Of its last pose.
+  double start_time = 0;
+  double end_time = 0;
+  size_t poses = 0;
+  std::optional<double> scale;  // The window's Sim(3) scale; nullopt: degenerate.
+  // scale over ReportFigures::global_scale: 1 when the window agrees with the
+  // whole run; nullopt when the window is degenerate.
+  std::optional<double> relative_scale;
+};
+
 // The map points of a run's 3-D view, in the frames' `position` frame: the
 // ground truth's after each map's alignment (slamdb_eval's per-map Sim(3), as
 // the trajectory plots), or each map's own coordinates without ground truth.
@@ -211,6 +241,9 @@ struct ReportRun {
   std::vector<LossStretch> loss_stretches;
   // The 3-D view's map points (its cameras are `frames`: position, rotation).
   ReportPointCloud cloud;
+  // The evaluation's windows, in time order; empty without ground truth (or
+  // when the matched poses are degenerate).
+  std::vector<ReportWindowScale> window_scales;
 
   bool has_ground_truth() const { return !ground_truth_path.empty(); }
 };

@@ -285,6 +285,110 @@ TEST(ReadReportSource, ReadsTheMergesAndTheMapsAtTheEnd) {
   for (const FrameRow& row : source.frames) EXPECT_EQ(row.map_id, 0);
 }
 
+// The frame rows and events of `source` written to a new database file at
+// `path` (the schema of schema/slamdb.sql), read back as the report reads a
+// run.
+ReportSource WriteAndReadBack(const ReportSource& source, const std::string& path) {
+  {
+    Database db(path, Database::Mode::kCreate);
+    test::WriteSmallRunHeader(&db);  // Map 0 among them.
+    for (const FrameRow& row : source.frames) {
+      FrameRecord f;
+      f.frame_id = row.frame_id;
+      f.timestamp = row.timestamp;
+      f.image_path = row.image_path;
+      f.status = row.status;
+      f.reason = row.reason;
+      f.map_id = row.map_id;
+      f.cam_from_world = row.cam_from_world;
+      f.num_matched_points = row.num_matched_points;
+      f.track_ms = *row.track_ms;
+      f.is_keyframe = row.is_keyframe;
+      db.WriteFrame(f);
+    }
+    for (const EventRecord& e : source.events) db.WriteEvent(e);
+  }
+  const Database db(path, Database::Mode::kReadOnly);
+  return ReadReportSource(db);
+}
+
+// 5 lost frames, 200 tracked, 10 lost, 200 tracked: 400 matched poses, 4
+// windows of 100; the estimate's scale halves from frame 215 (the first of
+// the second block), so the ground truth's scale over it doubles.
+const std::string kDriftPattern =
+    std::string(5, 'L') + std::string(200, 'T') + std::string(10, 'L') + std::string(200, 'T');
+constexpr size_t kDriftFrom = 215;
+
+TEST(BuildReportRun, WindowScalesOfARunWhoseScaleHalvesHalfway) {
+  test::TempPath path("report_drift");
+  const ReportSource source =
+      WriteAndReadBack(MakeSource(kDriftPattern, 0.5, kDriftFrom), path.path());
+  ASSERT_EQ(source.frames.size(), kDriftPattern.size());
+  const ReportEvaluation eval = MakeEvaluation(source, true);
+  const ReportRun run = BuildReportRun(source, eval, "drift");
+  const ScaleConsistency& c = eval.trajectory->consistency;
+  ASSERT_EQ(run.window_scales.size(), 4u);
+  ASSERT_TRUE(c.gt_from_estimate.has_value());
+  const double global = c.gt_from_estimate->scale;
+  // The windows' frames: posed frames 0-99, 100-199, 200-299, 300-399.
+  const std::vector<std::pair<frame_t, frame_t>> frames = {
+      {5, 104}, {105, 204}, {215, 314}, {315, 414}};
+  // MapFromWorld's scale is 0.4: the ground truth is 2.5 times the estimate,
+  // then 5 times.
+  const std::vector<double> scales = {2.5, 2.5, 5.0, 5.0};
+  for (size_t k = 0; k < 4; ++k) {
+    const ReportWindowScale& w = run.window_scales[k];
+    EXPECT_EQ(w.first_frame, frames[k].first) << k;
+    EXPECT_EQ(w.last_frame, frames[k].second) << k;
+    EXPECT_EQ(w.poses, 100u) << k;
+    EXPECT_EQ(w.start_time, test::FrameTime(static_cast<int>(frames[k].first))) << k;
+    EXPECT_EQ(w.end_time, test::FrameTime(static_cast<int>(frames[k].second))) << k;
+    ASSERT_TRUE(w.scale.has_value()) << k;
+    EXPECT_NEAR(*w.scale, scales[k], 1e-9) << k;
+    EXPECT_EQ(w.scale, c.windows[k].scale) << k;
+    ASSERT_TRUE(w.relative_scale.has_value()) << k;
+    EXPECT_DOUBLE_EQ(*w.relative_scale, *w.scale / global) << k;
+  }
+  EXPECT_NEAR(*run.window_scales[2].relative_scale / *run.window_scales[1].relative_scale, 2.0,
+              1e-9);
+  // The global scale lies between the halves': the first below 1, the second above.
+  EXPECT_LT(*run.window_scales[0].relative_scale, 1.0);
+  EXPECT_GT(*run.window_scales[3].relative_scale, 1.0);
+  // The summary figures are slamdb_eval's.
+  const ReportFigures& f = run.figures;
+  EXPECT_EQ(f.global_scale, global);
+  EXPECT_NEAR(*f.window_scale_ratio, 2.0, 1e-9);
+  EXPECT_EQ(f.window_scale_ratio, c.scale_ratio);
+  EXPECT_EQ(f.window_scale_min, c.min_window_scale);
+  EXPECT_EQ(f.window_scale_max, c.max_window_scale);
+  ASSERT_TRUE(f.displacement_rmse_m.has_value());
+  EXPECT_EQ(f.displacement_rmse_m, c.displacement_rmse);
+  EXPECT_GT(*f.displacement_rmse_m, 0.01);  // A Sim(3) cannot fit both halves.
+  EXPECT_EQ(f.stretches, c.stretches);
+  EXPECT_EQ(f.counted_stretches, c.counted_stretches);
+  EXPECT_EQ(f.short_stretches, c.short_stretches);
+  EXPECT_EQ(f.short_stretch_share, c.short_stretch_share);
+}
+
+TEST(BuildReportRun, WindowScalesWithoutDriftAreOneAndAbsentWithoutGroundTruth) {
+  const ReportSource source = MakeSource(kDriftPattern);
+  const ReportRun run = BuildReportRun(source, MakeEvaluation(source, true), "steady");
+  ASSERT_EQ(run.window_scales.size(), 4u);
+  for (const ReportWindowScale& w : run.window_scales) {
+    EXPECT_NEAR(*w.relative_scale, 1.0, 1e-9) << w.first_frame;
+  }
+  EXPECT_NEAR(*run.figures.window_scale_ratio, 1.0, 1e-9);
+  EXPECT_LT(*run.figures.displacement_rmse_m, 1e-9);
+  EXPECT_EQ(run.figures.short_stretch_share, 0.0);
+
+  const ReportRun no_gt = BuildReportRun(source, MakeEvaluation(source, false), "no gt");
+  EXPECT_TRUE(no_gt.window_scales.empty());
+  EXPECT_FALSE(no_gt.figures.window_scale_ratio.has_value());
+  EXPECT_FALSE(no_gt.figures.global_scale.has_value());
+  EXPECT_FALSE(no_gt.figures.displacement_rmse_m.has_value());
+  EXPECT_FALSE(no_gt.figures.short_stretch_share.has_value());
+}
+
 TEST(BuildReportRun, PointsPerFrameAreCumulative) {
   const ReportSource source = MakeSource(kPattern);
   const ReportRun run = BuildReportRun(source, MakeEvaluation(source, false), "run");

@@ -48,13 +48,18 @@ inline Sim3d MapFromWorld() {
 // first tracked frame; two points created per keyframe, one of them culled,
 // at TruePointPosition (seen through MapFromWorld()).
 // Map 0 is the one map at the end (maps_at_end; its counts are not filled).
-inline ReportSource MakeSource(const std::string& pattern) {
+// Scale drift: from frame `drift_from` on, the map's scale is `drift` times
+// MapFromWorld()'s (a jump of the estimate's scale, as a monocular run
+// shows it; frames and points alike).
+inline ReportSource MakeSource(const std::string& pattern, double drift = 1,
+                               size_t drift_from = std::string::npos) {
   ReportSource s;
   s.db_path = "run.db";
-  const Sim3d map_from_world = MapFromWorld();
   bool initialized = false;
   for (size_t k = 0; k < pattern.size(); ++k) {
     const int i = static_cast<int>(k);
+    Sim3d map_from_world = MapFromWorld();
+    if (k >= drift_from) map_from_world.scale *= drift;
     FrameRow row;
     row.frame_id = i;
     row.timestamp = FrameTime(i);
