@@ -788,14 +788,198 @@ std::string TimelineSvg(const ReportRun& run, size_t run_index) {
   return svg.Finish();
 }
 
-// The summary table: one row per figure, one column per run.
-std::string SummaryTable(const std::vector<ReportRun>& runs) {
-  struct Row {
-    const char* label;
-    const char* key;  // JSON key (data-key), empty for composite rows.
-    std::function<std::string(const ReportFigures&)> text;
-    std::function<std::optional<double>(const ReportFigures&)> exact;
+// ---------------------------------------------------------------------------
+// Window scale over time.
+
+// The bounds drawn around a consistent scale (1): kScaleBound and its inverse.
+constexpr double kScaleBound = 1.5;
+constexpr const char* kWindowColor = "#1e88e5";
+constexpr const char* kWindowOutColor = "#d32f2f";
+constexpr const char* kScaleBoundColor = "#ef6c00";
+
+// A logarithmic vertical axis: [lo, hi] drawn from top + h (lo) up to top (hi).
+struct LogAxis {
+  double lo = 1 / kScaleBound;
+  double hi = kScaleBound;
+  double top = 0;
+  double h = 1;
+
+  double Y(double v) const {
+    return top + h * (std::log(hi) - std::log(v)) / (std::log(hi) - std::log(lo));
+  }
+};
+
+// Every relative window scale and both bounds, padded by 8% of the log range.
+LogAxis WindowScaleAxis(const std::vector<ReportWindowScale>& windows, double top, double h) {
+  LogAxis axis;
+  for (const ReportWindowScale& w : windows) {
+    if (!w.relative_scale) continue;
+    axis.lo = std::min(axis.lo, *w.relative_scale);
+    axis.hi = std::max(axis.hi, *w.relative_scale);
+  }
+  const double pad = 0.08 * std::log(axis.hi / axis.lo);
+  axis.lo *= std::exp(-pad);
+  axis.hi *= std::exp(pad);
+  axis.top = top;
+  axis.h = h;
+  return axis;
+}
+
+// Grid lines at 1, 2 and 5 times the powers of ten in range (only the powers
+// over more than 3 decades), then the dashed line at 1 and the bounds.
+void DrawScaleGrid(const LogAxis& y, const FrameAxis& axis, Svg* svg) {
+  const double x1 = axis.x0 + axis.width;
+  const std::vector<double> labelled = {1.0, kScaleBound, 1 / kScaleBound};
+  const bool dense = std::log10(y.hi / y.lo) <= 3;
+  for (int e = static_cast<int>(std::floor(std::log10(y.lo)));
+       e <= static_cast<int>(std::ceil(std::log10(y.hi))); ++e) {
+    for (double m : {1.0, 2.0, 5.0}) {
+      const double v = m * std::pow(10.0, e);
+      if ((m != 1 && !dense) || v < y.lo || v > y.hi || (e == 0 && m == 1)) continue;
+      svg->Line(axis.x0, y.Y(v), x1, y.Y(v), "#eeeeee", 1, "grid");
+      const bool clear = std::all_of(labelled.begin(), labelled.end(),
+                                     [&](double l) { return std::abs(y.Y(v) - y.Y(l)) > 11; });
+      if (clear) svg->Text(axis.x0 - 4, y.Y(v) + 4, TickLabel(v), "end", "axis");
+    }
+  }
+  svg->Line(axis.x0, y.Y(1), x1, y.Y(1), "#212121", 1.2, "ws-one", "stroke-dasharray=\"6,4\"");
+  svg->Text(axis.x0 - 4, y.Y(1) + 4, "1", "end", "axis");
+  for (double b : {kScaleBound, 1 / kScaleBound}) {
+    svg->Line(axis.x0, y.Y(b), x1, y.Y(b), kScaleBoundColor, 1, "ws-bound");
+    svg->Text(axis.x0 - 4, y.Y(b) + 4, b > 1 ? "1.5" : "1/1.5", "end", "axis");
+  }
+}
+
+// The plot of the windows' scales relative to the global one over the frame
+// axis of the timeline: a segment per window (class "ws", "ws ws-out" outside
+// the bounds) from its first to its last frame, with its figures as data-*.
+std::string WindowScaleSvg(const ReportRun& run, size_t run_index) {
+  const FrameAxis axis =
+      MakeAxis({&run}, kLabelWidth, kTimelineWidth - kLabelWidth - kRightMargin);
+  const double top = 10, h = 200, axis_y = top + h;
+  const LogAxis y = WindowScaleAxis(run.window_scales, top, h);
+  Svg svg(kTimelineWidth, axis_y + 34,
+          "class=\"winscale\" data-run=\"" + Int(static_cast<int64_t>(run_index)) + "\" " +
+              axis.DataAttributes() + " data-ylo=\"" + Exact(y.lo) + "\" data-yhi=\"" +
+              Exact(y.hi) + "\"");
+  svg.Rect(axis.x0, top, axis.width, h, "#fafafa", "chart", "stroke=\"#e0e0e0\"");
+  DrawFrameAxis(axis, top, axis_y, &svg);
+  DrawScaleGrid(y, axis, &svg);
+  svg.Text(kLabelWidth - 8, top + h / 2 - 4, "window scale", "end", "lane");
+  svg.Text(kLabelWidth - 8, top + h / 2 + 10, "/ global scale (log)", "end", "small");
+  // The steps between consecutive windows (broken at degenerate ones) under
+  // the segments.
+  std::vector<std::pair<double, double>> steps;
+  for (const ReportWindowScale& w : run.window_scales) {
+    if (!w.relative_scale) {
+      svg.Polyline(steps, "#90a4ae", 1, "ws-steps");
+      steps.clear();
+      continue;
+    }
+    steps.push_back({axis.X(w.first_frame), y.Y(*w.relative_scale)});
+    steps.push_back({axis.X(w.last_frame) + axis.dx(), y.Y(*w.relative_scale)});
+  }
+  svg.Polyline(steps, "#90a4ae", 1, "ws-steps");
+  const double t0 = run.frames.empty() ? 0 : run.frames.front().timestamp;
+  for (size_t k = 0; k < run.window_scales.size(); ++k) {
+    const ReportWindowScale& w = run.window_scales[k];
+    if (!w.relative_scale) continue;
+    const double rel = *w.relative_scale, py = y.Y(rel);
+    const double x0 = axis.X(w.first_frame), x1 = axis.X(w.last_frame) + axis.dx();
+    const bool out = rel > kScaleBound || rel < 1 / kScaleBound;
+    const std::string title =
+        "window " + Int(static_cast<int64_t>(k)) + ": frames " + Int(w.first_frame) + "-" +
+        Int(w.last_frame) + " (" + Fixed(w.start_time - t0, 2) + "-" + Fixed(w.end_time - t0, 2) +
+        " s), " + Int(static_cast<int64_t>(w.poses)) + " poses: scale " + Fixed(w.scale, 4) +
+        ", " + Fixed(rel, 3) + " \u00d7 global";
+    svg.Line(x0, py, x1, py, out ? kWindowOutColor : kWindowColor, 3, out ? "ws ws-out" : "ws",
+             "data-first=\"" + Int(w.first_frame) + "\" data-last=\"" + Int(w.last_frame) +
+                 "\" data-scale=\"" + Exact(w.scale) + "\" data-rel=\"" + Exact(rel) + "\"",
+             title);
+  }
+  return svg.Finish();
+}
+
+// The window-scale plot of a run with ground truth, or one line when fewer
+// than 2 windows have a scale.
+std::string ScaleSection(const ReportRun& run, size_t run_index) {
+  size_t scaled = 0;
+  for (const ReportWindowScale& w : run.window_scales) scaled += w.relative_scale.has_value();
+  const std::string window = Int(static_cast<int64_t>(run.options.window_poses));
+  std::ostringstream s;
+  if (scaled < 2) {
+    s << "<p class=\"note ws-none\">Fewer than 2 windows of " << window
+      << " matched poses with a scale (" << run.figures.matched << " poses matched, "
+      << scaled << " window" << (scaled == 1 ? "" : "s")
+      << " with a scale): no plot of the window scale over time.</p>\n";
+    return s.str();
+  }
+  s << WindowScaleSvg(run, run_index);
+  s << "<div class=\"legend\">" << Swatch(kWindowColor) << "window within the bounds "
+    << Swatch(kWindowOutColor) << "outside them " << Swatch(kScaleBoundColor) << "1.5 and 1/1.5 "
+    << Swatch("#212121") << "1 (dashed)</div>\n";
+  s << "<p class=\"note\">Each segment is a window of " << window
+    << " consecutive matched poses (timestamp order, across maps; a remainder of fewer than half "
+       "a window joins the last), from its first to its last frame, at the scale of its own "
+       "Sim(3) fit onto the ground truth over the scale of one "
+    << (run.options.alignment == AlignmentType::kSim3 ? "Sim(3)" : "SE(3)")
+    << " over every matched pose (global scale " << Fixed(run.figures.global_scale, 4)
+    << "): 1 is a window that agrees with the whole run. Logarithmic axis; max / min "
+    << Fixed(run.figures.window_scale_ratio, 2) << " over " << scaled << " windows";
+  if (scaled < run.window_scales.size()) {
+    s << "; " << run.window_scales.size() - scaled
+      << " degenerate windows (camera still or on a line) have no scale and are not drawn";
+  }
+  s << ".</p>\n";
+  return s.str();
+}
+
+// A row of the summary table.
+struct SummaryRow {
+  std::string label;
+  const char* key;  // JSON key (data-key), empty for composite rows.
+  std::function<std::string(const ReportFigures&)> text;
+  std::function<std::optional<double>(const ReportFigures&)> exact;
+};
+
+// "12.5% (3 of 24)", or "n/a".
+std::string ShareText(const std::optional<double>& share, size_t part, size_t whole) {
+  if (!share) return "n/a";
+  return Fixed(100 * *share, 1) + "% (" + Int(static_cast<int64_t>(part)) + " of " +
+         Int(static_cast<int64_t>(whole)) + ")";
+}
+
+// The scale-consistency rows (slamdb_eval's figures); `options` of the
+// evaluation for the stretch length in the labels.
+std::vector<SummaryRow> ScaleRows(const TrajectoryEvalOptions& options) {
+  const std::string stretch = TickLabel(options.stretch_seconds) + " s";
+  return {
+      {"window scale max / min", "window_scale_ratio",
+       [](const ReportFigures& f) {
+         if (!f.window_scale_ratio) return std::string("n/a");
+         std::string text = Fixed(f.window_scale_ratio, 2);
+         if (f.global_scale && *f.global_scale > 0) {
+           text += " (windows " + Fixed(*f.window_scale_min / *f.global_scale, 3) + " to " +
+                   Fixed(*f.window_scale_max / *f.global_scale, 3) + " \u00d7 global)";
+         }
+         return text;
+       },
+       [](const ReportFigures& f) { return f.window_scale_ratio; }},
+      {"RMS displacement error over " + stretch + " [m]", "displacement_rmse_m",
+       [](const ReportFigures& f) { return Fixed(f.displacement_rmse_m, 4); },
+       [](const ReportFigures& f) { return f.displacement_rmse_m; }},
+      {TickLabel(options.stretch_seconds) + "-s stretches under half the true displacement", "short_stretch_share",
+       [](const ReportFigures& f) {
+         return ShareText(f.short_stretch_share, f.short_stretches, f.counted_stretches);
+       },
+       [](const ReportFigures& f) { return f.short_stretch_share; }},
   };
+}
+
+// The summary table: one row per figure, one column per run. The
+// scale-consistency rows only when a run has ground truth.
+std::string SummaryTable(const std::vector<ReportRun>& runs) {
+  using Row = SummaryRow;
   const auto none = [](const ReportFigures&) -> std::optional<double> { return std::nullopt; };
   const std::vector<Row> rows = {
       {"frames", "frames", [](const ReportFigures& f) { return Int(f.frames); },
@@ -853,12 +1037,22 @@ std::string SummaryTable(const std::vector<ReportRun>& runs) {
        },
        [](const ReportFigures& f) { return f.mean_recover_ms; }},
   };
+  std::vector<Row> table = rows;
+  const auto with_gt = std::find_if(runs.begin(), runs.end(),
+                                    [](const ReportRun& r) { return r.has_ground_truth(); });
+  if (with_gt != runs.end()) {
+    const auto after = std::find_if(table.begin(), table.end(), [](const Row& row) {
+      return std::strcmp(row.key, "matched") == 0;
+    });
+    const std::vector<Row> scale = ScaleRows(with_gt->options);
+    table.insert(after == table.end() ? after : after + 1, scale.begin(), scale.end());
+  }
   std::ostringstream s;
   s << "<table class=\"summary\" id=\"summary-table\">\n<thead><tr><th></th>";
   for (const ReportRun& r : runs) s << "<th>" << HtmlEscape(r.label) << "</th>";
   s << "</tr></thead>\n<tbody>\n";
-  for (const Row& row : rows) {
-    s << "<tr><th>" << row.label << "</th>";
+  for (const Row& row : table) {
+    s << "<tr><th>" << HtmlEscape(row.label) << "</th>";
     for (const ReportRun& r : runs) {
       s << "<td";
       if (row.key[0] != '\0') {
@@ -1061,6 +1255,24 @@ std::string EventTable(const ReportRun& run) {
   return s.str();
 }
 
+// A run's "window_scales" (empty without ground truth).
+void WriteWindowScales(const ReportRun& r, JsonWriter* json) {
+  JsonWriter& w = *json;
+  w.Key("window_scales").BeginArray();
+  for (const ReportWindowScale& ws : r.window_scales) {
+    w.BeginObject()
+        .Field("first_frame", ws.first_frame)
+        .Field("last_frame", ws.last_frame)
+        .Field("first_time_s", ws.start_time)
+        .Field("last_time_s", ws.end_time)
+        .Field("poses", ws.poses)
+        .Field("scale", ws.scale)
+        .Field("relative_scale", ws.relative_scale)
+        .EndObject();
+  }
+  w.EndArray();
+}
+
 // The embedded data: figures (slamdb_eval's keys) and per-frame columns.
 std::string DataJson(const std::vector<ReportRun>& runs) {
   JsonWriter w(0);
@@ -1088,6 +1300,13 @@ std::string DataJson(const std::vector<ReportRun>& runs) {
     w.Field("rpe_trans_rmse_m", f.rpe_trans_rmse_m);
     w.Field("rpe_rot_rmse_deg", f.rpe_rot_rmse_deg);
     w.Field("scale", f.scale);
+    w.Field("global_scale", f.global_scale);
+    w.Field("window_scale_min", f.window_scale_min);
+    w.Field("window_scale_max", f.window_scale_max);
+    w.Field("window_scale_ratio", f.window_scale_ratio);
+    w.Field("stretches", f.stretches);
+    w.Field("displacement_rmse_m", f.displacement_rmse_m);
+    w.Field("short_stretch_share", f.short_stretch_share);
     w.Field("maps", f.maps);
     w.Field("keyframes", f.keyframes);
     w.Field("map_points", f.map_points);
@@ -1109,6 +1328,7 @@ std::string DataJson(const std::vector<ReportRun>& runs) {
       w.EndObject();
     }
     w.EndArray();
+    WriteWindowScales(r, &w);
     w.Key("frames").BeginObject();
     const auto column = [&](const char* key, const std::function<void(const ReportFrame&)>& v) {
       w.Key(key).BeginArray();
@@ -1655,7 +1875,13 @@ std::string RenderHtmlReport(const std::vector<ReportRun>& runs,
        "\u2192 the map it moved into, at the keyframe that recognized it, and the scale between "
        "them; mean recover time over the frames the "
        "recovery worker processed. n/a: the figure does not apply (no ground truth, no "
-       "aligned map, no recovered frame).</p>\n";
+       "aligned map, no recovered frame).";
+  if (std::any_of(runs.begin(), runs.end(),
+                  [](const ReportRun& r) { return r.has_ground_truth(); })) {
+    s << " Window scale max / min, displacement error and short stretches: slamdb_eval's scale "
+         "consistency, under one alignment over every map (per run: Scale over time).";
+  }
+  s << "</p>\n";
 
   s << "<h2 id=\"status\">Frame status</h2>\n" << Legend() << OverviewSvg(runs);
 
@@ -1666,6 +1892,7 @@ std::string RenderHtmlReport(const std::vector<ReportRun>& runs,
     s << "<h3>Trajectory</h3>\n" << TrajectorySection(r, k);
     s << "<h3>3-D view</h3>\n" << View3dSection(r, k);
     s << "<h3>Timeline</h3>\n" << TimelineSvg(r, k);
+    if (r.has_ground_truth()) s << "<h3>Scale over time</h3>\n" << ScaleSection(r, k);
     s << "<h3>Loss stretches</h3>\n" << StretchTable(r);
     s << "<h3>Maps</h3>\n" << MapTable(r);
     s << "<h3>Events</h3>\n" << EventTable(r);

@@ -17,6 +17,15 @@
 //   (at the loop event's frame) and merges (at the merged map's keyframe,
 //   map_merges.frame_id) are marked on both trajectory views and in the
 //   timeline's events lane (class "mk mk-loop" / "mk mk-merge");
+// - per run with ground truth: the window scale over time (<svg
+//   class="winscale">, the timeline's frame axis): each window of the
+//   scale-consistency evaluation as a segment (class "ws", "ws ws-out"
+//   outside 1/1.5..1.5; data-first, data-last, data-scale, data-rel) at its
+//   Sim(3) scale over the global one, on a log axis (data-ylo, data-yhi)
+//   with a dashed line at 1 ("ws-one") and the bounds ("ws-bound"); fewer
+//   than 2 windows with a scale: one line (class "note ws-none"). The
+//   summary table then has the window scale max / min, the displacement
+//   error and the short-stretch share (slamdb_eval's keys);
 // - per run: a 3-D view (<canvas class="view3d">, drawn by the page's own
 //   script with canvas 2-D and its own perspective projection; no WebGL, no
 //   library): the map points (ReportRun::cloud, at most kReportViewMaxPoints,

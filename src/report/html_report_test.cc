@@ -335,6 +335,141 @@ TEST(RenderHtmlReport, The3dViewKeepsThePageSmall) {
               html.size(), kReportViewMaxPoints);
 }
 
+// 400 matched poses (4 windows of 100) between lost frames; from frame 215
+// on, the estimate's scale is a quarter: the ground truth over it 4 times.
+const std::string kDriftPattern =
+    std::string(5, 'L') + std::string(200, 'T') + std::string(10, 'L') + std::string(200, 'T');
+
+ReportRun MakeDriftRun(double drift) {
+  const ReportSource source = MakeSource(kDriftPattern, drift, 215);
+  return BuildReportRun(source, MakeEvaluation(source, true), "drift");
+}
+
+// A drawn window of the scale plot.
+struct DrawnWindow {
+  std::string cls;
+  double y = 0;
+  double x1 = 0, x2 = 0;
+  int first = 0, last = 0;
+  double rel = 0;
+};
+
+std::vector<DrawnWindow> DrawnWindows(const std::string& html) {
+  const std::regex segment(
+      "<line class=\"(ws[^\"]*)\" x1=\"([-0-9.]+)\" y1=\"([-0-9.]+)\" x2=\"([-0-9.]+)\" "
+      "y2=\"([-0-9.]+)\"[^>]* data-first=\"(\\d+)\" data-last=\"(\\d+)\" data-scale=\"[^\"]+\" "
+      "data-rel=\"([^\"]+)\"");
+  std::vector<DrawnWindow> out;
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), segment);
+       it != std::sregex_iterator(); ++it) {
+    const std::smatch& m = *it;
+    EXPECT_EQ(m[3].str(), m[5].str());  // Horizontal.
+    out.push_back({m[1].str(), std::stod(m[3].str()), std::stod(m[2].str()),
+                   std::stod(m[4].str()), std::stoi(m[6].str()), std::stoi(m[7].str()),
+                   std::stod(m[8].str())});
+  }
+  return out;
+}
+
+TEST(RenderHtmlReport, PlotsTheWindowScalesOfARunWhoseScaleChangesHalfway) {
+  const ReportRun run = MakeDriftRun(0.25);
+  const std::string html = RenderHtmlReport({run}, {});
+  EXPECT_EQ(Occurrences(html, "<h3>Scale over time</h3>"), 1u);
+  EXPECT_EQ(Occurrences(html, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"1160.00\""
+                              " height=\"244.00\" viewBox=\"0 0 1160.00 244.00\" class=\"winscale\""),
+            1u);
+  const std::vector<DrawnWindow> drawn = DrawnWindows(html);
+  ASSERT_EQ(drawn.size(), 4u);
+  const std::vector<std::pair<int, int>> frames = {{5, 104}, {105, 204}, {215, 314}, {315, 414}};
+  for (size_t k = 0; k < 4; ++k) {
+    EXPECT_EQ(drawn[k].first, frames[k].first) << k;
+    EXPECT_EQ(drawn[k].last, frames[k].second) << k;
+    EXPECT_DOUBLE_EQ(drawn[k].rel, *run.window_scales[k].relative_scale) << k;
+    // From its first frame's left edge to its last frame's right edge of
+    // the timeline's frame axis (415 frames over 994 px from x = 150).
+    const double dx = (1160.0 - 150 - 16) / 415;
+    EXPECT_NEAR(drawn[k].x1, 150 + frames[k].first * dx, 0.01) << k;
+    EXPECT_NEAR(drawn[k].x2, 150 + (frames[k].second + 1) * dx, 0.01) << k;
+    // Outside 1/1.5 .. 1.5 in red.
+    const bool out = drawn[k].rel > 1.5 || drawn[k].rel < 1 / 1.5;
+    EXPECT_EQ(drawn[k].cls, out ? "ws ws-out" : "ws") << k;
+  }
+  // The change: the second half 4 times the first, drawn higher (log axis:
+  // equal ratios, equal heights).
+  EXPECT_NEAR(drawn[0].rel, drawn[1].rel, 1e-9);
+  EXPECT_NEAR(drawn[2].rel / drawn[1].rel, 4.0, 1e-9);
+  EXPECT_NEAR(drawn[2].y, drawn[3].y, 0.011);
+  EXPECT_LT(drawn[2].y, drawn[1].y - 20);
+  // Each at its value on the log axis of the plot (data-ylo at the bottom,
+  // y = 210, data-yhi at the top, y = 10), as the dashed line at 1.
+  std::smatch axis;
+  ASSERT_TRUE(std::regex_search(
+      html, axis, std::regex("class=\"winscale\"[^>]* data-ylo=\"([^\"]+)\" data-yhi=\"([^\"]+)\"")));
+  const double lo = std::stod(axis[1].str()), hi = std::stod(axis[2].str());
+  const auto y_of = [&](double v) {
+    return 10 + 200 * (std::log(hi) - std::log(v)) / (std::log(hi) - std::log(lo));
+  };
+  EXPECT_LT(lo, std::min(drawn[0].rel, 1 / 1.5));
+  EXPECT_GT(hi, std::max(drawn[3].rel, 1.5));
+  for (size_t k = 0; k < 4; ++k) EXPECT_NEAR(drawn[k].y, y_of(drawn[k].rel), 0.006) << k;
+  std::smatch one;
+  ASSERT_TRUE(std::regex_search(
+      html, one, std::regex("<line class=\"ws-one\" x1=\"[-0-9.]+\" y1=\"([-0-9.]+)\"[^>]*"
+                            "stroke-dasharray=\"6,4\"")));
+  EXPECT_NEAR(std::stod(one[1].str()), y_of(1), 0.006);
+  EXPECT_EQ(Occurrences(html, "<line class=\"ws-bound\""), 2u);
+  // The summary's figures, exactly.
+  const auto exact = [](double v) {
+    char buf[32];
+    for (int digits = 15; digits <= 17; ++digits) {
+      std::snprintf(buf, sizeof(buf), "%.*g", digits, v);
+      if (std::strtod(buf, nullptr) == v) break;
+    }
+    return std::string(buf);
+  };
+  EXPECT_EQ(SummaryValue(html, "window_scale_ratio", 0), exact(*run.figures.window_scale_ratio));
+  EXPECT_NEAR(*run.figures.window_scale_ratio, 4.0, 1e-9);
+  EXPECT_EQ(SummaryValue(html, "displacement_rmse_m", 0),
+            exact(*run.figures.displacement_rmse_m));
+  EXPECT_EQ(SummaryValue(html, "short_stretch_share", 0),
+            exact(*run.figures.short_stretch_share));
+  EXPECT_NE(html.find("<th>RMS displacement error over 1 s [m]</th>"), std::string::npos);
+  EXPECT_NE(html.find("<th>1-s stretches under half the true displacement</th>"),
+            std::string::npos);
+  // And in the embedded JSON.
+  EXPECT_NE(html.find("\"window_scale_ratio\":" + exact(*run.figures.window_scale_ratio)),
+            std::string::npos);
+  EXPECT_EQ(Occurrences(html, "\"relative_scale\":"), 4u);
+}
+
+TEST(RenderHtmlReport, NoScaleSectionWithoutGroundTruthAndOneLineForFewWindows) {
+  const ReportSource source = MakeSource(kDriftPattern, 0.25, 215);
+  const ReportRun no_gt = BuildReportRun(source, MakeEvaluation(source, false), "no gt");
+  const std::string html = RenderHtmlReport({no_gt}, {});
+  EXPECT_EQ(html.find("Scale over time"), std::string::npos);
+  EXPECT_EQ(html.find("winscale"), std::string::npos);
+  EXPECT_EQ(html.find("ws-none"), std::string::npos);
+  EXPECT_EQ(html.find("data-key=\"window_scale_ratio\""), std::string::npos);
+  EXPECT_NE(html.find("\"window_scales\":[]"), std::string::npos);
+
+  // Side by side with a run with ground truth: the rows for both (n/a for
+  // the one without), the plot for the one with.
+  const std::string ab = RenderHtmlReport({MakeDriftRun(0.25), no_gt}, {});
+  EXPECT_EQ(Occurrences(ab, "<h3>Scale over time</h3>"), 1u);
+  EXPECT_EQ(Occurrences(ab, "class=\"winscale\""), 1u);
+  EXPECT_EQ(SummaryValue(ab, "window_scale_ratio", 1), "");
+  EXPECT_EQ(DrawnWindows(ab).size(), 4u);
+
+  // kPattern: 33 matched poses, one window: one line, no plot.
+  const std::string few = RenderHtmlReport({MakeRun(kPattern, true, "few")}, {});
+  EXPECT_EQ(Occurrences(few, "<h3>Scale over time</h3>"), 1u);
+  EXPECT_EQ(few.find("winscale"), std::string::npos);
+  EXPECT_EQ(Occurrences(few, "<p class=\"note ws-none\">Fewer than 2 windows of 100 matched "
+                             "poses with a scale (33 poses matched, 1 window with a scale)"),
+            1u);
+  EXPECT_EQ(SummaryValue(few, "window_scale_ratio", 0), "");
+}
+
 TEST(RenderHtmlReport, RunsWithoutFramesOrGroundTruth) {
   const ReportSource empty;
   ReportEvaluation eval;
