@@ -247,7 +247,9 @@ class ReportToolTest : public TempDirTest {
     ASSERT_EQ(eval.exit_code, 0) << eval.output;
     for (const char* key : {"frames", "tracked", "recovered", "online_tcr", "overall_tcr",
                             "matched", "ate_rmse_m", "ate_tracked_rmse_m", "ate_recovered_rmse_m",
-                            "rpe_trans_rmse_m", "rpe_rot_rmse_deg", "scale"}) {
+                            "rpe_trans_rmse_m", "rpe_rot_rmse_deg", "scale", "global_scale",
+                            "window_scale_min", "window_scale_max", "window_scale_ratio",
+                            "stretches", "displacement_rmse_m", "short_stretch_share"}) {
       // Both written by JsonWriter: equal text is equal doubles.
       EXPECT_EQ(JsonToken(figures, key), JsonToken(eval.output, key)) << name << " " << key;
     }
@@ -352,6 +354,10 @@ TEST_F(ReportToolTest, ABReportOfARotatedSampleHasEvalsFiguresAndRendersInChromi
   ASSERT_EQ(no_gt.exit_code, 0) << no_gt.output;
   const std::string no_gt_html = ReadFileToString(Path("no_gt.html"));
   EXPECT_EQ(JsonToken(ReportFigures(no_gt_html, 0), "ate_rmse_m"), "null");
+  // 90 frames: fewer than 2 windows of 100 poses, said in one line; no
+  // scale section at all without ground truth.
+  EXPECT_EQ(Occurrences(html, "<p class=\"note ws-none\">"), 2u);
+  EXPECT_EQ(no_gt_html.find("Scale over time"), std::string::npos);
   EXPECT_EQ(JsonToken(ReportFigures(no_gt_html, 0), "frames"),
             JsonToken(ReportFigures(html, 0), "frames"));
 

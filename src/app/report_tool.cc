@@ -71,8 +71,9 @@ int RunSlamdbReport(int argc, char** argv) {
                    "network) of one run, or of several side by side: the summary table, the "
                    "status of every frame, and per run the trajectory's top and side views, a "
                    "rotatable 3-D view of the map points and cameras, the per-frame timeline, "
-                   "the loss stretches, the maps and the events. ATE, RPE and TCR equal "
-                   "slamdb_eval --json's.");
+                   "with --gt the Sim(3) scale of each window of 100 matched poses over time, "
+                   "the loss stretches, the maps and the events. ATE, RPE, TCR and the scale "
+                   "consistency figures equal slamdb_eval --json's.");
     args.AddOption("db",
                    "database of a slamdb run (not changed); repeat for a side-by-side "
                    "comparison (e.g. with and without recovery)");
