@@ -976,6 +976,20 @@ std::vector<SummaryRow> ScaleRows(const TrajectoryEvalOptions& options) {
   };
 }
 
+// `rows` with the scale rows after "matched" when a run has ground truth.
+std::vector<SummaryRow> WithScaleRows(std::vector<SummaryRow> rows,
+                                      const std::vector<ReportRun>& runs) {
+  const auto with_gt = std::find_if(runs.begin(), runs.end(),
+                                    [](const ReportRun& r) { return r.has_ground_truth(); });
+  if (with_gt == runs.end()) return rows;
+  const auto after = std::find_if(rows.begin(), rows.end(), [](const SummaryRow& row) {
+    return std::strcmp(row.key, "matched") == 0;
+  });
+  const std::vector<SummaryRow> scale = ScaleRows(with_gt->options);
+  rows.insert(after == rows.end() ? after : after + 1, scale.begin(), scale.end());
+  return rows;
+}
+
 // The summary table: one row per figure, one column per run. The
 // scale-consistency rows only when a run has ground truth.
 std::string SummaryTable(const std::vector<ReportRun>& runs) {
@@ -1037,16 +1051,7 @@ std::string SummaryTable(const std::vector<ReportRun>& runs) {
        },
        [](const ReportFigures& f) { return f.mean_recover_ms; }},
   };
-  std::vector<Row> table = rows;
-  const auto with_gt = std::find_if(runs.begin(), runs.end(),
-                                    [](const ReportRun& r) { return r.has_ground_truth(); });
-  if (with_gt != runs.end()) {
-    const auto after = std::find_if(table.begin(), table.end(), [](const Row& row) {
-      return std::strcmp(row.key, "matched") == 0;
-    });
-    const std::vector<Row> scale = ScaleRows(with_gt->options);
-    table.insert(after == table.end() ? after : after + 1, scale.begin(), scale.end());
-  }
+  const std::vector<Row> table = WithScaleRows(rows, runs);
   std::ostringstream s;
   s << "<table class=\"summary\" id=\"summary-table\">\n<thead><tr><th></th>";
   for (const ReportRun& r : runs) s << "<th>" << HtmlEscape(r.label) << "</th>";
