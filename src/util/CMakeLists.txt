@@ -2,6 +2,7 @@ add_library(slamdb_util
   json.cc
   log.cc
   output_path.cc
+  process_stats.cc
   string_util.cc
   yaml.cc
 )
@@ -10,7 +11,7 @@ target_include_directories(slamdb_util PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(slamdb_util PUBLIC Threads::Threads PRIVATE yaml-cpp)
 
 slamdb_add_test(util_test
-  SOURCES util_test.cc
+  SOURCES util_test.cc process_stats_test.cc
   LIBS slamdb_util)
 
 slamdb_add_test(yaml_test

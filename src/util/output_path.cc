@@ -21,6 +21,14 @@ void RemoveDatabaseFiles(const std::string& path) {
   }
 }
 
+std::optional<int64_t> DatabaseFileBytes(const std::string& path) {
+  std::error_code ec;
+  const uintmax_t main_bytes = fs::file_size(path, ec);
+  if (ec) return std::nullopt;
+  const uintmax_t wal_bytes = fs::file_size(path + "-wal", ec);
+  return static_cast<int64_t>(main_bytes + (ec ? 0 : wal_bytes));
+}
+
 namespace {
 std::string UniqueSuffix() {
   static std::atomic<unsigned> counter{0};

@@ -11,6 +11,8 @@
 // the tool fails before Commit(); a killed process deletes nothing.
 #pragma once
 
+#include <cstdint>
+#include <optional>
 #include <string>
 
 namespace slamdb {
@@ -44,6 +46,9 @@ class ScopedOutput {
 // Deletes an SQLite database file and its side files (-wal, -shm,
 // -journal); missing ones are no error.
 void RemoveDatabaseFiles(const std::string& path);
+// Bytes of an SQLite database on disk: the file plus its -wal when there is
+// one (the -shm index is not data); nullopt when the file is missing.
+std::optional<int64_t> DatabaseFileBytes(const std::string& path);
 bool PathExists(const std::string& path);
 bool IsDirectory(const std::string& path);
 bool IsRegularFile(const std::string& path);
