@@ -109,6 +109,25 @@ TEST_F(RunToolTest, SyntheticSampleIsTrackedAccuratelyAndEveryFrameHasARow) {
     EXPECT_GT(rows[i].num_keypoints, 0);
   }
   EXPECT_EQ(db.IntegrityCheck(), "ok");
+  // Memory and disk (issue 18): the database's bytes are the file's (no -wal
+  // is left), the peak RSS holds at least the vocabulary and the images.
+  EXPECT_EQ(std::stoll(s.at("db_bytes")), static_cast<long long>(fs::file_size(Path("run.db"))));
+  EXPECT_NEAR(std::stod(s.at("db_bytes_per_frame")), std::stod(s.at("db_bytes")) / 150, 1e-6);
+  if (fs::exists("/proc/self/status")) {
+    EXPECT_GT(std::stoll(s.at("peak_rss_bytes")), 10LL << 20) << r.output;
+    EXPECT_LT(std::stoll(s.at("peak_rss_bytes")), 4LL << 30) << r.output;
+  }
+  if (fs::exists("/proc/self/io")) {
+    // Counted when pages are dirtied: every page of the file was written at
+    // least once, unless the folder is on tmpfs (nothing counted).
+    const long long written = std::stoll(s.at("write_bytes"));
+    if (written > 0) {
+      EXPECT_GE(written, std::stoll(s.at("db_bytes"))) << r.output;
+      EXPECT_NEAR(std::stod(s.at("write_amplification")),
+                  static_cast<double>(written) / std::stod(s.at("db_bytes")), 1e-6);
+    }
+  }
+  EXPECT_NE(r.output.find("memory/disk    peak RSS "), std::string::npos) << r.output;
   EXPECT_TRUE(fs::exists(Path("traj.txt")));
   EXPECT_TRUE(fs::exists(Path("traj_keyframes.txt")));
   // Nothing else: no temporary name, no -wal / -shm left by the run.

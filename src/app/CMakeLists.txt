@@ -35,4 +35,5 @@ target_compile_definitions(slamdb_app PRIVATE SLAMDB_VERSION="${PROJECT_VERSION}
 
 slamdb_add_test(app_test
   SOURCES cli_test.cc config_test.cc frame_pose_links_test.cc merged_maps_test.cc
+    run_summary_test.cc
   LIBS slamdb_app)

@@ -5,6 +5,7 @@
 
 #include "app/estimate_io.h"
 #include "util/json.h"
+#include "util/output_path.h"
 
 namespace slamdb {
 
@@ -43,7 +44,68 @@ double MeanRecoverKeyframeMs(const StageTimes& t) {
              : 0.0;
 }
 
+// `bytes` / `s.frames`; nullopt without either.
+std::optional<double> PerFrameBytes(std::optional<int64_t> bytes, const RunSummary& s) {
+  if (!bytes || s.frames <= 0) return std::nullopt;
+  return static_cast<double>(*bytes) / static_cast<double>(s.frames);
+}
+
+// Storage writes over the database's size (how many times over each byte of
+// the file was written: WAL, checkpoints, rewritten pages).
+std::optional<double> WriteAmplification(const RunSummary& s) {
+  if (!s.write_bytes || !s.db_bytes || *s.db_bytes <= 0) return std::nullopt;
+  return static_cast<double>(*s.write_bytes) / static_cast<double>(*s.db_bytes);
+}
+
+// "850 B", "65.5 KB", "48.2 MB", "412 MB", "1.25 GB" (decimal units);
+// "n/a" when absent.
+std::string FormatBytes(std::optional<double> bytes) {
+  if (!bytes) return "n/a";
+  const double b = *bytes;
+  char buf[32];
+  if (b < 1e3) {
+    std::snprintf(buf, sizeof(buf), "%.0f B", b);
+  } else if (b < 1e6) {
+    std::snprintf(buf, sizeof(buf), "%.1f KB", b / 1e3);
+  } else if (b < 1e8) {
+    std::snprintf(buf, sizeof(buf), "%.1f MB", b / 1e6);
+  } else if (b < 1e9) {
+    std::snprintf(buf, sizeof(buf), "%.0f MB", b / 1e6);
+  } else {
+    std::snprintf(buf, sizeof(buf), "%.2f GB", b / 1e9);
+  }
+  return buf;
+}
+
+std::optional<double> AsDouble(std::optional<int64_t> v) {
+  if (!v) return std::nullopt;
+  return static_cast<double>(*v);
+}
+
+// The summary's memory/disk line.
+void PrintResources(const RunSummary& s) {
+  std::printf("memory/disk    peak RSS %s; database %s (%s per frame); written %s (%s per "
+              "frame, %s the file)\n",
+              FormatBytes(AsDouble(s.peak_rss_bytes)).c_str(),
+              FormatBytes(AsDouble(s.db_bytes)).c_str(),
+              FormatBytes(PerFrameBytes(s.db_bytes, s)).c_str(),
+              FormatBytes(AsDouble(s.write_bytes)).c_str(),
+              FormatBytes(PerFrameBytes(s.write_bytes, s)).c_str(),
+              FormatOptional("%.1fx", WriteAmplification(s)).c_str());
+}
+
 }  // namespace
+
+void MeasureRunResources(const std::string& db_path, const ProcessIo* io_at_start,
+                         RunSummary* s) {
+  if (const std::optional<ProcessMemory> m = ReadProcessMemory()) {
+    s->peak_rss_bytes = m->peak_rss_bytes;
+  }
+  s->db_bytes = DatabaseFileBytes(db_path);
+  if (const std::optional<ProcessIo> io = ReadProcessIo()) {
+    s->write_bytes = io->write_bytes - (io_at_start ? io_at_start->write_bytes : 0);
+  }
+}
 
 RunSummary SummarizeRun(const Database& db, const std::vector<FrameRow>& rows,
                   double wall_s, const StageTimes& stages,
@@ -117,7 +179,13 @@ void WriteRunSummaryFields(const RunSummary& s, JsonWriter* json) {
       .Field("ate_tracked_rmse_m", s.ate_tracked_rmse_m)
       .Field("ate_recovered_rmse_m", s.ate_recovered_rmse_m)
       .Field("first10_track_ms", s.first10_track_ms)
-      .Field("last10_track_ms", s.last10_track_ms);
+      .Field("last10_track_ms", s.last10_track_ms)
+      .Field("peak_rss_bytes", s.peak_rss_bytes)
+      .Field("db_bytes", s.db_bytes)
+      .Field("db_bytes_per_frame", PerFrameBytes(s.db_bytes, s))
+      .Field("write_bytes", s.write_bytes)
+      .Field("write_bytes_per_frame", PerFrameBytes(s.write_bytes, s))
+      .Field("write_amplification", WriteAmplification(s));
   if (s.camera) {
     // Flat, as every other field (readers take the summary as one mapping).
     const Camera& c = *s.camera;
@@ -263,6 +331,7 @@ void PrintRunSummary(const RunSummary& s) {
         MeanRecoverKeyframeMs(t), t.max_recover_keyframe_ms);
   }
   std::printf("wall time      %.1f s\n", s.wall_s);
+  PrintResources(s);
   if (s.scale || s.ate_rmse_m) {
     std::printf("ATE            rmse %s m (Sim(3) per map); tracked frames %s, recovered frames %s\n",
                 FormatOptional("%.4f", s.ate_rmse_m).c_str(), FormatOptional("%.4f", s.ate_tracked_rmse_m).c_str(),

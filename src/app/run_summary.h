@@ -14,6 +14,7 @@
 #include "db/database.h"
 #include "eval/trajectory_eval.h"
 #include "util/json.h"
+#include "util/process_stats.h"
 #include "util/string_util.h"
 
 namespace slamdb {
@@ -39,6 +40,11 @@ struct RunSummary {
   // "guessed", "guessed, self-calibrated", "FILE, self-calibrated".
   std::optional<Camera> camera;
   std::string camera_origin;
+  // What the run cost the machine (MeasureRunResources; nullopt where /proc
+  // or the file could not be read): the peak resident memory of the process,
+  // the database's bytes at the end (file plus -wal), the bytes written to
+  // storage (/proc/self/io write_bytes, counted when a page is dirtied).
+  std::optional<int64_t> peak_rss_bytes, db_bytes, write_bytes;
 };
 
 // The summary of a finished run from its database (`rows` are its frames);
@@ -46,6 +52,13 @@ struct RunSummary {
 RunSummary SummarizeRun(const Database& db, const std::vector<FrameRow>& rows,
                         double wall_s, const StageTimes& stages,
                         const std::vector<GroundTruthPose>* gt);
+
+// Sets the resource figures of `s` at the end of a run: the peak RSS (since
+// the process started, or since the last ResetPeakRss), the size of the
+// database `db_path` (closed, so its -wal is checkpointed), and the storage
+// writes since `io_at_start` (nullptr: since the process started).
+void MeasureRunResources(const std::string& db_path, const ProcessIo* io_at_start,
+                         RunSummary* s);
 
 // slamdb_run's --summary-json document.
 std::string RunSummaryJson(const RunSummary& s);

@@ -415,6 +415,9 @@ int RunSlamdbRun(int argc, char** argv) {
                           keyframes_out->temp_path());
       }
     }
+    // The database closed; the process's writes since it started (the
+    // self-calibration passes included).
+    MeasureRunResources(db_path, nullptr, &summary);
     if (json_out) {
       WriteFileAtomically(json_out->temp_path(), RunSummaryJson(summary));
     }
