@@ -51,6 +51,7 @@ TEST_F(BenchToolTest, ComparesRecoveryOnAndOffAndMatchesTheDatabases) {
     EXPECT_EQ(n, 2u) << row << "\n" << r.output;
   }
   EXPECT_NE(r.output.find("first10"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("db_KB/fr"), std::string::npos) << r.output;
 
   const std::string json_path = Path("bench.json");
   const YamlNode root = ParseYaml(ReadFileToString(json_path), json_path);
@@ -84,6 +85,14 @@ TEST_F(BenchToolTest, ComparesRecoveryOnAndOffAndMatchesTheDatabases) {
     EXPECT_GT(run.Get("stage_extract_ms").AsDouble(), 0) << name;
     EXPECT_GT(run.Get("mapping_triangulation_ms_per_keyframe").AsDouble(), 0) << name;
     EXPECT_TRUE(run.GetOptionalDouble("ate_rmse_m").has_value()) << name;  // Both have ground truth.
+    // Memory and disk: this run's database, and its own peak RSS.
+    EXPECT_EQ(run.Get("db_bytes").AsDouble(), static_cast<double>(fs::file_size(db_path)))
+        << name;
+    EXPECT_NEAR(run.Get("db_bytes_per_frame").AsDouble(),
+                static_cast<double>(fs::file_size(db_path)) / 60, 1e-6) << name;
+    if (run.GetString("peak_rss_bytes") != "null") {  // Null without /proc.
+      EXPECT_GT(run.GetDouble("peak_rss_bytes"), 10 << 20) << name;
+    }
   }
   // The rotation before the sample is lost online and recovered.
   EXPECT_EQ(runs[2].Get("sequence").AsString(), "synth_room+rotation");

@@ -21,6 +21,7 @@
 #include "util/json.h"
 #include "util/log.h"
 #include "util/output_path.h"
+#include "util/process_stats.h"
 #include "util/string_util.h"
 #include "util/timer.h"
 
@@ -150,6 +151,9 @@ BenchRun RunOne(const BenchSequence& seq, bool recovery, BenchMode mode,
   options.system.recovery = recovery;
   options.realtime = mode == BenchMode::kRealtime;
   options.max_frames = max_frames;
+  // This run's own peak memory and writes: the runs share the process.
+  const bool peak_reset = ResetPeakRss();
+  const std::optional<ProcessIo> io_at_start = ReadProcessIo();
   const Timer wall;
   const StageTimes stages =
       RunSequence(dataset, camera, config, run, db_out.temp_path(), options);
@@ -162,6 +166,9 @@ BenchRun RunOne(const BenchSequence& seq, bool recovery, BenchMode mode,
     r.summary = SummarizeRun(db, db.ReadFrames(), wall_s, stages,
                              gt ? &*gt : nullptr);
   }
+  MeasureRunResources(db_out.temp_path(), io_at_start ? &*io_at_start : nullptr, &r.summary);
+  if (!peak_reset) r.summary.peak_rss_bytes.reset();  // Would be an earlier run's.
+  if (!io_at_start) r.summary.write_bytes.reset();
   db_out.Commit();
   return r;
 }
@@ -174,13 +181,19 @@ std::string Pct(std::optional<double> v) {
   return FormatOptional("%.3f", v);
 }
 
+// `bytes` / `divisor` for the tables (MB, KB per frame); nullopt without bytes.
+std::optional<double> Scaled(std::optional<int64_t> bytes, double divisor) {
+  if (!bytes || !(divisor > 0)) return std::nullopt;
+  return static_cast<double>(*bytes) / divisor;
+}
+
 void PrintComparison(const std::vector<BenchRun>& runs) {
   std::printf(
       "\n%-26s %-8s %6s %7s %7s %9s %9s %9s %8s %4s %4s %6s %8s %8s %10s %7s "
-      "%8s %6s\n",
+      "%8s %6s %7s %8s\n",
       "sequence", "recovery", "frames", "online", "overall", "ate_m", "ate_trk_m",
       "ate_rec_m", "rpe_m", "maps", "kfs", "points", "track_ms", "rec_ms",
-      "ate_glob_m", "wscale", "disp1s_m", "short");
+      "ate_glob_m", "wscale", "disp1s_m", "short", "rss_MB", "db_KB/fr");
   for (const BenchRun& r : runs) {
     const RunSummary& s = r.summary;
     const StageTimes& t = s.stages;
@@ -193,7 +206,7 @@ void PrintComparison(const std::vector<BenchRun>& runs) {
     const ScaleConsistency c = s.consistency.value_or(ScaleConsistency{});
     std::printf(
         "%-26s %-8s %6lld %7s %7s %9s %9s %9s %8s %4lld %4lld %6lld %8s %8s %10s "
-        "%7s %8s %6s\n",
+        "%7s %8s %6s %7s %8s\n",
         r.sequence.c_str(), r.recovery ? "on" : "off",
         static_cast<long long>(s.frames), Pct(s.online_tcr).c_str(),
         Pct(s.overall_tcr).c_str(), FormatOptional("%.4f", s.ate_rmse_m).c_str(),
@@ -207,7 +220,9 @@ void PrintComparison(const std::vector<BenchRun>& runs) {
         FormatOptional("%.4f", c.ate_rmse).c_str(),
         FormatOptional("%.2f", c.scale_ratio).c_str(),
         FormatOptional("%.4f", c.displacement_rmse).c_str(),
-        FormatOptional("%.3f", c.short_stretch_share).c_str());
+        FormatOptional("%.3f", c.short_stretch_share).c_str(),
+        FormatOptional("%.0f", Scaled(s.peak_rss_bytes, 1e6)).c_str(),
+        FormatOptional("%.1f", Scaled(s.db_bytes, 1e3 * static_cast<double>(s.frames))).c_str());
   }
 }
 
