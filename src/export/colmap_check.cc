@@ -127,6 +127,55 @@ std::optional<Sim3d> RobustFit(const std::vector<CommonFrame>& common, double tr
   return fit;
 }
 
+// The window scales of aligned pair `a` (see the header); `common` in any
+// order, its frame_index into `sorted`.
+void ComputeWindowScales(const std::vector<CommonFrame>& common,
+                         const std::vector<FrameRow>& sorted, const ColmapCheckOptions& options,
+                         MapAlignment* a) {
+  std::vector<size_t> order(common.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&common](size_t x, size_t y) {
+    return common[x].frame_index < common[y].frame_index;
+  });
+  const size_t n = order.size();
+  const size_t w = static_cast<size_t>(options.window_frames);
+  for (size_t first = 0; first < n; first += w) {
+    size_t count = std::min(w, n - first);
+    const size_t rest = n - (first + count);
+    if (rest > 0 && rest < (w + 1) / 2) count = n - first;  // A short remainder joins.
+    const std::vector<size_t> use(order.begin() + first, order.begin() + first + count);
+    ColmapWindowScale window;
+    window.first_frame = sorted[common[use.front()].frame_index].frame_id;
+    window.last_frame = sorted[common[use.back()].frame_index].frame_id;
+    window.frames = static_cast<int>(count);
+    const std::optional<Sim3d> fit = Fit(common, use);
+    if (fit && fit->scale > 0) {
+      window.scale = fit->scale;
+      window.relative_scale = a->slamdb_from_colmap->scale / fit->scale;
+    }
+    a->windows.push_back(window);
+    if (first + count == n) break;
+  }
+  int scaled = 0;
+  for (const ColmapWindowScale& window : a->windows) {
+    if (!window.relative_scale) continue;
+    ++scaled;
+    const double r = *window.relative_scale;
+    if (!a->min_relative_scale || r < *a->min_relative_scale) a->min_relative_scale = r;
+    if (!a->max_relative_scale || r > *a->max_relative_scale) a->max_relative_scale = r;
+  }
+  if (scaled >= 2) a->scale_ratio = *a->max_relative_scale / *a->min_relative_scale;
+}
+
+// The verdict of the whole comparison (see the header).
+ColmapCheckVerdict OverallVerdict(const ColmapCheckResult& r, const ColmapCheckOptions& options) {
+  if (r.disagree > 0 || (r.scale_ratio && *r.scale_ratio > options.max_scale_ratio)) {
+    return ColmapCheckVerdict::kDisagrees;
+  }
+  if (r.agree > 0 && r.scale_ratio) return ColmapCheckVerdict::kAgrees;
+  return ColmapCheckVerdict::kInconclusive;
+}
+
 // Summed distance between consecutive posed frames of each map (frame id
 // order; `frames` is sorted by frame id).
 std::map<map_t, double> TrajectoryLengths(const std::vector<FrameRow>& frames) {
@@ -161,6 +210,18 @@ const char* ToString(ColmapVerdict verdict) {
       return "not_aligned";
     case ColmapVerdict::kNotPosed:
       return "not_posed";
+  }
+  return "?";
+}
+
+const char* ToString(ColmapCheckVerdict verdict) {
+  switch (verdict) {
+    case ColmapCheckVerdict::kAgrees:
+      return "agrees";
+    case ColmapCheckVerdict::kDisagrees:
+      return "disagrees";
+    case ColmapCheckVerdict::kInconclusive:
+      return "inconclusive";
   }
   return "?";
 }
@@ -315,7 +376,13 @@ ColmapCheckResult CompareWithColmap(const std::vector<FrameRow>& frames,
         }
         candidates[common[i].frame_index].push_back(cand);
       }
-      if (a.slamdb_from_colmap) a.inliers = static_cast<int>(inliers.size());
+      if (a.slamdb_from_colmap) {
+        a.inliers = static_cast<int>(inliers.size());
+        ComputeWindowScales(common, sorted, options, &a);
+        if (a.scale_ratio && (!result.scale_ratio || *a.scale_ratio > *result.scale_ratio)) {
+          result.scale_ratio = a.scale_ratio;
+        }
+      }
       a.rotation_deg = ComputeDisagreementStats(std::move(rotations));
       a.position_rel = ComputeDisagreementStats(std::move(positions_rel));
       mc.alignments.push_back(a);
@@ -385,6 +452,7 @@ ColmapCheckResult CompareWithColmap(const std::vector<FrameRow>& frames,
         break;
     }
   }
+  result.verdict = OverallVerdict(result, options);
   return result;
 }
 

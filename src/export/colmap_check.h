@@ -40,6 +40,27 @@
 // A frame registered in several COLMAP models is judged in the aligned model
 // that shares the most frames with its map (else the first model holding it).
 //
+// Window scales (issue 20): agreement frame by frame cannot see a scale that
+// drifts slowly, since the robust fit follows it and each frame stays close.
+// So the common frames of every aligned pair, in frame id order, are cut into
+// windows of `window_frames` consecutive frames (a remainder of fewer than
+// half a window joins the last window, as eval/scale_consistency.h does), and
+// each window gets its own fit (the same fit as the pair's, on the window's
+// frames alone). A window's relative scale is the pair's slamdb-per-COLMAP
+// scale over the window's: the scale of slamdb's window mapped onto COLMAP's,
+// relative to the global one; above 1 where slamdb's trajectory is smaller
+// (moves less) than COLMAP's, as slamdb_eval's window scales against a ground
+// truth. The pair's scale_ratio is the largest relative scale over the
+// smallest (1 without drift); the result's is the largest over the pairs.
+//
+// Verdict of the whole comparison: kAgrees when some frame is posed by both
+// in an aligned pair, every such frame agrees and scale_ratio is known and
+// at most max_scale_ratio; kDisagrees when a frame disagrees or scale_ratio
+// exceeds max_scale_ratio; else kInconclusive (nothing compared, or no pair
+// with two window scales: fewer than 1.5 windows of common frames). What the
+// verdict is worth depends on whose matches COLMAP reconstructed from: on
+// slamdb's own, COLMAP can inherit the same drift.
+//
 // Thread safety: pure functions on plain values.
 #pragma once
 
@@ -63,9 +84,15 @@ struct ColmapCheckOptions {
   double max_position_rel = 0.02;
   // Frames posed by both that a (model, map) alignment needs (at least 3).
   int min_common_frames = 5;
+  // Common frames per window of the window-scale comparison (at least 3).
+  int window_frames = 50;
+  // The whole comparison agrees only when the largest relative window scale
+  // over the smallest is at most this (>= 1).
+  double max_scale_ratio = 1.5;
 
   bool Check() const {
-    return max_rotation_deg > 0 && max_position_rel > 0 && min_common_frames >= 3;
+    return max_rotation_deg > 0 && max_position_rel > 0 && min_common_frames >= 3 &&
+           window_frames >= 3 && max_scale_ratio >= 1;
   }
 };
 
@@ -88,6 +115,15 @@ enum class ColmapVerdict {
 };
 // "agrees", "disagrees", "not_registered", "not_aligned", "not_posed".
 const char* ToString(ColmapVerdict verdict);
+
+// The verdict of a whole comparison (see the top of this header).
+enum class ColmapCheckVerdict {
+  kAgrees,
+  kDisagrees,
+  kInconclusive,
+};
+// "agrees", "disagrees", "inconclusive".
+const char* ToString(ColmapCheckVerdict verdict);
 
 // Median, mean and largest value of a set of non-negative errors.
 struct DisagreementStats {
@@ -129,6 +165,18 @@ struct FrameComparison {
   ColmapVerdict verdict = ColmapVerdict::kNotPosed;
 };
 
+// One window of common frames of an aligned (model, map) pair.
+struct ColmapWindowScale {
+  frame_t first_frame = kInvalidFrameId;
+  frame_t last_frame = kInvalidFrameId;
+  int frames = 0;
+  // slamdb units per COLMAP unit of the window's own fit; nullopt when the
+  // window is degenerate (its fit fails).
+  std::optional<double> scale;
+  // The pair's scale over the window's (see the top of this header).
+  std::optional<double> relative_scale;
+};
+
 // The alignment of one COLMAP model to one slamdb map.
 struct MapAlignment {
   map_t map_id = kInvalidMapId;
@@ -139,6 +187,11 @@ struct MapAlignment {
   // Over the common frames (not only the inliers) when aligned.
   std::optional<DisagreementStats> rotation_deg;
   std::optional<DisagreementStats> position_rel;
+  // Window scales over the common frames, in frame id order, when aligned.
+  std::vector<ColmapWindowScale> windows;
+  std::optional<double> min_relative_scale;
+  std::optional<double> max_relative_scale;
+  std::optional<double> scale_ratio;  // max / min; nullopt below 2 window scales.
 };
 
 struct ModelComparison {
@@ -170,6 +223,9 @@ struct ColmapCheckResult {
   int recovered_not_aligned = 0;
   int agree = 0;
   int disagree = 0;
+  // The largest scale_ratio of the aligned pairs; nullopt when none has one.
+  std::optional<double> scale_ratio;
+  ColmapCheckVerdict verdict = ColmapCheckVerdict::kInconclusive;
 };
 
 // Compares slamdb's frames (Database::ReadFrames(), every frame of the run)

@@ -308,6 +308,100 @@ TEST(ColmapCheckTest, FrameInTwoModelsUsesTheLargerAlignment) {
   EXPECT_EQ(r.models[0].alignments[0].common_frames, 6);
 }
 
+// Frames 0..n-1, all tracked in map 0, whose slamdb trajectory moves
+// `shrink` times less than the true one from frame `from` on (scale drift:
+// each stretch is consistent on its own); and COLMAP's model of the true
+// trajectory under ColmapFromSlamdb().
+struct DriftingRun {
+  std::vector<FrameRow> frames;
+  ColmapModel model;
+};
+DriftingRun MakeDriftingRun(int n, int from, double shrink) {
+  DriftingRun run;
+  const Eigen::Vector3d anchor = WorldFromCam(from).translation;
+  for (int i = 0; i < n; ++i) {
+    FrameRow f = MakeFrame(i, FrameStatus::kTracked);
+    Rigid3d world_from_cam = WorldFromCam(i);
+    if (i >= from) world_from_cam.translation = anchor + (world_from_cam.translation - anchor) / shrink;
+    f.cam_from_world = world_from_cam.Inverse();
+    run.frames.push_back(f);
+    run.model.images.push_back(ImageOf(f.image_path, i + 1, WorldFromCam(i), ColmapFromSlamdb()));
+  }
+  return run;
+}
+
+TEST(ColmapCheckTest, ConsistentScaleAgreesInEveryWindow) {
+  const DriftingRun run = MakeDriftingRun(200, 200, 1);
+  const ColmapCheckResult r = CompareWithColmap(run.frames, {{"mapped/0", run.model}}, {});
+  const MapAlignment& a = r.models.at(0).alignments.at(0);
+  ASSERT_EQ(a.windows.size(), 4u);
+  EXPECT_EQ(a.windows[1].first_frame, 50);
+  EXPECT_EQ(a.windows[1].last_frame, 99);
+  EXPECT_EQ(a.windows[1].frames, 50);
+  for (const ColmapWindowScale& w : a.windows) {
+    EXPECT_NEAR(*w.scale, 1 / 2.5, 1e-9);  // slamdb per COLMAP unit.
+    EXPECT_NEAR(*w.relative_scale, 1, 1e-9);
+  }
+  ASSERT_TRUE(r.scale_ratio.has_value());
+  EXPECT_NEAR(*r.scale_ratio, 1, 1e-9);
+  EXPECT_EQ(r.agree, 200);
+  EXPECT_EQ(r.verdict, ColmapCheckVerdict::kAgrees);
+}
+
+TEST(ColmapCheckTest, ScaleDriftIsSeenWhereEveryFrameAgrees) {
+  // slamdb moves 3x less from frame 100 on; with a loose position bound
+  // every frame agrees, the window scales do not.
+  const DriftingRun run = MakeDriftingRun(200, 100, 3);
+  ColmapCheckOptions options;
+  options.max_position_rel = 1;
+  const ColmapCheckResult r = CompareWithColmap(run.frames, {{"mapped/0", run.model}}, options);
+  EXPECT_EQ(r.agree, 200);
+  EXPECT_EQ(r.disagree, 0);
+  const MapAlignment& a = r.models.at(0).alignments.at(0);
+  ASSERT_EQ(a.windows.size(), 4u);
+  // Each window is one exact similarity: 2.5 before frame 100, 7.5 after
+  // (COLMAP per slamdb unit); the relative scale is above 1 where slamdb
+  // moves less.
+  EXPECT_NEAR(*a.windows[0].scale, 1 / 2.5, 1e-9);
+  EXPECT_NEAR(*a.windows[3].scale, 1 / 7.5, 1e-9);
+  EXPECT_NEAR(*a.windows[2].relative_scale / *a.windows[1].relative_scale, 3, 1e-9);
+  EXPECT_NEAR(*a.windows[0].relative_scale, a.slamdb_from_colmap->scale * 2.5, 1e-9);
+  EXPECT_NEAR(*a.scale_ratio, 3, 1e-9);
+  EXPECT_NEAR(*r.scale_ratio, 3, 1e-9);
+  EXPECT_EQ(r.verdict, ColmapCheckVerdict::kDisagrees);
+  // A bound above the drift lets it agree.
+  options.max_scale_ratio = 3.5;
+  EXPECT_EQ(CompareWithColmap(run.frames, {{"mapped/0", run.model}}, options).verdict,
+            ColmapCheckVerdict::kAgrees);
+}
+
+TEST(ColmapCheckTest, WindowsTakeAShortRemainderAndNeedTwo) {
+  // 120 common frames in windows of 50: 0-49 and 50-119 (20 < 25 joins).
+  DriftingRun run = MakeDriftingRun(120, 120, 1);
+  ColmapCheckResult r = CompareWithColmap(run.frames, {{"mapped/0", run.model}}, {});
+  const MapAlignment& a = r.models.at(0).alignments.at(0);
+  ASSERT_EQ(a.windows.size(), 2u);
+  EXPECT_EQ(a.windows[1].first_frame, 50);
+  EXPECT_EQ(a.windows[1].last_frame, 119);
+  EXPECT_EQ(a.windows[1].frames, 70);
+  EXPECT_EQ(r.verdict, ColmapCheckVerdict::kAgrees);
+  // 30 frames: one window, no ratio; every frame agrees, yet no verdict.
+  r = CompareWithColmap(MakeRun(), {{"mapped/0", MakeModel(ColmapFromSlamdb())}}, {});
+  EXPECT_EQ(r.models.at(0).alignments.at(0).windows.size(), 1u);
+  EXPECT_FALSE(r.scale_ratio.has_value());
+  EXPECT_EQ(r.agree, 24);
+  EXPECT_EQ(r.verdict, ColmapCheckVerdict::kInconclusive);
+  // A frame that disagrees decides without a ratio.
+  std::vector<FrameRow> frames = MakeRun();
+  Rigid3d moved = frames[10].cam_from_world->Inverse();
+  moved.translation += Eigen::Vector3d(0, 1, 0);
+  frames[10].cam_from_world = moved.Inverse();
+  r = CompareWithColmap(frames, {{"mapped/0", MakeModel(ColmapFromSlamdb())}}, {});
+  EXPECT_EQ(r.disagree, 1);
+  EXPECT_EQ(r.verdict, ColmapCheckVerdict::kDisagrees);
+  EXPECT_EQ(CompareWithColmap(MakeRun(), {}, {}).verdict, ColmapCheckVerdict::kInconclusive);
+}
+
 TEST(ColmapCheckTest, NoModels) {
   const ColmapCheckResult r = CompareWithColmap(MakeRun(), {}, {});
   EXPECT_EQ(r.only_slamdb.total(), 27);
@@ -324,6 +418,12 @@ TEST(ColmapCheckTest, PreconditionsAreChecked) {
   options.min_common_frames = 2;
   EXPECT_FALSE(options.Check());
   EXPECT_THROW(CompareWithColmap(MakeRun(), {}, options), CheckError);
+  options = ColmapCheckOptions();
+  options.window_frames = 2;
+  EXPECT_FALSE(options.Check());
+  options = ColmapCheckOptions();
+  options.max_scale_ratio = 0.9;
+  EXPECT_FALSE(options.Check());
 }
 
 TEST(ColmapCheckTest, Helpers) {
@@ -338,6 +438,7 @@ TEST(ColmapCheckTest, Helpers) {
   EXPECT_DOUBLE_EQ(ComputeDisagreementStats({5, 1, 3})->median, 3);
   EXPECT_FALSE(ComputeDisagreementStats({}).has_value());
   EXPECT_STREQ(ToString(ColmapVerdict::kNotRegistered), "not_registered");
+  EXPECT_STREQ(ToString(ColmapCheckVerdict::kInconclusive), "inconclusive");
 }
 
 }  // namespace
