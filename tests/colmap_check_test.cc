@@ -205,6 +205,10 @@ TEST_F(ColmapCheckToolTest, FullPipelineRunsColmapWithTheCalibration) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("COLMAP's own pipeline"));
   EXPECT_THAT(r.output, HasSubstr("  full/sparse/0 9 images"));
+  // The verdict rests on COLMAP's own features when they ran.
+  EXPECT_THAT(r.output, HasSubstr("\nrests on       colmap_full: COLMAP's own SIFT features"));
+  EXPECT_THAT(ReadFileToString(work + "/check.json"),
+              HasSubstr("\"check_verdict_features\": \"colmap_sift\",\n"));
   const std::string log = ReadFileToString(work + "/colmap.log");
   EXPECT_THAT(log, HasSubstr(" feature_extractor --database_path " + work + "/full"));
   EXPECT_THAT(log, HasSubstr("--image_path " + dataset + " --image_list_path "));
@@ -219,6 +223,52 @@ TEST_F(ColmapCheckToolTest, FullPipelineRunsColmapWithTheCalibration) {
   EXPECT_EQ(ReadFileToString(work + "/full/image_list.txt"),
             "images/0.png\nimages/1.png\nimages/2.png\nimages/3.png\nimages/4.png\n"
             "images/5.png\nimages/6.png\nimages/7.png\nimages/8.png\nimages/9.png\n");
+}
+
+TEST_F(ColmapCheckToolTest, FramesSelectWhatColmapGetsAndWhatIsCompared) {
+  std::string dataset;
+  const std::string db = MakeSmallRun(&dataset);
+  const std::string work = Path("work");
+  const std::string colmap = FakeColmapReturningSlamdbModel(work);
+  CommandResult r = RunCheck("--db " + db + " --work " + work + " --colmap " + colmap +
+                             " --frames 1:9");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::cout << r.output;
+  // Frames 1-9 (6 lost); the stand-in's model holds the 9 posed frames,
+  // frame 0 outside the selection.
+  EXPECT_EQ(ReadFileToString(work + "/mapped/image_list.txt"),
+            "images/1.png\nimages/2.png\nimages/3.png\nimages/4.png\nimages/5.png\n"
+            "images/6.png\nimages/7.png\nimages/8.png\nimages/9.png\n");
+  EXPECT_THAT(ReadFileToString(work + "/colmap.log"),
+              HasSubstr(" --image_list_path " + work + "/mapped"));
+  EXPECT_THAT(r.output, HasSubstr(": 9 of its 10 frames (--frames / --frame-step) (tracked 6, "
+                                  "recovered 2, lost 1,"));
+  EXPECT_THAT(r.output, HasSubstr("  mapped/0     9 images (1 not slamdb's); map 0: 8 posed"));
+  EXPECT_THAT(r.output, HasSubstr("  features     slamdb's own ORB keypoints and matches"));
+  EXPECT_THAT(r.output, HasSubstr("\nverdict        inconclusive (window scale not measured"));
+  EXPECT_THAT(r.output, HasSubstr("\nrests on       slamdb_matches: slamdb's own ORB"));
+  const std::string json = ReadFileToString(work + "/check.json");
+  EXPECT_THAT(json, HasSubstr("\"frame_range\": \"1:9\",\n  \"frame_step\": 1,\n"
+                              "  \"window_frames\": 50,\n  \"max_scale_ratio\": 1.5,\n"
+                              "  \"check_verdict\": \"inconclusive\",\n"
+                              "  \"check_verdict_from\": \"slamdb_matches\",\n"
+                              "  \"check_verdict_features\": \"slamdb_orb\",\n"));
+  EXPECT_THAT(json, HasSubstr("\"features\": \"slamdb_orb\","));
+  EXPECT_THAT(json, HasSubstr("\"windows\": [\n"));
+
+  // COLMAP's results for another selection are not reused.
+  r = RunCheck("--db " + db + " --work " + work + " --colmap " + colmap +
+               " --frames 2:9 --reuse");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(LastLine(r.output), kError + work + "/mapped/image_list.txt: lists other frames "
+                                "(made for another --frames / --frame-step? drop --reuse or "
+                                "pass --overwrite)\n");
+  r = RunCheck("--db " + db + " --work " + work + " --colmap " + colmap + " --frames 20:30");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.output, kError + db + ": no frame of the run in --frames 20:30\n");
+  EXPECT_EQ(RunCheck("--db " + db + " --work " + work + " --frames 5:3").exit_code, 2);
+  EXPECT_EQ(RunCheck("--db " + db + " --work " + work + " --frame-step 0").exit_code, 2);
+  EXPECT_EQ(RunCheck("--db " + db + " --work " + work + " --window-frames 2").exit_code, 2);
 }
 
 TEST_F(ColmapCheckToolTest, ErrorsAreOneLine) {

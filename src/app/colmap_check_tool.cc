@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <optional>
 #include <set>
 #include <sstream>
@@ -142,6 +143,66 @@ void PrepareWork(const std::string& work, bool reuse, bool overwrite) {
   }
 }
 
+// --frames FIRST:LAST and --frame-step K: the frames COLMAP reconstructs and
+// the check compares (every frame of the run by default).
+struct FrameSelection {
+  frame_t first = 0;
+  frame_t last = std::numeric_limits<frame_t>::max();
+  int step = 1;
+};
+
+// Parses --frames and --frame-step; throws UsageError.
+FrameSelection ParseFrameSelection(const std::optional<std::string>& frames, int step) {
+  FrameSelection selection;
+  if (step < 1) throw UsageError("--frame-step must be >= 1");
+  selection.step = step;
+  if (!frames) return selection;
+  const size_t colon = frames->find(':');
+  const std::optional<long long> first =
+      colon == std::string::npos ? std::nullopt : ParseInt(frames->substr(0, colon));
+  const std::optional<long long> last =
+      colon == std::string::npos ? std::nullopt : ParseInt(frames->substr(colon + 1));
+  if (!first || !last || *first < 0 || *last < *first) {
+    throw UsageError("--frames must be FIRST:LAST with 0 <= FIRST <= LAST, not '" + *frames +
+                     "'");
+  }
+  selection.first = *first;
+  selection.last = *last;
+  return selection;
+}
+
+// The frames of `frames` that `selection` keeps: ids FIRST..LAST, every
+// step-th from FIRST.
+std::vector<FrameRow> SelectFrames(const std::vector<FrameRow>& frames,
+                                   const FrameSelection& selection) {
+  std::vector<FrameRow> kept;
+  for (const FrameRow& f : frames) {
+    if (f.frame_id >= selection.first && f.frame_id <= selection.last &&
+        (f.frame_id - selection.first) % selection.step == 0) {
+      kept.push_back(f);
+    }
+  }
+  return kept;
+}
+
+// One image path a line: what the mapper and the feature extractor get.
+std::string ImageList(const std::vector<FrameRow>& frames) {
+  std::string list;
+  for (const FrameRow& f : frames) list += f.image_path + "\n";
+  return list;
+}
+
+// A reused step's folder must hold the image list of this selection.
+void CheckReusedImageList(const std::string& list_path, const std::vector<FrameRow>& frames) {
+  const std::string expected = ImageList(frames);
+  const std::string found = IsRegularFile(list_path) ? ReadFileToString(list_path) : "";
+  if (found != expected) {
+    throw InputError(list_path + ": " + (found.empty() ? "missing" : "lists other frames") +
+                     " (made for another --frames / --frame-step? drop --reuse or pass "
+                     "--overwrite)");
+  }
+}
+
 void ExportStep(const Database& db, const std::string& dir) {
   ColmapExportOptions options;
   options.scale_factor = RunConfigOf(db).features.scale_factor;
@@ -183,11 +244,17 @@ std::vector<std::string> MapperOptionFlags(const std::vector<std::string>& optio
   return flags;
 }
 
+// `image_list`: the file naming the images to reconstruct (every image of
+// the database when empty).
 void MapperStep(const ColmapRunner& colmap, const std::string& database,
                 const std::string& images, const std::vector<std::string>& extra_flags,
-                const std::string& out_dir) {
+                const std::string& out_dir, const std::string& image_list = "") {
   std::vector<std::string> args = {"--database_path", database, "--image_path", images,
                                    "--output_path", out_dir};
+  if (!image_list.empty()) {
+    args.push_back("--image_list_path");
+    args.push_back(image_list);
+  }
   args.insert(args.end(), kFixedCameraFlags.begin(), kFixedCameraFlags.end());
   args.insert(args.end(), extra_flags.begin(), extra_flags.end());
   try {
@@ -233,9 +300,7 @@ void FullPipelineStep(const ColmapRunner& colmap, const Database& db,
 
   ScopedOutput out(dir, ScopedOutput::Kind::kDirectory, /*overwrite=*/false);
   const std::string tmp = out.temp_path();
-  std::string list;
-  for (const FrameRow& f : frames) list += f.image_path + "\n";
-  WriteFileAtomically(tmp + "/image_list.txt", list);
+  WriteFileAtomically(tmp + "/image_list.txt", ImageList(frames));
   const std::string database = tmp + "/database.db";
   colmap.Run("feature_extractor",
              {"--database_path", database, "--image_path", images, "--image_list_path",
@@ -245,7 +310,7 @@ void FullPipelineStep(const ColmapRunner& colmap, const Database& db,
   colmap.Run("sequential_matcher",
              {"--database_path", database, "--SiftMatching.use_gpu", "0"});
   fs::create_directories(tmp + "/sparse");
-  MapperStep(colmap, database, images, mapper_flags, tmp + "/sparse");
+  MapperStep(colmap, database, images, mapper_flags, tmp + "/sparse", tmp + "/image_list.txt");
   out.Commit();
 }
 
@@ -273,11 +338,79 @@ std::vector<NamedColmapModel> ReadModels(const std::string& dir, const std::stri
 struct Reconstruction {
   std::string name;         // "slamdb_matches" or "colmap_full".
   std::string description;  // For the table.
+  // Whose features and matches COLMAP reconstructed from, for the JSON
+  // ("slamdb_orb" | "colmap_sift") and the table.
+  std::string features;
+  std::string features_text;
   std::string path;         // Where the models are.
   std::optional<double> colmap_s;
   std::vector<NamedColmapModel> models;
   ColmapCheckResult result;
 };
+
+// What both COLMAP steps need.
+struct StepInputs {
+  const ColmapRunner& colmap;
+  const std::string& images;
+  const std::vector<std::string>& mapper_flags;
+  const std::vector<FrameRow>& frames;  // The selected frames.
+  bool whole_run;                       // No frame left out by the selection.
+  bool reuse;
+};
+
+// `colmap mapper` on the export's database (slamdb's matches) into `dir`,
+// only the selected frames' images (dir/image_list.txt).
+Reconstruction SlamdbMatchesReconstruction(const StepInputs& in, const std::string& database,
+                                           const std::string& dir) {
+  Reconstruction rec;
+  rec.name = "slamdb_matches";
+  rec.description = "colmap mapper on slamdb's features and matches";
+  rec.features = "slamdb_orb";
+  rec.features_text =
+      "slamdb's own ORB keypoints and matches, imported into COLMAP, which only triangulates "
+      "and bundle-adjusts them: a drift they carry can show in COLMAP's model too";
+  rec.path = dir;
+  if (in.reuse && IsDirectory(dir)) {
+    // A folder made before the image list existed holds the whole run.
+    if (!(in.whole_run && !PathExists(dir + "/image_list.txt"))) {
+      CheckReusedImageList(dir + "/image_list.txt", in.frames);
+    }
+  } else {
+    Progress("running colmap mapper on slamdb's matches (log: " + in.colmap.log_path() + ")");
+    const Timer timer;
+    ScopedOutput out(dir, ScopedOutput::Kind::kDirectory, /*overwrite=*/false);
+    WriteFileAtomically(out.temp_path() + "/image_list.txt", ImageList(in.frames));
+    MapperStep(in.colmap, database, in.images, in.mapper_flags, out.temp_path(),
+               out.temp_path() + "/image_list.txt");
+    out.Commit();
+    rec.colmap_s = timer.ElapsedSeconds();
+  }
+  rec.models = ReadModels(dir, "mapped", in.colmap.log_path());
+  return rec;
+}
+
+// COLMAP's own pipeline on the selected frames' images into `dir`.
+Reconstruction FullPipelineReconstruction(const StepInputs& in, const Database& db,
+                                          const std::string& dir) {
+  Reconstruction rec;
+  rec.name = "colmap_full";
+  rec.description = "COLMAP's own pipeline: SIFT, sequential matching, mapper (calibrated camera)";
+  rec.features = "colmap_sift";
+  rec.features_text =
+      "COLMAP's own SIFT features and sequential matches, independent of slamdb's";
+  rec.path = dir + "/sparse";
+  if (in.reuse && IsDirectory(dir)) {
+    CheckReusedImageList(dir + "/image_list.txt", in.frames);
+  } else {
+    Progress("running COLMAP's own pipeline on " + in.images + " (log: " + in.colmap.log_path() +
+             ")");
+    const Timer timer;
+    FullPipelineStep(in.colmap, db, in.frames, in.images, in.mapper_flags, dir);
+    rec.colmap_s = timer.ElapsedSeconds();
+  }
+  rec.models = ReadModels(rec.path, "full/sparse", in.colmap.log_path());
+  return rec;
+}
 
 template <typename F>
 std::optional<double> Get(const std::optional<DisagreementStats>& s, F f) {
@@ -307,8 +440,78 @@ void WriteStats(JsonWriter* w, const char* key, const std::optional<Disagreement
   w->EndObject();
 }
 
+// The reconstruction the check's verdict rests on: COLMAP's own pipeline when
+// it ran (its features are independent of slamdb's), else the mapper on
+// slamdb's matches.
+const Reconstruction& DecidingReconstruction(const std::vector<Reconstruction>& reconstructions) {
+  for (const Reconstruction& rec : reconstructions) {
+    if (rec.features == "colmap_sift") return rec;
+  }
+  return reconstructions.front();
+}
+
+// "disagrees: 2 frames disagree, window scale max/min 3.1 > 1.5" and so on.
+std::string VerdictText(const ColmapCheckResult& r, const ColmapCheckOptions& options) {
+  std::string text = ToString(r.verdict);
+  std::vector<std::string> why;
+  if (r.disagree > 0) why.push_back(std::to_string(r.disagree) + " of " +
+                                    std::to_string(r.agree + r.disagree) + " frames disagree");
+  if (r.agree + r.disagree == 0) why.push_back("no frame posed by both in an aligned model");
+  const std::string bound = FormatOptional("%g", options.max_scale_ratio);
+  if (!r.scale_ratio) {
+    why.push_back("window scale not measured: no model and map with 2 windows of " +
+                  std::to_string(options.window_frames) + " common frames");
+  } else {
+    why.push_back("window scale max/min " + FormatOptional("%.3g", r.scale_ratio) +
+                  (*r.scale_ratio > options.max_scale_ratio ? " > " : " <= ") + bound);
+  }
+  if (r.verdict == ColmapCheckVerdict::kAgrees) {
+    why.insert(why.begin(), "every frame posed by both agrees");
+  }
+  std::string joined;
+  for (const std::string& w : why) joined += (joined.empty() ? "" : ", ") + w;
+  return text + " (" + joined + ")";
+}
+
+void WriteWindowScales(JsonWriter* w, const MapAlignment& a) {
+  w->Key("windows").BeginArray();
+  for (const ColmapWindowScale& window : a.windows) {
+    w->BeginObject();
+    w->Field("first_frame", window.first_frame);
+    w->Field("last_frame", window.last_frame);
+    w->Field("frames", window.frames);
+    w->Field("scale", window.scale);
+    w->Field("relative_scale", window.relative_scale);
+    w->EndObject();
+  }
+  w->EndArray();
+  w->Field("min_relative_scale", a.min_relative_scale);
+  w->Field("max_relative_scale", a.max_relative_scale);
+  w->Field("scale_ratio", a.scale_ratio);
+}
+
+// The selection, the window-scale bound and the verdict with what it rests on.
+void WriteCheckFields(JsonWriter* w, const FrameSelection& selection,
+                      const ColmapCheckOptions& options,
+                      const std::vector<Reconstruction>& reconstructions) {
+  w->Key("frame_range");
+  if (selection.first == 0 && selection.last == std::numeric_limits<frame_t>::max()) {
+    w->Null();
+  } else {
+    w->Value(std::to_string(selection.first) + ":" + std::to_string(selection.last));
+  }
+  w->Field("frame_step", selection.step);
+  w->Field("window_frames", options.window_frames);
+  w->Field("max_scale_ratio", options.max_scale_ratio);
+  const Reconstruction& deciding = DecidingReconstruction(reconstructions);
+  w->Field("check_verdict", ToString(deciding.result.verdict));
+  w->Field("check_verdict_from", deciding.name);
+  w->Field("check_verdict_features", deciding.features);
+}
+
 std::string JsonReport(const std::string& db_path, const std::string& images,
-                       const std::string& work, const ColmapCheckOptions& options,
+                       const std::string& work, const FrameSelection& selection,
+                       const ColmapCheckOptions& options,
                        const std::vector<std::string>& mapper_options, int maps,
                        const std::vector<Reconstruction>& reconstructions) {
   JsonWriter w;
@@ -319,6 +522,7 @@ std::string JsonReport(const std::string& db_path, const std::string& images,
   w.Field("max_rotation_deg", options.max_rotation_deg);
   w.Field("max_position_rel", options.max_position_rel);
   w.Field("min_common_frames", options.min_common_frames);
+  WriteCheckFields(&w, selection, options, reconstructions);
   w.Key("mapper_options").BeginArray();
   for (const std::string& o : mapper_options) w.Value(o);
   w.EndArray();
@@ -334,6 +538,7 @@ std::string JsonReport(const std::string& db_path, const std::string& images,
     const ColmapCheckResult& r = rec.result;
     w.BeginObject();
     w.Field("name", rec.name);
+    w.Field("features", rec.features);
     w.Field("path", rec.path);
     w.Field("colmap_s", rec.colmap_s);
     w.Field("registered", r.colmap_registered);
@@ -362,6 +567,7 @@ std::string JsonReport(const std::string& db_path, const std::string& images,
         w.Field("rotation_max_deg", Get(a.rotation_deg, [](auto& s) { return s.max; }));
         w.Field("position_rel_median", Get(a.position_rel, [](auto& s) { return s.median; }));
         w.Field("position_rel_max", Get(a.position_rel, [](auto& s) { return s.max; }));
+        WriteWindowScales(&w, a);
         w.EndObject();
       }
       w.EndArray();
@@ -393,6 +599,8 @@ std::string JsonReport(const std::string& db_path, const std::string& images,
     WriteStats(&w, "position_rel", r.position_rel);
     w.Field("agree", r.agree);
     w.Field("disagree", r.disagree);
+    w.Field("scale_ratio", r.scale_ratio);
+    w.Field("check_verdict", ToString(r.verdict));
     w.Key("recovered").BeginObject();
     w.Field("total", r.slamdb.recovered);
     w.Field("agrees", r.recovered_agree);
@@ -433,110 +641,153 @@ std::string JsonReport(const std::string& db_path, const std::string& images,
   return w.str() + "\n";
 }
 
-std::string TableReport(const std::string& db_path, const std::string& images,
-                        const std::string& work, const ColmapCheckOptions& options, int maps,
-                        const std::vector<Reconstruction>& reconstructions) {
-  std::ostringstream s;
-  char buf[512];
-  const auto row = [&s, &buf](const char* label, const std::string& text) {
-    std::snprintf(buf, sizeof(buf), "%-14s ", label);
-    s << buf << text << "\n";
-  };
-  const StatusCounts& all = reconstructions.front().result.slamdb;
-  row("database", db_path + ": " + std::to_string(all.total()) + " frames (tracked " +
-                      std::to_string(all.tracked) + ", recovered " + std::to_string(all.recovered) +
-                      ", lost " + std::to_string(all.lost) + ", unrecoverable " +
-                      std::to_string(all.unrecoverable) + "), " + std::to_string(maps) +
-                      (maps == 1 ? " map" : " maps"));
-  row("images", images);
-  row("work", work + " (COLMAP's output in " + work + "/colmap.log, this report as JSON in " +
-                  work + "/check.json)");
-  row("alignment", "Sim(3) from COLMAP to slamdb per COLMAP model and slamdb map: rotation "
-                   "from the orientations, scale and offset from the camera centres, refitted "
-                   "on the frames that agree");
-  row("disagrees", "rotation > " + FormatOptional("%g", options.max_rotation_deg) + " deg or position > " +
-                       FormatOptional("%g", 100 * options.max_position_rel) +
-                       " % of the slamdb map's trajectory length");
-  for (const Reconstruction& rec : reconstructions) {
-    const ColmapCheckResult& r = rec.result;
-    s << "\n" << rec.description << " (" << rec.path;
-    if (rec.colmap_s) {
-      s << ", COLMAP " << FormatOptional("%.1f", rec.colmap_s) << " s";
-    } else {
-      s << ", reused";
-    }
-    s << ")\n";
-    for (const ModelComparison& m : r.models) {
-      std::string text = std::to_string(m.images) + " images";
-      if (m.unknown_images > 0) text += " (" + std::to_string(m.unknown_images) + " not slamdb's)";
-      for (const MapAlignment& a : m.alignments) {
-        text += "; map " + std::to_string(a.map_id) + ": " + std::to_string(a.common_frames) +
-                " posed by both, ";
-        if (a.slamdb_from_colmap) {
-          text += "aligned on " + std::to_string(a.inliers) + ", scale " +
-                  FormatOptional("%.6g", a.slamdb_from_colmap->scale) + ", trajectory length " +
-                  FormatOptional("%.4g", a.trajectory_length);
-        } else {
-          text += "not aligned";
-        }
+// A table row: the label in a column of its own, then the text.
+void Row(std::ostringstream* s, const std::string& label, const std::string& text) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%-14s ", label.c_str());
+  *s << buf << text << "\n";
+}
+
+// The models with their alignments, and the window scales of each aligned pair.
+void ModelRows(std::ostringstream* s, const ColmapCheckResult& r) {
+  for (const ModelComparison& m : r.models) {
+    std::string text = std::to_string(m.images) + " images";
+    if (m.unknown_images > 0) text += " (" + std::to_string(m.unknown_images) + " not slamdb's)";
+    for (const MapAlignment& a : m.alignments) {
+      text += "; map " + std::to_string(a.map_id) + ": " + std::to_string(a.common_frames) +
+              " posed by both, ";
+      if (a.slamdb_from_colmap) {
+        text += "aligned on " + std::to_string(a.inliers) + ", scale " +
+                FormatOptional("%.6g", a.slamdb_from_colmap->scale) + ", trajectory length " +
+                FormatOptional("%.4g", a.trajectory_length);
+      } else {
+        text += "not aligned";
       }
-      row(("  " + m.name).c_str(), text);
     }
-    row("  registered",
-        "both " + std::to_string(r.both.total()) + " (tracked " + std::to_string(r.both.tracked) +
-            ", recovered " + std::to_string(r.both.recovered) + "), only slamdb " +
-            std::to_string(r.only_slamdb.total()) + " (tracked " +
-            std::to_string(r.only_slamdb.tracked) + ", recovered " +
-            std::to_string(r.only_slamdb.recovered) + "), only COLMAP " +
-            std::to_string(r.only_colmap.total()) + " (lost " + std::to_string(r.only_colmap.lost) +
-            ", unrecoverable " + std::to_string(r.only_colmap.unrecoverable) + "), neither " +
-            std::to_string(r.neither.total()));
-    const std::vector<frame_t> only_slamdb = FramesWhere(r, true, false);
-    const std::vector<frame_t> only_colmap = FramesWhere(r, false, true);
-    if (!only_slamdb.empty()) row("  only slamdb", "frames " + FormatIdRanges(only_slamdb));
-    if (!only_colmap.empty()) row("  only COLMAP", "frames " + FormatIdRanges(only_colmap));
-    if (r.rotation_deg) {
-      row("  rotation", "median " + FormatOptional("%.3f", r.rotation_deg->median) + " deg, max " +
-                            FormatOptional("%.3f", r.rotation_deg->max) + " deg (" +
-                            std::to_string(r.rotation_deg->count) + " frames)");
-      row("  position", "median " + FormatOptional("%.4g", r.position->median) + ", max " +
-                            FormatOptional("%.4g", r.position->max) + " (slamdb units); median " +
-                            FormatOptional("%.3f", 100 * r.position_rel->median) + " %, max " +
-                            FormatOptional("%.3f", 100 * r.position_rel->max) +
-                            " % of the trajectory length");
-    } else {
-      row("  disagreement", "n/a (no frame posed by both in an aligned model)");
-    }
-    row("  verdicts", std::to_string(r.agree) + " agree, " + std::to_string(r.disagree) +
-                          " disagree; recovered " + std::to_string(r.slamdb.recovered) + ": " +
-                          std::to_string(r.recovered_agree) + " agree, " +
-                          std::to_string(r.recovered_disagree) + " disagree, " +
-                          std::to_string(r.recovered_not_registered) +
-                          " not registered by COLMAP, " +
-                          std::to_string(r.recovered_not_aligned) + " not aligned");
-    // Every recovered frame, and every other frame that disagrees.
-    bool header = false;
-    for (const FrameComparison& c : r.frames) {
-      if (c.status != FrameStatus::kRecovered && c.verdict != ColmapVerdict::kDisagrees) continue;
-      if (!header) {
-        std::snprintf(buf, sizeof(buf), "  %7s  %-10s %4s  %-12s %9s %11s %8s  %s\n", "frame",
-                      "status", "map", "model", "rot_deg", "position", "pos_%", "verdict");
-        s << "\n" << buf;
-        header = true;
+    Row(s, "  " + m.name, text);
+    for (const MapAlignment& a : m.alignments) {
+      if (a.windows.empty()) continue;
+      std::string w;
+      for (const ColmapWindowScale& window : a.windows) {
+        w += (w.empty() ? "" : ", ") + std::to_string(window.first_frame) + "-" +
+             std::to_string(window.last_frame) + " " +
+             FormatOptional("%.3f", window.relative_scale);
       }
-      const std::string model = c.model_index < 0 ? "-" : r.models[c.model_index].name;
-      const std::string map = c.map_id == kInvalidMapId ? "-" : std::to_string(c.map_id);
-      std::snprintf(buf, sizeof(buf), "  %7lld  %-10s %4s  %-12s %9s %11s %8s  %s\n",
-                    static_cast<long long>(c.frame_id), ToString(c.status), map.c_str(),
-                    model.c_str(), FormatOptional("%.3f", c.rotation_deg).c_str(),
-                    FormatOptional("%.4g", c.position).c_str(),
-                    FormatOptional("%.3f", c.position_rel ? std::optional<double>(100 * *c.position_rel)
-                                               : std::nullopt)
-                        .c_str(),
-                    ToString(c.verdict));
-      s << buf;
+      Row(s, "  window scale", "map " + std::to_string(a.map_id) + " (slamdb onto COLMAP, " +
+                                   "relative to the global scale): " + w + "; max/min " +
+                                   FormatOptional("%.3f", a.scale_ratio));
     }
   }
+}
+
+// Every recovered frame, and every other frame that disagrees.
+void FrameRows(std::ostringstream* s, const ColmapCheckResult& r) {
+  char buf[512];
+  bool header = false;
+  for (const FrameComparison& c : r.frames) {
+    if (c.status != FrameStatus::kRecovered && c.verdict != ColmapVerdict::kDisagrees) continue;
+    if (!header) {
+      std::snprintf(buf, sizeof(buf), "  %7s  %-10s %4s  %-12s %9s %11s %8s  %s\n", "frame",
+                    "status", "map", "model", "rot_deg", "position", "pos_%", "verdict");
+      *s << "\n" << buf;
+      header = true;
+    }
+    const std::string model = c.model_index < 0 ? "-" : r.models[c.model_index].name;
+    const std::string map = c.map_id == kInvalidMapId ? "-" : std::to_string(c.map_id);
+    const std::optional<double> percent =
+        c.position_rel ? std::optional<double>(100 * *c.position_rel) : std::nullopt;
+    std::snprintf(buf, sizeof(buf), "  %7lld  %-10s %4s  %-12s %9s %11s %8s  %s\n",
+                  static_cast<long long>(c.frame_id), ToString(c.status), map.c_str(),
+                  model.c_str(), FormatOptional("%.3f", c.rotation_deg).c_str(),
+                  FormatOptional("%.4g", c.position).c_str(),
+                  FormatOptional("%.3f", percent).c_str(), ToString(c.verdict));
+    *s << buf;
+  }
+}
+
+// One reconstruction's part of the table.
+void ReconstructionRows(std::ostringstream* s, const Reconstruction& rec,
+                        const ColmapCheckOptions& options) {
+  const ColmapCheckResult& r = rec.result;
+  *s << "\n" << rec.description << " (" << rec.path;
+  if (rec.colmap_s) {
+    *s << ", COLMAP " << FormatOptional("%.1f", rec.colmap_s) << " s";
+  } else {
+    *s << ", reused";
+  }
+  *s << ")\n";
+  Row(s, "  features", rec.features_text);
+  ModelRows(s, r);
+  Row(s, "  registered",
+      "both " + std::to_string(r.both.total()) + " (tracked " + std::to_string(r.both.tracked) +
+          ", recovered " + std::to_string(r.both.recovered) + "), only slamdb " +
+          std::to_string(r.only_slamdb.total()) + " (tracked " +
+          std::to_string(r.only_slamdb.tracked) + ", recovered " +
+          std::to_string(r.only_slamdb.recovered) + "), only COLMAP " +
+          std::to_string(r.only_colmap.total()) + " (lost " + std::to_string(r.only_colmap.lost) +
+          ", unrecoverable " + std::to_string(r.only_colmap.unrecoverable) + "), neither " +
+          std::to_string(r.neither.total()));
+  const std::vector<frame_t> only_slamdb = FramesWhere(r, true, false);
+  const std::vector<frame_t> only_colmap = FramesWhere(r, false, true);
+  if (!only_slamdb.empty()) Row(s, "  only slamdb", "frames " + FormatIdRanges(only_slamdb));
+  if (!only_colmap.empty()) Row(s, "  only COLMAP", "frames " + FormatIdRanges(only_colmap));
+  if (r.rotation_deg) {
+    Row(s, "  rotation", "median " + FormatOptional("%.3f", r.rotation_deg->median) +
+                             " deg, max " + FormatOptional("%.3f", r.rotation_deg->max) +
+                             " deg (" + std::to_string(r.rotation_deg->count) + " frames)");
+    Row(s, "  position", "median " + FormatOptional("%.4g", r.position->median) + ", max " +
+                             FormatOptional("%.4g", r.position->max) + " (slamdb units); median " +
+                             FormatOptional("%.3f", 100 * r.position_rel->median) + " %, max " +
+                             FormatOptional("%.3f", 100 * r.position_rel->max) +
+                             " % of the trajectory length");
+  } else {
+    Row(s, "  disagreement", "n/a (no frame posed by both in an aligned model)");
+  }
+  Row(s, "  verdicts", std::to_string(r.agree) + " agree, " + std::to_string(r.disagree) +
+                           " disagree; recovered " + std::to_string(r.slamdb.recovered) + ": " +
+                           std::to_string(r.recovered_agree) + " agree, " +
+                           std::to_string(r.recovered_disagree) + " disagree, " +
+                           std::to_string(r.recovered_not_registered) +
+                           " not registered by COLMAP, " +
+                           std::to_string(r.recovered_not_aligned) + " not aligned");
+  Row(s, "  verdict", VerdictText(r, options));
+  FrameRows(s, r);
+}
+
+std::string TableReport(const std::string& db_path, const std::string& images,
+                        const std::string& work, const ColmapCheckOptions& options, int maps,
+                        int run_frames, const std::vector<Reconstruction>& reconstructions) {
+  std::ostringstream s;
+  const StatusCounts& all = reconstructions.front().result.slamdb;
+  const std::string compared =
+      all.total() == run_frames
+          ? std::to_string(all.total()) + " frames"
+          : std::to_string(all.total()) + " of its " + std::to_string(run_frames) +
+                " frames (--frames / --frame-step)";
+  Row(&s, "database", db_path + ": " + compared + " (tracked " + std::to_string(all.tracked) +
+                          ", recovered " + std::to_string(all.recovered) + ", lost " +
+                          std::to_string(all.lost) + ", unrecoverable " +
+                          std::to_string(all.unrecoverable) + "), " + std::to_string(maps) +
+                          (maps == 1 ? " map" : " maps"));
+  Row(&s, "images", images);
+  Row(&s, "work", work + " (COLMAP's output in " + work + "/colmap.log, this report as JSON in " +
+                      work + "/check.json)");
+  Row(&s, "alignment", "Sim(3) from COLMAP to slamdb per COLMAP model and slamdb map: rotation "
+                       "from the orientations, scale and offset from the camera centres, "
+                       "refitted on the frames that agree");
+  Row(&s, "disagrees", "rotation > " + FormatOptional("%g", options.max_rotation_deg) +
+                           " deg or position > " +
+                           FormatOptional("%g", 100 * options.max_position_rel) +
+                           " % of the slamdb map's trajectory length");
+  Row(&s, "window scale", "the same fit per window of " + std::to_string(options.window_frames) +
+                              " frames posed by both; the check agrees when every frame agrees "
+                              "and max/min <= " +
+                              FormatOptional("%g", options.max_scale_ratio));
+  for (const Reconstruction& rec : reconstructions) ReconstructionRows(&s, rec, options);
+  const Reconstruction& deciding = DecidingReconstruction(reconstructions);
+  s << "\n";
+  Row(&s, "verdict", VerdictText(deciding.result, options));
+  Row(&s, "rests on", deciding.name + ": " + deciding.features_text);
   return s.str();
 }
 
@@ -549,8 +800,11 @@ int RunSlamdbColmapCheck(int argc, char** argv) {
                    "exports the run into WORK/export, runs colmap mapper on slamdb's own "
                    "features and matches and, with --full-pipeline, COLMAP's own SIFT pipeline; "
                    "aligns each COLMAP model to each slamdb map by Sim(3) and reports the frames "
-                   "registered by each and a verdict per recovered frame. COLMAP's output goes "
-                   "to WORK/colmap.log.");
+                   "registered by each, a verdict per recovered frame, the scale of slamdb's "
+                   "trajectory onto COLMAP's per window of frames, and a verdict of the whole "
+                   "check with whose features it rests on (COLMAP's own SIFT with "
+                   "--full-pipeline, else slamdb's matches). COLMAP's output goes to "
+                   "WORK/colmap.log.");
     args.AddOption("db", "database of a slamdb run (not changed)");
     args.AddOption("work",
                    "folder for COLMAP's files: export/, mapped/N, full/, colmap.log, check.json "
@@ -569,6 +823,16 @@ int RunSlamdbColmapCheck(int argc, char** argv) {
                    "the trajectory length of its slamdb map (0.02)");
     args.AddOption("min-common-frames",
                    "frames posed by both that aligning a COLMAP model to a slamdb map needs (5)");
+    args.AddOption("frames",
+                   "only frames FIRST:LAST of the run go to COLMAP and into the comparison "
+                   "(default: every frame)");
+    args.AddOption("frame-step", "only every K-th frame from FIRST (1)");
+    args.AddOption("window-frames",
+                   "frames posed by both per window of the window-scale comparison (50)");
+    args.AddOption("max-scale-ratio",
+                   "the check agrees only when the largest window scale (slamdb's trajectory "
+                   "onto COLMAP's, relative to the global scale) over the smallest is at most "
+                   "this (1.5)");
     args.AddOption("mapper-option",
                    "NAME=VALUE passed to every colmap mapper as --NAME VALUE, repeatable (e.g. "
                    "Mapper.init_max_forward_motion=1 for a car driving forward)");
@@ -584,10 +848,15 @@ int RunSlamdbColmapCheck(int argc, char** argv) {
     options.max_rotation_deg = args.GetDouble("max-rotation-deg", options.max_rotation_deg);
     options.max_position_rel = args.GetDouble("max-position-rel", options.max_position_rel);
     options.min_common_frames = args.GetInt("min-common-frames", options.min_common_frames);
+    options.window_frames = args.GetInt("window-frames", options.window_frames);
+    options.max_scale_ratio = args.GetDouble("max-scale-ratio", options.max_scale_ratio);
     if (!options.Check()) {
       throw UsageError(
-          "--max-rotation-deg and --max-position-rel must be > 0, --min-common-frames >= 3");
+          "--max-rotation-deg and --max-position-rel must be > 0, --min-common-frames >= 3, "
+          "--window-frames >= 3, --max-scale-ratio >= 1");
     }
+    const FrameSelection selection =
+        ParseFrameSelection(args.GetOptional("frames"), args.GetInt("frame-step", 1));
 
     // Every input is checked before anything is written.
     const Database db(args.Get("db"), Database::Mode::kReadOnly);
@@ -597,6 +866,10 @@ int RunSlamdbColmapCheck(int argc, char** argv) {
       throw InputError(db.path() + ": holds " + std::to_string(db.run_id()) +
                        " runs (made by slamdb_run --map); the check takes a "
                        "database of one run");
+    }
+    const std::vector<FrameRow> selected = SelectFrames(frames, selection);
+    if (selected.empty()) {
+      throw InputError(db.path() + ": no frame of the run in --frames " + args.Get("frames"));
     }
     std::string images;
     if (const std::optional<std::string> given = args.GetOptional("images")) {
@@ -613,7 +886,7 @@ int RunSlamdbColmapCheck(int argc, char** argv) {
     if (!video.empty() && !IsRegularFile(video)) throw InputError(video + ": no such file");
     if (video.empty()) {
       if (!IsDirectory(images)) throw InputError(images + ": no such folder");
-      for (const FrameRow& f : frames) {
+      for (const FrameRow& f : selected) {
         if (!IsRegularFile(JoinPath(images, f.image_path))) {
           throw InputError(images + ": no image " + f.image_path + " (frame " +
                            std::to_string(f.frame_id) + "); --images must be the run's dataset");
@@ -639,57 +912,32 @@ int RunSlamdbColmapCheck(int argc, char** argv) {
     const int maps = static_cast<int>(db.ReadMaps().size());
 
     std::vector<Reconstruction> reconstructions;
-    {
-      const std::string export_dir = work + "/export";
-      if (reuse && IsDirectory(export_dir)) {
-        CheckReusedExport(export_dir + "/database.db", frames, db.path());
-      } else {
-        Progress("exporting the run to " + export_dir);
-        ExportStep(db, export_dir);
-      }
-      Reconstruction rec;
-      rec.name = "slamdb_matches";
-      rec.description = "colmap mapper on slamdb's features and matches";
-      rec.path = work + "/mapped";
-      if (!(reuse && IsDirectory(rec.path))) {
-        Progress("running colmap mapper on slamdb's matches (log: " + runner.log_path() + ")");
-        const Timer timer;
-        ScopedOutput out(rec.path, ScopedOutput::Kind::kDirectory, /*overwrite=*/false);
-        MapperStep(runner, export_dir + "/database.db", images, mapper_flags, out.temp_path());
-        out.Commit();
-        rec.colmap_s = timer.ElapsedSeconds();
-      }
-      rec.models = ReadModels(rec.path, "mapped", runner.log_path());
-      reconstructions.push_back(std::move(rec));
+    const std::string export_dir = work + "/export";
+    if (reuse && IsDirectory(export_dir)) {
+      CheckReusedExport(export_dir + "/database.db", frames, db.path());
+    } else {
+      Progress("exporting the run to " + export_dir);
+      ExportStep(db, export_dir);
     }
+    const StepInputs inputs{runner, images, mapper_flags, selected,
+                            selected.size() == frames.size(), reuse};
+    reconstructions.push_back(SlamdbMatchesReconstruction(inputs, export_dir + "/database.db",
+                                                          work + "/mapped"));
     if (args.Has("full-pipeline")) {
-      Reconstruction rec;
-      rec.name = "colmap_full";
-      rec.description =
-          "COLMAP's own pipeline: SIFT, sequential matching, mapper (calibrated camera)";
-      const std::string dir = work + "/full";
-      rec.path = dir + "/sparse";
-      if (!(reuse && IsDirectory(dir))) {
-        Progress("running COLMAP's own pipeline on " + images + " (log: " + runner.log_path() +
-                 ")");
-        const Timer timer;
-        FullPipelineStep(runner, db, frames, images, mapper_flags, dir);
-        rec.colmap_s = timer.ElapsedSeconds();
-      }
-      rec.models = ReadModels(rec.path, "full/sparse", runner.log_path());
-      reconstructions.push_back(std::move(rec));
+      reconstructions.push_back(FullPipelineReconstruction(inputs, db, work + "/full"));
     }
     for (Reconstruction& rec : reconstructions) {
-      rec.result = CompareWithColmap(frames, rec.models, options);
+      rec.result = CompareWithColmap(selected, rec.models, options);
     }
 
     const std::string json =
-        JsonReport(db.path(), images, work, options, args.GetAll("mapper-option"), maps,
+        JsonReport(db.path(), images, work, selection, options, args.GetAll("mapper-option"), maps,
                    reconstructions);
     WriteFileAtomically(work + "/check.json", json);
     std::cout << (args.Has("json")
                       ? json
-                      : TableReport(db.path(), images, work, options, maps, reconstructions));
+                      : TableReport(db.path(), images, work, options, maps,
+                                    static_cast<int>(frames.size()), reconstructions));
     return 0;
   });
 }
