@@ -509,6 +509,110 @@ void WriteCheckFields(JsonWriter* w, const FrameSelection& selection,
   w->Field("check_verdict_features", deciding.features);
 }
 
+// One reconstruction's part of the JSON (see the header).
+void WriteReconstruction(JsonWriter* w, const Reconstruction& rec) {
+  const ColmapCheckResult& r = rec.result;
+  w->BeginObject();
+  w->Field("name", rec.name);
+  w->Field("features", rec.features);
+  w->Field("path", rec.path);
+  w->Field("colmap_s", rec.colmap_s);
+  w->Field("registered", r.colmap_registered);
+  w->Field("unknown_images", r.unknown_images);
+  w->Key("models").BeginArray();
+  for (const ModelComparison& m : r.models) {
+    w->BeginObject();
+    w->Field("path", m.name);
+    w->Field("images", m.images);
+    w->Field("unknown_images", m.unknown_images);
+    w->Field("slamdb_unposed", m.slamdb_unposed);
+    w->Key("alignments").BeginArray();
+    for (const MapAlignment& a : m.alignments) {
+      w->BeginObject();
+      w->Field("map_id", a.map_id);
+      w->Field("common_frames", a.common_frames);
+      w->Field("inliers", a.inliers);
+      w->Field("trajectory_length", a.trajectory_length);
+      w->Key("scale");
+      if (a.slamdb_from_colmap) {
+        w->Value(a.slamdb_from_colmap->scale);
+      } else {
+        w->Null();
+      }
+      w->Field("rotation_median_deg", Get(a.rotation_deg, [](auto& s) { return s.median; }));
+      w->Field("rotation_max_deg", Get(a.rotation_deg, [](auto& s) { return s.max; }));
+      w->Field("position_rel_median", Get(a.position_rel, [](auto& s) { return s.median; }));
+      w->Field("position_rel_max", Get(a.position_rel, [](auto& s) { return s.max; }));
+      WriteWindowScales(w, a);
+      w->EndObject();
+    }
+    w->EndArray();
+    w->EndObject();
+  }
+  w->EndArray();
+  const auto posed_counts = [w](const char* key, const StatusCounts& c) {
+    w->Key(key).BeginObject();
+    w->Field("total", c.total());
+    w->Field("tracked", c.tracked);
+    w->Field("recovered", c.recovered);
+    w->EndObject();
+  };
+  const auto unposed_counts = [w](const char* key, const StatusCounts& c) {
+    w->Key(key).BeginObject();
+    w->Field("total", c.total());
+    w->Field("lost", c.lost);
+    w->Field("unrecoverable", c.unrecoverable);
+    w->EndObject();
+  };
+  posed_counts("both", r.both);
+  posed_counts("only_slamdb", r.only_slamdb);
+  unposed_counts("only_colmap", r.only_colmap);
+  unposed_counts("neither", r.neither);
+  w->Field("only_slamdb_frames", FormatIdRanges(FramesWhere(r, true, false)));
+  w->Field("only_colmap_frames", FormatIdRanges(FramesWhere(r, false, true)));
+  WriteStats(w, "rotation_deg", r.rotation_deg);
+  WriteStats(w, "position", r.position);
+  WriteStats(w, "position_rel", r.position_rel);
+  w->Field("agree", r.agree);
+  w->Field("disagree", r.disagree);
+  w->Field("scale_ratio", r.scale_ratio);
+  w->Field("check_verdict", ToString(r.verdict));
+  w->Key("recovered").BeginObject();
+  w->Field("total", r.slamdb.recovered);
+  w->Field("agrees", r.recovered_agree);
+  w->Field("disagrees", r.recovered_disagree);
+  w->Field("not_registered", r.recovered_not_registered);
+  w->Field("not_aligned", r.recovered_not_aligned);
+  w->EndObject();
+  w->Key("frames").BeginArray();
+  for (const FrameComparison& c : r.frames) {
+    w->BeginObject();
+    w->Field("frame_id", c.frame_id);
+    w->Field("image", c.image_path);
+    w->Field("status", ToString(c.status));
+    w->Key("map_id");
+    if (c.map_id == kInvalidMapId) {
+      w->Null();
+    } else {
+      w->Value(c.map_id);
+    }
+    w->Key("model");
+    if (c.model_index < 0) {
+      w->Null();
+    } else {
+      w->Value(r.models[c.model_index].name);
+    }
+    w->Field("rotation_deg", c.rotation_deg);
+    w->Field("position", c.position);
+    w->Field("position_rel", c.position_rel);
+    w->Field("alignment_inlier", c.alignment_inlier);
+    w->Field("verdict", ToString(c.verdict));
+    w->EndObject();
+  }
+  w->EndArray();
+  w->EndObject();
+}
+
 std::string JsonReport(const std::string& db_path, const std::string& images,
                        const std::string& work, const FrameSelection& selection,
                        const ColmapCheckOptions& options,
@@ -534,108 +638,7 @@ std::string JsonReport(const std::string& db_path, const std::string& images,
   w.Field("unrecoverable", all.unrecoverable);
   w.Field("maps", maps);
   w.Key("reconstructions").BeginArray();
-  for (const Reconstruction& rec : reconstructions) {
-    const ColmapCheckResult& r = rec.result;
-    w.BeginObject();
-    w.Field("name", rec.name);
-    w.Field("features", rec.features);
-    w.Field("path", rec.path);
-    w.Field("colmap_s", rec.colmap_s);
-    w.Field("registered", r.colmap_registered);
-    w.Field("unknown_images", r.unknown_images);
-    w.Key("models").BeginArray();
-    for (const ModelComparison& m : r.models) {
-      w.BeginObject();
-      w.Field("path", m.name);
-      w.Field("images", m.images);
-      w.Field("unknown_images", m.unknown_images);
-      w.Field("slamdb_unposed", m.slamdb_unposed);
-      w.Key("alignments").BeginArray();
-      for (const MapAlignment& a : m.alignments) {
-        w.BeginObject();
-        w.Field("map_id", a.map_id);
-        w.Field("common_frames", a.common_frames);
-        w.Field("inliers", a.inliers);
-        w.Field("trajectory_length", a.trajectory_length);
-        w.Key("scale");
-        if (a.slamdb_from_colmap) {
-          w.Value(a.slamdb_from_colmap->scale);
-        } else {
-          w.Null();
-        }
-        w.Field("rotation_median_deg", Get(a.rotation_deg, [](auto& s) { return s.median; }));
-        w.Field("rotation_max_deg", Get(a.rotation_deg, [](auto& s) { return s.max; }));
-        w.Field("position_rel_median", Get(a.position_rel, [](auto& s) { return s.median; }));
-        w.Field("position_rel_max", Get(a.position_rel, [](auto& s) { return s.max; }));
-        WriteWindowScales(&w, a);
-        w.EndObject();
-      }
-      w.EndArray();
-      w.EndObject();
-    }
-    w.EndArray();
-    const auto posed_counts = [&w](const char* key, const StatusCounts& c) {
-      w.Key(key).BeginObject();
-      w.Field("total", c.total());
-      w.Field("tracked", c.tracked);
-      w.Field("recovered", c.recovered);
-      w.EndObject();
-    };
-    const auto unposed_counts = [&w](const char* key, const StatusCounts& c) {
-      w.Key(key).BeginObject();
-      w.Field("total", c.total());
-      w.Field("lost", c.lost);
-      w.Field("unrecoverable", c.unrecoverable);
-      w.EndObject();
-    };
-    posed_counts("both", r.both);
-    posed_counts("only_slamdb", r.only_slamdb);
-    unposed_counts("only_colmap", r.only_colmap);
-    unposed_counts("neither", r.neither);
-    w.Field("only_slamdb_frames", FormatIdRanges(FramesWhere(r, true, false)));
-    w.Field("only_colmap_frames", FormatIdRanges(FramesWhere(r, false, true)));
-    WriteStats(&w, "rotation_deg", r.rotation_deg);
-    WriteStats(&w, "position", r.position);
-    WriteStats(&w, "position_rel", r.position_rel);
-    w.Field("agree", r.agree);
-    w.Field("disagree", r.disagree);
-    w.Field("scale_ratio", r.scale_ratio);
-    w.Field("check_verdict", ToString(r.verdict));
-    w.Key("recovered").BeginObject();
-    w.Field("total", r.slamdb.recovered);
-    w.Field("agrees", r.recovered_agree);
-    w.Field("disagrees", r.recovered_disagree);
-    w.Field("not_registered", r.recovered_not_registered);
-    w.Field("not_aligned", r.recovered_not_aligned);
-    w.EndObject();
-    w.Key("frames").BeginArray();
-    for (const FrameComparison& c : r.frames) {
-      w.BeginObject();
-      w.Field("frame_id", c.frame_id);
-      w.Field("image", c.image_path);
-      w.Field("status", ToString(c.status));
-      w.Key("map_id");
-      if (c.map_id == kInvalidMapId) {
-        w.Null();
-      } else {
-        w.Value(c.map_id);
-      }
-      w.Key("model");
-      if (c.model_index < 0) {
-        w.Null();
-      } else {
-        w.Value(r.models[c.model_index].name);
-      }
-      w.Field("rotation_deg", c.rotation_deg);
-      w.Field("position", c.position);
-      w.Field("position_rel", c.position_rel);
-      w.Field("alignment_inlier", c.alignment_inlier);
-      w.Field("verdict", ToString(c.verdict));
-      w.EndObject();
-    }
-    w.EndArray();
-    w.EndObject();
-  }
+  for (const Reconstruction& rec : reconstructions) WriteReconstruction(&w, rec);
   w.EndArray();
   w.EndObject();
   return w.str() + "\n";
@@ -791,6 +794,47 @@ std::string TableReport(const std::string& db_path, const std::string& images,
   return s.str();
 }
 
+// The tool's options (see the header).
+void AddOptions(ArgParser* args) {
+  args->AddOption("db", "database of a slamdb run (not changed)");
+  args->AddOption("work",
+                  "folder for COLMAP's files: export/, mapped/N, full/, colmap.log, check.json "
+                  "(made when missing)");
+  args->AddOption("images", "the run's dataset folder, where the frames' image paths lead "
+                            "(default: the folder the run recorded)");
+  args->AddFlag("full-pipeline",
+                "also run COLMAP's own SIFT extraction, sequential matching and mapper on the "
+                "images (into WORK/full)");
+  args->AddFlag("json", "print the JSON report (also in WORK/check.json) instead of the table");
+  args->AddOption("colmap", "COLMAP 3.8 executable (default: colmap in PATH)");
+  args->AddOption("max-rotation-deg",
+                  "a frame disagrees when its rotation differs by more than this, degrees (3)");
+  args->AddOption("max-position-rel",
+                  "a frame disagrees when its position differs by more than this fraction of "
+                  "the trajectory length of its slamdb map (0.02)");
+  args->AddOption("min-common-frames",
+                  "frames posed by both that aligning a COLMAP model to a slamdb map needs (5)");
+  args->AddOption("frames",
+                  "only frames FIRST:LAST of the run go to COLMAP and into the comparison "
+                  "(default: every frame)");
+  args->AddOption("frame-step", "only every K-th frame from FIRST (1)");
+  args->AddOption("window-frames",
+                  "frames posed by both per window of the window-scale comparison (50)");
+  args->AddOption("max-scale-ratio",
+                  "the check agrees only when the largest window scale (slamdb's trajectory "
+                  "onto COLMAP's, relative to the global scale) over the smallest is at most "
+                  "this (1.5)");
+  args->AddOption("mapper-option",
+                  "NAME=VALUE passed to every colmap mapper as --NAME VALUE, repeatable (e.g. "
+                  "Mapper.init_max_forward_motion=1 for a car driving forward)");
+  args->AddFlag("reuse",
+                "keep the COLMAP results already in WORK and run only the missing steps");
+  args->AddFlag("overwrite", "replace the tool's earlier results in WORK");
+  args->Required("db");
+  args->Required("work");
+  args->Excludes("reuse", "overwrite");
+}
+
 }  // namespace
 
 int RunSlamdbColmapCheck(int argc, char** argv) {
@@ -805,43 +849,7 @@ int RunSlamdbColmapCheck(int argc, char** argv) {
                    "check with whose features it rests on (COLMAP's own SIFT with "
                    "--full-pipeline, else slamdb's matches). COLMAP's output goes to "
                    "WORK/colmap.log.");
-    args.AddOption("db", "database of a slamdb run (not changed)");
-    args.AddOption("work",
-                   "folder for COLMAP's files: export/, mapped/N, full/, colmap.log, check.json "
-                   "(made when missing)");
-    args.AddOption("images", "the run's dataset folder, where the frames' image paths lead "
-                             "(default: the folder the run recorded)");
-    args.AddFlag("full-pipeline",
-                 "also run COLMAP's own SIFT extraction, sequential matching and mapper on the "
-                 "images (into WORK/full)");
-    args.AddFlag("json", "print the JSON report (also in WORK/check.json) instead of the table");
-    args.AddOption("colmap", "COLMAP 3.8 executable (default: colmap in PATH)");
-    args.AddOption("max-rotation-deg",
-                   "a frame disagrees when its rotation differs by more than this, degrees (3)");
-    args.AddOption("max-position-rel",
-                   "a frame disagrees when its position differs by more than this fraction of "
-                   "the trajectory length of its slamdb map (0.02)");
-    args.AddOption("min-common-frames",
-                   "frames posed by both that aligning a COLMAP model to a slamdb map needs (5)");
-    args.AddOption("frames",
-                   "only frames FIRST:LAST of the run go to COLMAP and into the comparison "
-                   "(default: every frame)");
-    args.AddOption("frame-step", "only every K-th frame from FIRST (1)");
-    args.AddOption("window-frames",
-                   "frames posed by both per window of the window-scale comparison (50)");
-    args.AddOption("max-scale-ratio",
-                   "the check agrees only when the largest window scale (slamdb's trajectory "
-                   "onto COLMAP's, relative to the global scale) over the smallest is at most "
-                   "this (1.5)");
-    args.AddOption("mapper-option",
-                   "NAME=VALUE passed to every colmap mapper as --NAME VALUE, repeatable (e.g. "
-                   "Mapper.init_max_forward_motion=1 for a car driving forward)");
-    args.AddFlag("reuse",
-                 "keep the COLMAP results already in WORK and run only the missing steps");
-    args.AddFlag("overwrite", "replace the tool's earlier results in WORK");
-    args.Required("db");
-    args.Required("work");
-    args.Excludes("reuse", "overwrite");
+    AddOptions(&args);
     if (!args.ParseOrPrintHelp(argc, argv)) return 0;
     const std::vector<std::string> mapper_flags = MapperOptionFlags(args.GetAll("mapper-option"));
     ColmapCheckOptions options;
