@@ -236,11 +236,11 @@ TEST_F(ColmapCheckToolTest, FramesSelectWhatColmapGetsAndWhatIsCompared) {
   std::cout << r.output;
   // Frames 1-9 (6 lost); the stand-in's model holds the 9 posed frames,
   // frame 0 outside the selection.
-  EXPECT_EQ(ReadFileToString(work + "/mapped/image_list.txt"),
+  EXPECT_EQ(ReadFileToString(work + "/mapped_image_list.txt"),
             "images/1.png\nimages/2.png\nimages/3.png\nimages/4.png\nimages/5.png\n"
             "images/6.png\nimages/7.png\nimages/8.png\nimages/9.png\n");
   EXPECT_THAT(ReadFileToString(work + "/colmap.log"),
-              HasSubstr(" --image_list_path " + work + "/mapped"));
+              HasSubstr(" --image_list_path " + work + "/mapped_image_list.txt "));
   EXPECT_THAT(r.output, HasSubstr(": 9 of its 10 frames (--frames / --frame-step) (tracked 6, "
                                   "recovered 2, lost 1,"));
   EXPECT_THAT(r.output, HasSubstr("  mapped/0     9 images (1 not slamdb's); map 0: 8 posed"));
@@ -260,7 +260,7 @@ TEST_F(ColmapCheckToolTest, FramesSelectWhatColmapGetsAndWhatIsCompared) {
   r = RunCheck("--db " + db + " --work " + work + " --colmap " + colmap +
                " --frames 2:9 --reuse");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_EQ(LastLine(r.output), kError + work + "/mapped/image_list.txt: lists other frames "
+  EXPECT_EQ(LastLine(r.output), kError + work + "/mapped_image_list.txt: lists other frames "
                                 "(made for another --frames / --frame-step? drop --reuse or "
                                 "pass --overwrite)\n");
   r = RunCheck("--db " + db + " --work " + work + " --colmap " + colmap + " --frames 20:30");

@@ -44,7 +44,8 @@ namespace fs = std::filesystem;
 constexpr char kProgram[] = "slamdb_colmap_check";
 
 // What the tool writes into WORK; --overwrite removes these and nothing else.
-const char* const kWorkEntries[] = {"export", "mapped", "full", "colmap.log", "check.json"};
+const char* const kWorkEntries[] = {"export",     "mapped",     "mapped_image_list.txt",
+                                    "full",       "colmap.log", "check.json"};
 
 // The calibrated camera stays fixed in COLMAP's bundle adjustments.
 const std::vector<std::string> kFixedCameraFlags = {
@@ -359,7 +360,8 @@ struct StepInputs {
 };
 
 // `colmap mapper` on the export's database (slamdb's matches) into `dir`,
-// only the selected frames' images (dir/image_list.txt).
+// only the selected frames' images (listed in `dir`_image_list.txt beside
+// it: `dir` holds only COLMAP's model folders).
 Reconstruction SlamdbMatchesReconstruction(const StepInputs& in, const std::string& database,
                                            const std::string& dir) {
   Reconstruction rec;
@@ -370,18 +372,16 @@ Reconstruction SlamdbMatchesReconstruction(const StepInputs& in, const std::stri
       "slamdb's own ORB keypoints and matches, imported into COLMAP, which only triangulates "
       "and bundle-adjusts them: a drift they carry can show in COLMAP's model too";
   rec.path = dir;
+  const std::string list = dir + "_image_list.txt";
   if (in.reuse && IsDirectory(dir)) {
     // A folder made before the image list existed holds the whole run.
-    if (!(in.whole_run && !PathExists(dir + "/image_list.txt"))) {
-      CheckReusedImageList(dir + "/image_list.txt", in.frames);
-    }
+    if (!(in.whole_run && !PathExists(list))) CheckReusedImageList(list, in.frames);
   } else {
     Progress("running colmap mapper on slamdb's matches (log: " + in.colmap.log_path() + ")");
     const Timer timer;
     ScopedOutput out(dir, ScopedOutput::Kind::kDirectory, /*overwrite=*/false);
-    WriteFileAtomically(out.temp_path() + "/image_list.txt", ImageList(in.frames));
-    MapperStep(in.colmap, database, in.images, in.mapper_flags, out.temp_path(),
-               out.temp_path() + "/image_list.txt");
+    WriteFileAtomically(list, ImageList(in.frames));
+    MapperStep(in.colmap, database, in.images, in.mapper_flags, out.temp_path(), list);
     out.Commit();
     rec.colmap_s = timer.ElapsedSeconds();
   }
@@ -798,7 +798,8 @@ std::string TableReport(const std::string& db_path, const std::string& images,
 void AddOptions(ArgParser* args) {
   args->AddOption("db", "database of a slamdb run (not changed)");
   args->AddOption("work",
-                  "folder for COLMAP's files: export/, mapped/N, full/, colmap.log, check.json "
+                  "folder for COLMAP's files: export/, mapped/N, mapped_image_list.txt, full/, "
+                  "colmap.log, check.json "
                   "(made when missing)");
   args->AddOption("images", "the run's dataset folder, where the frames' image paths lead "
                             "(default: the folder the run recorded)");

@@ -13,7 +13,7 @@
 //      frame's keypoints, slamdb's matches as verified two-view geometries,
 //      the run's calibrated camera);
 //   2. DIR/mapped/N: `colmap mapper` on DIR/export/database.db (only the
-//      selected frames' images, --image_list_path DIR/mapped/image_list.txt;
+//      selected frames' images, --image_list_path DIR/mapped_image_list.txt;
 //      every frame unless --frames / --frame-step), the camera
 //      held fixed (--Mapper.ba_refine_focal_length 0
 //      --Mapper.ba_refine_principal_point 0 --Mapper.ba_refine_extra_params 0,
@@ -44,7 +44,8 @@
 // the steps already in DIR and runs only the missing ones: e.g. to compare
 // again with other thresholds without re-running a mapper that took an hour;
 // DIR/export/database.db must hold exactly the run's frames, and each step's
-// image_list.txt the selected frames). --images
+// image list (DIR/mapped_image_list.txt, DIR/full/image_list.txt) the
+// selected frames). --images
 // defaults to the dataset folder the run recorded. The exit code is 0 when
 // the check ran, whatever COLMAP found; user errors (missing database,
 // images or colmap, COLMAP failing or making no model) exit 1 with one line.
