@@ -1,5 +1,7 @@
 #include "eval/scale_consistency.h"
 
+#include "util/windows.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -23,14 +25,8 @@ std::optional<Sim3d> Align(const std::vector<PositionPair>& pairs, size_t first,
 void ComputeWindows(const std::vector<PositionPair>& pairs,
                     const ScaleConsistencyOptions& options,
                     ScaleConsistency* out) {
-  const size_t n = pairs.size();
-  const size_t w = options.window_poses;
-  for (size_t first = 0; first < n; first += w) {
-    size_t count = std::min(w, n - first);
-    // A short remainder joins this window.
-    if (n - (first + count) > 0 && n - (first + count) < (w + 1) / 2) {
-      count = n - first;
-    }
+  for (const IndexSpan& span : WindowSpans(pairs.size(), options.window_poses)) {
+    const size_t first = span.first, count = span.count;
     WindowScale window;
     window.first = first;
     window.poses = count;
@@ -42,7 +38,6 @@ void ComputeWindows(const std::vector<PositionPair>& pairs,
         Align(pairs, first, count, AlignmentType::kSim3);
     if (fit) window.scale = fit->scale;
     out->windows.push_back(window);
-    if (first + count == n) break;
   }
   size_t scaled = 0;
   for (const WindowScale& window : out->windows) {

@@ -10,6 +10,7 @@
 #include <Eigen/SVD>
 
 #include "geometry/align.h"
+#include "util/windows.h"
 #include "util/check.h"
 
 namespace slamdb {
@@ -137,12 +138,9 @@ void ComputeWindowScales(const std::vector<CommonFrame>& common,
   std::sort(order.begin(), order.end(), [&common](size_t x, size_t y) {
     return common[x].frame_index < common[y].frame_index;
   });
-  const size_t n = order.size();
-  const size_t w = static_cast<size_t>(options.window_frames);
-  for (size_t first = 0; first < n; first += w) {
-    size_t count = std::min(w, n - first);
-    const size_t rest = n - (first + count);
-    if (rest > 0 && rest < (w + 1) / 2) count = n - first;  // A short remainder joins.
+  for (const IndexSpan& span :
+       WindowSpans(order.size(), static_cast<size_t>(options.window_frames))) {
+    const size_t first = span.first, count = span.count;
     const std::vector<size_t> use(order.begin() + first, order.begin() + first + count);
     ColmapWindowScale window;
     window.first_frame = sorted[common[use.front()].frame_index].frame_id;
@@ -154,7 +152,6 @@ void ComputeWindowScales(const std::vector<CommonFrame>& common,
       window.relative_scale = a->slamdb_from_colmap->scale / fit->scale;
     }
     a->windows.push_back(window);
-    if (first + count == n) break;
   }
   int scaled = 0;
   for (const ColmapWindowScale& window : a->windows) {

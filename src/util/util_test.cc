@@ -10,6 +10,7 @@
 #include "util/json.h"
 #include "util/log.h"
 #include "util/output_path.h"
+#include "util/windows.h"
 #include "util/string_util.h"
 
 namespace slamdb {
@@ -32,6 +33,21 @@ TEST(StringUtil, SplitFieldsSkipsEmpty) {
   ASSERT_EQ(f.size(), 3u);
   EXPECT_EQ(f[0], "a");
   EXPECT_EQ(f[2], "c");
+}
+
+TEST(WindowSpans, CutInOrderAndAShortRemainderJoinsTheLast) {
+  auto spans = [](size_t n, size_t w) {
+    std::vector<std::pair<size_t, size_t>> out;
+    for (const IndexSpan& s : WindowSpans(n, w)) out.emplace_back(s.first, s.count);
+    return out;
+  };
+  using V = std::vector<std::pair<size_t, size_t>>;
+  EXPECT_EQ(spans(300, 100), (V{{0, 100}, {100, 100}, {200, 100}}));
+  EXPECT_EQ(spans(349, 100), (V{{0, 100}, {100, 100}, {200, 149}}));  // 49 < 50 joins.
+  EXPECT_EQ(spans(350, 100), (V{{0, 100}, {100, 100}, {200, 100}, {300, 50}}));
+  EXPECT_EQ(spans(40, 100), (V{{0, 40}}));
+  EXPECT_TRUE(spans(0, 100).empty());
+  EXPECT_TRUE(spans(10, 0).empty());
 }
 
 TEST(JobQueue, ProducerConsumerKeepsOrderAndBound) {
