@@ -626,8 +626,9 @@ struct SlamSystem::Impl {
       frame.features = std::move(features);
       frame.extract_ms = extract.ElapsedMs();
     }
-    const MapSnapshot snapshot = mapper.Snapshot();
-    TrackOutput out = tracker.Track(frame, snapshot, mapper.OtherSnapshots(), MappingIdle());
+    const LocalMapper::AtlasSnapshots maps = mapper.Snapshots();
+    const MapSnapshot& snapshot = maps.active;
+    TrackOutput out = tracker.Track(frame, snapshot, maps.others, MappingIdle());
     if (out.keyframe_deferred) mapper.StopLocalBundleAdjustment();
 
     FrameRecord& record = out.record;

@@ -456,6 +456,14 @@ std::vector<MapSnapshot> LocalMapper::OtherSnapshots() const {
   return maps;
 }
 
+LocalMapper::AtlasSnapshots LocalMapper::Snapshots() const {
+  std::lock_guard<std::mutex> lock(impl_->snapshot_mutex);
+  AtlasSnapshots maps;
+  maps.active = impl_->snapshot;
+  for (const auto& [id, map] : impl_->other_snapshots) maps.others.push_back(map);
+  return maps;
+}
+
 MapSnapshot LocalMapper::Snapshot() const {
   std::lock_guard<std::mutex> lock(impl_->snapshot_mutex);
   return impl_->snapshot;

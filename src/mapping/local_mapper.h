@@ -173,6 +173,13 @@ class LocalMapper {
   // The other maps of the atlas as of the last Process(), by id ascending
   // (for relocalization in every map).
   std::vector<MapSnapshot> OtherSnapshots() const;
+  // Both, taken together (one lock): the pair a tracker sees is one state of
+  // the atlas, also when a Process() in between activates another map.
+  struct AtlasSnapshots {
+    MapSnapshot active;
+    std::vector<MapSnapshot> others;
+  };
+  AtlasSnapshots Snapshots() const;
 
   // The owner thread's view (not thread-safe): the report of the last
   // Process(), the maps in the atlas (ascending) and the active map id.

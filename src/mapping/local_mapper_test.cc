@@ -445,6 +445,10 @@ TEST_F(LocalMapperTest, NewMapsBecomeActiveAndOldMapsStay) {
   others = mapper->OtherSnapshots();
   ASSERT_EQ(others.size(), 1u);
   EXPECT_EQ(others[0]->id(), second);
+  // Both at once: the same pair.
+  const LocalMapper::AtlasSnapshots maps = mapper->Snapshots();
+  EXPECT_EQ(maps.active, mapper->Snapshot());
+  EXPECT_EQ(maps.others, others);
 }
 
 TEST_F(LocalMapperTest, PointStatsSkipCulledPointsAndArePublishedOnRequest) {

@@ -121,6 +121,12 @@ struct Tracker::Impl {
   // Relocalization in map_; on success tracking goes on in it, on failure
   // failed_relocalizations counts one more.
   bool TryRelocalize(const Frame& frame, bool mapping_idle, TrackOutput* out);
+  // The frame's maps, in one walk over the other maps: map_ (the active
+  // snapshot when it is the tracker's map, or the tracker's map among the
+  // others; a merge of it followed first), others_ (the rest) and the
+  // relocalizers of the other maps still there.
+  void TakeSnapshots(const MapSnapshot& active_map, const std::vector<MapSnapshot>& other_maps,
+                     bool has_map);
   // Relocalization of `frame` in the other maps (others_, by id); on
   // success map_ is the map it worked in, `result` its result.
   bool RelocalizeInOtherMaps(TrackedFrame* frame, RelocalizationResult* result);
@@ -184,33 +190,8 @@ TrackOutput Tracker::Impl::Track(const Frame& frame,
   TrackOutput out;
   out.record = StartRecord(frame);
   if (frame.features != nullptr) {
-    const bool has_map = mode != Mode::kInitializing || relocalize_in_lost_map;
-    if (has_map && active_map != nullptr && active_map->id() != map_id) {
-      if (const MergedMap* merged = active_map->FindMergedMap(map_id)) {
-        FollowMerge(active_map, *merged);
-      }
-    }
-    if (has_map && active_map != nullptr && active_map->id() == map_id) {
-      map_ = active_map;
-    }
-    others_.clear();
-    std::map<map_t, Relocalizer> relocalizers;  // Only for maps still there.
-    for (const MapSnapshot& other : other_maps) {
-      if (other == nullptr) continue;
-      auto it = other_relocalizers_.find(other->id());
-      if (it != other_relocalizers_.end()) relocalizers.emplace(it->first, std::move(it->second));
-    }
-    other_relocalizers_ = std::move(relocalizers);
-    for (const MapSnapshot& other : other_maps) {
-      if (other == nullptr) continue;
-      // The tracker's map may be one of them until its proposals make it
-      // the active one.
-      if (has_map && other->id() == map_id) {
-        map_ = other;
-      } else {
-        others_.push_back(other);
-      }
-    }
+    TakeSnapshots(active_map, other_maps,
+                  mode != Mode::kInitializing || relocalize_in_lost_map);
     switch (mode) {
       case Mode::kInitializing: {
         if (relocalize_in_lost_map) {
@@ -239,6 +220,31 @@ TrackOutput Tracker::Impl::Track(const Frame& frame,
   out.record.track_ms = frame.extract_ms + timer.ElapsedMs();
   others_.clear();
   return out;
+}
+
+void Tracker::Impl::TakeSnapshots(const MapSnapshot& active_map,
+                                  const std::vector<MapSnapshot>& other_maps, bool has_map) {
+  if (has_map && active_map != nullptr && active_map->id() != map_id) {
+    if (const MergedMap* merged = active_map->FindMergedMap(map_id)) {
+      FollowMerge(active_map, *merged);
+    }
+  }
+  if (has_map && active_map != nullptr && active_map->id() == map_id) map_ = active_map;
+  others_.clear();
+  std::map<map_t, Relocalizer> relocalizers;  // Only for maps still there.
+  for (const MapSnapshot& other : other_maps) {
+    if (other == nullptr) continue;
+    auto it = other_relocalizers_.find(other->id());
+    if (it != other_relocalizers_.end()) relocalizers.emplace(it->first, std::move(it->second));
+    // The tracker's map may be one of them until its proposals make it the
+    // active one.
+    if (has_map && other->id() == map_id) {
+      map_ = other;
+    } else {
+      others_.push_back(other);
+    }
+  }
+  other_relocalizers_ = std::move(relocalizers);
 }
 
 void Tracker::Impl::FollowMerge(const MapSnapshot& merged_into, const MergedMap& merged) {
@@ -600,6 +606,10 @@ void Tracker::Impl::DecideKeyframe(const TrackedFrame& frame,
       reference_pending ? 1 : 0);
   input.mapping_idle = mapping_idle;
   input.weak_tracking = weak_tracking;
+  if (options.keyframes.min_baseline_depth_ratio > 0) {
+    input.baseline_depth_ratio =
+        BaselineDepthRatio(map(), frame.cam_from_world, frame.point_ids, reference_keyframe);
+  }
   const bool need = NeedNewKeyframe(input, options.keyframes);
   if (!need && !mapping_idle) {
     KeyframeDecisionInput idle = input;
