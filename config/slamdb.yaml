@@ -90,10 +90,23 @@ tracking:
   # ... when the frame tracks fewer than this share of the reference
   # keyframe's points (ORB-SLAM monocular: 0.9).
   keyframe_ref_ratio: 0.9
+  # ... and, while it still tracks keyframe_weak_ratio of them, only once the
+  # camera has moved this share of the median scene depth since the reference
+  # keyframe (0: no such test, as ORB-SLAM): a frame that only turned cannot
+  # triangulate the scene, only moving objects near it. 0.02 with
+  # mapping.min_baseline_depth_ratio 0.02 keeps vamr_desk's map at one scale
+  # where a hand moves the board (docs/robustness.md), but loses frames in the
+  # synthetic loop's turns: off until that is fixed.
+  keyframe_min_baseline_depth_ratio: 0
+  keyframe_weak_ratio: 0.5
 
 mapping:
   # Covisible keyframes each new keyframe is triangulated with (ORB-SLAM: 20).
   triangulation_neighbors: 20
+  # Keyframe pairs whose baseline is under this share of the median scene
+  # depth are not triangulated (ORB-SLAM: 0.01, under its own parallax gate;
+  # 0.02 = tan 1.15 degrees, with tracking.keyframe_min_baseline_depth_ratio).
+  min_baseline_depth_ratio: 0.01
   # Free keyframes in local bundle adjustment, best covisible first (0: all
   # covisible keyframes, as ORB-SLAM).
   local_ba_max_keyframes: 0

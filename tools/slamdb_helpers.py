@@ -10,8 +10,8 @@ def quat_to_matrix(x, y, z, w):
         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
-def read_camera(path):
-    """fx, fy, cx, cy of a flat `key: value` camera.yaml."""
+def read_camera_values(path):
+    """The numeric `key: value` entries of a flat camera.yaml."""
     values = {}
     for line in open(path):
         line = line.split('#')[0]
@@ -21,6 +21,12 @@ def read_camera(path):
                 values[key.strip()] = float(value)
             except ValueError:
                 pass
+    return values
+
+
+def read_camera(path):
+    """fx, fy, cx, cy of a flat `key: value` camera.yaml."""
+    values = read_camera_values(path)
     return values['fx'], values['fy'], values['cx'], values['cy']
 
 

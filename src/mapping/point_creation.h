@@ -21,7 +21,13 @@ struct PointCreationOptions {
   // Covisible keyframes paired with the new one (ORB-SLAM monocular: 20).
   int num_neighbors = 20;
   // Pairs whose baseline / median scene depth of the neighbour is below this
-  // are skipped (too little parallax to triangulate).
+  // are skipped (too little parallax to triangulate). ORB-SLAM's 0.01 gives
+  // the median-depth point half the parallax gate below (0.57 degrees), so
+  // such a pair can only make points nearer than the scene, the wrong ones
+  // first where the camera turns past a moving object; 0.02 is the gate's
+  // own tan(1.15 deg). Measured with KeyframeDecisionOptions'
+  // min_baseline_depth_ratio (docs/robustness.md); ORB-SLAM's by default
+  // until that one is on.
   double min_baseline_depth_ratio = 0.01;
   // Rays whose parallax cosine is not below this are not triangulated
   // (ORB-SLAM: 0.9998, about 1.15 degrees).

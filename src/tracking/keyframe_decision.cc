@@ -1,12 +1,16 @@
 #include "tracking/keyframe_decision.h"
 
+#include <algorithm>
+#include <limits>
+
 #include "util/check.h"
 
 namespace slamdb {
 
 bool KeyframeDecisionOptions::Check() const {
   return max_frames >= 0 && min_frames >= 0 && ref_ratio > 0 &&
-         min_inliers >= 0 && min_observations >= 1;
+         min_inliers >= 0 && min_observations >= 1 && min_baseline_depth_ratio >= 0 &&
+         weak_ratio >= 0 && weak_ratio <= 1 && baseline_test_min_keyframes >= 0;
 }
 
 bool NeedNewKeyframe(const KeyframeDecisionInput& input,
@@ -24,7 +28,12 @@ bool NeedNewKeyframe(const KeyframeDecisionInput& input,
                      input.num_inliers <
                          options.ref_ratio * input.reference_tracked_points) &&
                     input.num_inliers > options.min_inliers;
-  return (due || idle_due) && weak;
+  const bool moved_too_little =
+      options.min_baseline_depth_ratio > 0 && !input.weak_tracking &&
+      input.num_keyframes_in_map >= options.baseline_test_min_keyframes &&
+      input.baseline_depth_ratio < options.min_baseline_depth_ratio &&
+      input.num_inliers >= options.weak_ratio * input.reference_tracked_points;
+  return (due || idle_due) && weak && !moved_too_little;
 }
 
 int CountTrackedPoints(const Map& map, const Keyframe& keyframe,
@@ -37,6 +46,23 @@ int CountTrackedPoints(const Map& map, const Keyframe& keyframe,
     n += obs >= min_observations;
   }
   return n;
+}
+
+double BaselineDepthRatio(const Map& map, const Rigid3d& frame_from_world,
+                          const std::vector<point3d_t>& point_ids,
+                          const Keyframe& reference) {
+  std::vector<double> depths;
+  for (point3d_t id : point_ids) {
+    if (id == kInvalidPoint3dId || !map.HasPoint(id)) continue;
+    depths.push_back((frame_from_world * map.point(id).position).z());
+  }
+  if (depths.empty()) return std::numeric_limits<double>::infinity();
+  const size_t mid = depths.size() / 2;
+  std::nth_element(depths.begin(), depths.begin() + mid, depths.end());
+  if (!(depths[mid] > 0)) return std::numeric_limits<double>::infinity();
+  const Eigen::Vector3d center =
+      frame_from_world.rotation.conjugate() * -frame_from_world.translation;
+  return (center - reference.Center()).norm() / depths[mid];
 }
 
 }  // namespace slamdb

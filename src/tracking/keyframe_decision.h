@@ -6,6 +6,8 @@
 // Pure functions; deterministic.
 #pragma once
 
+#include <limits>
+
 #include "scene/map.h"
 #include "scene/types.h"
 
@@ -25,6 +27,26 @@ struct KeyframeDecisionOptions {
   // Reference keyframe points count when seen by at least this many
   // keyframes (ORB-SLAM: 3, or 2 while the map has at most 2 keyframes).
   int min_observations = 3;
+  // Not in ORB-SLAM: a frame that still tracks at least weak_ratio times the
+  // points the reference keyframe tracks becomes a keyframe only once the
+  // camera has moved, since that keyframe, by min_baseline_depth_ratio times
+  // the median depth of the frame's points (0: no such test). Triangulation
+  // asks the same baseline of a pair (PointCreationOptions): with less, the
+  // points at the scene's depth stay under the 1.15-degree parallax gate and
+  // only nearer ones can be made, and where the camera only turns those are
+  // mostly on moving objects. On vamr_desk, where a hand moves the board that
+  // fills half the view while the camera mostly turns, those keyframes
+  // triangulated the board's and the desk's features at depths 2-20x apart
+  // and tracking then followed the wrong ones (the map shrank 24x; with 0.02
+  // and PointCreationOptions' 0.02, 1.33x). Off by default: on the synthetic
+  // loop with a jump (tests/map_merge_test.cc) it held back the keyframes of
+  // the camera's turns and lost frames (online TCR 60.6%, docs/robustness.md).
+  double min_baseline_depth_ratio = 0.0;
+  double weak_ratio = 0.5;
+  // Maps of fewer keyframes are not held back: a young map must grow to be
+  // kept (tracking.min_keyframes_to_keep_map; a blurred stretch's new map
+  // was dropped as too young otherwise).
+  int baseline_test_min_keyframes = 5;
 
   bool Check() const;
 };
@@ -42,10 +64,14 @@ struct KeyframeDecisionInput {
   // Tracked with fewer inliers than tracking normally needs (from the
   // predicted pose): the ratio test is waived, the map needs points here.
   bool weak_tracking = false;
+  // Distance between the frame's and the reference keyframe's centres over
+  // the median depth of the frame's matched points; infinity when unknown.
+  double baseline_depth_ratio = std::numeric_limits<double>::infinity();
 };
 
 // Whether the frame becomes a keyframe. No keyframe within max_frames of a
-// relocalization once the map has more than max_frames keyframes (ORB-SLAM).
+// relocalization once the map has more than max_frames keyframes (ORB-SLAM),
+// nor from a frame that tracks well but has moved too little (above).
 bool NeedNewKeyframe(const KeyframeDecisionInput& input,
                      const KeyframeDecisionOptions& options);
 
@@ -55,5 +81,12 @@ bool NeedNewKeyframe(const KeyframeDecisionInput& input,
 // in the map, whose own observations are missing).
 int CountTrackedPoints(const Map& map, const Keyframe& keyframe,
                        int min_observations, int extra_observations = 0);
+
+// KeyframeDecisionInput::baseline_depth_ratio of `frame_from_world` with its
+// matched points `point_ids` (kInvalidPoint3dId and points not in `map`
+// skipped) against `reference`.
+double BaselineDepthRatio(const Map& map, const Rigid3d& frame_from_world,
+                          const std::vector<point3d_t>& point_ids,
+                          const Keyframe& reference);
 
 }  // namespace slamdb

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <limits>
+
 #include "tracking/tracking_test_util.h"
 
 namespace slamdb {
@@ -59,6 +62,64 @@ TEST(KeyframeDecisionTest, MonocularRules) {
   in.num_inliers = 20;
   in.mapping_idle = false;
   EXPECT_FALSE(NeedNewKeyframe(in, options));
+}
+
+TEST(KeyframeDecisionTest, AFrameThatOnlyTurnedWaitsUntilTrackingGetsWeak) {
+  KeyframeDecisionOptions options;
+  EXPECT_EQ(options.min_baseline_depth_ratio, 0);  // Off by default (ORB-SLAM).
+  options.min_baseline_depth_ratio = 0.02;
+  KeyframeDecisionInput in = Input();  // 80 of the reference's 100 points.
+  in.baseline_depth_ratio = 0.5 * options.min_baseline_depth_ratio;
+  EXPECT_FALSE(NeedNewKeyframe(in, options));
+  // Moved far enough: the ORB-SLAM rules alone.
+  in.baseline_depth_ratio = options.min_baseline_depth_ratio;
+  EXPECT_TRUE(NeedNewKeyframe(in, options));
+  // Unknown (no depths): no such test.
+  in.baseline_depth_ratio = std::numeric_limits<double>::infinity();
+  EXPECT_TRUE(NeedNewKeyframe(in, options));
+  // Tracking got weak: a keyframe, moved or not.
+  in = Input();
+  in.baseline_depth_ratio = 0;
+  in.num_inliers = static_cast<int>(options.weak_ratio * in.reference_tracked_points) - 1;
+  EXPECT_TRUE(NeedNewKeyframe(in, options));
+  in.num_inliers = static_cast<int>(options.weak_ratio * in.reference_tracked_points);
+  EXPECT_FALSE(NeedNewKeyframe(in, options));
+  in.weak_tracking = true;
+  EXPECT_TRUE(NeedNewKeyframe(in, options));
+  // A young map is not held back.
+  in = Input();
+  in.baseline_depth_ratio = 0;
+  in.num_keyframes_in_map = options.baseline_test_min_keyframes - 1;
+  EXPECT_TRUE(NeedNewKeyframe(in, options));
+  // 0 turns the test off.
+  KeyframeDecisionOptions orb = options;
+  orb.min_baseline_depth_ratio = 0;
+  in = Input();
+  in.baseline_depth_ratio = 0;
+  EXPECT_TRUE(NeedNewKeyframe(in, orb));
+}
+
+TEST(KeyframeDecisionTest, BaselineDepthRatioOfTheFrameAgainstItsReference) {
+  const test::SyntheticWorld world = test::MakeWorld(500);
+  std::vector<test::SyntheticFrame> frames;
+  for (int k = 0; k < 2; ++k) {
+    frames.push_back(test::RenderFrame(world, test::LookingForward({0.3 * k, 0, 0}), k, k));
+  }
+  const Map map = test::GroundTruthMap(world, frames);
+  const Keyframe& reference = map.keyframe(0);
+  const Keyframe& moved = map.keyframe(1);
+  std::vector<double> depths;
+  for (point3d_t id : moved.point_ids) {
+    if (id != kInvalidPoint3dId) depths.push_back((moved.cam_from_world * map.point(id).position).z());
+  }
+  ASSERT_FALSE(depths.empty());
+  std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+  const double median = depths[depths.size() / 2];
+  EXPECT_NEAR(BaselineDepthRatio(map, moved.cam_from_world, moved.point_ids, reference),
+              0.3 / median, 1e-9);
+  EXPECT_EQ(BaselineDepthRatio(map, reference.cam_from_world, reference.point_ids, reference), 0);
+  EXPECT_EQ(BaselineDepthRatio(map, moved.cam_from_world, {kInvalidPoint3dId}, reference),
+            std::numeric_limits<double>::infinity());
 }
 
 TEST(KeyframeDecisionTest, CountTrackedPoints) {

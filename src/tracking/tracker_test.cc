@@ -85,6 +85,11 @@ class TrackerTest : public ::testing::Test {
   std::vector<TrackOutput> RunOccluded(double predicted_pose_radius_factor) {
     TrackerOptions options;
     options.predicted_pose_radius_factor = predicted_pose_radius_factor;
+    // ORB-SLAM's keyframe rules: the slow path's keyframes before the
+    // occlusion then leave the occluded frames under min_inliers (the premise
+    // below); with the baseline test fewer keyframes are made and more of
+    // the occluded frames' points stay in reach.
+    options.keyframes.min_baseline_depth_ratio = 0;
     auto tracker = MakeTracker(options);
     std::vector<TrackOutput> outputs =
         test::RunSequence(tracker.get(), &owner_, PathFrames(0, 40));
