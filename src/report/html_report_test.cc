@@ -16,6 +16,17 @@
 namespace slamdb {
 namespace {
 
+// The shortest of %.15g-%.17g that reads back as exactly `v` (as the report
+// writes its figures).
+std::string ExactText(double v) {
+  char buf[32];
+  for (int digits = 15; digits <= 17; ++digits) {
+    std::snprintf(buf, sizeof(buf), "%.*g", digits, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  return std::string(buf);
+}
+
 using test::MakeEvaluation;
 using test::MakeSource;
 
@@ -121,23 +132,15 @@ TEST(RenderHtmlReport, SummaryTableHasOneColumnPerRunWithTheExactFigures) {
   const ReportRun b = MakeRun("LLLLLTTTTTTTTTTTTTTTTTTTTTTTTTTTTTTTTTTTT", true, "B: without.db");
   const std::string html = RenderHtmlReport({a, b}, {});
   EXPECT_NE(html.find("<th>A: with.db</th><th>B: without.db</th>"), std::string::npos);
-  const auto exact = [](double v) {
-    char buf[32];
-    for (int digits = 15; digits <= 17; ++digits) {
-      std::snprintf(buf, sizeof(buf), "%.*g", digits, v);
-      if (std::strtod(buf, nullptr) == v) break;
-    }
-    return std::string(buf);
-  };
   for (size_t k = 0; k < 2; ++k) {
     const ReportFigures& f = (k == 0 ? a : b).figures;
-    EXPECT_EQ(SummaryValue(html, "online_tcr", k), exact(*f.online_tcr)) << k;
-    EXPECT_EQ(SummaryValue(html, "overall_tcr", k), exact(*f.overall_tcr)) << k;
-    EXPECT_EQ(SummaryValue(html, "ate_rmse_m", k), exact(*f.ate_rmse_m)) << k;
-    EXPECT_EQ(SummaryValue(html, "rpe_trans_rmse_m", k), exact(*f.rpe_trans_rmse_m)) << k;
+    EXPECT_EQ(SummaryValue(html, "online_tcr", k), ExactText(*f.online_tcr)) << k;
+    EXPECT_EQ(SummaryValue(html, "overall_tcr", k), ExactText(*f.overall_tcr)) << k;
+    EXPECT_EQ(SummaryValue(html, "ate_rmse_m", k), ExactText(*f.ate_rmse_m)) << k;
+    EXPECT_EQ(SummaryValue(html, "rpe_trans_rmse_m", k), ExactText(*f.rpe_trans_rmse_m)) << k;
     EXPECT_EQ(SummaryValue(html, "keyframes", k), std::to_string(f.keyframes)) << k;
     EXPECT_EQ(SummaryValue(html, "map_points", k), std::to_string(f.map_points)) << k;
-    EXPECT_EQ(SummaryValue(html, "mean_track_ms", k), exact(*f.mean_track_ms)) << k;
+    EXPECT_EQ(SummaryValue(html, "mean_track_ms", k), ExactText(*f.mean_track_ms)) << k;
   }
   // B has no recovered frame: n/a, and an empty data-value.
   EXPECT_EQ(SummaryValue(html, "mean_recover_ms", 1), "");
@@ -419,25 +422,17 @@ TEST(RenderHtmlReport, PlotsTheWindowScalesOfARunWhoseScaleChangesHalfway) {
   EXPECT_NEAR(std::stod(one[1].str()), y_of(1), 0.006);
   EXPECT_EQ(Occurrences(html, "<line class=\"ws-bound\""), 2u);
   // The summary's figures, exactly.
-  const auto exact = [](double v) {
-    char buf[32];
-    for (int digits = 15; digits <= 17; ++digits) {
-      std::snprintf(buf, sizeof(buf), "%.*g", digits, v);
-      if (std::strtod(buf, nullptr) == v) break;
-    }
-    return std::string(buf);
-  };
-  EXPECT_EQ(SummaryValue(html, "window_scale_ratio", 0), exact(*run.figures.window_scale_ratio));
+  EXPECT_EQ(SummaryValue(html, "window_scale_ratio", 0), ExactText(*run.figures.window_scale_ratio));
   EXPECT_NEAR(*run.figures.window_scale_ratio, 4.0, 1e-9);
   EXPECT_EQ(SummaryValue(html, "displacement_rmse_m", 0),
-            exact(*run.figures.displacement_rmse_m));
+            ExactText(*run.figures.displacement_rmse_m));
   EXPECT_EQ(SummaryValue(html, "short_stretch_share", 0),
-            exact(*run.figures.short_stretch_share));
+            ExactText(*run.figures.short_stretch_share));
   EXPECT_NE(html.find("<th>RMS displacement error over 1 s [m]</th>"), std::string::npos);
   EXPECT_NE(html.find("<th>1-s stretches under half the true displacement</th>"),
             std::string::npos);
   // And in the embedded JSON.
-  EXPECT_NE(html.find("\"window_scale_ratio\":" + exact(*run.figures.window_scale_ratio)),
+  EXPECT_NE(html.find("\"window_scale_ratio\":" + ExactText(*run.figures.window_scale_ratio)),
             std::string::npos);
   EXPECT_EQ(Occurrences(html, "\"relative_scale\":"), 4u);
 }
