@@ -1,6 +1,7 @@
 #include "util/process_stats.h"
 
 #include <gtest/gtest.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include <cstring>
@@ -77,17 +78,22 @@ TEST(ProcessStats, LiveProcessHasResidentMemoryAndItsPeakFollowsAnAllocation) {
   EXPECT_GE(before->peak_rss_bytes, before->rss_bytes);
   constexpr size_t kBytes = 64 << 20;
   {
-    std::unique_ptr<char[]> block(new char[kBytes]);
-    std::memset(block.get(), 1, kBytes);  // Touched, so resident.
-    asm volatile("" : : "r"(block.get()) : "memory");
+    // mmap, not new[]: munmap gives the pages back at once, also under ASan,
+    // whose allocator keeps freed blocks in quarantine.
+    void* block = mmap(nullptr, kBytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS,
+                       -1, 0);
+    ASSERT_NE(block, MAP_FAILED);
+    std::memset(block, 1, kBytes);  // Touched, so resident.
+    asm volatile("" : : "r"(block) : "memory");
     const std::optional<ProcessMemory> during = ReadProcessMemory();
+    munmap(block, kBytes);
     ASSERT_TRUE(during);
     EXPECT_GE(during->peak_rss_bytes, before->rss_bytes + (60 << 20));
   }
   if (!ResetPeakRss()) GTEST_SKIP() << "cannot reset VmHWM here";
   const std::optional<ProcessMemory> after = ReadProcessMemory();
   ASSERT_TRUE(after);
-  // The block is freed (glibc returns blocks this large to the system).
+  // The block is unmapped.
   EXPECT_LT(after->peak_rss_bytes, before->rss_bytes + (32 << 20));
 }
 
