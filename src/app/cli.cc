@@ -263,4 +263,16 @@ void ApplyLogOptions(const std::string& program, const ArgParser& args) {
   }
 }
 
+std::pair<int64_t, int64_t> ParseIndexRange(const std::string& text, const std::string& flag) {
+  const size_t colon = text.find(':');
+  const std::optional<long long> first =
+      colon == std::string::npos ? std::nullopt : ParseInt(text.substr(0, colon));
+  const std::optional<long long> last =
+      colon == std::string::npos ? std::nullopt : ParseInt(text.substr(colon + 1));
+  if (!first || !last || *first < 0 || *last < *first) {
+    throw UsageError(flag + " must be FIRST:LAST with 0 <= FIRST <= LAST, not '" + text + "'");
+  }
+  return {*first, *last};
+}
+
 }  // namespace slamdb

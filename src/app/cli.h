@@ -3,12 +3,14 @@
 // and a non-zero exit code.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace CLI {
@@ -89,5 +91,9 @@ void ApplyLogOptions(const std::string& program, const ArgParser& args);
 // returns 1 (InputError, runtime errors), 2 (UsageError) or 3 (CheckError:
 // a bug in slamdb).
 int RunTool(const std::string& program, const std::function<int()>& body);
+
+// A "FIRST:LAST" flag value with 0 <= FIRST <= LAST (e.g. --frames 0:389);
+// throws UsageError naming `flag` otherwise.
+std::pair<int64_t, int64_t> ParseIndexRange(const std::string& text, const std::string& flag);
 
 }  // namespace slamdb

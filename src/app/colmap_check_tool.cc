@@ -18,6 +18,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "app/cli.h"
@@ -157,18 +158,7 @@ FrameSelection ParseFrameSelection(const std::optional<std::string>& frames, int
   FrameSelection selection;
   if (step < 1) throw UsageError("--frame-step must be >= 1");
   selection.step = step;
-  if (!frames) return selection;
-  const size_t colon = frames->find(':');
-  const std::optional<long long> first =
-      colon == std::string::npos ? std::nullopt : ParseInt(frames->substr(0, colon));
-  const std::optional<long long> last =
-      colon == std::string::npos ? std::nullopt : ParseInt(frames->substr(colon + 1));
-  if (!first || !last || *first < 0 || *last < *first) {
-    throw UsageError("--frames must be FIRST:LAST with 0 <= FIRST <= LAST, not '" + *frames +
-                     "'");
-  }
-  selection.first = *first;
-  selection.last = *last;
+  if (frames) std::tie(selection.first, selection.last) = ParseIndexRange(*frames, "--frames");
   return selection;
 }
 

@@ -25,6 +25,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "app/cli.h"
@@ -58,18 +59,8 @@ struct FrameRange {
 // Parses "FIRST:LAST" (0 <= FIRST <= LAST) given to `flag`; throws
 // UsageError.
 FrameRange ParseFrameRange(const std::string& text, const std::string& flag) {
-  const size_t colon = text.find(':');
-  const std::optional<long long> first =
-      colon == std::string::npos ? std::nullopt : ParseInt(text.substr(0, colon));
-  const std::optional<long long> last =
-      colon == std::string::npos ? std::nullopt : ParseInt(text.substr(colon + 1));
-  if (!first || !last || *first < 0 || *last < *first) {
-    throw UsageError(flag + " must be FIRST:LAST with 0 <= FIRST <= LAST, not '" +
-                     text + "'");
-  }
   FrameRange range;
-  range.first = *first;
-  range.last = *last;
+  std::tie(range.first, range.last) = ParseIndexRange(text, flag);
   return range;
 }
 
