@@ -449,13 +449,6 @@ std::optional<LocalMapper::MergeChange> LocalMapper::TakeMerge() {
   return change;
 }
 
-std::vector<MapSnapshot> LocalMapper::OtherSnapshots() const {
-  std::lock_guard<std::mutex> lock(impl_->snapshot_mutex);
-  std::vector<MapSnapshot> maps;
-  for (const auto& [id, map] : impl_->other_snapshots) maps.push_back(map);
-  return maps;
-}
-
 LocalMapper::AtlasSnapshots LocalMapper::Snapshots() const {
   std::lock_guard<std::mutex> lock(impl_->snapshot_mutex);
   AtlasSnapshots maps;

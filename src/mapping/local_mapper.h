@@ -29,7 +29,7 @@
 // same way. One from the tracker (a point-stats proposal, or a keyframe not
 // from recovery) makes that map the active one first: the tracker has
 // relocalized in it. The active map is published by Snapshot(), the others
-// by OtherSnapshots() (republished when they change).
+// with it by Snapshots() (republished when they change).
 //
 // Thread safety: Process() from one thread (the owner); Snapshot() from any.
 // Deterministic for a fixed sequence of proposals.
@@ -170,11 +170,10 @@ class LocalMapper {
   // an immutable copy whose keyframes share their features with the live
   // map. See LocalMapperOptions::publish_after_point_stats.
   MapSnapshot Snapshot() const;
-  // The other maps of the atlas as of the last Process(), by id ascending
-  // (for relocalization in every map).
-  std::vector<MapSnapshot> OtherSnapshots() const;
-  // Both, taken together (one lock): the pair a tracker sees is one state of
-  // the atlas, also when a Process() in between activates another map.
+  // The active map (as Snapshot()) and the other maps of the atlas as of the
+  // last Process(), by id ascending (for relocalization in every map), under
+  // one lock: the pair a tracker sees is one state of the atlas, also when a
+  // Process() in between activates another map.
   struct AtlasSnapshots {
     MapSnapshot active;
     std::vector<MapSnapshot> others;

@@ -416,7 +416,7 @@ TEST_F(LocalMapperTest, NewMapsBecomeActiveAndOldMapsStay) {
   EXPECT_EQ(mapper->map(first).NumKeyframes(), num_first);
 
   // The older map is published among the others.
-  std::vector<MapSnapshot> others = mapper->OtherSnapshots();
+  std::vector<MapSnapshot> others = mapper->Snapshots().others;
   ASSERT_EQ(others.size(), 1u);
   EXPECT_EQ(others[0]->id(), first);
   EXPECT_EQ(others[0]->NumKeyframes(), num_first);
@@ -431,7 +431,7 @@ TEST_F(LocalMapperTest, NewMapsBecomeActiveAndOldMapsStay) {
   EXPECT_EQ(od.map_id, first);
   EXPECT_TRUE(mapper->map(first).HasKeyframe(4));
   EXPECT_EQ(mapper->Snapshot(), snapshot);
-  others = mapper->OtherSnapshots();
+  others = mapper->Snapshots().others;
   ASSERT_EQ(others.size(), 1u);
   EXPECT_TRUE(others[0]->HasKeyframe(4));
 
@@ -442,13 +442,11 @@ TEST_F(LocalMapperTest, NewMapsBecomeActiveAndOldMapsStay) {
   mapper->Process(stats);
   EXPECT_EQ(mapper->ActiveMapId(), first);
   EXPECT_EQ(mapper->Snapshot()->id(), first);
-  others = mapper->OtherSnapshots();
+  others = mapper->Snapshots().others;
   ASSERT_EQ(others.size(), 1u);
   EXPECT_EQ(others[0]->id(), second);
-  // Both at once: the same pair.
-  const LocalMapper::AtlasSnapshots maps = mapper->Snapshots();
-  EXPECT_EQ(maps.active, mapper->Snapshot());
-  EXPECT_EQ(maps.others, others);
+  // Both at once: the active one is Snapshot()'s.
+  EXPECT_EQ(mapper->Snapshots().active, mapper->Snapshot());
 }
 
 TEST_F(LocalMapperTest, PointStatsSkipCulledPointsAndArePublishedOnRequest) {

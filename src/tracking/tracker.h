@@ -189,7 +189,7 @@ class Tracker {
   TrackOutput Track(const Frame& frame, const MapSnapshot& active_map,
                     bool mapping_idle);
   // The same with the other maps of the atlas (the map owner's
-  // OtherSnapshots()): a lost frame that no relocalization in the tracker's
+  // Snapshots().others): a lost frame that no relocalization in the tracker's
   // map places is relocalized in each of them, and tracking goes on in the
   // first that works (event relocalization naming it; its proposals then
   // make it the active map).
