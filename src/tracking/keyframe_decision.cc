@@ -10,7 +10,7 @@ namespace slamdb {
 bool KeyframeDecisionOptions::Check() const {
   return max_frames >= 0 && min_frames >= 0 && ref_ratio > 0 &&
          min_inliers >= 0 && min_observations >= 1 && min_baseline_depth_ratio >= 0 &&
-         weak_ratio >= 0 && weak_ratio <= 1 && baseline_test_min_keyframes >= 0;
+         weak_ratio >= 0 && weak_ratio <= 1;
 }
 
 bool NeedNewKeyframe(const KeyframeDecisionInput& input,
@@ -30,7 +30,7 @@ bool NeedNewKeyframe(const KeyframeDecisionInput& input,
                     input.num_inliers > options.min_inliers;
   const bool moved_too_little =
       options.min_baseline_depth_ratio > 0 && !input.weak_tracking &&
-      input.num_keyframes_in_map >= options.baseline_test_min_keyframes &&
+      !input.young_map &&
       input.baseline_depth_ratio < options.min_baseline_depth_ratio &&
       input.num_inliers >= options.weak_ratio * input.reference_tracked_points;
   return (due || idle_due) && weak && !moved_too_little;

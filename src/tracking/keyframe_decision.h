@@ -43,10 +43,6 @@ struct KeyframeDecisionOptions {
   // the camera's turns and lost frames (online TCR 60.6%, docs/robustness.md).
   double min_baseline_depth_ratio = 0.0;
   double weak_ratio = 0.5;
-  // Maps of fewer keyframes are not held back: a young map must grow to be
-  // kept (tracking.min_keyframes_to_keep_map; a blurred stretch's new map
-  // was dropped as too young otherwise).
-  int baseline_test_min_keyframes = 5;
 
   bool Check() const;
 };
@@ -67,6 +63,11 @@ struct KeyframeDecisionInput {
   // Distance between the frame's and the reference keyframe's centres over
   // the median depth of the frame's matched points; infinity when unknown.
   double baseline_depth_ratio = std::numeric_limits<double>::infinity();
+  // The map has fewer keyframes than tracking needs to keep it when lost
+  // (TrackerOptions::min_keyframes_to_keep_map): it is not held back by the
+  // baseline test, it must grow to be kept (a blurred stretch's new map was
+  // dropped as too young otherwise).
+  bool young_map = false;
 };
 
 // Whether the frame becomes a keyframe. No keyframe within max_frames of a

@@ -89,7 +89,7 @@ TEST(KeyframeDecisionTest, AFrameThatOnlyTurnedWaitsUntilTrackingGetsWeak) {
   // A young map is not held back.
   in = Input();
   in.baseline_depth_ratio = 0;
-  in.num_keyframes_in_map = options.baseline_test_min_keyframes - 1;
+  in.young_map = true;
   EXPECT_TRUE(NeedNewKeyframe(in, options));
   // 0 turns the test off.
   KeyframeDecisionOptions orb = options;

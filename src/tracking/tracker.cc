@@ -606,6 +606,7 @@ void Tracker::Impl::DecideKeyframe(const TrackedFrame& frame,
       reference_pending ? 1 : 0);
   input.mapping_idle = mapping_idle;
   input.weak_tracking = weak_tracking;
+  input.young_map = keyframes_in_map < options.min_keyframes_to_keep_map;
   if (options.keyframes.min_baseline_depth_ratio > 0) {
     input.baseline_depth_ratio =
         BaselineDepthRatio(map(), frame.cam_from_world, frame.point_ids, reference_keyframe);
