@@ -47,6 +47,10 @@ tracking:
   # min_inliers it becomes a keyframe when one may be made: a moving object
   # over a third of a KITTI view leaves 15-30 inliers for 10-20 frames.
   min_inliers_from_prediction: 15
+  # ... and at least this share of the local-map points predicted in view
+  # (KITTI's occluded frames keep 15-19%; chance matches after a jump to an
+  # unseen place about 2%).
+  predicted_pose_min_visible_share: 0.05
   # A map with fewer keyframes than this is given up when tracking fails, and
   # a new initialization starts at once (ORB-SLAM resets such a map).
   min_keyframes_to_keep_map: 5

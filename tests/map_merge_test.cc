@@ -79,10 +79,11 @@ TEST_F(MapMergeTest, TheSecondMapIsMergedIntoTheFirstWhenTheCameraComesBack) {
   EXPECT_EQ(merged.at("merges"), "1");
   EXPECT_EQ(merged.at("maps_at_end"), "1");
   const double merged_ate = std::stod(merged.at("ate_global_rmse_m"));
-  // Measured: 0.524 m apart, 0.127 m merged (per map 0.12-0.13 m either
-  // way: the 90 frames recovered before the first initialization dominate).
-  EXPECT_LT(merged_ate, 0.4 * apart_ate) << apart_ate;
-  // Measured 0.889 both ways: the second map is initialized at frame 413 and
+  // Measured: 0.528 m apart, 0.047 m merged (0.127 m while the frames after
+  // the jump were tracked from the predicted pose on chance matches, before
+  // TrackerOptions::predicted_pose_min_visible_share).
+  EXPECT_LT(merged_ate, 0.2 * apart_ate) << apart_ate;
+  // Measured 0.891 both ways: the second map is initialized at frame 413 and
   // the recovery worker stops 30 frames short of the jump. (With
   // tracking.reinit_after_frames 30 it was made at 299 and every frame was
   // recovered; 1 is the default for the KITTI occlusion, where it starts

@@ -38,6 +38,8 @@ std::vector<Binding> Bindings(SlamdbConfig* c) {
        &c->tracking.min_inliers_after_relocalization},
       {"tracking", "predicted_pose_radius_factor",
        &c->tracking.predicted_pose_radius_factor},
+      {"tracking", "predicted_pose_min_visible_share",
+       &c->tracking.predicted_pose_min_visible_share},
       {"tracking", "min_inliers_from_prediction",
        &c->tracking.min_inliers_from_prediction},
       {"tracking", "min_keyframes_to_keep_map",
@@ -152,7 +154,8 @@ void ApplyConfigYaml(const std::string& text, const std::string& source,
     throw InputError(source + ": tracking: invalid values (counts must be "
                               "positive, keyframe_ref_ratio in (0, 1], "
                               "predicted_pose_radius_factor 0 or >= 1, "
-                              "min_inliers_from_prediction <= min_inliers)");
+                              "min_inliers_from_prediction <= min_inliers, "
+                              "predicted_pose_min_visible_share in [0, 1])");
   }
   if (!config->mapping.Check()) {
     throw InputError(source + ": mapping: invalid values (counts must be "

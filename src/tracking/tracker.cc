@@ -55,6 +55,7 @@ bool TrackerOptions::Check() const {
          min_inliers >= 0 && min_inliers_from_prediction >= 0 &&
          min_inliers_from_prediction <= min_inliers &&
          predicted_pose_min_keypoint_share >= 0 && expected_keypoints >= 0 &&
+         predicted_pose_min_visible_share >= 0 && predicted_pose_min_visible_share <= 1 &&
          min_inliers_after_relocalization >= 0 &&
          recent_relocalization_s >= 0 && pose_optimization.Check() &&
          keyframes.Check() && relocalization.Check() &&
@@ -434,7 +435,11 @@ bool Tracker::Impl::TrackFromPrediction(const TrackedFrame& last_view,
   out->timings.local_map_ms += local.build_ms;
   out->timings.search_ms += local.search_ms;
   out->timings.pose_ms += local.pose_ms;
-  if (!local.stage.success) return false;
+  if (!local.stage.success ||
+      local.stage.num_inliers <
+          options.predicted_pose_min_visible_share * local.visible.size()) {
+    return false;
+  }
   if (pose_uncertain && Reanchor(tracked, local.stage.num_inliers, mapping_idle, out)) {
     return true;
   }

@@ -82,6 +82,13 @@ struct TrackerOptions {
   // relocalization shortly after one); one with fewer than min_inliers is a
   // keyframe whenever one may be made (the reference-ratio test is waived).
   int min_inliers_from_prediction = 15;
+  // ... and at least this share of the local-map points predicted in view
+  // (0: no such test). A true pose finds a share of them even past an
+  // occluder (KITTI with a textured object over a third of the view:
+  // 15-19%); a wrong one only chance matches: the synthetic room after a
+  // jump to an unseen side (tests/map_merge_test.cc) gave 18-21 inliers of
+  // 990-1,110 (2%), tracked as if nothing had happened until it was lost.
+  double predicted_pose_min_visible_share = 0.05;
   // The search is only tried on a frame with at least this share of
   // expected_keypoints (the extractor's budget; 0: any frame). A degraded
   // image gives fewer keypoints, and poses tracked on them drift: on

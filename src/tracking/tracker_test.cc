@@ -82,9 +82,14 @@ class TrackerTest : public ::testing::Test {
   }
 
   // Frames 0-39 plain, 40-54 occluded (OccludedFrames), 55-69 plain.
-  std::vector<TrackOutput> RunOccluded(double predicted_pose_radius_factor) {
+  // The occluder hides 39 of 40 points: the frames keep 2.5% of the points
+  // in view, under predicted_pose_min_visible_share unless `visible_share`
+  // lowers it.
+  std::vector<TrackOutput> RunOccluded(double predicted_pose_radius_factor,
+                                       double visible_share = 0.0) {
     TrackerOptions options;
     options.predicted_pose_radius_factor = predicted_pose_radius_factor;
+    options.predicted_pose_min_visible_share = visible_share;
     // ORB-SLAM's keyframe rules: the slow path's keyframes before the
     // occlusion then leave the occluded frames under min_inliers (the premise
     // below); with the baseline test fewer keyframes are made and more of
@@ -347,6 +352,18 @@ TEST_F(TrackerTest, FewInliersAreTrackedFromThePredictedPose) {
               0.02 * path)
         << id;
   }
+}
+
+TEST_F(TrackerTest, FromThePredictedPoseTooSmallAShareOfTheViewIsNotTracked) {
+  // The same frames with the default share (5%): their 2.5% of the points in
+  // view is what chance matches give after a jump to an unseen place.
+  const TrackerOptions defaults;
+  ASSERT_GT(defaults.predicted_pose_min_visible_share, 0.025);
+  const std::vector<TrackOutput> outputs =
+      RunOccluded(defaults.predicted_pose_radius_factor,
+                  defaults.predicted_pose_min_visible_share);
+  EXPECT_GE(CountEvents(outputs, EventType::kLost), 1);
+  EXPECT_EQ(outputs[45].record.status, FrameStatus::kLost);
 }
 
 TEST_F(TrackerTest, LostOnGarbageAndRelocalizedOnAKnownView) {
@@ -697,6 +714,9 @@ TEST(TrackerOptionsTest, Check) {
   EXPECT_FALSE(bad.Check());
   bad = TrackerOptions();
   bad.local_map.visibility.min_view_cos = 2;
+  EXPECT_FALSE(bad.Check());
+  bad = TrackerOptions();
+  bad.predicted_pose_min_visible_share = 1.5;
   EXPECT_FALSE(bad.Check());
   IdSource ids;
   EXPECT_THROW(
