@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <sstream>
@@ -222,6 +223,37 @@ map_t CheckBaseMap(const Database& base, map_t map_id, const Camera& camera,
   return map_id;
 }
 
+namespace {
+
+// The --db-profile table: one line per statement that ran (SQL cut to 64
+// characters), then the pages the connection wrote.
+void PrintDatabaseProfile(const Database& db, const StageTimes& stages) {
+  const double frames = std::max<double>(1, static_cast<double>(stages.frames));
+  const double keyframes = std::max<double>(1, static_cast<double>(stages.mapping_keyframes));
+  std::printf("database profile (%lld frames, %lld keyframe proposals): per statement, "
+              "executions per frame and per keyframe, rows changed per frame, KB bound per "
+              "frame, step ms per frame, total step ms\n",
+              static_cast<long long>(stages.frames),
+              static_cast<long long>(stages.mapping_keyframes));
+  std::printf("  %-64s %8s %8s %9s %9s %8s %9s\n", "statement", "exec/fr", "exec/kf",
+              "rows/fr", "KB/fr", "ms/fr", "ms");
+  double total_ms = 0;
+  for (const StatementProfile& p : db.StatementProfiles()) {
+    total_ms += p.step_ms;
+    std::printf("  %-64.64s %8.2f %8.1f %9.1f %9.2f %8.3f %9.1f\n", p.sql.c_str(),
+                p.executions / frames, p.executions / keyframes, p.rows_changed / frames,
+                p.bytes_bound / frames / 1e3, p.step_ms / frames, p.step_ms);
+  }
+  const double page_kb = static_cast<double>(db.PageSize()) / 1e3;
+  std::printf("  all statements %.3f ms per frame (writer %.3f); pages written %lld "
+              "(%.1f KB per frame, pages of %.0f bytes)\n",
+              total_ms / frames, stages.db_write_ms / frames,
+              static_cast<long long>(db.PagesWritten()),
+              db.PagesWritten() * page_kb / frames, page_kb * 1e3);
+}
+
+}  // namespace
+
 StageTimes RunSequence(const Dataset& dataset, const Camera& camera,
                        const SlamdbConfig& config, const RunInfo& run,
                        const std::string& db_path,
@@ -310,6 +342,7 @@ StageTimes RunSequence(const Dataset& dataset, const Camera& camera,
     }
     slam.Finish();
     stages = slam.Times();
+    if (options.print_db_profile) PrintDatabaseProfile(db, stages);
     db.FinishWriting();
   }
   return stages;

@@ -61,6 +61,10 @@ struct SequenceRunOptions {
   // tracker starts lost in that map, so the first frame relocalizes.
   std::string base_map;
   map_t base_map_id = kInvalidMapId;
+  // After the run, print what each database statement did (executions,
+  // rows, bytes bound, step time; totals and per frame) and the pages
+  // written, most time first (slamdb_run --db-profile).
+  bool print_db_profile = false;
   // Called in the caller's thread after each frame (progress display).
   std::function<void(const RunProgress&)> on_frame;
 };

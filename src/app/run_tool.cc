@@ -212,6 +212,9 @@ int RunSlamdbRun(int argc, char** argv) {
                    "or of a video (default: its own frame times)");
     args.AddOption("max-frames", "process only the first N frames");
     args.AddFlag("sequential", "run every stage in one thread, deterministically");
+    args.AddFlag("db-profile",
+                 "after the run, print what each database statement did (executions, rows, "
+                 "bytes, time per frame) and the pages written");
     args.AddFlag("realtime", "feed frames at their timestamps");
     args.AddFlag("no-recovery", "do not run the recovery worker");
     args.AddOption("recovery-policy",
@@ -384,6 +387,7 @@ int RunSlamdbRun(int argc, char** argv) {
     options.system.recovery = !args.Has("no-recovery");
     options.system.recovery_keyframes_per_frame = recovery_keyframes_per_frame;
     options.realtime = args.Has("realtime");
+    options.print_db_profile = args.Has("db-profile");
     options.max_frames = static_cast<size_t>(max_frames);
     options.resume = resume_db.has_value();
     if (base_map) {

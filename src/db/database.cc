@@ -99,6 +99,9 @@ struct Database::Statements {
         begin_immediate(db, path, "BEGIN IMMEDIATE"),
         commit(db, path, "COMMIT"),
         rollback(db, path, "ROLLBACK"),
+        savepoint(db, path, "SAVEPOINT slamdb_writer_job"),
+        release(db, path, "RELEASE slamdb_writer_job"),
+        rollback_to(db, path, "ROLLBACK TO slamdb_writer_job"),
         insert_run(db, path,
                    "INSERT INTO runs (run_id, program_version, started_at, "
                    "dataset_path, command_line, config_yaml) "
@@ -271,6 +274,9 @@ struct Database::Statements {
   Statement begin_immediate;
   Statement commit;
   Statement rollback;
+  Statement savepoint;
+  Statement release;
+  Statement rollback_to;
   Statement insert_run;
   Statement insert_camera;
   Statement insert_map;
@@ -317,6 +323,23 @@ struct Database::Statements {
   Statement select_maps_at_end;
   Statement select_completeness;
   Statement integrity_check;
+
+  // Every statement above (StatementProfiles).
+  std::vector<const Statement*> All() const {
+    return {&begin, &begin_immediate, &commit, &rollback, &savepoint, &release,
+            &rollback_to, &insert_run, &insert_camera, &insert_map, &insert_frame,
+            &insert_features, &insert_matches, &insert_point_matches, &update_recovered,
+            &update_tracked, &replace_matches, &update_point_matches, &mark_point_culled,
+            &update_unrecoverable, &update_pose, &update_keyframe, &update_matched_points,
+            &upsert_point, &insert_observation, &delete_observation, &insert_event,
+            &insert_merge, &select_merged_away, &select_frames_of_map, &update_merged_frame,
+            &select_point_positions_of_map, &update_merged_point, &select_run, &finish_run,
+            &select_cameras, &select_maps, &select_frames, &select_frame,
+            &select_frames_with_status, &select_first_frame, &select_last_run,
+            &select_features, &select_matches, &select_point_matches, &select_points,
+            &select_observations, &select_observations_of_frame, &select_events,
+            &select_merges, &select_maps_at_end, &select_completeness, &integrity_check};
+  }
 };
 
 namespace {
@@ -529,6 +552,24 @@ Database::Transaction::~Transaction() {
 
 void Database::Transaction::Commit() {
   db_internal::CommitTransaction(&db_->stmts_->commit, &done_);
+}
+
+void Database::BeginSavepoint() {
+  ScopedReset reset(&stmts_->savepoint);
+  stmts_->savepoint.Run();
+}
+
+void Database::ReleaseSavepoint() {
+  ScopedReset reset(&stmts_->release);
+  stmts_->release.Run();
+}
+
+void Database::RollbackToSavepoint() {
+  {
+    ScopedReset reset(&stmts_->rollback_to);
+    stmts_->rollback_to.Run();
+  }
+  ReleaseSavepoint();
 }
 
 void Database::WriteRun(const RunInfo& run) {
@@ -1245,6 +1286,34 @@ void Database::FinishWriting() {
   // Checkpoints the WAL into the file and removes the -wal and -shm files;
   // needs every other connection closed.
   ExecuteSql(db_, path_, "PRAGMA journal_mode = DELETE");
+}
+
+std::vector<StatementProfile> Database::StatementProfiles() const {
+  std::vector<StatementProfile> profiles;
+  for (const Statement* s : stmts_->All()) {
+    const db_internal::StatementStats& stats = s->stats();
+    if (stats.executions == 0) continue;
+    profiles.push_back(
+        {s->sql(), stats.executions, stats.rows_changed, stats.bytes_bound, stats.step_ms});
+  }
+  std::stable_sort(profiles.begin(), profiles.end(),
+                   [](const StatementProfile& a, const StatementProfile& b) {
+                     return a.step_ms > b.step_ms;
+                   });
+  return profiles;
+}
+
+int64_t Database::PagesWritten() const {
+  int current = 0, highwater = 0;
+  CheckSqlite(sqlite3_db_status(db_, SQLITE_DBSTATUS_CACHE_WRITE, &current, &highwater, 0),
+              db_, path_, "sqlite3_db_status");
+  return current;
+}
+
+int64_t Database::PageSize() const {
+  Statement s(db_, path_, "PRAGMA page_size");
+  THROW_CHECK(s.Step());
+  return s.ColumnInt64(0);
 }
 
 std::string Database::IntegrityCheck() const {

@@ -92,6 +92,18 @@ struct Completeness {
   std::optional<double> overall_tcr;  // (tracked + recovered) / frames
 };
 
+// What one prepared statement of a connection did since it was opened
+// (Database::StatementProfiles): executions, rows inserted, updated or
+// deleted, bytes of the bound parameters (8 per number, texts and blobs by
+// size) and the time spent stepping it.
+struct StatementProfile {
+  std::string sql;
+  int64_t executions = 0;
+  int64_t rows_changed = 0;
+  int64_t bytes_bound = 0;
+  double step_ms = 0;
+};
+
 class Database {
  public:
   static constexpr int kSchemaVersion = 7;
@@ -186,6 +198,13 @@ class Database {
   // map merged away before, scale <= 0, a missing maps row.
   void WriteMapMerge(const MapMergeRecord& merge, int64_t run_id = kCurrentRun);
 
+  // The DatabaseWriter's savepoint around each job inside its batch
+  // transaction: SAVEPOINT, RELEASE (keeps the job's changes in the
+  // transaction) and ROLLBACK TO + RELEASE (drops them).
+  void BeginSavepoint();
+  void ReleaseSavepoint();
+  void RollbackToSavepoint();
+
   // Reading.
   std::optional<RunInfo> ReadRun(int64_t run_id = kCurrentRun) const;
   std::vector<std::pair<camera_t, Camera>> ReadCameras() const;
@@ -230,6 +249,13 @@ class Database {
   // again), so the file is complete by itself and a later read-only opening
   // leaves no -wal / -shm files behind. No other connection may be open.
   void FinishWriting();
+
+  // Benchmarks: the statements of this connection that ran, most time
+  // first; and the pages it wrote (to the WAL, or to the file without one;
+  // SQLITE_DBSTATUS_CACHE_WRITE) and their size in bytes.
+  std::vector<StatementProfile> StatementProfiles() const;
+  int64_t PagesWritten() const;
+  int64_t PageSize() const;
 
   // The raw connection, for the db layer's own helpers only.
   sqlite3* handle() const { return db_; }

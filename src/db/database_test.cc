@@ -361,6 +361,39 @@ TEST(Database, MapPointsObservationsEvents) {
   EXPECT_EQ(QueryText(db.handle(), "SELECT frame_id FROM events WHERE event_id = 2"), "NULL");
 }
 
+TEST(Database, StatementProfilesCountWhatTheWritesDid) {
+  Database db(":memory:", Database::Mode::kCreate);
+  WriteParents(&db);
+  const int64_t pages_before = db.PagesWritten();
+  for (frame_t i = 0; i < 3; ++i) db.WriteFrame(test::MakeFrameRecord(i, FrameStatus::kTracked));
+  db.WriteObservations({});
+  const std::vector<StatementProfile> profiles = db.StatementProfiles();
+  auto find = [&](const std::string& prefix) -> const StatementProfile* {
+    for (const StatementProfile& p : profiles) {
+      if (p.sql.rfind(prefix, 0) == 0) return &p;
+    }
+    return nullptr;
+  };
+  const StatementProfile* frames = find("INSERT INTO frames ");
+  ASSERT_NE(frames, nullptr);
+  EXPECT_EQ(frames->executions, 3);
+  EXPECT_EQ(frames->rows_changed, 3);
+  EXPECT_GT(frames->bytes_bound, 3 * 8 * 20);  // 30 parameters, most of them numbers.
+  EXPECT_GE(frames->step_ms, 0);
+  const StatementProfile* features = find("INSERT INTO frame_features ");
+  ASSERT_NE(features, nullptr);
+  // 40 keypoints of 24 bytes and 40 descriptors of 32, plus two ids.
+  EXPECT_EQ(features->bytes_bound, 3 * (40 * 24 + 40 * 32 + 16));
+  // Statements that never ran are left out; the order is by time.
+  EXPECT_EQ(find("INSERT INTO observations"), nullptr);
+  EXPECT_EQ(find("INSERT OR REPLACE INTO observations"), nullptr);
+  for (size_t i = 1; i < profiles.size(); ++i) {
+    EXPECT_GE(profiles[i - 1].step_ms, profiles[i].step_ms);
+  }
+  EXPECT_GE(db.PagesWritten(), pages_before);
+  EXPECT_EQ(db.PageSize(), 4096);
+}
+
 TEST(Database, CompletenessFromTheView) {
   Database db(":memory:", Database::Mode::kCreate);
   WriteParents(&db);

@@ -16,9 +16,6 @@
 
 namespace slamdb {
 
-using db_internal::ScopedReset;
-using db_internal::Statement;
-
 struct DatabaseWriter::Impl {
   // A queued job, or a flush marker (flushed set, job empty).
   struct Item {
@@ -32,10 +29,7 @@ struct DatabaseWriter::Impl {
       : db(database),
         options(writer_options),
         threaded(is_threaded),
-        queue(static_cast<size_t>(writer_options.max_queue_jobs)),
-        savepoint(db->handle(), db->path(), "SAVEPOINT slamdb_writer_job"),
-        release(db->handle(), db->path(), "RELEASE slamdb_writer_job"),
-        rollback_to(db->handle(), db->path(), "ROLLBACK TO slamdb_writer_job") {}
+        queue(static_cast<size_t>(writer_options.max_queue_jobs)) {}
 
   // The writer thread: applies jobs in order, commits full or old batches.
   void Run() {
@@ -93,30 +87,19 @@ struct DatabaseWriter::Impl {
   // Runs a job in a savepoint, so a failing job leaves nothing behind while
   // the jobs before it in the batch are still committed.
   void RunJob(const Job& job) {
-    {
-      ScopedReset reset(&savepoint);
-      savepoint.Run();
-    }
+    db->BeginSavepoint();
     try {
       job(*db);
     } catch (...) {
       try {
-        {
-          ScopedReset reset(&rollback_to);
-          rollback_to.Run();
-        }
-        {
-          ScopedReset reset(&release);
-          release.Run();
-        }
+        db->RollbackToSavepoint();
         CommitBatch();
       } catch (...) {
         // The job's error is the one to report; Fail() rolls back the batch.
       }
       throw;
     }
-    ScopedReset reset(&release);
-    release.Run();
+    db->ReleaseSavepoint();
   }
 
   void CommitBatch() {
@@ -232,9 +215,6 @@ struct DatabaseWriter::Impl {
   std::thread thread;
 
   // Used only by the applying thread.
-  Statement savepoint;
-  Statement release;
-  Statement rollback_to;
   std::optional<Database::Transaction> batch;  // The open batch, if any.
   int batch_frames = 0;                         // Frame jobs in it.
   Timer batch_age;                              // Since it was opened.

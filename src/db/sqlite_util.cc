@@ -1,5 +1,7 @@
 #include "db/sqlite_util.h"
 
+#include <chrono>
+
 #include "util/check.h"
 
 namespace slamdb {
@@ -42,20 +44,24 @@ Statement::Statement(sqlite3* db, const std::string& path, const char* sql)
 Statement::~Statement() { sqlite3_finalize(stmt_); }
 
 void Statement::BindInt64(int i, int64_t value) {
+  stats_.bytes_bound += 8;
   CheckSqlite(sqlite3_bind_int64(stmt_, i, value), db_, path_, sqlite3_sql(stmt_));
 }
 
 void Statement::BindDouble(int i, double value) {
+  stats_.bytes_bound += 8;
   CheckSqlite(sqlite3_bind_double(stmt_, i, value), db_, path_, sqlite3_sql(stmt_));
 }
 
 void Statement::BindText(int i, const std::string& value) {
+  stats_.bytes_bound += static_cast<int64_t>(value.size());
   CheckSqlite(sqlite3_bind_text(stmt_, i, value.data(),
                                 static_cast<int>(value.size()), SQLITE_TRANSIENT),
               db_, path_, sqlite3_sql(stmt_));
 }
 
 void Statement::BindBlob(int i, const void* data, size_t size) {
+  stats_.bytes_bound += static_cast<int64_t>(size);
   // sqlite3_bind_blob binds NULL for a null pointer; an empty payload must
   // stay an (empty) blob for the NOT NULL columns.
   const int rc = size == 0 ? sqlite3_bind_zeroblob(stmt_, i, 0)
@@ -69,7 +75,13 @@ void Statement::BindNull(int i) {
 }
 
 bool Statement::Step() {
+  using Clock = std::chrono::steady_clock;
+  const int64_t changes_before = sqlite3_total_changes64(db_);
+  const Clock::time_point start = Clock::now();
   const int rc = sqlite3_step(stmt_);
+  stats_.step_ms += std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+  stats_.rows_changed += sqlite3_total_changes64(db_) - changes_before;
+  stepped_ = true;
   CheckSqlite(rc, db_, path_, sqlite3_sql(stmt_));
   return rc == SQLITE_ROW;
 }
@@ -83,6 +95,8 @@ void Statement::Reset() {
   // sqlite3_reset repeats the last step's error, which Step already reported.
   sqlite3_reset(stmt_);
   sqlite3_clear_bindings(stmt_);
+  if (stepped_) ++stats_.executions;
+  stepped_ = false;
 }
 
 bool Statement::IsNull(int col) const {

@@ -26,6 +26,17 @@ void CheckSqlite(int rc, sqlite3* db, const std::string& path,
 // Runs SQL text that returns no rows (possibly several statements).
 void ExecuteSql(sqlite3* db, const std::string& path, const char* sql);
 
+// What a statement did since it was prepared (benchmarks, `slamdb_run
+// --db-profile`): executions (resets after at least one step), rows it
+// inserted, updated or deleted, the bytes of the parameters bound (8 per
+// number, the size of texts and blobs) and the time spent in sqlite3_step.
+struct StatementStats {
+  int64_t executions = 0;
+  int64_t rows_changed = 0;
+  int64_t bytes_bound = 0;
+  double step_ms = 0;
+};
+
 class Statement {
  public:
   // Prepares `sql` (one statement, single line so errors stay one line).
@@ -58,11 +69,15 @@ class Statement {
   const uint8_t* ColumnBlob(int col, size_t* size) const;
 
   sqlite3* db() const { return db_; }
+  const char* sql() const { return sqlite3_sql(stmt_); }
+  const StatementStats& stats() const { return stats_; }
 
  private:
   sqlite3* db_;
   const std::string& path_;
   sqlite3_stmt* stmt_ = nullptr;
+  StatementStats stats_;
+  bool stepped_ = false;  // Since the last Reset().
 };
 
 // Resets a statement when leaving the scope, also on exceptions, so a SELECT
