@@ -81,15 +81,6 @@ class ScratchDatabase {
   std::string path_;
 };
 
-// CPU time of the calling thread: unlike wall time, it excludes the time the
-// thread waited for a core (on a loaded machine the woken writer thread can
-// take the producer's core) or for a lock.
-double ThreadCpuMs() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
-}
-
 std::vector<int> ParseFeatureCounts(const std::string& text) {
   std::vector<int> counts;
   for (const std::string& field : SplitFields(text, ",")) {

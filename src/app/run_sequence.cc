@@ -245,9 +245,9 @@ void PrintDatabaseProfile(const Database& db, const StageTimes& stages) {
                 p.bytes_bound / frames / 1e3, p.step_ms / frames, p.step_ms);
   }
   const double page_kb = static_cast<double>(db.PageSize()) / 1e3;
-  std::printf("  all statements %.3f ms per frame (writer %.3f); pages written %lld "
-              "(%.1f KB per frame, pages of %.0f bytes)\n",
-              total_ms / frames, stages.db_write_ms / frames,
+  std::printf("  all statements %.3f ms per frame (writer %.3f, of it CPU %.3f); pages "
+              "written %lld (%.1f KB per frame, pages of %.0f bytes)\n",
+              total_ms / frames, stages.db_write_ms / frames, stages.db_write_cpu_ms / frames,
               static_cast<long long>(db.PagesWritten()),
               db.PagesWritten() * page_kb / frames, page_kb * 1e3);
 }

@@ -715,6 +715,7 @@ struct SlamSystem::Impl {
     std::lock_guard<std::mutex> lock(times_mutex);
     StageTimes t = times;
     t.db_write_ms = writer.busy_ms();
+    t.db_write_cpu_ms = writer.busy_cpu_ms();
     return t;
   }
 

@@ -102,8 +102,10 @@ struct StageTimes {
   double recovery_keyframe_ms = 0, recover_keyframe_ms = 0,
          max_recover_keyframe_ms = 0, recover_non_keyframe_ms = 0,
          max_recover_non_keyframe_ms = 0;
-  // The database writer thread's time applying jobs and committing.
+  // The database writer thread's time applying jobs and committing (wall),
+  // and its CPU time in it.
   double db_write_ms = 0;
+  double db_write_cpu_ms = 0;
 };
 
 // Frames processed so far by status, and the map the tracker is in

@@ -99,9 +99,7 @@ struct Database::Statements {
         begin_immediate(db, path, "BEGIN IMMEDIATE"),
         commit(db, path, "COMMIT"),
         rollback(db, path, "ROLLBACK"),
-        savepoint(db, path, "SAVEPOINT slamdb_writer_job"),
-        release(db, path, "RELEASE slamdb_writer_job"),
-        rollback_to(db, path, "ROLLBACK TO slamdb_writer_job"),
+
         insert_run(db, path,
                    "INSERT INTO runs (run_id, program_version, started_at, "
                    "dataset_path, command_line, config_yaml) "
@@ -274,9 +272,6 @@ struct Database::Statements {
   Statement begin_immediate;
   Statement commit;
   Statement rollback;
-  Statement savepoint;
-  Statement release;
-  Statement rollback_to;
   Statement insert_run;
   Statement insert_camera;
   Statement insert_map;
@@ -326,8 +321,7 @@ struct Database::Statements {
 
   // Every statement above (StatementProfiles).
   std::vector<const Statement*> All() const {
-    return {&begin, &begin_immediate, &commit, &rollback, &savepoint, &release,
-            &rollback_to, &insert_run, &insert_camera, &insert_map, &insert_frame,
+    return {&begin, &begin_immediate, &commit, &rollback, &insert_run, &insert_camera, &insert_map, &insert_frame,
             &insert_features, &insert_matches, &insert_point_matches, &update_recovered,
             &update_tracked, &replace_matches, &update_point_matches, &mark_point_culled,
             &update_unrecoverable, &update_pose, &update_keyframe, &update_matched_points,
@@ -448,15 +442,10 @@ Database::Database(const std::string& path, Mode mode) : path_(path) {
       ExecuteSql(db_, path_, SchemaSql());
       ExecuteSql(db_, path_, "COMMIT");
     } else if (mode == Mode::kCreate) {
-      // WAL is chosen outside a transaction.
-      ExecuteSql(db_, path_, "PRAGMA journal_mode = WAL");
-      ExecuteSql(db_, path_, "PRAGMA synchronous = NORMAL");
+      SetWritePragmas();
     } else {
       CheckSchema();
-      if (mode == Mode::kReadWrite) {
-        ExecuteSql(db_, path_, "PRAGMA journal_mode = WAL");
-        ExecuteSql(db_, path_, "PRAGMA synchronous = NORMAL");
-      }
+      if (mode == Mode::kReadWrite) SetWritePragmas();
     }
     ExecuteSql(db_, path_, "PRAGMA foreign_keys = ON");
     stmts_ = std::make_unique<Statements>(db_, path_);
@@ -471,6 +460,12 @@ Database::Database(const std::string& path, Mode mode) : path_(path) {
     if (mode == Mode::kCreate && !in_memory) RemoveDatabaseFiles(path);
     throw;
   }
+}
+
+void Database::SetWritePragmas() {
+  // WAL is chosen outside a transaction.
+  ExecuteSql(db_, path_, "PRAGMA journal_mode = WAL");
+  ExecuteSql(db_, path_, "PRAGMA synchronous = NORMAL");
 }
 
 void Database::CreateSchemaFile(const std::string& path) {
@@ -552,24 +547,6 @@ Database::Transaction::~Transaction() {
 
 void Database::Transaction::Commit() {
   db_internal::CommitTransaction(&db_->stmts_->commit, &done_);
-}
-
-void Database::BeginSavepoint() {
-  ScopedReset reset(&stmts_->savepoint);
-  stmts_->savepoint.Run();
-}
-
-void Database::ReleaseSavepoint() {
-  ScopedReset reset(&stmts_->release);
-  stmts_->release.Run();
-}
-
-void Database::RollbackToSavepoint() {
-  {
-    ScopedReset reset(&stmts_->rollback_to);
-    stmts_->rollback_to.Run();
-  }
-  ReleaseSavepoint();
 }
 
 void Database::WriteRun(const RunInfo& run) {

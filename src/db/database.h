@@ -198,13 +198,6 @@ class Database {
   // map merged away before, scale <= 0, a missing maps row.
   void WriteMapMerge(const MapMergeRecord& merge, int64_t run_id = kCurrentRun);
 
-  // The DatabaseWriter's savepoint around each job inside its batch
-  // transaction: SAVEPOINT, RELEASE (keeps the job's changes in the
-  // transaction) and ROLLBACK TO + RELEASE (drops them).
-  void BeginSavepoint();
-  void ReleaseSavepoint();
-  void RollbackToSavepoint();
-
   // Reading.
   std::optional<RunInfo> ReadRun(int64_t run_id = kCurrentRun) const;
   std::vector<std::pair<camera_t, Camera>> ReadCameras() const;
@@ -263,6 +256,8 @@ class Database {
  private:
   // Refuses files that are not slamdb databases of kSchemaVersion.
   void CheckSchema();
+  // The journal and temporary-storage settings of a writing connection.
+  void SetWritePragmas();
   // WriteMapMerge's moves; into_from_from has a unit quaternion.
   void MoveFramesToMap(map_t from_map_id, map_t into_map_id, const Sim3d& into_from_from);
   void MovePointsToMap(map_t from_map_id, map_t into_map_id, const Sim3d& into_from_from);

@@ -8,6 +8,7 @@
 #include <mutex>
 #include <optional>
 #include <thread>
+#include <vector>
 
 #include "db/sqlite_util.h"
 #include "util/check.h"
@@ -64,6 +65,7 @@ struct DatabaseWriter::Impl {
       return;
     }
     Timer timer;
+    const double cpu_start_ms = ThreadCpuMs();
     try {
       if (item->flushed) {
         CommitBatch();
@@ -73,39 +75,51 @@ struct DatabaseWriter::Impl {
           batch_frames = 0;
           batch_age.Restart();
         }
-        RunJob(item->job);
+        RunJob(std::move(item->job));
         if (item->is_frame) ++batch_frames;
         if (batch_frames >= options.batch_frames) CommitBatch();
       }
     } catch (...) {
       Fail(std::current_exception());
     }
-    AddBusy(timer.ElapsedMs());
+    AddBusy(timer.ElapsedMs(), ThreadCpuMs() - cpu_start_ms);
     if (item->flushed) item->flushed->set_value();
   }
 
-  // Runs a job in a savepoint, so a failing job leaves nothing behind while
-  // the jobs before it in the batch are still committed.
-  void RunJob(const Job& job) {
-    db->BeginSavepoint();
+  // Runs a job in the open batch. A job that throws leaves nothing behind
+  // while the jobs before it in the batch are still committed: the batch is
+  // rolled back and those jobs run again in a new one, which is committed.
+  // (A savepoint per job did the same at a cost that grew with the job: with
+  // foreign keys on, every INSERT releases a statement journal, and SQLite
+  // truncates the in-memory journal by walking the savepoint's whole chunk
+  // list; the savepoint kept it as long as the job's pages.)
+  void RunJob(Job job) {
     try {
       job(*db);
     } catch (...) {
       try {
-        db->RollbackToSavepoint();
-        CommitBatch();
+        ReplayBatch();
       } catch (...) {
         // The job's error is the one to report; Fail() rolls back the batch.
       }
       throw;
     }
-    db->ReleaseSavepoint();
+    batch_jobs.push_back(std::move(job));
+  }
+
+  // Rolls back the open batch and commits the jobs it had applied again.
+  void ReplayBatch() {
+    batch.reset();
+    batch.emplace(db);
+    for (const Job& job : batch_jobs) job(*db);
+    CommitBatch();
   }
 
   void CommitBatch() {
     if (!batch) return;
     batch->Commit();
     batch.reset();
+    batch_jobs.clear();
     commits.fetch_add(1);
     {
       std::lock_guard<std::mutex> lock(committed_mutex);
@@ -127,16 +141,18 @@ struct DatabaseWriter::Impl {
 
   void TimedCommit() {
     Timer timer;
+    const double cpu_start_ms = ThreadCpuMs();
     try {
       CommitBatch();
     } catch (...) {
       Fail(std::current_exception());
     }
-    AddBusy(timer.ElapsedMs());
+    AddBusy(timer.ElapsedMs(), ThreadCpuMs() - cpu_start_ms);
   }
 
   void Fail(std::exception_ptr e) {
     batch.reset();  // Rolls back whatever is still open.
+    batch_jobs.clear();
     {
       std::lock_guard<std::mutex> lock(error_mutex);
       if (!error) error = e;
@@ -149,9 +165,10 @@ struct DatabaseWriter::Impl {
     queue.Stop();  // Wakes blocked producers; what is queued gets drained.
   }
 
-  void AddBusy(double ms) {
+  void AddBusy(double ms, double cpu_ms) {
     // Only the applying thread writes; readers may load at any time.
     busy_ms.store(busy_ms.load() + ms);
+    busy_cpu_ms.store(busy_cpu_ms.load() + cpu_ms);
   }
 
   void ThrowIfFailed() const {
@@ -216,6 +233,7 @@ struct DatabaseWriter::Impl {
 
   // Used only by the applying thread.
   std::optional<Database::Transaction> batch;  // The open batch, if any.
+  std::vector<Job> batch_jobs;                  // The jobs applied in it.
   int batch_frames = 0;                         // Frame jobs in it.
   Timer batch_age;                              // Since it was opened.
 
@@ -234,6 +252,7 @@ struct DatabaseWriter::Impl {
   int64_t frames_pushed = 0;  // GUARDED_BY(committed_mutex); threaded mode.
   std::atomic<int64_t> commits{0};
   std::atomic<double> busy_ms{0};
+  std::atomic<double> busy_cpu_ms{0};
 };
 
 DatabaseWriter::DatabaseWriter(Database* db, const DatabaseWriterOptions& options,
@@ -278,5 +297,7 @@ int64_t DatabaseWriter::frames_written() const { return impl_->frames_written.lo
 int64_t DatabaseWriter::commits() const { return impl_->commits.load(); }
 
 double DatabaseWriter::busy_ms() const { return impl_->busy_ms.load(); }
+
+double DatabaseWriter::busy_cpu_ms() const { return impl_->busy_cpu_ms.load(); }
 
 }  // namespace slamdb

@@ -14,12 +14,14 @@
 // boundaries (and commits()) are deterministic.
 //
 // Errors: a job that throws stops the writer. Its own changes are rolled back
-// (each job runs in a savepoint), every job before it is committed, the jobs
-// after it are dropped. The exception is rethrown to the producer on its next
+// (with the batch; the jobs before it in the batch then run again in a new
+// transaction), every job before it is committed, the jobs after it are
+// dropped. The exception is rethrown to the producer on its next
 // PushFrame(), Push(), Flush() or Close() (sequential mode: at once), and on
 // every call after that.
 //
 // Jobs must not open a Database::Transaction: they run inside the batch's.
+// A job may run twice (see Errors): it must only write what it captured.
 //
 // Thread safety: PushFrame/Push/Flush/Close and the counters may be called
 // from any thread.
@@ -66,10 +68,12 @@ class DatabaseWriter {
   void Close();
 
   // Counters for benchmarks: frames committed, transactions committed, and the
-  // time the writer spent applying jobs and committing (milliseconds).
+  // time the writer spent applying jobs and committing (milliseconds; wall
+  // time, and the applying thread's CPU time in it).
   int64_t frames_written() const;
   int64_t commits() const;
   double busy_ms() const;
+  double busy_cpu_ms() const;
 
  private:
   struct Impl;

@@ -232,6 +232,58 @@ TEST(DatabaseWriter, ThreadedErrorReachesTheProducer) {
   EXPECT_EQ(db.IntegrityCheck(), "ok");
 }
 
+// A failing job in the middle of a batch: the jobs before it in the batch
+// (frames, a map point and its observation) are committed once each, the
+// failing job's own rows are not.
+TEST(DatabaseWriter, FailingJobKeepsTheJobsBeforeItInItsBatch) {
+  TempPath tmp("replay");
+  for (const bool threaded : {false, true}) {
+    SCOPED_TRACE(threaded ? "threaded" : "sequential");
+    {
+      Database db(tmp.path(), Database::Mode::kCreate);
+      DatabaseWriterOptions options;
+      options.batch_frames = 4;
+      options.batch_ms = 1e6;
+      DatabaseWriter writer(&db, options, threaded);
+      PushParents(&writer);
+      for (frame_t i = 0; i < 6; ++i) writer.PushFrame(MakeFrameRecord(i, FrameStatus::kTracked));
+      writer.Push([](Database& db) {
+        MapPointRecord p;
+        p.point_id = 7;
+        p.map_id = 0;
+        p.created_frame_id = 5;
+        db.WriteMapPoint(p);
+        db.WriteObservations({{7, 5, 1}});
+      });
+      auto failing = [&] {
+        writer.Push([](Database& db) {
+          db.WriteFrame(MakeFrameRecord(6, FrameStatus::kTracked));
+          db.WriteObservations({{8, 6, 0}});  // No point 8: a foreign key error.
+        });
+      };
+      if (threaded) {
+        failing();
+        EXPECT_THROW(writer.Flush(), CheckError);
+      } else {
+        EXPECT_THROW(failing(), CheckError);  // Sequential: at once.
+      }
+      EXPECT_THROW(writer.Close(), CheckError);
+      // Frames 0-3 were committed before; 4, 5 and the point with the failure.
+      EXPECT_EQ(writer.commits(), 2);
+    }
+    {
+      Database db(tmp.path(), Database::Mode::kReadOnly);
+      EXPECT_EQ(db.ReadFrames().size(), 6u);
+      ASSERT_EQ(db.ReadMapPoints().size(), 1u);
+      ASSERT_EQ(db.ReadObservations().size(), 1u);
+      EXPECT_EQ(db.ReadObservations()[0].point_id, 7);
+      EXPECT_EQ(db.ReadEvents().size(), 1u);  // PushParents' event, not twice.
+      EXPECT_EQ(db.IntegrityCheck(), "ok");
+    }
+    std::remove(tmp.path().c_str());
+  }
+}
+
 TEST(DatabaseWriter, SequentialErrorIsThrownAtOnce) {
   Database db(":memory:", Database::Mode::kCreate);
   DatabaseWriter writer(&db, DatabaseWriterOptions(), /*threaded=*/false);

@@ -1,5 +1,8 @@
-// Wall-clock stopwatch for per-stage timings (milliseconds).
+// Wall-clock stopwatch for per-stage timings (milliseconds), and the CPU
+// time of the calling thread.
 #pragma once
+
+#include <time.h>
 
 #include <chrono>
 
@@ -19,5 +22,13 @@ class Timer {
   using Clock = std::chrono::steady_clock;
   Clock::time_point start_;
 };
+
+// CPU time of the calling thread (ms since it started): unlike wall time, it
+// leaves out the time the thread waited for a core, a lock or the disk.
+inline double ThreadCpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
+}
 
 }  // namespace slamdb
