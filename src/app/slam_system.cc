@@ -486,7 +486,7 @@ struct SlamSystem::Impl {
       pose_links.SetKeyframePose(frame_id, delta.map_id, pose);
     }
     for (frame_t id : delta.erased_keyframes) pose_links.EraseKeyframe(id);
-    writer.Push([delta = std::move(delta)](Database& db) { WriteMapDelta(delta, &db); });
+    writer.PushMapDelta(std::move(delta));
   }
 
   // A merge: frames and points of the merged map move in the database

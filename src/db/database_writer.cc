@@ -10,6 +10,7 @@
 #include <thread>
 #include <vector>
 
+#include "db/map_delta_batch.h"
 #include "db/sqlite_util.h"
 #include "util/check.h"
 #include "util/job_queue.h"
@@ -18,9 +19,11 @@
 namespace slamdb {
 
 struct DatabaseWriter::Impl {
-  // A queued job, or a flush marker (flushed set, job empty).
+  // A queued job, a map delta (delta set, job empty) or a flush marker
+  // (flushed set, job empty).
   struct Item {
     Job job;
+    std::optional<MapDelta> delta;
     bool is_frame = false;
     std::shared_ptr<std::promise<void>> flushed;
   };
@@ -75,7 +78,14 @@ struct DatabaseWriter::Impl {
           batch_frames = 0;
           batch_age.Restart();
         }
-        RunJob(std::move(item->job));
+        if (item->delta) {
+          pending_deltas.Add(*item->delta);
+        } else {
+          // Frame rows commute with the pending deltas (they name frames
+          // written before them); every other job sees them written.
+          if (!item->is_frame) WritePendingDeltas();
+          RunJob(std::move(item->job));
+        }
         if (item->is_frame) ++batch_frames;
         if (batch_frames >= options.batch_frames) CommitBatch();
       }
@@ -107,6 +117,14 @@ struct DatabaseWriter::Impl {
     batch_jobs.push_back(std::move(job));
   }
 
+  // The map deltas folded so far, written as one job.
+  void WritePendingDeltas() {
+    if (pending_deltas.empty()) return;
+    auto folded = std::make_shared<const MapDeltaBatch>(std::move(pending_deltas));
+    pending_deltas = MapDeltaBatch();
+    RunJob([folded](Database& db) { folded->Write(&db); });
+  }
+
   // Rolls back the open batch and commits the jobs it had applied again.
   void ReplayBatch() {
     batch.reset();
@@ -117,6 +135,7 @@ struct DatabaseWriter::Impl {
 
   void CommitBatch() {
     if (!batch) return;
+    WritePendingDeltas();
     batch->Commit();
     batch.reset();
     batch_jobs.clear();
@@ -153,6 +172,7 @@ struct DatabaseWriter::Impl {
   void Fail(std::exception_ptr e) {
     batch.reset();  // Rolls back whatever is still open.
     batch_jobs.clear();
+    pending_deltas = MapDeltaBatch();
     {
       std::lock_guard<std::mutex> lock(error_mutex);
       if (!error) error = e;
@@ -234,6 +254,7 @@ struct DatabaseWriter::Impl {
   // Used only by the applying thread.
   std::optional<Database::Transaction> batch;  // The open batch, if any.
   std::vector<Job> batch_jobs;                  // The jobs applied in it.
+  MapDeltaBatch pending_deltas;                 // Its deltas not yet written.
   int batch_frames = 0;                         // Frame jobs in it.
   Timer batch_age;                              // Since it was opened.
 
@@ -278,6 +299,13 @@ void DatabaseWriter::PushFrame(FrameRecord record) {
   Impl::Item item;
   item.is_frame = true;
   item.job = [record = std::move(record)](Database& db) { db.WriteFrame(record); };
+  impl_->Enqueue(std::move(item));
+}
+
+void DatabaseWriter::PushMapDelta(MapDelta delta) {
+  if (delta.empty()) return;
+  Impl::Item item;
+  item.delta.emplace(std::move(delta));
   impl_->Enqueue(std::move(item));
 }
 

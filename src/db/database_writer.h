@@ -32,6 +32,7 @@
 #include <memory>
 
 #include "db/database.h"
+#include "scene/map_proposal.h"
 
 namespace slamdb {
 
@@ -62,6 +63,12 @@ class DatabaseWriter {
   // ride in the current batch.
   void PushFrame(FrameRecord record);
   void Push(Job job);
+  // A change of local mapping. The deltas of a batch are folded into one
+  // (MapDeltaBatch: a point moved by several bundle adjustments is written
+  // once) and written before the next job that is not a frame, or before the
+  // batch commits; the committed tables are those of writing each delta in
+  // turn. An empty delta is dropped.
+  void PushMapDelta(MapDelta delta);
   // Blocks until every job pushed so far is committed.
   void Flush();
   // Flush, then stop the thread. Further pushes are errors (CheckError).

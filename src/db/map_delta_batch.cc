@@ -1,0 +1,59 @@
+#include "db/map_delta_batch.h"
+
+#include <vector>
+
+namespace slamdb {
+
+void MapDeltaBatch::Add(const MapDelta& delta) {
+  ++num_deltas_;
+  // A delta's lists are disjoint (MapEditor::Finish), so their order here
+  // does not matter; across deltas the later change of a key wins.
+  for (const MapPointRecord& p : delta.upserted_points) {
+    PointChange& c = points_[p.point_id];
+    c.upsert = p;
+    c.culled = false;
+  }
+  for (point3d_t id : delta.culled_points) {
+    PointChange& c = points_[id];
+    if (c.upsert) {
+      c.upsert->culled = true;
+    } else {
+      c.culled = true;
+    }
+  }
+  for (const Observation& o : delta.added_observations) {
+    observations_[{o.point_id, o.frame_id}] = o.keypoint_idx;
+  }
+  for (const auto& key : delta.erased_observations) observations_[key] = -1;
+  for (frame_t id : delta.new_keyframes) keyframe_flags_[id] = true;
+  for (frame_t id : delta.erased_keyframes) keyframe_flags_[id] = false;
+  for (const auto& [frame_id, pose] : delta.keyframe_poses) {
+    keyframe_poses_.insert_or_assign(frame_id, pose);
+  }
+}
+
+bool MapDeltaBatch::empty() const { return num_deltas_ == 0; }
+
+void MapDeltaBatch::Write(Database* db) const {
+  std::vector<point3d_t> culled;
+  for (const auto& [id, c] : points_) {
+    if (c.upsert) {
+      db->WriteMapPoint(*c.upsert);
+    } else if (c.culled) {
+      culled.push_back(id);
+    }
+  }
+  std::vector<Observation> added;
+  for (const auto& [key, keypoint] : observations_) {
+    if (keypoint >= 0) added.push_back({key.first, key.second, keypoint});
+  }
+  db->WriteObservations(added);
+  for (const auto& [key, keypoint] : observations_) {
+    if (keypoint < 0) db->DeleteObservation(key.first, key.second);
+  }
+  for (point3d_t id : culled) db->MarkPointCulled(id);
+  for (const auto& [id, is_keyframe] : keyframe_flags_) db->UpdateKeyframeFlag(id, is_keyframe);
+  for (const auto& [id, pose] : keyframe_poses_) db->UpdateFramePose(id, pose);
+}
+
+}  // namespace slamdb

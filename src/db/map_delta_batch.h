@@ -1,0 +1,47 @@
+// The map deltas of one writer batch folded into one net change, so a point
+// that several local bundle adjustments of the batch moved is written once,
+// with its last values, and an observation added and erased again within the
+// batch not at all. Writing the folded change leaves the tables as writing
+// the deltas one after another would (Database::WriteMapPoint and the other
+// calls of app's WriteMapDelta): per key the last change wins; a point culled
+// after it was upserted is upserted with culled = 1.
+//
+// Thread safety: none; the DatabaseWriter's applying thread owns it.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <utility>
+
+#include "db/database.h"
+#include "scene/map_proposal.h"
+
+namespace slamdb {
+
+class MapDeltaBatch {
+ public:
+  // Folds `delta` in after the deltas added so far.
+  void Add(const MapDelta& delta);
+  bool empty() const;
+  int num_deltas() const { return num_deltas_; }
+
+  // Writes the net change: points, added observations, erased observations,
+  // culled points, keyframe flags, keyframe poses (in this order, each by id;
+  // a point is written before observations naming it). Runs several
+  // statements: call it inside a transaction.
+  void Write(Database* db) const;
+
+ private:
+  struct PointChange {
+    std::optional<MapPointRecord> upsert;  // The last upsert, with later culls.
+    bool culled = false;                   // Culled, without an upsert here.
+  };
+  std::map<point3d_t, PointChange> points_;
+  // (point, keyframe) -> keypoint, or -1 when erased.
+  std::map<std::pair<point3d_t, frame_t>, int32_t> observations_;
+  std::map<frame_t, bool> keyframe_flags_;
+  std::map<frame_t, Rigid3d> keyframe_poses_;
+  int num_deltas_ = 0;
+};
+
+}  // namespace slamdb
