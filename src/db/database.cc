@@ -466,6 +466,11 @@ void Database::SetWritePragmas() {
   // WAL is chosen outside a transaction.
   ExecuteSql(db_, path_, "PRAGMA journal_mode = WAL");
   ExecuteSql(db_, path_, "PRAGMA synchronous = NORMAL");
+  // Checkpoint every 10,000 WAL pages (40 MB) instead of SQLite's 1,000: the
+  // map pages every batch rewrites are copied into the file once per
+  // checkpoint, and there are fewer fsyncs. vamr_desk --sequential:
+  // write_bytes 540 -> 417 KB/frame, COMMIT 1.9 -> 1.4 ms/frame.
+  ExecuteSql(db_, path_, "PRAGMA wal_autocheckpoint = 10000");
 }
 
 void Database::CreateSchemaFile(const std::string& path) {

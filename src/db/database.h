@@ -9,7 +9,9 @@
 // - Opening checks PRAGMA user_version against kSchemaVersion and refuses any
 //   other version (and any file that is not a slamdb database) with an
 //   InputError naming the file: there is no silent migration.
-// - Connections use WAL with synchronous=NORMAL and foreign keys on.
+// - Connections use WAL with synchronous=NORMAL and foreign keys on; a
+//   writing connection checkpoints every 10,000 WAL pages (the -wal file
+//   grows to about 40 MB while it writes; FinishWriting folds it in).
 // - Every SQLite error becomes an InputError (user-caused: bad/locked file) or
 //   a CheckError (API misuse), whose message names the file and the statement.
 // - All values go through bound parameters; statements are prepared once per

@@ -361,6 +361,18 @@ TEST(Database, MapPointsObservationsEvents) {
   EXPECT_EQ(QueryText(db.handle(), "SELECT frame_id FROM events WHERE event_id = 2"), "NULL");
 }
 
+TEST(Database, WritingConnectionsUseWalWithLessFrequentCheckpoints) {
+  TempPath tmp("pragmas");
+  {
+    Database db(tmp.path(), Database::Mode::kCreate);
+    EXPECT_EQ(QueryText(db.handle(), "PRAGMA journal_mode"), "wal");
+    EXPECT_EQ(QueryText(db.handle(), "PRAGMA wal_autocheckpoint"), "10000");
+    EXPECT_EQ(QueryText(db.handle(), "PRAGMA foreign_keys"), "1");
+  }
+  Database db(tmp.path(), Database::Mode::kReadWrite);
+  EXPECT_EQ(QueryText(db.handle(), "PRAGMA wal_autocheckpoint"), "10000");
+}
+
 TEST(Database, StatementProfilesCountWhatTheWritesDid) {
   Database db(":memory:", Database::Mode::kCreate);
   WriteParents(&db);
