@@ -9,7 +9,9 @@
 // - Opening checks PRAGMA user_version against kSchemaVersion and refuses any
 //   other version (and any file that is not a slamdb database) with an
 //   InputError naming the file: there is no silent migration.
-// - Connections use WAL with synchronous=NORMAL and foreign keys on.
+// - Connections use WAL with synchronous=NORMAL and foreign keys on; a
+//   writing connection checkpoints every 10,000 WAL pages (the -wal file
+//   grows to about 40 MB while it writes; FinishWriting folds it in).
 // - Every SQLite error becomes an InputError (user-caused: bad/locked file) or
 //   a CheckError (API misuse), whose message names the file and the statement.
 // - All values go through bound parameters; statements are prepared once per
@@ -90,6 +92,18 @@ struct Completeness {
   int64_t untracked = 0;
   std::optional<double> online_tcr;   // tracked / frames
   std::optional<double> overall_tcr;  // (tracked + recovered) / frames
+};
+
+// What one prepared statement of a connection did since it was opened
+// (Database::StatementProfiles): executions, rows inserted, updated or
+// deleted, bytes of the bound parameters (8 per number, texts and blobs by
+// size) and the time spent stepping it.
+struct StatementProfile {
+  std::string sql;
+  int64_t executions = 0;
+  int64_t rows_changed = 0;
+  int64_t bytes_bound = 0;
+  double step_ms = 0;
 };
 
 class Database {
@@ -231,12 +245,21 @@ class Database {
   // leaves no -wal / -shm files behind. No other connection may be open.
   void FinishWriting();
 
+  // Benchmarks: the statements of this connection that ran, most time
+  // first; and the pages it wrote (to the WAL, or to the file without one;
+  // SQLITE_DBSTATUS_CACHE_WRITE) and their size in bytes.
+  std::vector<StatementProfile> StatementProfiles() const;
+  int64_t PagesWritten() const;
+  int64_t PageSize() const;
+
   // The raw connection, for the db layer's own helpers only.
   sqlite3* handle() const { return db_; }
 
  private:
   // Refuses files that are not slamdb databases of kSchemaVersion.
   void CheckSchema();
+  // The journal and temporary-storage settings of a writing connection.
+  void SetWritePragmas();
   // WriteMapMerge's moves; into_from_from has a unit quaternion.
   void MoveFramesToMap(map_t from_map_id, map_t into_map_id, const Sim3d& into_from_from);
   void MovePointsToMap(map_t from_map_id, map_t into_map_id, const Sim3d& into_from_from);

@@ -8,7 +8,9 @@
 #include <mutex>
 #include <optional>
 #include <thread>
+#include <vector>
 
+#include "db/map_delta_batch.h"
 #include "db/sqlite_util.h"
 #include "util/check.h"
 #include "util/job_queue.h"
@@ -16,13 +18,12 @@
 
 namespace slamdb {
 
-using db_internal::ScopedReset;
-using db_internal::Statement;
-
 struct DatabaseWriter::Impl {
-  // A queued job, or a flush marker (flushed set, job empty).
+  // A queued job, a map delta (delta set, job empty) or a flush marker
+  // (flushed set, job empty).
   struct Item {
     Job job;
+    std::optional<MapDelta> delta;
     bool is_frame = false;
     std::shared_ptr<std::promise<void>> flushed;
   };
@@ -32,10 +33,7 @@ struct DatabaseWriter::Impl {
       : db(database),
         options(writer_options),
         threaded(is_threaded),
-        queue(static_cast<size_t>(writer_options.max_queue_jobs)),
-        savepoint(db->handle(), db->path(), "SAVEPOINT slamdb_writer_job"),
-        release(db->handle(), db->path(), "RELEASE slamdb_writer_job"),
-        rollback_to(db->handle(), db->path(), "ROLLBACK TO slamdb_writer_job") {}
+        queue(static_cast<size_t>(writer_options.max_queue_jobs)) {}
 
   // The writer thread: applies jobs in order, commits full or old batches.
   void Run() {
@@ -70,6 +68,7 @@ struct DatabaseWriter::Impl {
       return;
     }
     Timer timer;
+    const double cpu_start_ms = ThreadCpuMs();
     try {
       if (item->flushed) {
         CommitBatch();
@@ -79,50 +78,67 @@ struct DatabaseWriter::Impl {
           batch_frames = 0;
           batch_age.Restart();
         }
-        RunJob(item->job);
+        if (item->delta) {
+          pending_deltas.Add(*item->delta);
+        } else {
+          // Frame rows commute with the pending deltas (they name frames
+          // written before them); every other job sees them written.
+          if (!item->is_frame) WritePendingDeltas();
+          RunJob(std::move(item->job));
+        }
         if (item->is_frame) ++batch_frames;
         if (batch_frames >= options.batch_frames) CommitBatch();
       }
     } catch (...) {
       Fail(std::current_exception());
     }
-    AddBusy(timer.ElapsedMs());
+    AddBusy(timer.ElapsedMs(), ThreadCpuMs() - cpu_start_ms);
     if (item->flushed) item->flushed->set_value();
   }
 
-  // Runs a job in a savepoint, so a failing job leaves nothing behind while
-  // the jobs before it in the batch are still committed.
-  void RunJob(const Job& job) {
-    {
-      ScopedReset reset(&savepoint);
-      savepoint.Run();
-    }
+  // Runs a job in the open batch. A job that throws leaves nothing behind
+  // while the jobs before it in the batch are still committed: the batch is
+  // rolled back and those jobs run again in a new one, which is committed.
+  // (A savepoint per job did the same at a cost that grew with the job: with
+  // foreign keys on, every INSERT releases a statement journal, and SQLite
+  // truncates the in-memory journal by walking the savepoint's whole chunk
+  // list; the savepoint kept it as long as the job's pages.)
+  void RunJob(Job job) {
     try {
       job(*db);
     } catch (...) {
       try {
-        {
-          ScopedReset reset(&rollback_to);
-          rollback_to.Run();
-        }
-        {
-          ScopedReset reset(&release);
-          release.Run();
-        }
-        CommitBatch();
+        ReplayBatch();
       } catch (...) {
         // The job's error is the one to report; Fail() rolls back the batch.
       }
       throw;
     }
-    ScopedReset reset(&release);
-    release.Run();
+    batch_jobs.push_back(std::move(job));
+  }
+
+  // The map deltas folded so far, written as one job.
+  void WritePendingDeltas() {
+    if (pending_deltas.empty()) return;
+    auto folded = std::make_shared<const MapDeltaBatch>(std::move(pending_deltas));
+    pending_deltas = MapDeltaBatch();
+    RunJob([folded](Database& db) { folded->Write(&db); });
+  }
+
+  // Rolls back the open batch and commits the jobs it had applied again.
+  void ReplayBatch() {
+    batch.reset();
+    batch.emplace(db);
+    for (const Job& job : batch_jobs) job(*db);
+    CommitBatch();
   }
 
   void CommitBatch() {
     if (!batch) return;
+    WritePendingDeltas();
     batch->Commit();
     batch.reset();
+    batch_jobs.clear();
     commits.fetch_add(1);
     {
       std::lock_guard<std::mutex> lock(committed_mutex);
@@ -144,16 +160,19 @@ struct DatabaseWriter::Impl {
 
   void TimedCommit() {
     Timer timer;
+    const double cpu_start_ms = ThreadCpuMs();
     try {
       CommitBatch();
     } catch (...) {
       Fail(std::current_exception());
     }
-    AddBusy(timer.ElapsedMs());
+    AddBusy(timer.ElapsedMs(), ThreadCpuMs() - cpu_start_ms);
   }
 
   void Fail(std::exception_ptr e) {
     batch.reset();  // Rolls back whatever is still open.
+    batch_jobs.clear();
+    pending_deltas = MapDeltaBatch();
     {
       std::lock_guard<std::mutex> lock(error_mutex);
       if (!error) error = e;
@@ -166,9 +185,10 @@ struct DatabaseWriter::Impl {
     queue.Stop();  // Wakes blocked producers; what is queued gets drained.
   }
 
-  void AddBusy(double ms) {
+  void AddBusy(double ms, double cpu_ms) {
     // Only the applying thread writes; readers may load at any time.
     busy_ms.store(busy_ms.load() + ms);
+    busy_cpu_ms.store(busy_cpu_ms.load() + cpu_ms);
   }
 
   void ThrowIfFailed() const {
@@ -232,10 +252,9 @@ struct DatabaseWriter::Impl {
   std::thread thread;
 
   // Used only by the applying thread.
-  Statement savepoint;
-  Statement release;
-  Statement rollback_to;
   std::optional<Database::Transaction> batch;  // The open batch, if any.
+  std::vector<Job> batch_jobs;                  // The jobs applied in it.
+  MapDeltaBatch pending_deltas;                 // Its deltas not yet written.
   int batch_frames = 0;                         // Frame jobs in it.
   Timer batch_age;                              // Since it was opened.
 
@@ -254,6 +273,7 @@ struct DatabaseWriter::Impl {
   int64_t frames_pushed = 0;  // GUARDED_BY(committed_mutex); threaded mode.
   std::atomic<int64_t> commits{0};
   std::atomic<double> busy_ms{0};
+  std::atomic<double> busy_cpu_ms{0};
 };
 
 DatabaseWriter::DatabaseWriter(Database* db, const DatabaseWriterOptions& options,
@@ -282,6 +302,13 @@ void DatabaseWriter::PushFrame(FrameRecord record) {
   impl_->Enqueue(std::move(item));
 }
 
+void DatabaseWriter::PushMapDelta(MapDelta delta) {
+  if (delta.empty()) return;
+  Impl::Item item;
+  item.delta.emplace(std::move(delta));
+  impl_->Enqueue(std::move(item));
+}
+
 void DatabaseWriter::Push(Job job) {
   THROW_CHECK(job != nullptr);
   Impl::Item item;
@@ -298,5 +325,7 @@ int64_t DatabaseWriter::frames_written() const { return impl_->frames_written.lo
 int64_t DatabaseWriter::commits() const { return impl_->commits.load(); }
 
 double DatabaseWriter::busy_ms() const { return impl_->busy_ms.load(); }
+
+double DatabaseWriter::busy_cpu_ms() const { return impl_->busy_cpu_ms.load(); }
 
 }  // namespace slamdb
