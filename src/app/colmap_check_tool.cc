@@ -1,8 +1,5 @@
 #include "app/colmap_check_tool.h"
 
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -33,9 +30,8 @@
 #include "util/json.h"
 #include "util/output_path.h"
 #include "util/string_util.h"
+#include "util/subprocess.h"
 #include "util/timer.h"
-
-extern char** environ;
 
 namespace slamdb {
 namespace {
@@ -85,36 +81,7 @@ class ColmapRunner {
   void Run(const std::string& command, const std::vector<std::string>& args) const {
     std::vector<std::string> words = {colmap_, command};
     words.insert(words.end(), args.begin(), args.end());
-    std::string line;
-    for (const std::string& w : words) line += (line.empty() ? "" : " ") + w;
-    {
-      std::ofstream log(log_path_, std::ios::app);
-      log << "$ " << line << "\n";
-      if (!log) throw InputError(log_path_ + ": cannot write");
-    }
-    std::vector<char*> argv;
-    for (std::string& w : words) argv.push_back(w.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-    posix_spawn_file_actions_addopen(&actions, 1, log_path_.c_str(),
-                                     O_WRONLY | O_CREAT | O_APPEND, 0644);
-    posix_spawn_file_actions_adddup2(&actions, 1, 2);
-    pid_t pid = 0;
-    const int rc = posix_spawn(&pid, colmap_.c_str(), &actions, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&actions);
-    if (rc != 0) throw InputError(colmap_ + ": cannot run: " + std::strerror(rc));
-    int status = 0;
-    while (::waitpid(pid, &status, 0) < 0) {
-      if (errno != EINTR) throw InputError(colmap_ + ": waitpid: " + std::strerror(errno));
-    }
-    if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return;
-    const std::string how = WIFEXITED(status)
-                                ? "exit code " + std::to_string(WEXITSTATUS(status))
-                                : WIFSIGNALED(status) ? "signal " + std::to_string(WTERMSIG(status))
-                                                      : "abnormal end";
-    throw InputError("colmap " + command + " failed (" + how + "); see " + log_path_);
+    RunLoggedCommand(words, log_path_, "colmap " + command);
   }
 
  private:

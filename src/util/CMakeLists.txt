@@ -4,6 +4,7 @@ add_library(slamdb_util
   output_path.cc
   process_stats.cc
   string_util.cc
+  subprocess.cc
   yaml.cc
 )
 target_include_directories(slamdb_util PUBLIC ${PROJECT_SOURCE_DIR}/src)

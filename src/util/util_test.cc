@@ -12,6 +12,7 @@
 #include "util/output_path.h"
 #include "util/windows.h"
 #include "util/string_util.h"
+#include "util/subprocess.h"
 
 namespace slamdb {
 namespace {
@@ -118,6 +119,30 @@ TEST(ScopedOutput, LeavesNothingBehindUnlessCommitted) {
                             ScopedOutput::Kind::kDirectory, false),
                InputError);
   std::filesystem::remove_all(dir);
+}
+
+TEST(RunLoggedCommand, LogsOutputAndNamesTheFailure) {
+  const auto log = std::filesystem::temp_directory_path() /
+                   ("slamdb_subprocess_test_" + std::to_string(::getpid()) + ".log");
+  std::filesystem::remove(log);
+  RunLoggedCommand({"/bin/true"}, log.string(), "true");
+  try {
+    RunLoggedCommand({"/bin/sh", "-c", "echo hi; echo err >&2; exit 3"}, log.string(), "the shell");
+    ADD_FAILURE() << "no throw";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "the shell failed (exit code 3); see " + log.string());
+  }
+  const std::string text = ReadFileToString(log.string());
+  EXPECT_NE(text.find("$ /bin/true\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("hi\nerr\n"), std::string::npos) << text;
+  try {
+    RunLoggedCommand({"/nonexistent/slamdb_run"}, log.string(), "x");
+    ADD_FAILURE() << "no throw";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/slamdb_run: cannot run"), std::string::npos)
+        << e.what();
+  }
+  std::filesystem::remove(log);
 }
 
 TEST(Log, LevelsParseAndFilter) {
