@@ -39,7 +39,7 @@ TEST_F(BenchToolTest, ComparesRecoveryOnAndOffAndMatchesTheDatabases) {
             "synth_room:rotation:0:20:10 --max-frames 60 --work " + Path("work") +
             " --json " + Path("bench.json"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  // The human tables: a row per sequence and recovery setting, twice.
+  // The human tables: a row per sequence and recovery setting, three times.
   for (const char* row : {"synth_room                 on", "synth_room                 off",
                                  "synth_room+rotation        on",
                                  "synth_room+rotation        off"}) {
@@ -48,7 +48,7 @@ TEST_F(BenchToolTest, ComparesRecoveryOnAndOffAndMatchesTheDatabases) {
          at = r.output.find(row, at + 1)) {
       ++n;
     }
-    EXPECT_EQ(n, 2u) << row << "\n" << r.output;
+    EXPECT_EQ(n, 3u) << row << "\n" << r.output;
   }
   EXPECT_NE(r.output.find("first10"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("db_KB/fr"), std::string::npos) << r.output;
@@ -101,6 +101,55 @@ TEST_F(BenchToolTest, ComparesRecoveryOnAndOffAndMatchesTheDatabases) {
   EXPECT_TRUE(fs::exists(Path("work") + "/sequences/synth_room+rotation/perturbations.json"));
 }
 
+// --baseline-bin with this build's own tools: in --sequential both runs give
+// the same figures, read back from the child's summary JSON.
+TEST_F(BenchToolTest, BaselineBuildRunsTheSameAndIsCompared) {
+  const CommandResult r =
+      Bench("--data " + kData + " --sequences synth_room --max-frames 40 --work " + Path("work") +
+            " --baseline-bin " + SLAMDB_TOOLS_DIR + " --json " + Path("bench.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("synth_room                 on  baseline"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("synth_room                 off this/base"), std::string::npos)
+      << r.output;
+  const YamlNode root = ParseYaml(ReadFileToString(Path("bench.json")), "bench.json");
+  const YamlNode& runs = root.Get("runs");
+  ASSERT_EQ(runs.size(), 2u);
+  for (size_t i = 0; i < runs.size(); ++i) {
+    const YamlNode& run = runs[i];
+    const YamlNode& base = run.Get("baseline");
+    EXPECT_EQ(base.Get("frames").AsInt(), 40);
+    for (const char* key : {"online_tcr", "overall_tcr", "ate_rmse_m"}) {
+      EXPECT_NEAR(base.GetDouble(key), run.GetDouble(key), 1e-9) << key;
+    }
+    EXPECT_GT(base.GetDouble("mean_track_ms"), 0);
+    EXPECT_GT(base.GetDouble("stage_extract_ms"), 0);
+    const std::string prefix = Path("work") + "/synth_room" +
+                               (run.GetBool("recovery") ? ".recovery" : ".no_recovery") +
+                               ".baseline";
+    EXPECT_TRUE(fs::exists(prefix + ".db")) << prefix;
+    EXPECT_TRUE(fs::exists(prefix + ".log")) << prefix;
+  }
+}
+
+TEST_F(BenchToolTest, AFailingBaselineIsOneLineNamingItsLog) {
+  fs::create_directories(Path("bin"));
+  const std::string fake = Path("bin") + "/slamdb_run";
+  std::ofstream(fake) << "#!/bin/sh\necho boom\nexit 3\n";
+  fs::permissions(fake, fs::perms::owner_all);
+  const CommandResult r =
+      Bench("--data " + kData + " --sequences synth_room --max-frames 10 --work " + Path("work") +
+            " --baseline-bin " + Path("bin") + " --json " + Path("out.json"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  const std::string log = Path("work") + "/synth_room.recovery.baseline.log";
+  EXPECT_NE(r.output.find("slamdb_bench: error: baseline slamdb_run failed (exit code 3); see " +
+                          log),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(ReadFileToString(log).find("boom"), std::string::npos);
+  EXPECT_FALSE(fs::exists(Path("out.json")));
+}
+
 TEST_F(BenchToolTest, UserErrorsAreOneLineAndWriteNoJson) {
   auto expect_error = [&](const std::string& args, int code, const std::string& names) {
     const CommandResult r = Bench(args + " --json " + Path("out.json"));
@@ -117,6 +166,8 @@ TEST_F(BenchToolTest, UserErrorsAreOneLineAndWriteNoJson) {
   expect_error("--data " + kData + " --sequences synth_room --perturb synth_room:melt:0:5" + work,
                1, "melt");
   expect_error("--data " + kData + " --mode fast" + work, 2, "--mode");
+  expect_error("--data " + kData + " --baseline-bin " + Path("missing") + work, 1,
+               Path("missing") + ": no executable slamdb_run");
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 # Wiring for the tools: command-line plumbing, configuration, and each tool's
 # main logic (tools/<name>.cc only calls RunSlamdb<Name>(argc, argv)).
 add_library(slamdb_app
+  bench_baseline.cc
   bench_tool.cc
   calibrate_tool.cc
   cli.cc

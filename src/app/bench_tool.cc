@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "app/bench_baseline.h"
 #include "app/cli.h"
 #include "app/config.h"
 #include "app/estimate_io.h"
@@ -59,6 +60,7 @@ struct BenchRun {
   std::string sequence;
   bool recovery = false;
   RunSummary summary;
+  std::optional<BenchCost> baseline;  // --baseline-bin's run of the same.
 };
 
 std::string ReadWholeFile(const std::string& path) {
@@ -262,6 +264,66 @@ void PrintStages(const std::vector<BenchRun>& runs) {
   }
 }
 
+// The cost table: this build's figures and, under them, the baseline build's
+// (--baseline-bin) and this build's as a share of the baseline's.
+void PrintCosts(const std::vector<BenchRun>& runs) {
+  std::printf(
+      "\ncost per frame: track time (mean, p95; extraction + tracking), extraction, "
+      "database writer (its own thread) and its share of the track time, bytes written "
+      "to storage, peak RSS\n");
+  std::printf("%-26s %-3s %-9s %6s %7s %7s %8s %7s %8s %8s %7s %7s %9s %7s %7s\n", "sequence", "rec",
+              "build", "frames", "online", "overall", "ate_m", "wscale", "track_ms", "p95_ms",
+              "extract", "db_wr", "db_wr_pct", "wr_KB", "rss_MB");
+  const auto row = [](const std::string& seq, bool rec, const char* build, const BenchCost& c) {
+    std::printf("%-26s %-3s %-9s %6lld %7s %7s %8s %7s %8s %8s %7s %7s %9s %7s %7s\n",
+                seq.c_str(), rec ? "on" : "off", build, static_cast<long long>(c.frames),
+                Pct(c.online_tcr).c_str(), Pct(c.overall_tcr).c_str(),
+                FormatOptional("%.4f", c.ate_m).c_str(),
+                FormatOptional("%.2f", c.window_scale_ratio).c_str(),
+                FormatOptional("%.2f", c.mean_track_ms).c_str(),
+                FormatOptional("%.2f", c.p95_track_ms).c_str(),
+                FormatOptional("%.2f", c.extract_ms).c_str(),
+                FormatOptional("%.2f", c.db_write_ms).c_str(),
+                FormatOptional("%.1f%%", c.db_write_share ? std::optional<double>(100 * *c.db_write_share)
+                                                          : std::nullopt).c_str(),
+                FormatOptional("%.1f", c.write_kb_per_frame).c_str(),
+                FormatOptional("%.0f", c.peak_rss_mb).c_str());
+  };
+  const auto ratio = [](std::optional<double> a, std::optional<double> b) {
+    return (a && b && *b > 0) ? std::optional<double>(*a / *b) : std::nullopt;
+  };
+  for (const BenchRun& r : runs) {
+    const BenchCost c = CostOfSummary(r.summary);
+    row(r.sequence, r.recovery, "this", c);
+    if (!r.baseline) continue;
+    const BenchCost& b = *r.baseline;
+    row(r.sequence, r.recovery, "baseline", b);
+    std::printf("%-26s %-3s %-9s %6s %7s %7s %8s %7s %8s %8s %7s %7s %9s %7s %7s\n",
+                r.sequence.c_str(), r.recovery ? "on" : "off", "this/base", "", "", "", "", "",
+                FormatOptional("%.2fx", ratio(c.mean_track_ms, b.mean_track_ms)).c_str(),
+                FormatOptional("%.2fx", ratio(c.p95_track_ms, b.p95_track_ms)).c_str(),
+                FormatOptional("%.2fx", ratio(c.extract_ms, b.extract_ms)).c_str(),
+                FormatOptional("%.2fx", ratio(c.db_write_ms, b.db_write_ms)).c_str(), "",
+                FormatOptional("%.2fx", ratio(c.write_kb_per_frame, b.write_kb_per_frame)).c_str(),
+                FormatOptional("%.2fx", ratio(c.peak_rss_mb, b.peak_rss_mb)).c_str());
+  }
+}
+
+void WriteCostFields(const BenchCost& c, JsonWriter* json) {
+  json->Field("frames", c.frames)
+      .Field("online_tcr", c.online_tcr)
+      .Field("overall_tcr", c.overall_tcr)
+      .Field("ate_rmse_m", c.ate_m)
+      .Field("window_scale_ratio", c.window_scale_ratio)
+      .Field("mean_track_ms", c.mean_track_ms)
+      .Field("p95_track_ms", c.p95_track_ms)
+      .Field("stage_extract_ms", c.extract_ms)
+      .Field("stage_db_write_ms", c.db_write_ms)
+      .Field("db_write_share", c.db_write_share)
+      .Field("write_kb_per_frame", c.write_kb_per_frame)
+      .Field("peak_rss_mb", c.peak_rss_mb);
+}
+
 std::string BenchJson(const std::vector<BenchRun>& runs, BenchMode mode) {
   JsonWriter w;
   w.BeginObject().Field("mode", ToString(mode)).Key("runs").BeginArray();
@@ -273,11 +335,102 @@ std::string BenchJson(const std::vector<BenchRun>& runs, BenchMode mode) {
     w.Field("mapping_triangulation_ms_per_keyframe", PerFrame(t.creation_ms, k))
         .Field("mapping_fusion_ms_per_keyframe", PerFrame(t.fusion_ms, k))
         .Field("mapping_keyframe_culling_ms_per_keyframe",
-               PerFrame(t.keyframe_culling_ms, k))
-        .EndObject();
+               PerFrame(t.keyframe_culling_ms, k));
+    if (r.baseline) {
+      w.Key("baseline").BeginObject();
+      WriteCostFields(*r.baseline, &w);
+      w.EndObject();
+    }
+    w.EndObject();
   }
   w.EndArray().EndObject();
   return w.str() + "\n";
+}
+
+// What every run of the bench shares.
+struct BenchPlan {
+  BenchMode mode = BenchMode::kSequential;
+  size_t max_frames = 0;
+  SlamdbConfig config;
+  std::string config_path;  // Empty: defaults.
+  std::optional<std::string> baseline_bin;
+  std::string work_dir;
+  std::string command_line;
+};
+
+BenchMode ParseBenchMode(const std::optional<std::string>& m) {
+  if (!m || *m == "sequential") return BenchMode::kSequential;
+  if (*m == "threaded") return BenchMode::kThreaded;
+  if (*m == "realtime") return BenchMode::kRealtime;
+  throw UsageError("--mode must be sequential, threaded or realtime, not '" + *m + "'");
+}
+
+// The sequences of --sequences (or all of --data), each opened once so that a
+// bad one fails before the first run.
+std::vector<BenchSequence> ListSequences(const std::optional<std::string>& list,
+                                         const std::string& data_dir) {
+  std::vector<std::string> names;
+  if (list) {
+    names = SplitFields(*list, ",");
+    if (names.empty()) throw UsageError("--sequences is empty");
+  } else {
+    names = DataSequences(data_dir);
+    if (names.empty()) throw InputError(data_dir + ": no sequence (no sub-folder with rgb.txt)");
+  }
+  std::vector<BenchSequence> sequences;
+  for (const std::string& name : names) {
+    BenchSequence s;
+    s.name = name;
+    s.dir = data_dir + "/" + name;
+    OpenDataset(s.dir);  // Throws InputError naming the problem.
+    s.groundtruth = GroundTruthOf(s.dir);
+    sequences.push_back(s);
+  }
+  return sequences;
+}
+
+// This build's run of `seq`, then the baseline build's run of the same.
+BenchRun RunBoth(const BenchSequence& seq, bool recovery, const BenchPlan& plan) {
+  std::fprintf(stderr, "%s: %s, recovery %s ...\n", kProgram, seq.name.c_str(),
+               recovery ? "on" : "off");
+  BenchRun run = RunOne(seq, recovery, plan.mode, plan.max_frames, plan.config, plan.work_dir,
+                        plan.command_line);
+  if (!plan.baseline_bin) return run;
+  std::fprintf(stderr, "%s: %s, recovery %s, baseline ...\n", kProgram, seq.name.c_str(),
+               recovery ? "on" : "off");
+  BaselineRunSpec spec;
+  spec.bin_dir = *plan.baseline_bin;
+  spec.dataset_dir = seq.dir;
+  spec.groundtruth = seq.groundtruth;
+  spec.config_path = plan.config_path;
+  spec.mode = ToString(plan.mode);
+  spec.recovery = recovery;
+  spec.max_frames = plan.max_frames;
+  spec.out_prefix =
+      plan.work_dir + "/" + seq.name + (recovery ? ".recovery" : ".no_recovery") + ".baseline";
+  run.baseline = RunBaseline(spec);
+  return run;
+}
+
+void AddBenchOptions(ArgParser* parser) {
+  ArgParser& args = *parser;
+  args.AddOption("data", "folder of sequences (../shared/data layout)");
+  args.AddOption("work", "folder for perturbed sequences and databases");
+  args.AddOption("sequences", "comma-separated sub-folders of --data (default: all)");
+  args.AddOption("perturb",
+                 "add a perturbed variant SEQ+KIND of sequence SEQ, SEQ:KIND:FIRST:COUNT[:PARAM] "
+                 "(slamdb_perturb's --spec), made into WORK/sequences and reused while "
+                 "its perturbations.json holds the same spec; repeatable");
+  args.AddOption("mode", "sequential (default, deterministic), threaded or realtime");
+  args.AddOption("config", "parameters (YAML, see config/slamdb.yaml)");
+  args.AddOption("json", "also write the results as JSON");
+  args.AddOption("max-frames", "run only the first N frames of each sequence");
+  args.AddOption("baseline-bin",
+                 "folder of another build's tools: after each run, its slamdb_run runs the same "
+                 "(WORK/NAME.recovery.baseline.db/.json/.log) and the cost table compares them");
+  args.AddOption("log-level", "error, warning (default), info or debug");
+  args.Required("data");
+  args.Required("work");
 }
 
 }  // namespace
@@ -286,59 +439,30 @@ int RunSlamdbBench(int argc, char** argv) {
   return RunTool(kProgram, [&]() {
     ArgParser args(kProgram,
                    "Runs every sequence of --data (or those of --sequences) and each perturbed "
-                   "variant with and without recovery, and prints the comparison table and the "
-                   "per-stage time split of the recovery paper's Table 1. Databases: "
+                   "variant with and without recovery, and prints the comparison table, the "
+                   "per-stage time split of the recovery paper's Table 1 and the cost per frame "
+                   "(with --baseline-bin, against another build). Databases: "
                    "WORK/NAME.recovery.db and WORK/NAME.no_recovery.db; perturbed sequences in "
                    "WORK/sequences.");
-    args.AddOption("data", "folder of sequences (../shared/data layout)");
-    args.AddOption("work", "folder for perturbed sequences and databases");
-    args.AddOption("sequences", "comma-separated sub-folders of --data (default: all)");
-    args.AddOption("perturb",
-                   "add a perturbed variant SEQ+KIND of sequence SEQ, SEQ:KIND:FIRST:COUNT[:PARAM] "
-                   "(slamdb_perturb's --spec), made into WORK/sequences and reused while "
-                   "its perturbations.json holds the same spec; repeatable");
-    args.AddOption("mode", "sequential (default, deterministic), threaded or realtime");
-    args.AddOption("config", "parameters (YAML, see config/slamdb.yaml)");
-    args.AddOption("json", "also write the results as JSON");
-    args.AddOption("max-frames", "run only the first N frames of each sequence");
-    args.AddOption("log-level", "error, warning (default), info or debug");
-    args.Required("data");
-    args.Required("work");
+    AddBenchOptions(&args);
     if (!args.ParseOrPrintHelp(argc, argv)) return 0;
     ApplyLogOptions(kProgram, args);
-    BenchMode mode = BenchMode::kSequential;
-    if (auto m = args.GetOptional("mode")) {
-      if (*m == "sequential") mode = BenchMode::kSequential;
-      else if (*m == "threaded") mode = BenchMode::kThreaded;
-      else if (*m == "realtime") mode = BenchMode::kRealtime;
-      else throw UsageError("--mode must be sequential, threaded or realtime, not '" + *m + "'");
-    }
+    BenchPlan plan;
+    plan.mode = ParseBenchMode(args.GetOptional("mode"));
     const int max_frames = args.GetInt("max-frames", 0);
     if (max_frames < 0) throw UsageError("--max-frames must be >= 0");
+    plan.max_frames = static_cast<size_t>(max_frames);
     const std::string data_dir = args.Get("data");
-    const std::string work_dir = args.Get("work");
+    plan.work_dir = args.Get("work");
+    plan.command_line = args.command_line();
     if (!IsDirectory(data_dir)) throw InputError(data_dir + ": no such folder");
-    SlamdbConfig config;
-    if (auto path = args.GetOptional("config")) config = LoadConfig(*path);
+    plan.config_path = args.GetOptional("config").value_or("");
+    if (!plan.config_path.empty()) plan.config = LoadConfig(plan.config_path);
+    plan.baseline_bin = args.GetOptional("baseline-bin");
+    if (plan.baseline_bin) BaselineProgram(*plan.baseline_bin);  // Throws when there is none.
 
     // Every input is checked before the first run.
-    std::vector<std::string> names;
-    if (auto list = args.GetOptional("sequences")) {
-      names = SplitFields(*list, ",");
-      if (names.empty()) throw UsageError("--sequences is empty");
-    } else {
-      names = DataSequences(data_dir);
-      if (names.empty()) throw InputError(data_dir + ": no sequence (no sub-folder with rgb.txt)");
-    }
-    std::vector<BenchSequence> sequences;
-    for (const std::string& name : names) {
-      BenchSequence s;
-      s.name = name;
-      s.dir = data_dir + "/" + name;
-      OpenDataset(s.dir);  // Throws InputError naming the problem.
-      s.groundtruth = GroundTruthOf(s.dir);
-      sequences.push_back(s);
-    }
+    std::vector<BenchSequence> sequences = ListSequences(args.GetOptional("sequences"), data_dir);
     const std::vector<std::string> perturbs = args.GetAll("perturb");
     for (const std::string& p : perturbs) ParsePerturbSpec(p.substr(p.find(':') + 1));
     std::optional<ScopedOutput> json_out;
@@ -346,28 +470,24 @@ int RunSlamdbBench(int argc, char** argv) {
       json_out.emplace(*path, ScopedOutput::Kind::kFile, /*overwrite=*/true);
     }
     std::error_code ec;
-    fs::create_directories(work_dir + "/sequences", ec);
-    if (ec) throw InputError(work_dir + ": cannot create the folder: " + ec.message());
+    fs::create_directories(plan.work_dir + "/sequences", ec);
+    if (ec) throw InputError(plan.work_dir + ": cannot create the folder: " + ec.message());
     for (const std::string& p : perturbs) {
-      sequences.push_back(PerturbedSequence(p, data_dir, work_dir));
+      sequences.push_back(PerturbedSequence(p, data_dir, plan.work_dir));
     }
 
     const Timer total;
     std::vector<BenchRun> runs;
     for (const BenchSequence& s : sequences) {
-      for (bool recovery : {true, false}) {
-        std::fprintf(stderr, "%s: %s, recovery %s ...\n", kProgram, s.name.c_str(),
-                     recovery ? "on" : "off");
-        runs.push_back(RunOne(s, recovery, mode, static_cast<size_t>(max_frames),
-                              config, work_dir, args.command_line()));
-      }
+      for (bool recovery : {true, false}) runs.push_back(RunBoth(s, recovery, plan));
     }
     std::printf("slamdb_bench: %zu sequences, mode %s, %.0f s in all\n",
-                sequences.size(), ToString(mode), total.ElapsedSeconds());
+                sequences.size(), ToString(plan.mode), total.ElapsedSeconds());
     PrintComparison(runs);
     PrintStages(runs);
+    PrintCosts(runs);
     if (json_out) {
-      WriteFileAtomically(json_out->temp_path(), BenchJson(runs, mode));
+      WriteFileAtomically(json_out->temp_path(), BenchJson(runs, plan.mode));
       json_out->Commit();
     }
     return 0;
