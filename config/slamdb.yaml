@@ -97,11 +97,10 @@ tracking:
   # ... and, while it still tracks keyframe_weak_ratio of them, only once the
   # camera has moved this share of the median scene depth since the reference
   # keyframe (0: no such test, as ORB-SLAM): a frame that only turned cannot
-  # triangulate the scene, only moving objects near it. 0.02 with
-  # mapping.min_baseline_depth_ratio 0.02 keeps vamr_desk's map at one scale
-  # where a hand moves the board (docs/robustness.md), but loses frames in the
-  # synthetic loop's turns: off until that is fixed.
-  keyframe_min_baseline_depth_ratio: 0
+  # triangulate the scene, only moving objects near it. With
+  # mapping.min_baseline_depth_ratio it keeps vamr_desk's map at one scale
+  # where a hand moves the board (docs/robustness.md).
+  keyframe_min_baseline_depth_ratio: 0.02
   keyframe_weak_ratio: 0.5
 
 mapping:
@@ -109,8 +108,10 @@ mapping:
   triangulation_neighbors: 20
   # Keyframe pairs whose baseline is under this share of the median scene
   # depth are not triangulated (ORB-SLAM: 0.01, under its own parallax gate;
-  # 0.02 = tan 1.15 degrees, with tracking.keyframe_min_baseline_depth_ratio).
-  min_baseline_depth_ratio: 0.01
+  # 0.02 = tan 1.15 degrees: with less a pair can only make points nearer
+  # than the scene, the wrong ones first where the camera turns past a moving
+  # object).
+  min_baseline_depth_ratio: 0.02
   # Free keyframes in local bundle adjustment, best covisible first (0: all
   # covisible keyframes, as ORB-SLAM).
   local_ba_max_keyframes: 0

@@ -25,10 +25,10 @@ struct PointCreationOptions {
   // the median-depth point half the parallax gate below (0.57 degrees), so
   // such a pair can only make points nearer than the scene, the wrong ones
   // first where the camera turns past a moving object; 0.02 is the gate's
-  // own tan(1.15 deg). Measured with KeyframeDecisionOptions'
-  // min_baseline_depth_ratio (docs/robustness.md); ORB-SLAM's by default
-  // until that one is on.
-  double min_baseline_depth_ratio = 0.01;
+  // own tan(1.15 deg). On vamr_desk alone it cut the map's depth-scale
+  // drift from 23.7x to 2.5x, with KeyframeDecisionOptions'
+  // min_baseline_depth_ratio to 1.33x (docs/robustness.md).
+  double min_baseline_depth_ratio = 0.02;
   // Rays whose parallax cosine is not below this are not triangulated
   // (ORB-SLAM: 0.9998, about 1.15 degrees).
   double max_parallax_cos = 0.9998;

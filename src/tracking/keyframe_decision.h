@@ -38,10 +38,8 @@ struct KeyframeDecisionOptions {
   // fills half the view while the camera mostly turns, those keyframes
   // triangulated the board's and the desk's features at depths 2-20x apart
   // and tracking then followed the wrong ones (the map shrank 24x; with 0.02
-  // and PointCreationOptions' 0.02, 1.33x). Off by default: on the synthetic
-  // loop with a jump (tests/map_merge_test.cc) it held back the keyframes of
-  // the camera's turns and lost frames (online TCR 60.6%, docs/robustness.md).
-  double min_baseline_depth_ratio = 0.0;
+  // and PointCreationOptions' 0.02, 1.33x; docs/robustness.md).
+  double min_baseline_depth_ratio = 0.02;
   double weak_ratio = 0.5;
 
   bool Check() const;

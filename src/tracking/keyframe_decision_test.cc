@@ -66,8 +66,7 @@ TEST(KeyframeDecisionTest, MonocularRules) {
 
 TEST(KeyframeDecisionTest, AFrameThatOnlyTurnedWaitsUntilTrackingGetsWeak) {
   KeyframeDecisionOptions options;
-  EXPECT_EQ(options.min_baseline_depth_ratio, 0);  // Off by default (ORB-SLAM).
-  options.min_baseline_depth_ratio = 0.02;
+  EXPECT_EQ(options.min_baseline_depth_ratio, 0.02);  // ORB-SLAM: no such test.
   KeyframeDecisionInput in = Input();  // 80 of the reference's 100 points.
   in.baseline_depth_ratio = 0.5 * options.min_baseline_depth_ratio;
   EXPECT_FALSE(NeedNewKeyframe(in, options));
