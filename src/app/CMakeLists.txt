@@ -17,6 +17,7 @@ add_library(slamdb_app
   map_loader.cc
   perturb_tool.cc
   recover_tool.cc
+  recovery_scheduler.cc
   report_tool.cc
   run_sequence.cc
   run_summary.cc
@@ -36,5 +37,5 @@ target_compile_definitions(slamdb_app PRIVATE SLAMDB_VERSION="${PROJECT_VERSION}
 
 slamdb_add_test(app_test
   SOURCES cli_test.cc config_test.cc frame_pose_links_test.cc merged_maps_test.cc
-    run_summary_test.cc
+    recovery_scheduler_test.cc run_summary_test.cc
   LIBS slamdb_app)

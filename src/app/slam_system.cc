@@ -11,6 +11,7 @@
 
 #include "app/frame_pose_links.h"
 #include "app/merged_maps.h"
+#include "app/recovery_scheduler.h"
 #include "app/map_loader.h"
 #include "app/walk_triangulator.h"
 #include "db/database_writer.h"
@@ -136,6 +137,7 @@ struct SlamSystem::Impl {
       proposals = std::make_unique<JobQueue<MapProposal>>(64);
       mapper_thread = std::thread([this] { MapperLoop(); });
       if (recovery) {
+        scheduler.emplace(options.recovery_keyframes_per_frame);
         triggers = std::make_unique<JobQueue<RecoveryTrigger>>(16);
         recovery_thread = std::thread([this] { RecoveryLoop(); });
       }
@@ -144,11 +146,7 @@ struct SlamSystem::Impl {
 
   ~Impl() {
     if (recovery_thread.joinable()) {
-      {
-        std::lock_guard<std::mutex> lock(policy_mutex);
-        unlimited_now = true;
-        policy_cv.notify_all();
-      }
+      scheduler->Lift();
       triggers->Stop();
       recovery_thread.join();
     }
@@ -163,71 +161,11 @@ struct SlamSystem::Impl {
       try {
         RunRecovery(*t);
       } catch (...) {
-        std::lock_guard<std::mutex> lock(mapper_mutex);
-        if (!recovery_error) recovery_error = std::current_exception();
+        scheduler->WorkerFailed(std::current_exception());
         triggers->Stop();
       }
-      std::lock_guard<std::mutex> lock(policy_mutex);
-      ++triggers_done;
-      policy_cv.notify_all();
+      scheduler->TriggerDone();
     }
-  }
-
-  // Bounded policy. Recovered keyframes go to local mapping only between
-  // two live frames, so the tracker never tracks while local mapping works
-  // on one (it would see local mapping busy and propose no keyframe of its
-  // own, and could run off the map). The worker takes one of the
-  // allowances granted after a live frame, waiting for the next frame when
-  // none is left (or until Finish lifts the limit); the tracker waits,
-  // before its next frame, for the keyframe in flight.
-  void TakeKeyframeAllowance() {
-    if (options.sequential || options.recovery_keyframes_per_frame <= 0) return;
-    std::unique_lock<std::mutex> lock(policy_mutex);
-    ++allowance_waiters;
-    policy_cv.wait(lock, [&] { return keyframe_allowance > 0 || unlimited_now; });
-    --allowance_waiters;
-    if (keyframe_allowance > 0) --keyframe_allowance;
-    ++recovery_keyframes_in_flight;
-    policy_cv.notify_all();
-  }
-
-  // The worker's keyframe is in the map (or failed).
-  void ReleaseKeyframeAllowance() {
-    if (options.sequential || options.recovery_keyframes_per_frame <= 0) return;
-    std::lock_guard<std::mutex> lock(policy_mutex);
-    --recovery_keyframes_in_flight;
-    policy_cv.notify_all();
-  }
-
-  // Before a live frame (bounded policy): a worker waiting for an
-  // allowance takes it, its keyframe is mapped, and what is left of the
-  // allowance lapses.
-  void CloseKeyframeWindow() {
-    if (options.sequential || !recovery || options.recovery_keyframes_per_frame <= 0) {
-      return;
-    }
-    std::unique_lock<std::mutex> lock(policy_mutex);
-    policy_cv.wait(lock, [&] {
-      return (allowance_waiters == 0 || keyframe_allowance == 0) &&
-             recovery_keyframes_in_flight == 0;
-    });
-    keyframe_allowance = 0;
-  }
-
-  // After each live frame: a new allowance (bounded policy), or wait for the
-  // worker's backlog (unlimited policy).
-  void ApplyRecoveryPolicy() {
-    if (options.sequential || !recovery) return;
-    std::unique_lock<std::mutex> lock(policy_mutex);
-    if (options.recovery_keyframes_per_frame > 0) {
-      keyframe_allowance = options.recovery_keyframes_per_frame;
-      policy_cv.notify_all();
-      return;
-    }
-    policy_cv.wait(lock, [&] {
-      std::lock_guard<std::mutex> error_lock(mapper_mutex);
-      return triggers_done >= triggers_sent || recovery_error != nullptr;
-    });
   }
 
   // Writes the worker's outcomes frame by frame and hands its keyframes to
@@ -275,11 +213,15 @@ struct SlamSystem::Impl {
 
     MapSnapshot AddKeyframe(const RecoveryTrigger& trigger,
                             Keyframe keyframe) override {
-      impl_->TakeKeyframeAllowance();
+      // Threaded (the worker's own thread): a grant of the scheduler.
+      RecoveryScheduler* scheduler = impl_->scheduler ? &*impl_->scheduler : nullptr;
+      if (scheduler) scheduler->TakeKeyframeAllowance();
       struct Release {
-        Impl* impl;
-        ~Release() { impl->ReleaseKeyframeAllowance(); }
-      } release{impl_};
+        RecoveryScheduler* scheduler;
+        ~Release() {
+          if (scheduler) scheduler->ReleaseKeyframeAllowance();
+        }
+      } release{scheduler};
       const Timer timer;
       const int64_t ticket = impl_->SendProposal(
           KeyframeProposal{trigger.map_id, std::move(keyframe)});
@@ -355,10 +297,7 @@ struct SlamSystem::Impl {
         RunRecovery(t);
         continue;
       }
-      {
-        std::lock_guard<std::mutex> lock(policy_mutex);
-        ++triggers_sent;
-      }
+      scheduler->TriggerSent();
       if (!triggers->Push(t)) RethrowMapperError();
     }
   }
@@ -381,7 +320,7 @@ struct SlamSystem::Impl {
   void RethrowMapperError() {
     std::lock_guard<std::mutex> lock(mapper_mutex);
     if (mapper_error) std::rethrow_exception(mapper_error);
-    if (recovery_error) std::rethrow_exception(recovery_error);
+    if (scheduler && scheduler->error()) std::rethrow_exception(scheduler->error());
   }
 
   // Blocks until local mapping has applied every proposal sent so far.
@@ -601,7 +540,7 @@ struct SlamSystem::Impl {
   void ProcessFrame(frame_t frame_id, double timestamp, const std::string& image_path,
                     const std::string& image_file, FrameImage image) {
     RethrowMapperError();
-    CloseKeyframeWindow();
+    if (scheduler) scheduler->CloseKeyframeWindow();
     // options.wait_for_mapping: the last frame's keyframe points first. Not
     // part of this frame's track time, as the frame is not due yet.
     if (keyframe_ticket > 0) {
@@ -685,17 +624,12 @@ struct SlamSystem::Impl {
     // The tracker (and recovery) need a new map in the next snapshot.
     if (new_map) WaitForMapper();
     MaybeRecover(frame_id, out);
-    ApplyRecoveryPolicy();
+    if (scheduler) scheduler->AfterLiveFrame();
   }
 
   void Finish() {
     WaitForMapper();
-    {
-      // No more live frames: the worker may finish without allowances.
-      std::lock_guard<std::mutex> lock(policy_mutex);
-      unlimited_now = true;
-      policy_cv.notify_all();
-    }
+    if (scheduler) scheduler->Lift();  // No more live frames.
     if (recovery_thread.joinable()) {
       triggers->Stop();  // Pop drains what is queued.
       recovery_thread.join();
@@ -751,16 +685,8 @@ struct SlamSystem::Impl {
   // Threaded recovery.
   std::unique_ptr<JobQueue<RecoveryTrigger>> triggers;
   std::thread recovery_thread;
-  // The recovery policy's state, guarded by policy_mutex (taken before
-  // mapper_mutex when both are needed).
-  std::mutex policy_mutex;
-  std::condition_variable policy_cv;
-  int64_t triggers_sent = 0;       // GUARDED_BY(policy_mutex)
-  int64_t triggers_done = 0;       // GUARDED_BY(policy_mutex)
-  int keyframe_allowance = 0;      // GUARDED_BY(policy_mutex)
-  int allowance_waiters = 0;       // GUARDED_BY(policy_mutex)
-  int recovery_keyframes_in_flight = 0;  // GUARDED_BY(policy_mutex)
-  bool unlimited_now = false;      // GUARDED_BY(policy_mutex)
+  // When its keyframes may reach local mapping; its error.
+  std::optional<RecoveryScheduler> scheduler;
 
   // Threaded local mapping.
   std::unique_ptr<JobQueue<MapProposal>> proposals;
@@ -776,7 +702,6 @@ struct SlamSystem::Impl {
   // The last proposal published before its local bundle adjustment.
   int64_t points_published = 0;        // GUARDED_BY(mapper_mutex)
   std::exception_ptr mapper_error;     // GUARDED_BY(mapper_mutex)
-  std::exception_ptr recovery_error;   // GUARDED_BY(mapper_mutex)
 
   // Stage totals, written by the tracker and the mapper thread.
   std::mutex times_mutex;
