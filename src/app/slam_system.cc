@@ -23,6 +23,7 @@
 #include "tracking/tracker.h"
 #include "util/check.h"
 #include "util/job_queue.h"
+#include "util/ordered_worker.h"
 #include "util/log.h"
 #include "util/timer.h"
 
@@ -127,15 +128,11 @@ struct SlamSystem::Impl {
     }
     if (!options.sequential) {
       if (options.wait_for_mapping) {
-        mapper.PublishBeforeLocalBundleAdjustment([this] {
-          // The proposal in progress is the one after the last done.
-          std::lock_guard<std::mutex> lock(mapper_mutex);
-          points_published = proposals_done + 1;
-          mapper_cv.notify_all();
-        });
+        // Called by the mapping thread while it runs a proposal.
+        mapper.PublishBeforeLocalBundleAdjustment([this] { mapping->MarkPublished(); });
       }
-      proposals = std::make_unique<JobQueue<MapProposal>>(64);
-      mapper_thread = std::thread([this] { MapperLoop(); });
+      mapping = std::make_unique<OrderedWorker<MapProposal>>(
+          64, [this](MapProposal p) { RunMapper(std::move(p)); });
       if (recovery) {
         scheduler.emplace(options.recovery_keyframes_per_frame);
         triggers = std::make_unique<JobQueue<RecoveryTrigger>>(16);
@@ -150,10 +147,7 @@ struct SlamSystem::Impl {
       triggers->Stop();
       recovery_thread.join();
     }
-    if (mapper_thread.joinable()) {
-      proposals->Stop();
-      mapper_thread.join();
-    }
+    mapping.reset();  // Maps what is queued, then joins.
   }
 
   void RecoveryLoop() {
@@ -302,53 +296,17 @@ struct SlamSystem::Impl {
     }
   }
 
-  void MapperLoop() {
-    while (std::optional<MapProposal> p = proposals->Pop()) {
-      try {
-        RunMapper(std::move(*p));
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mapper_mutex);
-        mapper_error = std::current_exception();
-        proposals->Stop();
-      }
-      std::lock_guard<std::mutex> lock(mapper_mutex);
-      ++proposals_done;
-      mapper_cv.notify_all();
-    }
-  }
-
   void RethrowMapperError() {
-    std::lock_guard<std::mutex> lock(mapper_mutex);
-    if (mapper_error) std::rethrow_exception(mapper_error);
+    if (mapping) mapping->RethrowError();
     if (scheduler && scheduler->error()) std::rethrow_exception(scheduler->error());
   }
 
   // Blocks until local mapping has applied every proposal sent so far.
   void WaitForMapper() {
-    if (options.sequential) return;
-    std::unique_lock<std::mutex> lock(mapper_mutex);
-    mapper_cv.wait(lock, [&] {
-      return proposals_done >= proposals_sent || mapper_error != nullptr;
-    });
-    if (mapper_error) std::rethrow_exception(mapper_error);
+    if (mapping) mapping->WaitForAll();
   }
 
-  bool MappingIdle() {
-    if (options.sequential) return true;
-    std::lock_guard<std::mutex> lock(mapper_mutex);
-    return proposals_done >= proposals_sent;
-  }
-
-  // Blocks until the points of the proposal of `ticket` are in the snapshot:
-  // it is done, or published before its local bundle adjustment.
-  void WaitForProposalPoints(int64_t ticket) {
-    std::unique_lock<std::mutex> lock(mapper_mutex);
-    mapper_cv.wait(lock, [&] {
-      return proposals_done >= ticket || points_published >= ticket ||
-             mapper_error != nullptr;
-    });
-    if (mapper_error) std::rethrow_exception(mapper_error);
-  }
+  bool MappingIdle() { return !mapping || mapping->Idle(); }
 
   // Local mapping of one proposal, timed.
   void RunMapper(MapProposal proposal) {
@@ -389,32 +347,20 @@ struct SlamSystem::Impl {
     }
   }
 
-  // Hands a proposal to local mapping and returns its ticket: it has been
-  // applied once proposals_done reaches the ticket. The tracker and the
-  // recovery worker both send; send_mutex keeps tickets in queue order.
+  // Hands a proposal to local mapping and returns its ticket (0 in
+  // sequential mode, where it is applied at once). The tracker and the
+  // recovery worker both send.
   int64_t SendProposal(MapProposal proposal) {
-    if (options.sequential) {
+    if (!mapping) {
       RunMapper(std::move(proposal));
       return 0;
     }
-    std::lock_guard<std::mutex> send_lock(send_mutex);
-    int64_t ticket = 0;
-    {
-      std::lock_guard<std::mutex> lock(mapper_mutex);
-      ticket = ++proposals_sent;
-    }
-    if (!proposals->Push(std::move(proposal))) RethrowMapperError();
-    return ticket;
+    return mapping->Send(std::move(proposal));
   }
 
   // Blocks until local mapping has applied the proposal of `ticket`.
   void WaitForProposal(int64_t ticket) {
-    if (options.sequential) return;
-    std::unique_lock<std::mutex> lock(mapper_mutex);
-    mapper_cv.wait(lock, [&] {
-      return proposals_done >= ticket || mapper_error != nullptr;
-    });
-    if (mapper_error) std::rethrow_exception(mapper_error);
+    if (mapping) mapping->WaitFor(ticket);
   }
 
   // Turns one map change into database writes (one writer job, so a map
@@ -545,7 +491,9 @@ struct SlamSystem::Impl {
     // part of this frame's track time, as the frame is not due yet.
     if (keyframe_ticket > 0) {
       const Timer wait;
-      WaitForProposalPoints(keyframe_ticket);
+      // Its points are in the snapshot: it is done, or published before its
+      // local bundle adjustment.
+      mapping->WaitForPublished(keyframe_ticket);
       keyframe_ticket = 0;
       std::lock_guard<std::mutex> lock(times_mutex);
       times.mapping_wait_ms += wait.ElapsedMs();
@@ -679,29 +627,17 @@ struct SlamSystem::Impl {
   // Merges so far, for rows of merged maps pushed after their merge.
   MergedMaps merged_maps;
 
-  // Serializes the senders of proposals (tracker, recovery).
-  std::mutex send_mutex;
-
   // Threaded recovery.
   std::unique_ptr<JobQueue<RecoveryTrigger>> triggers;
   std::thread recovery_thread;
   // When its keyframes may reach local mapping; its error.
   std::optional<RecoveryScheduler> scheduler;
 
-  // Threaded local mapping.
-  std::unique_ptr<JobQueue<MapProposal>> proposals;
+  // Threaded local mapping (null in sequential mode).
+  std::unique_ptr<OrderedWorker<MapProposal>> mapping;
   // options.wait_for_mapping: the ticket of the last frame's keyframe, whose
   // points the next frame waits for (0: none).
   int64_t keyframe_ticket = 0;
-  std::thread mapper_thread;
-  // Guarded by mapper_mutex.
-  std::mutex mapper_mutex;
-  std::condition_variable mapper_cv;
-  int64_t proposals_sent = 0;          // GUARDED_BY(mapper_mutex)
-  int64_t proposals_done = 0;          // GUARDED_BY(mapper_mutex)
-  // The last proposal published before its local bundle adjustment.
-  int64_t points_published = 0;        // GUARDED_BY(mapper_mutex)
-  std::exception_ptr mapper_error;     // GUARDED_BY(mapper_mutex)
 
   // Stage totals, written by the tracker and the mapper thread.
   std::mutex times_mutex;

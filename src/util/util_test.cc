@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <memory>
 #include <filesystem>
 #include <fstream>
 #include <thread>
@@ -9,6 +11,7 @@
 #include "util/job_queue.h"
 #include "util/json.h"
 #include "util/log.h"
+#include "util/ordered_worker.h"
 #include "util/output_path.h"
 #include "util/windows.h"
 #include "util/string_util.h"
@@ -72,6 +75,54 @@ TEST(JobQueue, ProducerConsumerKeepsOrderAndBound) {
 TEST(JobQueue, PopForTimesOut) {
   JobQueue<int> q(1);
   EXPECT_FALSE(q.PopFor(std::chrono::milliseconds(5)).has_value());
+}
+
+TEST(OrderedWorker, RunsInTicketOrderAndWaitsForEachTicket) {
+  std::vector<int> ran;  // Written by the worker only; read after the waits.
+  std::atomic<bool> hold{true};
+  OrderedWorker<int> worker(4, [&](int job) {
+    while (hold.load()) std::this_thread::yield();
+    ran.push_back(job);
+  });
+  EXPECT_EQ(worker.Send(10), 1);
+  EXPECT_EQ(worker.Send(20), 2);
+  EXPECT_FALSE(worker.Idle());
+  hold = false;
+  worker.WaitFor(1);
+  worker.WaitForAll();
+  EXPECT_TRUE(worker.Idle());
+  EXPECT_EQ(ran, (std::vector<int>{10, 20}));
+}
+
+TEST(OrderedWorker, APublishedJobReleasesItsWaiterBeforeItEnds) {
+  std::atomic<bool> finish{false}, ended{false};
+  std::unique_ptr<OrderedWorker<int>> worker;
+  worker = std::make_unique<OrderedWorker<int>>(2, [&](int) {
+    worker->MarkPublished();
+    while (!finish.load()) std::this_thread::yield();
+    ended = true;
+  });
+  const int64_t ticket = worker->Send(1);
+  worker->WaitForPublished(ticket);  // Returns while the job still runs.
+  EXPECT_FALSE(ended.load());
+  finish = true;
+  worker->WaitFor(ticket);
+  EXPECT_TRUE(ended.load());
+}
+
+TEST(OrderedWorker, TheFirstErrorStopsItAndReachesTheSenders) {
+  std::atomic<int> runs{0};
+  OrderedWorker<int> worker(8, [&](int job) {
+    ++runs;
+    if (job == 2) throw InputError("job 2 failed");
+  });
+  worker.Send(1);
+  const int64_t failing = worker.Send(2);
+  EXPECT_THROW(worker.WaitFor(failing), InputError);
+  EXPECT_THROW(worker.RethrowError(), InputError);
+  EXPECT_THROW(worker.Send(3), InputError);
+  EXPECT_THROW(worker.WaitForAll(), InputError);
+  EXPECT_EQ(runs.load(), 2);
 }
 
 TEST(Check, ThrowsWithCondition) {
