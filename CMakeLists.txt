@@ -8,6 +8,12 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 add_compile_options(-Wall -Wextra)
+# Clang checks the lock annotations (util/thread_annotations.h): a guarded
+# member touched without its mutex does not compile. The clang builds are
+# tools/fuzz.sh's and tools/sanitize.sh's ThreadSanitizer build.
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  add_compile_options(-Wthread-safety -Werror=thread-safety)
+endif()
 
 # ccache when it is installed (tools/install_deps.sh installs it). base_dir
 # makes the absolute paths of a clone in another folder relative, so a fresh

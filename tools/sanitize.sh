@@ -14,7 +14,8 @@
 #               report, bad input, map reuse, recovery); and their bounds are
 #               for the Release build's floating point (vamr_desk ATE 2.03 cm
 #               in Release, 2.53 cm in this -O1 build);
-#   build-tsan  slamdb_run with ThreadSanitizer; a threaded run (tracking,
+#   build-tsan  slamdb_run with ThreadSanitizer, built by clang (whose
+#               -Wthread-safety checks the lock annotations); a threaded run (tracking,
 #               local mapping, recovery worker and database writer in their
 #               own threads) on the first SLAMDB_TSAN_FRAMES (default 300)
 #               frames of ../shared/data/vamr_desk, skipped when it is absent.
@@ -49,8 +50,10 @@ if [ "$PART" = all ] || [ "$PART" = tsan ]; then
     echo "tsan: $seq is absent, threaded run skipped"
     exit 0
   fi
-  cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" \
-    -DSLAMDB_SANITIZE=thread -DSLAMDB_BUILD_TESTS=OFF > /dev/null
+  # clang: its -Wthread-safety checks the lock annotations of every file the
+  # tool is built from (CMakeLists.txt turns it on for clang).
+  cmake -S . -B build-tsan -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=Release \
+    -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" -DSLAMDB_SANITIZE=thread -DSLAMDB_BUILD_TESTS=OFF > /dev/null
   cmake --build build-tsan -j2 --target slamdb_run_tool
   out=$(mktemp -d)
   trap 'rm -rf "$out"' EXIT

@@ -6,14 +6,14 @@ namespace slamdb {
 
 void FramePoseLinks::SetKeyframePose(frame_t keyframe, map_t map,
                                      const Rigid3d& cam_from_world) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  MutexLock lock(&mutex_);
   KeyframeEntry& e = keyframes_[keyframe];
   if (map != kInvalidMapId) e.map = map;
   e.cam_from_world = cam_from_world;
 }
 
 void FramePoseLinks::EraseKeyframe(frame_t keyframe) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  MutexLock lock(&mutex_);
   auto it = keyframes_.find(keyframe);
   if (it == keyframes_.end() || it->second.erased) return;
   KeyframeEntry& e = it->second;
@@ -43,7 +43,7 @@ void FramePoseLinks::EraseKeyframe(frame_t keyframe) {
 
 void FramePoseLinks::AddFrameLink(frame_t frame, frame_t keyframe,
                                   const Rigid3d& cam_from_keyframe, map_t map) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  MutexLock lock(&mutex_);
   if (map == kInvalidMapId) {
     auto it = keyframes_.find(keyframe);
     if (it != keyframes_.end()) map = it->second.map;
@@ -52,7 +52,7 @@ void FramePoseLinks::AddFrameLink(frame_t frame, frame_t keyframe,
 }
 
 void FramePoseLinks::MergeMap(map_t from, map_t into, const Sim3d& into_from_from) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  MutexLock lock(&mutex_);
   for (auto& [id, e] : keyframes_) {
     if (e.map != from) continue;
     e.map = into;
@@ -67,7 +67,7 @@ void FramePoseLinks::MergeMap(map_t from, map_t into, const Sim3d& into_from_fro
 }
 
 std::optional<Rigid3d> FramePoseLinks::KeyframePose(frame_t keyframe) const {
-  std::lock_guard<std::mutex> lock(mutex_);
+  MutexLock lock(&mutex_);
   auto it = keyframes_.find(keyframe);
   if (it == keyframes_.end()) return std::nullopt;
   return it->second.cam_from_world;
@@ -87,7 +87,7 @@ Rigid3d FramePoseLinks::FinalKeyframePose(frame_t keyframe) const {
 }
 
 std::vector<std::pair<frame_t, Rigid3d>> FramePoseLinks::FinalPoses() const {
-  std::lock_guard<std::mutex> lock(mutex_);
+  MutexLock lock(&mutex_);
   std::vector<std::pair<frame_t, Rigid3d>> out;
   for (const auto& [id, e] : keyframes_) {
     if (e.erased && e.parent != kInvalidFrameId) out.emplace_back(id, FinalKeyframePose(id));

@@ -13,13 +13,13 @@
 #pragma once
 
 #include <map>
-#include <mutex>
 #include <optional>
 #include <utility>
 #include <vector>
 
 #include "geometry/rigid3.h"
 #include "scene/types.h"
+#include "util/mutex.h"
 
 namespace slamdb {
 
@@ -72,12 +72,12 @@ class FramePoseLinks {
   };
 
   // The final pose of a keyframe, through its chain of parents.
-  Rigid3d FinalKeyframePose(frame_t keyframe) const;
+  Rigid3d FinalKeyframePose(frame_t keyframe) const REQUIRES(mutex_);
 
   const bool chain_culled_keyframes_;
-  mutable std::mutex mutex_;
-  std::map<frame_t, KeyframeEntry> keyframes_;  // GUARDED_BY(mutex_)
-  std::vector<FrameLink> frames_;               // GUARDED_BY(mutex_)
+  mutable Mutex mutex_;
+  std::map<frame_t, KeyframeEntry> keyframes_ GUARDED_BY(mutex_);
+  std::vector<FrameLink> frames_ GUARDED_BY(mutex_);
 };
 
 }  // namespace slamdb

@@ -11,36 +11,36 @@
 #pragma once
 
 #include <map>
-#include <mutex>
 #include <utility>
 
 #include "geometry/rigid3.h"
 #include "scene/frame_record.h"
+#include "util/mutex.h"
 
 namespace slamdb {
 
 class MergedMaps {
  public:
-  std::mutex& mutex() { return mutex_; }
+  Mutex& mutex() RETURN_CAPABILITY(mutex_) { return mutex_; }
 
   // Map `from` went into `into` through `into_from_from`. Caller holds
   // mutex().
-  void Add(map_t from, map_t into, const Sim3d& into_from_from);
+  void Add(map_t from, map_t into, const Sim3d& into_from_from) REQUIRES(mutex_);
   // Where rows of `map_id` belong now, and the move of their poses
   // (map_id itself and the identity when it was not merged). Caller holds
   // mutex().
-  std::pair<map_t, Sim3d> Survivor(map_t map_id) const;
+  std::pair<map_t, Sim3d> Survivor(map_t map_id) const REQUIRES(mutex_);
   // A pose in map `map_id` as a pose in its surviving map, which it returns.
   // Caller holds mutex().
-  map_t MoveToSurvivor(map_t map_id, Rigid3d* cam_from_world) const;
+  map_t MoveToSurvivor(map_t map_id, Rigid3d* cam_from_world) const REQUIRES(mutex_);
   // The record's map and poses (final and rough) in the surviving map.
   // Caller holds mutex().
-  void MoveToSurvivor(FrameRecord* record) const;
+  void MoveToSurvivor(FrameRecord* record) const REQUIRES(mutex_);
 
  private:
-  std::mutex mutex_;
+  Mutex mutex_;
   // Merged map -> (the map it went into, that map from it).
-  std::map<map_t, std::pair<map_t, Sim3d>> merged_;  // GUARDED_BY(mutex_)
+  std::map<map_t, std::pair<map_t, Sim3d>> merged_ GUARDED_BY(mutex_);
 };
 
 }  // namespace slamdb

@@ -15,7 +15,7 @@ Sim3d MakeSim3(double scale, double angle, const Eigen::Vector3d& t) {
 
 TEST(MergedMapsTest, RowsOfAMergedMapGoToItsSurvivorThroughTheChain) {
   MergedMaps merged;
-  std::lock_guard<std::mutex> lock(merged.mutex());
+  MutexLock lock(&merged.mutex());
   const Sim3d s21 = MakeSim3(2.0, 0.3, {1, 0, 0});  // Map 2 into map 1.
   const Sim3d s10 = MakeSim3(0.5, -0.7, {0, 3, 1});  // Then map 1 into map 0.
   EXPECT_EQ(merged.Survivor(2).first, 2);

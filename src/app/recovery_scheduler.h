@@ -15,10 +15,10 @@
 // and the worker's sides are named below.
 #pragma once
 
-#include <condition_variable>
 #include <cstdint>
 #include <exception>
-#include <mutex>
+
+#include "util/mutex.h"
 
 namespace slamdb {
 
@@ -52,15 +52,15 @@ class RecoveryScheduler {
 
  private:
   const int keyframes_per_frame_;
-  mutable std::mutex mutex_;
-  std::condition_variable cv_;
-  int64_t triggers_sent_ = 0;        // GUARDED_BY(mutex_)
-  int64_t triggers_done_ = 0;        // GUARDED_BY(mutex_)
-  int allowance_ = 0;                // GUARDED_BY(mutex_)
-  int allowance_waiters_ = 0;        // GUARDED_BY(mutex_)
-  int keyframes_in_flight_ = 0;      // GUARDED_BY(mutex_)
-  bool lifted_ = false;              // GUARDED_BY(mutex_)
-  std::exception_ptr error_;         // GUARDED_BY(mutex_)
+  mutable Mutex mutex_;
+  CondVar cv_;
+  int64_t triggers_sent_ GUARDED_BY(mutex_) = 0;
+  int64_t triggers_done_ GUARDED_BY(mutex_) = 0;
+  int allowance_ GUARDED_BY(mutex_) = 0;
+  int allowance_waiters_ GUARDED_BY(mutex_) = 0;
+  int keyframes_in_flight_ GUARDED_BY(mutex_) = 0;
+  bool lifted_ GUARDED_BY(mutex_) = false;
+  std::exception_ptr error_ GUARDED_BY(mutex_);
 };
 
 }  // namespace slamdb

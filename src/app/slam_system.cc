@@ -2,9 +2,7 @@
 
 #include <atomic>
 #include <cstdio>
-#include <condition_variable>
 #include <exception>
-#include <mutex>
 #include <optional>
 #include <thread>
 #include <unordered_map>
@@ -25,6 +23,7 @@
 #include "util/job_queue.h"
 #include "util/ordered_worker.h"
 #include "util/log.h"
+#include "util/mutex.h"
 #include "util/timer.h"
 
 namespace slamdb {
@@ -172,7 +171,7 @@ struct SlamSystem::Impl {
                    const FrameRecovery& f) override {
       {
         // The worker's map may have been merged since its snapshot.
-        std::lock_guard<std::mutex> lock(impl_->merged_maps.mutex());
+        MutexLock lock(&impl_->merged_maps.mutex());
         FrameRecovery moved_f = f;
         const map_t map_id =
             impl_->merged_maps.MoveToSurvivor(trigger.map_id, &moved_f.cam_from_world);
@@ -186,7 +185,7 @@ struct SlamSystem::Impl {
                               map_->keyframe(f.best_keyframe).cam_from_world);
         }
       }
-      std::lock_guard<std::mutex> lock(impl_->times_mutex);
+      MutexLock lock(&impl_->times_mutex);
       StageTimes& t = impl_->times;
       ++t.recovery_frames;
       t.recovered_frames += f.recovered;
@@ -226,7 +225,7 @@ struct SlamSystem::Impl {
       const MapSnapshot latest = impl_->mapper.Snapshot();
       if (latest != nullptr && latest->id() == map_->id()) map_ = latest;
       const double mapping_ms = timer.ElapsedMs();
-      std::lock_guard<std::mutex> lock(impl_->times_mutex);
+      MutexLock lock(&impl_->times_mutex);
       StageTimes& t = impl_->times;
       t.recovery_keyframe_ms += mapping_ms;
       t.max_recover_keyframe_ms = std::max(
@@ -267,7 +266,7 @@ struct SlamSystem::Impl {
                           trigger.map_id, report.Summary()};
     LogEvent(end);
     writer.Push([end](Database& db) { db.WriteEvent(end); });
-    std::lock_guard<std::mutex> lock(times_mutex);
+    MutexLock lock(&times_mutex);
     ++times.recovery_runs;
   }
 
@@ -316,7 +315,7 @@ struct SlamSystem::Impl {
     if (std::optional<LocalMapper::MergeChange> merge = mapper.TakeMerge()) {
       ApplyMerge(std::move(*merge), r);
     }
-    std::lock_guard<std::mutex> lock(times_mutex);
+    MutexLock lock(&times_mutex);
     ++times.mapping_jobs;
     times.mapping_ms += timer.ElapsedMs();
     if (r.keyframe_id != kInvalidFrameId) ++times.mapping_keyframes;
@@ -383,7 +382,7 @@ struct SlamSystem::Impl {
                         DescribeMerge(record, r)};
     LogEvent(e);
     {
-      std::lock_guard<std::mutex> lock(merged_maps.mutex());
+      MutexLock lock(&merged_maps.mutex());
       merged_maps.Add(record.from_map_id, record.into_map_id, record.into_from_from);
       pose_links.MergeMap(record.from_map_id, record.into_map_id, record.into_from_from);
       writer.Push([record, e](Database& db) {
@@ -392,7 +391,7 @@ struct SlamSystem::Impl {
       });
     }
     ApplyDelta(std::move(merge.delta));
-    std::lock_guard<std::mutex> lock(times_mutex);
+    MutexLock lock(&times_mutex);
     ++times.merges;
   }
 
@@ -402,7 +401,7 @@ struct SlamSystem::Impl {
   // frame's map.
   map_t PushFrameRows(const std::vector<TrackOutput::RowUpdate>& row_updates,
                       const MapSnapshot& snapshot, FrameRecord record) {
-    std::lock_guard<std::mutex> lock(merged_maps.mutex());
+    MutexLock lock(&merged_maps.mutex());
     for (TrackOutput::RowUpdate u : row_updates) {
       u.map_id = merged_maps.MoveToSurvivor(u.map_id, &u.cam_from_world);
       writer.Push([u](Database& db) {
@@ -423,10 +422,10 @@ struct SlamSystem::Impl {
   }
 
   // Links a frame to a keyframe, both posed in map `map_id` (a merge since
-  // scales the link to the surviving map's units). Caller holds
-  // merged_maps.mutex().
+  // scales the link to the surviving map's units).
   void AddFrameLink(frame_t frame_id, map_t map_id, const Rigid3d& cam_from_world,
-                    frame_t keyframe_id, const Rigid3d& keyframe_from_world) {
+                    frame_t keyframe_id, const Rigid3d& keyframe_from_world)
+      REQUIRES(merged_maps.mutex()) {
     Rigid3d link = cam_from_world * keyframe_from_world.Inverse();
     const auto [survivor, moved] = merged_maps.Survivor(map_id);
     link.translation *= moved.scale;
@@ -454,7 +453,7 @@ struct SlamSystem::Impl {
   // tracked, the frame's map (kInvalidMapId: none).
   void CountFrame(int64_t tracked, map_t map_id, double read_ms, double extract_ms,
                   double track_ms, const TrackTimings& t) {
-    std::lock_guard<std::mutex> lock(times_mutex);
+    MutexLock lock(&times_mutex);
     ++times.frames;
     ++counts.frames;
     counts.tracked += tracked;
@@ -495,7 +494,7 @@ struct SlamSystem::Impl {
       // local bundle adjustment.
       mapping->WaitForPublished(keyframe_ticket);
       keyframe_ticket = 0;
-      std::lock_guard<std::mutex> lock(times_mutex);
+      MutexLock lock(&times_mutex);
       times.mapping_wait_ms += wait.ElapsedMs();
       ++times.mapping_waits;
     }
@@ -594,7 +593,7 @@ struct SlamSystem::Impl {
   }
 
   StageTimes Times() {
-    std::lock_guard<std::mutex> lock(times_mutex);
+    MutexLock lock(&times_mutex);
     StageTimes t = times;
     t.db_write_ms = writer.busy_ms();
     t.db_write_cpu_ms = writer.busy_cpu_ms();
@@ -602,7 +601,7 @@ struct SlamSystem::Impl {
   }
 
   FrameCounts Counts() {
-    std::lock_guard<std::mutex> lock(times_mutex);
+    MutexLock lock(&times_mutex);
     FrameCounts c = counts;
     c.recovered = times.recovered_frames;
     c.lost = c.frames - c.tracked - c.recovered;
@@ -640,9 +639,9 @@ struct SlamSystem::Impl {
   int64_t keyframe_ticket = 0;
 
   // Stage totals, written by the tracker and the mapper thread.
-  std::mutex times_mutex;
-  StageTimes times;  // GUARDED_BY(times_mutex)
-  FrameCounts counts;  // GUARDED_BY(times_mutex); recovered and lost unset
+  Mutex times_mutex;
+  StageTimes times GUARDED_BY(times_mutex);
+  FrameCounts counts GUARDED_BY(times_mutex);  // Recovered and lost unset.
 };
 
 SlamSystem::SlamSystem(const SlamdbConfig& config, const Camera& camera,

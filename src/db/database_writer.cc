@@ -1,11 +1,10 @@
 #include "db/database_writer.h"
 
 #include <atomic>
-#include <condition_variable>
 #include <chrono>
 #include <exception>
 #include <future>
-#include <mutex>
+
 #include <optional>
 #include <thread>
 #include <vector>
@@ -14,6 +13,7 @@
 #include "db/sqlite_util.h"
 #include "util/check.h"
 #include "util/job_queue.h"
+#include "util/mutex.h"
 #include "util/timer.h"
 
 namespace slamdb {
@@ -141,20 +141,20 @@ struct DatabaseWriter::Impl {
     batch_jobs.clear();
     commits.fetch_add(1);
     {
-      std::lock_guard<std::mutex> lock(committed_mutex);
+      MutexLock lock(&committed_mutex);
       frames_written.fetch_add(batch_frames);
     }
-    committed_cv.notify_all();
+    committed_cv.SignalAll();
     batch_frames = 0;
   }
 
   // Threaded mode: a new frame waits while batch_frames frames are pushed
   // but not committed, so a crash loses at most that many.
   void WaitForRoom() {
-    std::unique_lock<std::mutex> lock(committed_mutex);
-    committed_cv.wait(lock, [&] {
-      return frames_pushed - frames_written.load() < options.batch_frames || failed;
-    });
+    MutexLock lock(&committed_mutex);
+    while (!(frames_pushed - frames_written.load() < options.batch_frames || failed)) {
+      committed_cv.Wait(&committed_mutex);
+    }
     ++frames_pushed;
   }
 
@@ -174,14 +174,14 @@ struct DatabaseWriter::Impl {
     batch_jobs.clear();
     pending_deltas = MapDeltaBatch();
     {
-      std::lock_guard<std::mutex> lock(error_mutex);
+      MutexLock lock(&error_mutex);
       if (!error) error = e;
     }
     {
-      std::lock_guard<std::mutex> lock(committed_mutex);
+      MutexLock lock(&committed_mutex);
       failed = true;
     }
-    committed_cv.notify_all();
+    committed_cv.SignalAll();
     queue.Stop();  // Wakes blocked producers; what is queued gets drained.
   }
 
@@ -193,7 +193,7 @@ struct DatabaseWriter::Impl {
 
   void ThrowIfFailed() const {
     if (!failed) return;
-    std::lock_guard<std::mutex> lock(error_mutex);
+    MutexLock lock(&error_mutex);
     std::rethrow_exception(error);
   }
 
@@ -206,7 +206,7 @@ struct DatabaseWriter::Impl {
         THROW_CHECK_MSG(false, "DatabaseWriter used after Close()");
       }
     } else {
-      std::lock_guard<std::mutex> lock(apply_mutex);
+      MutexLock lock(&apply_mutex);
       Apply(&item);
       ThrowIfFailed();
     }
@@ -220,7 +220,7 @@ struct DatabaseWriter::Impl {
     if (threaded) {
       if (queue.Push(std::move(marker))) done.wait();
     } else {
-      std::lock_guard<std::mutex> lock(apply_mutex);
+      MutexLock lock(&apply_mutex);
       Apply(&marker);
     }
     ThrowIfFailed();
@@ -259,18 +259,18 @@ struct DatabaseWriter::Impl {
   Timer batch_age;                              // Since it was opened.
 
   // Serializes callers in sequential mode.
-  std::mutex apply_mutex;
+  Mutex apply_mutex;
 
   // The first error; set once, before `failed`.
-  mutable std::mutex error_mutex;
-  std::exception_ptr error;  // GUARDED_BY(error_mutex)
+  mutable Mutex error_mutex;
+  std::exception_ptr error GUARDED_BY(error_mutex);
   std::atomic<bool> failed{false};
   std::atomic<bool> closed{false};
 
   std::atomic<int64_t> frames_written{0};  // Written under committed_mutex.
-  std::mutex committed_mutex;
-  std::condition_variable committed_cv;
-  int64_t frames_pushed = 0;  // GUARDED_BY(committed_mutex); threaded mode.
+  Mutex committed_mutex;
+  CondVar committed_cv;
+  int64_t frames_pushed GUARDED_BY(committed_mutex) = 0;  // Threaded mode.
   std::atomic<int64_t> commits{0};
   std::atomic<double> busy_ms{0};
   std::atomic<double> busy_cpu_ms{0};

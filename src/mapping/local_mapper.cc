@@ -9,6 +9,7 @@
 #include "mapping/map_editor.h"
 #include "mapping/mapping_context.h"
 #include "util/check.h"
+#include "util/mutex.h"
 #include "util/timer.h"
 
 namespace slamdb {
@@ -76,23 +77,23 @@ struct LocalMapper::Impl {
   std::atomic<bool> stop_ba{false};
 
   // Guards the published snapshot (written by Process, read by Snapshot).
-  mutable std::mutex snapshot_mutex;
-  MapSnapshot snapshot;  // GUARDED_BY(snapshot_mutex)
-  std::map<map_t, MapSnapshot> other_snapshots;  // GUARDED_BY(snapshot_mutex)
+  mutable Mutex snapshot_mutex;
+  MapSnapshot snapshot GUARDED_BY(snapshot_mutex);
+  std::map<map_t, MapSnapshot> other_snapshots GUARDED_BY(snapshot_mutex);
 };
 
 void LocalMapper::Impl::Publish() {
   const MapEntry* active = atlas.active();
   MapSnapshot copy =
       active ? std::make_shared<const Map>(active->map) : MapSnapshot();
-  std::lock_guard<std::mutex> lock(snapshot_mutex);
+  MutexLock lock(&snapshot_mutex);
   snapshot = std::move(copy);
 }
 
 void LocalMapper::Impl::PublishOthers(map_t changed) {
   std::map<map_t, MapSnapshot> before;
   {
-    std::lock_guard<std::mutex> lock(snapshot_mutex);
+    MutexLock lock(&snapshot_mutex);
     before = other_snapshots;
   }
   std::map<map_t, MapSnapshot> after;
@@ -103,7 +104,7 @@ void LocalMapper::Impl::PublishOthers(map_t changed) {
                     ? it->second
                     : std::make_shared<const Map>(atlas.entry(id).map);
   }
-  std::lock_guard<std::mutex> lock(snapshot_mutex);
+  MutexLock lock(&snapshot_mutex);
   other_snapshots = std::move(after);
 }
 
@@ -450,7 +451,7 @@ std::optional<LocalMapper::MergeChange> LocalMapper::TakeMerge() {
 }
 
 LocalMapper::AtlasSnapshots LocalMapper::Snapshots() const {
-  std::lock_guard<std::mutex> lock(impl_->snapshot_mutex);
+  MutexLock lock(&impl_->snapshot_mutex);
   AtlasSnapshots maps;
   maps.active = impl_->snapshot;
   for (const auto& [id, map] : impl_->other_snapshots) maps.others.push_back(map);
@@ -458,7 +459,7 @@ LocalMapper::AtlasSnapshots LocalMapper::Snapshots() const {
 }
 
 MapSnapshot LocalMapper::Snapshot() const {
-  std::lock_guard<std::mutex> lock(impl_->snapshot_mutex);
+  MutexLock lock(&impl_->snapshot_mutex);
   return impl_->snapshot;
 }
 

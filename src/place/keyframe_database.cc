@@ -17,7 +17,7 @@ KeyframeDatabase::KeyframeDatabase(int num_words,
 void KeyframeDatabase::Add(map_t map_id, frame_t frame_id,
                            const BowVector& bow) {
   Erase(frame_id);
-  std::lock_guard<std::mutex> lock(mutex_);
+  MutexLock lock(&mutex_);
   uint32_t slot;
   if (!free_slots_.empty()) {
     slot = free_slots_.back();
@@ -37,7 +37,7 @@ void KeyframeDatabase::Add(map_t map_id, frame_t frame_id,
 }
 
 void KeyframeDatabase::Erase(frame_t frame_id) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  MutexLock lock(&mutex_);
   auto it = slot_of_.find(frame_id);
   if (it == slot_of_.end()) return;
   const uint32_t slot = it->second;
@@ -53,24 +53,24 @@ void KeyframeDatabase::Erase(frame_t frame_id) {
 }
 
 void KeyframeDatabase::MoveMap(map_t from, map_t into) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  MutexLock lock(&mutex_);
   for (auto& entry : slots_) {
     if (entry && entry->map_id == from) entry->map_id = into;
   }
 }
 
 bool KeyframeDatabase::Contains(frame_t frame_id) const {
-  std::lock_guard<std::mutex> lock(mutex_);
+  MutexLock lock(&mutex_);
   return slot_of_.count(frame_id) > 0;
 }
 
 size_t KeyframeDatabase::size() const {
-  std::lock_guard<std::mutex> lock(mutex_);
+  MutexLock lock(&mutex_);
   return slot_of_.size();
 }
 
 BowVector KeyframeDatabase::BowOf(frame_t frame_id) const {
-  std::lock_guard<std::mutex> lock(mutex_);
+  MutexLock lock(&mutex_);
   auto it = slot_of_.find(frame_id);
   return it == slot_of_.end() ? BowVector{} : slots_[it->second]->bow;
 }
@@ -78,7 +78,7 @@ BowVector KeyframeDatabase::BowOf(frame_t frame_id) const {
 std::vector<PlaceCandidate> KeyframeDatabase::Query(
     const BowVector& bow, const PlaceQuery& query,
     PlaceQueryStats* stats) const {
-  std::lock_guard<std::mutex> lock(mutex_);
+  MutexLock lock(&mutex_);
   PlaceQueryStats local_stats;
   std::vector<uint32_t> touched;
   for (const auto& [word, weight] : bow.entries) {

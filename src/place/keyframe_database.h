@@ -17,13 +17,13 @@
 #pragma once
 
 #include <cstdint>
-#include <mutex>
 #include <optional>
 #include <unordered_map>
 #include <vector>
 
 #include "place/bow_vector.h"
 #include "scene/types.h"
+#include "util/mutex.h"
 
 namespace slamdb {
 
@@ -99,15 +99,15 @@ class KeyframeDatabase {
   };
 
   KeyframeDatabaseOptions options_;
-  mutable std::mutex mutex_;
-  std::vector<std::vector<Posting>> inverted_;  // Per word.
+  mutable Mutex mutex_;
+  std::vector<std::vector<Posting>> inverted_ GUARDED_BY(mutex_);  // Per word.
   // Dense slots (reused after Erase) so a query accumulates into arrays.
-  std::vector<std::optional<Entry>> slots_;
-  std::vector<uint32_t> free_slots_;
-  std::unordered_map<frame_t, uint32_t> slot_of_;
+  std::vector<std::optional<Entry>> slots_ GUARDED_BY(mutex_);
+  std::vector<uint32_t> free_slots_ GUARDED_BY(mutex_);
+  std::unordered_map<frame_t, uint32_t> slot_of_ GUARDED_BY(mutex_);
   // Query scratch, sized like slots_, zero between queries.
-  mutable std::vector<int> common_;
-  mutable std::vector<double> score_;
+  mutable std::vector<int> common_ GUARDED_BY(mutex_);
+  mutable std::vector<double> score_ GUARDED_BY(mutex_);
 };
 
 }  // namespace slamdb

@@ -7,13 +7,12 @@
 #pragma once
 
 #include <chrono>
-#include <condition_variable>
 #include <cstddef>
 #include <deque>
-#include <mutex>
 #include <optional>
 
 #include "util/check.h"
+#include "util/mutex.h"
 
 namespace slamdb {
 
@@ -25,69 +24,72 @@ class JobQueue {
   }
 
   // Blocks while full. Returns false (and drops the job) once stopped.
-  bool Push(T job) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    not_full_.wait(lock, [&] { return stopped_ || jobs_.size() < max_size_; });
+  bool Push(T job) EXCLUDES(mutex_) {
+    MutexLock lock(&mutex_);
+    while (!(stopped_ || jobs_.size() < max_size_)) not_full_.Wait(&mutex_);
     if (stopped_) return false;
     jobs_.push_back(std::move(job));
-    not_empty_.notify_one();
+    not_empty_.Signal();
     return true;
   }
 
   // Blocks while empty and not stopped. Returns nullopt when stopped and empty.
-  std::optional<T> Pop() {
-    std::unique_lock<std::mutex> lock(mutex_);
-    not_empty_.wait(lock, [&] { return stopped_ || !jobs_.empty(); });
+  std::optional<T> Pop() EXCLUDES(mutex_) {
+    MutexLock lock(&mutex_);
+    while (!(stopped_ || !jobs_.empty())) not_empty_.Wait(&mutex_);
     return PopLocked();
   }
 
   // Like Pop, but gives up after `timeout` and returns nullopt.
   template <typename Rep, typename Period>
-  std::optional<T> PopFor(std::chrono::duration<Rep, Period> timeout) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    not_empty_.wait_for(lock, timeout,
-                        [&] { return stopped_ || !jobs_.empty(); });
+  std::optional<T> PopFor(std::chrono::duration<Rep, Period> timeout) EXCLUDES(mutex_) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    MutexLock lock(&mutex_);
+    while (!(stopped_ || !jobs_.empty())) {
+      const auto now = std::chrono::steady_clock::now();
+      if (now >= deadline) break;
+      not_empty_.WaitFor(&mutex_, deadline - now);
+    }
     return PopLocked();
   }
 
   // Blocks until every pushed job has been popped.
-  void WaitUntilEmpty() {
-    std::unique_lock<std::mutex> lock(mutex_);
-    empty_.wait(lock, [&] { return jobs_.empty(); });
+  void WaitUntilEmpty() EXCLUDES(mutex_) {
+    MutexLock lock(&mutex_);
+    while (!jobs_.empty()) empty_.Wait(&mutex_);
   }
 
-  void Stop() {
-    std::lock_guard<std::mutex> lock(mutex_);
+  void Stop() EXCLUDES(mutex_) {
+    MutexLock lock(&mutex_);
     stopped_ = true;
-    not_full_.notify_all();
-    not_empty_.notify_all();
+    not_full_.SignalAll();
+    not_empty_.SignalAll();
   }
 
-  size_t Size() const {
-    std::lock_guard<std::mutex> lock(mutex_);
+  size_t Size() const EXCLUDES(mutex_) {
+    MutexLock lock(&mutex_);
     return jobs_.size();
   }
   size_t MaxSize() const { return max_size_; }
 
  private:
-  std::optional<T> PopLocked() {
+  std::optional<T> PopLocked() REQUIRES(mutex_) {
     if (jobs_.empty()) return std::nullopt;
     T job = std::move(jobs_.front());
     jobs_.pop_front();
-    not_full_.notify_one();
-    if (jobs_.empty()) empty_.notify_all();
+    not_full_.Signal();
+    if (jobs_.empty()) empty_.SignalAll();
     return job;
   }
 
   const size_t max_size_;
 
-  // Guarded by mutex_.
-  mutable std::mutex mutex_;
-  std::condition_variable not_full_;
-  std::condition_variable not_empty_;
-  std::condition_variable empty_;
-  std::deque<T> jobs_;   // GUARDED_BY(mutex_)
-  bool stopped_ = false;  // GUARDED_BY(mutex_)
+  mutable Mutex mutex_;
+  CondVar not_full_;
+  CondVar not_empty_;
+  CondVar empty_;
+  std::deque<T> jobs_ GUARDED_BY(mutex_);
+  bool stopped_ GUARDED_BY(mutex_) = false;
 };
 
 }  // namespace slamdb

@@ -1,7 +1,7 @@
 #include "util/log.h"
+#include "util/mutex.h"
 
 #include <cstdio>
-#include <mutex>
 
 #include <unistd.h>
 
@@ -10,10 +10,10 @@ namespace slamdb {
 namespace {
 
 struct LogState {
-  std::mutex mutex;
-  LogLevel level = LogLevel::kWarning;
-  std::string program = "slamdb";
-  std::string status;  // Shown when non-empty (terminal only).
+  Mutex mutex;
+  LogLevel level GUARDED_BY(mutex) = LogLevel::kWarning;
+  std::string program GUARDED_BY(mutex) = "slamdb";
+  std::string status GUARDED_BY(mutex);  // Shown when non-empty (terminal only).
   // On a terminal the status line is redrawn in place; elsewhere (a pipe,
   // a CI log) each status is a line of its own, with no control codes.
   bool terminal = isatty(STDERR_FILENO) != 0;
@@ -51,23 +51,23 @@ const char* ToString(LogLevel level) {
 }
 
 void SetLogLevel(LogLevel level) {
-  std::lock_guard<std::mutex> lock(State().mutex);
+  MutexLock lock(&State().mutex);
   State().level = level;
 }
 
 void SetLogProgram(const std::string& program) {
-  std::lock_guard<std::mutex> lock(State().mutex);
+  MutexLock lock(&State().mutex);
   State().program = program;
 }
 
 bool LogEnabled(LogLevel level) {
-  std::lock_guard<std::mutex> lock(State().mutex);
+  MutexLock lock(&State().mutex);
   return level <= State().level;
 }
 
 void Log(LogLevel level, const std::string& message) {
   LogState& s = State();
-  std::lock_guard<std::mutex> lock(s.mutex);
+  MutexLock lock(&s.mutex);
   if (level > s.level) return;
   if (!s.status.empty()) std::fputs(kClearLine, stderr);
   std::fprintf(stderr, "%s: %s: %s\n", s.program.c_str(), ToString(level),
@@ -77,13 +77,13 @@ void Log(LogLevel level, const std::string& message) {
 }
 
 bool StderrIsTerminal() {
-  std::lock_guard<std::mutex> lock(State().mutex);
+  MutexLock lock(&State().mutex);
   return State().terminal;
 }
 
 void SetStatusLine(const std::string& text) {
   LogState& s = State();
-  std::lock_guard<std::mutex> lock(s.mutex);
+  MutexLock lock(&s.mutex);
   if (!s.terminal) {
     std::fprintf(stderr, "%s\n", text.c_str());
     std::fflush(stderr);
@@ -96,7 +96,7 @@ void SetStatusLine(const std::string& text) {
 
 void ClearStatusLine() {
   LogState& s = State();
-  std::lock_guard<std::mutex> lock(s.mutex);
+  MutexLock lock(&s.mutex);
   if (s.status.empty()) return;
   s.status.clear();
   std::fputs("\n", stderr);

@@ -12,16 +12,15 @@
 // MarkPublished from the job being run.
 #pragma once
 
-#include <condition_variable>
 #include <cstddef>
 #include <cstdint>
 #include <exception>
 #include <functional>
-#include <mutex>
 #include <thread>
 #include <utility>
 
 #include "util/job_queue.h"
+#include "util/mutex.h"
 
 namespace slamdb {
 
@@ -42,11 +41,11 @@ class OrderedWorker {
 
   // Queues `job` (blocking while the queue is full) and returns its ticket,
   // 1, 2, ... in queue order also with several senders.
-  int64_t Send(Job job) {
-    std::lock_guard<std::mutex> send_lock(send_mutex_);
+  int64_t Send(Job job) EXCLUDES(mutex_) {
+    MutexLock send_lock(&send_mutex_);
     int64_t ticket = 0;
     {
-      std::lock_guard<std::mutex> lock(mutex_);
+      MutexLock lock(&mutex_);
       if (error_) std::rethrow_exception(error_);
       ticket = ++sent_;
     }
@@ -55,45 +54,44 @@ class OrderedWorker {
   }
 
   // Blocks until the job of `ticket` has run.
-  void WaitFor(int64_t ticket) {
-    Wait([&] { return done_ >= ticket; });
+  void WaitFor(int64_t ticket) EXCLUDES(mutex_) {
+    MutexLock lock(&mutex_);
+    while (!(done_ >= ticket || error_)) cv_.Wait(&mutex_);
+    if (error_) std::rethrow_exception(error_);
   }
   // Blocks until the job of `ticket` has run or marked itself published.
-  void WaitForPublished(int64_t ticket) {
-    Wait([&] { return done_ >= ticket || published_ >= ticket; });
+  void WaitForPublished(int64_t ticket) EXCLUDES(mutex_) {
+    MutexLock lock(&mutex_);
+    while (!(done_ >= ticket || published_ >= ticket || error_)) cv_.Wait(&mutex_);
+    if (error_) std::rethrow_exception(error_);
   }
   // Blocks until every job sent so far has run.
-  void WaitForAll() {
-    Wait([&] { return done_ >= sent_; });
+  void WaitForAll() EXCLUDES(mutex_) {
+    MutexLock lock(&mutex_);
+    while (!(done_ >= sent_ || error_)) cv_.Wait(&mutex_);
+    if (error_) std::rethrow_exception(error_);
   }
-  bool Idle() const {
-    std::lock_guard<std::mutex> lock(mutex_);
+  bool Idle() const EXCLUDES(mutex_) {
+    MutexLock lock(&mutex_);
     return done_ >= sent_;
   }
 
   // From inside the job being run.
-  void MarkPublished() {
-    std::lock_guard<std::mutex> lock(mutex_);
+  void MarkPublished() EXCLUDES(mutex_) {
+    MutexLock lock(&mutex_);
     published_ = done_ + 1;
-    cv_.notify_all();
+    cv_.SignalAll();
   }
 
-  void RethrowError() const {
-    std::lock_guard<std::mutex> lock(mutex_);
+  void RethrowError() const EXCLUDES(mutex_) {
+    MutexLock lock(&mutex_);
     if (error_) std::rethrow_exception(error_);
   }
 
  private:
-  bool Failed() const {
-    std::lock_guard<std::mutex> lock(mutex_);
+  bool Failed() const EXCLUDES(mutex_) {
+    MutexLock lock(&mutex_);
     return error_ != nullptr;
-  }
-
-  template <typename Pred>
-  void Wait(Pred ready) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    cv_.wait(lock, [&] { return ready() || error_ != nullptr; });
-    if (error_) std::rethrow_exception(error_);
   }
 
   void Loop() {
@@ -106,25 +104,25 @@ class OrderedWorker {
           error = std::current_exception();
         }
       }
-      std::lock_guard<std::mutex> lock(mutex_);
+      MutexLock lock(&mutex_);
       if (error && !error_) {
         error_ = error;
         jobs_.Stop();
       }
       ++done_;
-      cv_.notify_all();
+      cv_.SignalAll();
     }
   }
 
   const std::function<void(Job)> run_;
   // Keeps ticket order and queue order the same with several senders.
-  std::mutex send_mutex_;
-  mutable std::mutex mutex_;
-  std::condition_variable cv_;
-  int64_t sent_ = 0;                // GUARDED_BY(mutex_)
-  int64_t done_ = 0;                // GUARDED_BY(mutex_)
-  int64_t published_ = 0;           // GUARDED_BY(mutex_)
-  std::exception_ptr error_;        // GUARDED_BY(mutex_)
+  Mutex send_mutex_ ACQUIRED_BEFORE(mutex_);
+  mutable Mutex mutex_;
+  CondVar cv_;
+  int64_t sent_ GUARDED_BY(mutex_) = 0;
+  int64_t done_ GUARDED_BY(mutex_) = 0;
+  int64_t published_ GUARDED_BY(mutex_) = 0;
+  std::exception_ptr error_ GUARDED_BY(mutex_);
   JobQueue<Job> jobs_;
   std::thread thread_;              // Last: starts once the rest is built.
 };
