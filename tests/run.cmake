@@ -24,8 +24,9 @@ add_dependencies(map_merge_test slamdb_run_tool slamdb_synth_tool slamdb_compose
 slamdb_add_test(video_test
   LABELS integration real_data
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/video_test.cc
-  LIBS slamdb_db slamdb_util ${OpenCV_LIBS})
-add_dependencies(video_test slamdb_run_tool slamdb_report_tool slamdb_export_colmap_tool)
+  LIBS slamdb_db slamdb_io slamdb_util ${OpenCV_LIBS})
+add_dependencies(video_test slamdb_run_tool slamdb_report_tool slamdb_export_colmap_tool
+  slamdb_perturb_tool slamdb_compose_tool)
 
 # The fisheye camera model on a re-rendered real sequence (issue 19).
 slamdb_add_test(fisheye_test

@@ -1,7 +1,8 @@
 // Video input end to end (issue 19): a video made from a real sequence with
 // OpenCV's writer runs as its images do; a video without a camera file gets
 // a guessed, self-calibrated camera, a report and a COLMAP export with its
-// frames written out as images. Skipped when ../shared/data is absent.
+// frames written out as images; slamdb_perturb and slamdb_compose take a
+// video too. Skipped when ../shared/data is absent.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -12,6 +13,7 @@
 #include <string>
 
 #include "db/database.h"
+#include "io/video.h"
 #include "temp_dir_test.h"
 #include "test_paths.h"
 #include "test_util.h"
@@ -146,6 +148,62 @@ TEST_F(VideoTest, AVideoWithoutCalibrationGetsARunAReportAndAColmapExport) {
   ASSERT_FALSE(frame.empty());
   EXPECT_EQ(frame.type(), CV_8UC1);
   EXPECT_EQ(frame.rows, 376);
+}
+
+// slamdb_perturb and slamdb_compose on a video: the output is an image
+// folder whose untouched frames are the video's decoded frames.
+TEST_F(VideoTest, PerturbAndComposeTakeAVideo) {
+  const std::string seq = kShared + "/vamr_desk";
+  if (!IsDirectory(seq)) GTEST_SKIP() << seq << " not present";
+  fs::create_directories(Path("video"));
+  const std::string video = Path("video/clip.mp4");
+  WriteVideo(seq, 40, 30, video);
+  fs::copy_file(seq + "/camera.yaml", Path("video/camera.yaml"));
+  FrameReader reader;
+  const auto decoded = [&](int index) {
+    cv::Mat grey;
+    std::string error;
+    EXPECT_TRUE(reader.Read(VideoFramePath(video, index), &grey, &error)) << error;
+    return grey;
+  };
+  const auto same = [](const cv::Mat& a, const cv::Mat& b) {
+    return a.size() == b.size() && a.type() == b.type() && cv::countNonZero(a != b) == 0;
+  };
+  const auto image_of = [](const std::string& dir, int line_index) {
+    std::ifstream in(dir + "/rgb.txt");
+    std::string line;
+    for (int i = 0; std::getline(in, line);) {
+      if (line.empty() || line[0] == '#') continue;
+      if (i++ == line_index) {
+        return cv::imread(dir + "/" + line.substr(line.find(' ') + 1), cv::IMREAD_GRAYSCALE);
+      }
+    }
+    return cv::Mat();
+  };
+  const auto frames_of = [](const std::string& dir) {
+    std::ifstream in(dir + "/rgb.txt");
+    std::string line;
+    int n = 0;
+    while (std::getline(in, line)) n += !line.empty() && line[0] != '#';
+    return n;
+  };
+
+  const CommandResult p = RunSlamdbTool(
+      "slamdb_perturb", "--in " + video + " --out " + Path("p") +
+                            " --spec blur:10:5 --spec rotation:20:5");
+  ASSERT_EQ(p.exit_code, 0) << p.output;
+  EXPECT_EQ(frames_of(Path("p")), 45);  // Rotation inserts 5 frames.
+  EXPECT_TRUE(same(image_of(Path("p"), 0), decoded(0)));
+  EXPECT_TRUE(same(image_of(Path("p"), 30), decoded(25)));  // After the 5 inserted.
+  EXPECT_FALSE(same(image_of(Path("p"), 12), decoded(12)));  // Blurred.
+  EXPECT_TRUE(fs::exists(Path("p/perturbations.json")));
+
+  const CommandResult c = RunSlamdbTool(
+      "slamdb_compose", "--in " + video + " --out " + Path("c") + " --ranges 0:19,19:0");
+  ASSERT_EQ(c.exit_code, 0) << c.output;
+  EXPECT_EQ(frames_of(Path("c")), 40);
+  EXPECT_TRUE(same(image_of(Path("c"), 25), decoded(14)));  // 19 - (25 - 20).
+  EXPECT_TRUE(same(image_of(Path("c"), 3), decoded(3)));
 }
 
 }  // namespace

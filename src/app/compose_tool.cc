@@ -19,8 +19,9 @@ int RunSlamdbCompose(int argc, char** argv) {
                    "ground-truth row. Writes composition.json (the source of every output frame) "
                    "and README.txt.");
     args.AddOption("in",
-                   "input sequence folder (rgb.txt, camera.yaml, "
-                   "groundtruth.txt)");
+                   "input sequence folder (rgb.txt, camera.yaml, groundtruth.txt), or a "
+                   "video file with STEM.yaml or camera.yaml beside it (its frames are "
+                   "written out as PNG)");
     args.AddOption("out", "output sequence folder (must not exist)");
     args.AddOption("ranges", "comma-separated frame ranges A:B, in order: A:B are inclusive "
                    "0-based input frame indices, A > B plays them backwards; e.g. --ranges "

@@ -21,8 +21,9 @@ int RunSlamdbPerturb(int argc, char** argv) {
                    "modifies frames as each --spec says and writes perturbations.json. With "
                    "--recamera, re-renders the sequence through another camera instead.");
     args.AddOption("in",
-                   "input sequence folder (rgb.txt, camera.yaml, "
-                   "groundtruth.txt)");
+                   "input sequence folder (rgb.txt, camera.yaml, groundtruth.txt), or a "
+                   "video file with STEM.yaml or camera.yaml beside it (its frames are "
+                   "written out as PNG)");
     args.AddOption("out", "output sequence folder (must not exist)");
     args.AddOption("spec",
                    "a perturbation KIND:FIRST:COUNT[:PARAM]; repeat for several "

@@ -9,10 +9,13 @@
 #include <optional>
 #include <sstream>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "io/camera_file.h"
 #include "io/dataset.h"
 #include "io/image.h"
 #include "io/trajectory.h"
+#include "io/video.h"
 #include "synth/sequence_lookup.h"
 #include "util/check.h"
 #include "util/json.h"
@@ -68,7 +71,8 @@ Camera InputCamera(const Dataset& dataset, const std::string& first_image) {
   if (camera.width == 0 || camera.height == 0) {
     cv::Mat grey;
     std::string error;
-    if (!ReadGreyImage(first_image, &grey, &error)) {
+    FrameReader reader;
+    if (!reader.Read(first_image, &grey, &error)) {
       throw InputError(first_image + ": " + error);
     }
     camera.width = grey.cols;
@@ -108,16 +112,29 @@ void WriteFrames(const Dataset& dataset, const std::vector<ComposedFrame>& plan,
                  std::vector<StampedPose>* gt_out, ComposeResult* result) {
   frames_out->assign(plan.size(), FrameOut());
   gt_out->clear();
+  FrameReader reader;  // Video frames ("FILE#N") are decoded.
   for (size_t k = 0; k < plan.size(); ++k) {
     const ComposedFrame& f = plan[k];
     FrameOut& fo = (*frames_out)[k];
     const std::string src = dataset.ImagePath(f.source_index);
-    std::string ext = ToLower(std::filesystem::path(src).extension().string());
+    std::string video_file;
+    int64_t video_index = 0;
+    const bool video = ParseVideoFramePath(src, &video_file, &video_index);
+    std::string ext = video ? std::string(".png")
+                            : ToLower(std::filesystem::path(src).extension().string());
     if (ext.empty()) ext = ".png";
     char name[32];
     std::snprintf(name, sizeof(name), "images/%06zu", k);
     fo.image = name + ext;
-    if (LinkOrCopy(src, JoinPath(dir, fo.image))) {
+    if (video) {
+      cv::Mat grey;
+      std::string error;
+      if (!reader.Read(src, &grey, &error)) throw InputError(src + ": " + error);
+      if (!cv::imwrite(JoinPath(dir, fo.image), grey)) {
+        throw InputError(JoinPath(dir, fo.image) + ": cannot write");
+      }
+      ++result->decoded_frames;
+    } else if (LinkOrCopy(src, JoinPath(dir, fo.image))) {
       ++result->linked_images;
     } else {
       ++result->copied_images;
@@ -208,8 +225,11 @@ std::string ComposeReadme(const ComposeOptions& options,
   s << "Output frame k is at t0 + k * period (t0 the first input timestamp). "
        "Images are the input files byte for byte ("
     << result.linked_images << " hard links, " << result.copied_images
-    << " copies: do not edit them in place). composition.json maps every "
-       "output frame to its source frame.\n";
+    << " copies: do not edit them in place"
+    << (result.decoded_frames > 0
+            ? "; " + std::to_string(result.decoded_frames) + " video frames decoded to PNG"
+            : std::string())
+    << "). composition.json maps every output frame to its source frame.\n";
   if (has_gt) {
     s << "Ground truth: the source frame's pose at the output timestamp; "
       << result.groundtruth_rows << " of " << result.output_frames

@@ -68,6 +68,7 @@ struct ComposeResult {
   int groundtruth_rows = 0;  // Output frames with a ground-truth row.
   int linked_images = 0;     // Images hard-linked to the input's file.
   int copied_images = 0;     // Images copied (no hard link possible).
+  int decoded_frames = 0;    // Video frames decoded and written as PNG.
 };
 
 // Reads the input (OpenDataset; a camera calibration is required, ground

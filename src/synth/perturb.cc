@@ -17,6 +17,7 @@
 #include "io/dataset.h"
 #include "io/image.h"
 #include "io/trajectory.h"
+#include "io/video.h"
 #include "synth/sequence_lookup.h"
 #include "synth/texture.h"
 #include "util/check.h"
@@ -491,6 +492,13 @@ std::string PerturbReadme(const PerturbOptions& options, int input_frames,
 
 }  // namespace
 
+// A frame of a video ("FILE#N"), not an image file.
+bool IsVideoFrame(const std::string& path) {
+  std::string file;
+  int64_t index = 0;
+  return ParseVideoFramePath(path, &file, &index);
+}
+
 PerturbResult PerturbSequence(const PerturbOptions& options,
                               const ProgressCallback& progress) {
   THROW_CHECK(options.Check());
@@ -525,11 +533,12 @@ PerturbResult PerturbSequence(const PerturbOptions& options,
 
   // The camera (its size from the first image when the calibration has none).
   Camera camera = dataset.camera->camera;
+  FrameReader reader;  // Image files and video frames ("FILE#N").
   auto read_grey = [&](int index) {
     const std::string path = dataset.ImagePath(index);
     cv::Mat grey;
     std::string error;
-    if (!ReadGreyImage(path, &grey, &error)) {
+    if (!reader.Read(path, &grey, &error)) {
       throw InputError(path + ": " + error);
     }
     if (camera.width == 0 && camera.height == 0) {
@@ -568,7 +577,15 @@ PerturbResult PerturbSequence(const PerturbOptions& options,
     FrameOut& fo = frames_out[k];
     const bool inserted = f.spec >= 0 && PerturbKindInserts(specs[f.spec].kind);
     char name[32];
-    if (f.spec < 0) {
+    if (f.spec < 0 && IsVideoFrame(dataset.ImagePath(f.source_index))) {
+      // Untouched video frame: decoded, as a PNG.
+      std::snprintf(name, sizeof(name), "images/%06zu.png", k);
+      fo.image = name;
+      const cv::Mat grey = read_grey(f.source_index);
+      if (!cv::imwrite(JoinPath(dir, fo.image), grey)) {
+        throw InputError(JoinPath(options.output_dir, fo.image) + ": cannot write");
+      }
+    } else if (f.spec < 0) {
       // Untouched: the input file byte for byte.
       const std::string src = dataset.ImagePath(f.source_index);
       std::string ext =

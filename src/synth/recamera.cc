@@ -6,6 +6,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "io/video.h"
 #include "io/camera_file.h"
 #include "io/dataset.h"
 #include "io/image.h"
@@ -36,11 +37,12 @@ RecameraResult RecameraSequence(const RecameraOptions& options, const ProgressCa
       << " (slamdb_perturb --recamera): timestamp filename\n";
   char name[32];
   double valid_sum = 0;
+  FrameReader reader;  // Image files and video frames ("FILE#N").
   for (int i = 0; i < n; ++i) {
     const std::string path = dataset.ImagePath(i);
     cv::Mat grey;
     std::string error;
-    if (!ReadGreyImage(path, &grey, &error)) throw InputError(path + ": " + error);
+    if (!reader.Read(path, &grey, &error)) throw InputError(path + ": " + error);
     if (grey.cols != source.width || grey.rows != source.height) {
       throw InputError(path + ": image is " + std::to_string(grey.cols) + "x" +
                        std::to_string(grey.rows) + ", the camera " + dataset.camera_path);
