@@ -18,3 +18,8 @@ slamdb_add_test(features_test
 # Extraction timing on a real sequence; see orb_extractor_bench.cc.
 add_executable(orb_extractor_bench orb_extractor_bench.cc)
 target_link_libraries(orb_extractor_bench PRIVATE slamdb_features slamdb_io)
+
+# The same extraction on frames the bench saved, without OpenCV's image
+# codecs, so that it runs under Valgrind (see orb_bench_frames.h).
+add_executable(orb_extractor_replay orb_extractor_replay.cc)
+target_link_libraries(orb_extractor_replay PRIVATE slamdb_features)

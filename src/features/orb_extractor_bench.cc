@@ -1,7 +1,7 @@
 // Micro-benchmark of OrbExtractor::Extract on a real image sequence.
 //
 //   orb_extractor_bench DATASET_DIR [--frames N] [--features F]
-//       [--repeats R] [--threads T] [--dump FILE]
+//       [--repeats R] [--threads T] [--dump FILE] [--save-frames FILE]
 //
 // Decodes the first N frames once (not timed), then runs Extract over all of
 // them R times and reports the per-frame wall time of each pass, the
@@ -11,7 +11,9 @@
 // per-keypoint Camera::ImageToUndistorted inside Extract costs. --threads
 // calls cv::setNumThreads(T) first (T = 1: OpenCV runs serially); without
 // it OpenCV keeps its default. --dump writes every keypoint and descriptor
-// as text, for a diff between builds.
+// as text, for a diff between builds. --save-frames writes the decoded
+// frames and the camera for orb_extractor_replay (which runs under
+// Valgrind; this tool does not, see orb_bench_frames.h).
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
@@ -22,6 +24,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "features/orb_bench_frames.h"
 #include "features/orb_extractor.h"
 #include "io/dataset.h"
 #include "io/image.h"
@@ -29,15 +32,6 @@
 
 namespace slamdb {
 namespace {
-
-// FNV-1a over raw bytes.
-void Hash(const void* data, size_t size, uint64_t* h) {
-  const auto* p = static_cast<const uint8_t*>(data);
-  for (size_t i = 0; i < size; ++i) {
-    *h ^= p[i];
-    *h *= 1099511628211ull;
-  }
-}
 
 double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -47,7 +41,8 @@ double Median(std::vector<double> v) {
 int Usage() {
   std::fprintf(stderr,
                "usage: orb_extractor_bench DATASET_DIR [--frames N] "
-               "[--features F] [--repeats R] [--threads T] [--dump FILE]\n");
+               "[--features F] [--repeats R] [--threads T] [--dump FILE] "
+               "[--save-frames FILE]\n");
   return 2;
 }
 
@@ -55,7 +50,7 @@ int Run(int argc, char** argv) {
   if (argc < 2) return Usage();
   const std::string dir = argv[1];
   int frames = 100, features = 1500, repeats = 5, threads = -2;
-  std::string dump_path;
+  std::string dump_path, frames_path;
   for (int i = 2; i < argc; ++i) {
     const std::string flag = argv[i];
     if (i + 1 >= argc) return Usage();
@@ -70,6 +65,8 @@ int Run(int argc, char** argv) {
       threads = std::atoi(value);
     } else if (flag == "--dump") {
       dump_path = value;
+    } else if (flag == "--save-frames") {
+      frames_path = value;
     } else {
       return Usage();
     }
@@ -91,6 +88,12 @@ int Run(int argc, char** argv) {
       std::fprintf(stderr, "%s\n", error.c_str());
       return 1;
     }
+  }
+
+  if (!frames_path.empty() &&
+      !orb_bench::WriteFrames(frames_path, camera, images)) {
+    std::fprintf(stderr, "cannot write %s\n", frames_path.c_str());
+    return 1;
   }
 
   OrbOptions options;
@@ -126,16 +129,12 @@ int Run(int argc, char** argv) {
     undistort_ms.push_back(timer.ElapsedMs() / frames);
   }
 
-  uint64_t hash = 1469598103934665603ull;
+  const uint64_t hash = orb_bench::OutputChecksum(keypoints, descriptors);
   size_t total = 0;
   std::vector<size_t> per_level(options.num_levels, 0);
   for (int i = 0; i < frames; ++i) {
     total += keypoints[i].size();
-    for (const Keypoint& kp : keypoints[i]) {
-      Hash(&kp, sizeof(kp), &hash);
-      ++per_level[kp.octave];
-    }
-    Hash(descriptors[i].data(), descriptors[i].size(), &hash);
+    for (const Keypoint& kp : keypoints[i]) ++per_level[kp.octave];
   }
   std::printf("frames %d features %d threads %d (opencv reports %d)\n",
               frames, features, threads, cv::getNumThreads());
