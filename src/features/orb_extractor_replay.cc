@@ -6,12 +6,17 @@
 //
 // Runs Extract over every frame R times (default 1) and prints the
 // per-frame wall time of the fastest pass and the checksum
-// orb_extractor_bench prints for the same frames and features.
+// orb_extractor_bench prints for the same frames and features. --threads
+// calls cv::setNumThreads(T) first, as the bench does; use 1 for
+// instruction counts (cv::resize splits its work by thread, and under
+// Valgrind the split, hence the count, varies from run to run).
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
 #include <vector>
+
+#include <opencv2/core.hpp>
 
 #include "features/orb_bench_frames.h"
 #include "features/orb_extractor.h"
@@ -23,13 +28,13 @@ namespace {
 int Usage() {
   std::fprintf(stderr,
                "usage: orb_extractor_replay FRAMES_FILE [--features F] "
-               "[--repeats R]\n");
+               "[--repeats R] [--threads T]\n");
   return 2;
 }
 
 int Run(int argc, char** argv) {
   if (argc < 2) return Usage();
-  int features = 1500, repeats = 1;
+  int features = 1500, repeats = 1, threads = -2;
   for (int i = 2; i < argc; ++i) {
     const std::string flag = argv[i];
     if (i + 1 >= argc) return Usage();
@@ -38,11 +43,14 @@ int Run(int argc, char** argv) {
       features = std::atoi(value);
     } else if (flag == "--repeats") {
       repeats = std::atoi(value);
+    } else if (flag == "--threads") {
+      threads = std::atoi(value);
     } else {
       return Usage();
     }
   }
   if (features <= 0 || repeats <= 0) return Usage();
+  if (threads != -2) cv::setNumThreads(threads);
   Camera camera;
   std::vector<cv::Mat> images;
   if (!orb_bench::ReadFrames(argv[1], &camera, &images) || images.empty()) {
