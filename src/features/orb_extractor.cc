@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/features2d.hpp>
@@ -103,32 +104,254 @@ struct CellGrid {
   int num_cols = 1, num_rows = 1, cell_w = 1, cell_h = 1;
 };
 
+// The FAST circle in cv::FAST's order (its makeOffsets for the 16-pixel
+// pattern): (dx, dy) around the centre, contiguous along the circle.
+constexpr int kCircle[16][2] = {{0, 3},  {1, 3},   {2, 2},   {3, 1},
+                                {3, 0},  {3, -1},  {2, -2},  {1, -3},
+                                {0, -3}, {-1, -3}, {-2, -2}, {-3, -1},
+                                {-3, 0}, {-3, 1},  {-2, 2},  {-1, 3}};
+
+// Pixel offsets of the circle in an image with row step `step`.
+void CircleOffsets(int step, int offsets[16]) {
+  for (int k = 0; k < 16; ++k) offsets[k] = kCircle[k][0] + kCircle[k][1] * step;
+}
+
+// What cv::FAST (9 of 16) decides from, for one pixel: the arc strength A,
+// the largest over the 16 arcs of 9 contiguous circle pixels and over both
+// polarities of the smallest difference to the centre along the arc
+// (differences of the wrong sign count as 0). The pixel is a corner at
+// threshold t exactly when A > t, and cv::FAST's score (cornerScore<16>) is
+// then A - 1: it returns the largest t at which the pixel is still a corner.
+int ArcStrength(const uint8_t* p, const int* circle) {
+  const int v = p[0];
+  int dark[16], bright[16];
+  for (int k = 0; k < 16; ++k) {
+    const int x = p[circle[k]];
+    dark[k] = std::max(v - x, 0);
+    bright[k] = std::max(x - v, 0);
+  }
+  int best = 0;
+  for (int k = 0; k < 16; ++k) {
+    int d = 255, b = 255;
+    for (int j = 0; j < 9; ++j) {
+      d = std::min(d, dark[(k + j) & 15]);
+      b = std::min(b, bright[(k + j) & 15]);
+    }
+    best = std::max(best, std::max(d, b));
+  }
+  return best;
+}
+
+#if CV_SIMD128
+// The largest over the 16 cyclic windows of 9 of e[k], per lane: windows of
+// 2, 4, 8, then 9 by repeated minima.
+cv::v_uint8x16 MaxOfMin9(const cv::v_uint8x16 e[16]) {
+  cv::v_uint8x16 m2[16], m4[16];
+  for (int k = 0; k < 16; ++k) m2[k] = cv::v_min(e[k], e[(k + 1) & 15]);
+  for (int k = 0; k < 16; ++k) m4[k] = cv::v_min(m2[k], m2[(k + 2) & 15]);
+  cv::v_uint8x16 best = cv::v_setzero_u8();
+  for (int k = 0; k < 16; ++k) {
+    const cv::v_uint8x16 m8 = cv::v_min(m4[k], m4[(k + 4) & 15]);
+    best = cv::v_max(best, cv::v_min(m8, e[(k + 8) & 15]));
+  }
+  return best;
+}
+
+// Lanes where x > t (unsigned): x - t saturates to 0 exactly elsewhere.
+bool AnyAbove(const cv::v_uint8x16& x, const cv::v_uint8x16& t) {
+  return !cv::v_check_all((x - t) == cv::v_setzero_u8());
+}
+
+// The arc strength (see ArcStrength) of one polarity where it can exceed
+// `threshold`, else at most `threshold` (then its value does not matter).
+// e[k] = the saturated differences at the circle pixels; only the even k
+// are read before the cheap bound, the odd ones are filled by `fill_odd`
+// when needed. Every arc of 9 holds 4 consecutive even positions, so their
+// minimum bounds the arc's.
+template <typename FillOdd>
+cv::v_uint8x16 PolarityStrength(cv::v_uint8x16 e[16],
+                                const cv::v_uint8x16& threshold,
+                                FillOdd fill_odd) {
+  cv::v_uint8x16 m2[8];
+  for (int j = 0; j < 8; ++j) m2[j] = cv::v_min(e[2 * j], e[(2 * j + 2) & 15]);
+  cv::v_uint8x16 bound = cv::v_setzero_u8();
+  for (int j = 0; j < 8; ++j) {
+    bound = cv::v_max(bound, cv::v_min(m2[j], m2[(j + 2) & 7]));
+  }
+  if (!AnyAbove(bound, threshold)) return cv::v_setzero_u8();
+  fill_odd(e);
+  return MaxOfMin9(e);
+}
+
+// The largest over the 4 pairs of neighbouring compass points (k = 0, 4,
+// 8, 12) of the smaller of the two: a bound of the arc strength, since
+// every arc of 9 holds such a pair (cv::FAST's early exit).
+cv::v_uint8x16 CompassBound(const cv::v_uint8x16& e0, const cv::v_uint8x16& e4,
+                            const cv::v_uint8x16& e8,
+                            const cv::v_uint8x16& e12) {
+  return cv::v_max(cv::v_max(cv::v_min(e0, e4), cv::v_min(e4, e8)),
+                   cv::v_max(cv::v_min(e8, e12), cv::v_min(e12, e0)));
+}
+
+// FAST scores of the 16 pixels from p on: A - 1 where A > threshold (see
+// ArcStrength), else 0. Differences are u8 with saturation (u8 - saturates
+// at 0), which is the clamping ArcStrength does.
+cv::v_uint8x16 FastScores16(const uint8_t* p, const int* circle,
+                            const cv::v_uint8x16& threshold) {
+  const cv::v_uint8x16 v = cv::v_load(p);
+  cv::v_uint8x16 x[16];
+  for (int k = 0; k < 16; k += 4) x[k] = cv::v_load(p + circle[k]);
+  const bool bright_possible = AnyAbove(
+      CompassBound(x[0] - v, x[4] - v, x[8] - v, x[12] - v), threshold);
+  const bool dark_possible = AnyAbove(
+      CompassBound(v - x[0], v - x[4], v - x[8], v - x[12]), threshold);
+  if (!bright_possible && !dark_possible) return cv::v_setzero_u8();
+  for (int k = 2; k < 16; k += 4) x[k] = cv::v_load(p + circle[k]);
+  bool odd_loaded = false;
+  auto load_odd = [&]() {
+    if (odd_loaded) return;
+    for (int k = 1; k < 16; k += 2) x[k] = cv::v_load(p + circle[k]);
+    odd_loaded = true;
+  };
+  cv::v_uint8x16 strength = cv::v_setzero_u8();
+  cv::v_uint8x16 e[16];
+  if (bright_possible) {
+    for (int k = 0; k < 16; k += 2) e[k] = x[k] - v;
+    strength = PolarityStrength(e, threshold, [&](cv::v_uint8x16* d) {
+      load_odd();
+      for (int k = 1; k < 16; k += 2) d[k] = x[k] - v;
+    });
+  }
+  if (dark_possible) {
+    for (int k = 0; k < 16; k += 2) e[k] = v - x[k];
+    strength = cv::v_max(
+        strength, PolarityStrength(e, threshold, [&](cv::v_uint8x16* d) {
+          load_odd();
+          for (int k = 1; k < 16; k += 2) d[k] = v - x[k];
+        }));
+  }
+  // A - 1 where A > threshold: A - threshold saturates to 0 elsewhere.
+  const cv::v_uint8x16 above = (strength - threshold) != cv::v_setzero_u8();
+  return (strength - cv::v_setall_u8(1)) & above;
+}
+#endif
+
+// A byte buffer that grows without initializing its bytes (std::vector
+// zero-fills what it adds).
+struct ByteBuffer {
+  uint8_t* Reserve(size_t size) {
+    if (size > capacity) {
+      data.reset(new uint8_t[size]);
+      capacity = size;
+    }
+    return data.get();
+  }
+  std::unique_ptr<uint8_t[]> data;
+  size_t capacity = 0;
+};
+
+// cv::FAST with non-maximum suppression on `rect` grown by kFastRadius (so
+// that corners fall on every pixel of `rect`, none outside it), bit for bit,
+// appended to *corners in its order (row-major). `scores` is working memory.
+// The rect grown by kFastRadius must lie inside `level`.
+void FastOnRect(const cv::Mat& level, const cv::Rect& rect, int threshold,
+                ByteBuffer* scores, std::vector<FastCorner>* corners) {
+  if (rect.width <= 0 || rect.height <= 0) return;
+  int circle[16];
+  CircleOffsets(static_cast<int>(level.step), circle);
+  // Scores of the rect's pixels with a zero border: cv::FAST scores no pixel
+  // outside its image's interior, so those count as 0 in the suppression.
+  const int w = rect.width, h = rect.height;
+  const int sstep = w + 2;
+  // Every pixel of the rect gets a score below; only the border is zeroed.
+  uint8_t* buffer = scores->Reserve(static_cast<size_t>(sstep) * (h + 2));
+  std::fill_n(buffer, sstep, 0);
+  std::fill_n(buffer + static_cast<size_t>(sstep) * (h + 1), sstep, 0);
+  uint8_t* score0 = buffer + sstep + 1;
+#if CV_SIMD128
+  const cv::v_uint8x16 vthreshold =
+      cv::v_setall_u8(static_cast<uint8_t>(threshold));
+#endif
+  for (int r = 0; r < h; ++r) {
+    const uint8_t* row = level.ptr<uint8_t>(rect.y + r) + rect.x;
+    uint8_t* out = score0 + r * sstep;
+    out[-1] = out[w] = 0;
+    int c = 0;
+#if CV_SIMD128
+    if (w >= 16) {
+      for (; c + 16 <= w; c += 16) {
+        cv::v_store(out + c, FastScores16(row + c, circle, vthreshold));
+      }
+      // The last, partial block again as a full one ending at the rect's
+      // border: its pixels' scores do not depend on the block.
+      if (c < w) {
+        c = w - 16;
+        cv::v_store(out + c, FastScores16(row + c, circle, vthreshold));
+        c = w;
+      }
+    }
+#endif
+    for (; c < w; ++c) {
+      const int a = ArcStrength(row + c, circle);
+      out[c] = a > threshold ? static_cast<uint8_t>(a - 1) : 0;
+    }
+  }
+  // Non-maximum suppression as cv::FAST's: kept when strictly above all 8
+  // neighbours (a zero score is no corner and never kept).
+  auto emit = [&](int r, int col, int s) {
+    FastCorner corner;
+    corner.x = rect.x + col;
+    corner.y = rect.y + r;
+    corner.response = static_cast<float>(s);
+    corners->push_back(corner);
+  };
+  for (int r = 0; r < h; ++r) {
+    const uint8_t* mid = score0 + r * sstep;
+    const uint8_t* up = mid - sstep;
+    const uint8_t* down = mid + sstep;
+    int c = 0;
+#if CV_SIMD128
+    // Blocks of 16; a partial last block runs as the full one ending at the
+    // rect's border, its lanes already done masked off.
+    for (int done = 0; done < w && w >= 16; done = c + 16) {
+      c = std::min(done, w - 16);
+      const cv::v_uint8x16 s = cv::v_load(mid + c);
+      if (cv::v_check_all(s == cv::v_setzero_u8())) continue;
+      const cv::v_uint8x16 neighbours = cv::v_max(
+          cv::v_max(cv::v_max(cv::v_load(mid + c - 1), cv::v_load(mid + c + 1)),
+                    cv::v_max(cv::v_load(up + c - 1), cv::v_load(up + c))),
+          cv::v_max(
+              cv::v_max(cv::v_load(up + c + 1), cv::v_load(down + c - 1)),
+              cv::v_max(cv::v_load(down + c), cv::v_load(down + c + 1))));
+      // s > neighbours, unsigned: s - neighbours does not saturate to 0.
+      const cv::v_uint8x16 keep = (s - neighbours) != cv::v_setzero_u8();
+      const int first_new = done - c;
+      unsigned bits = static_cast<unsigned>(cv::v_signmask(keep)) >> first_new
+                      << first_new;
+      for (; bits != 0; bits &= bits - 1) {
+        const int lane = __builtin_ctz(bits);
+        emit(r, c + lane, mid[c + lane]);
+      }
+    }
+    if (w >= 16) continue;
+#endif
+    for (; c < w; ++c) {
+      const int s = mid[c];
+      if (s > mid[c - 1] && s > mid[c + 1] && s > up[c - 1] && s > up[c] &&
+          s > up[c + 1] && s > down[c - 1] && s > down[c] &&
+          s > down[c + 1]) {
+        emit(r, c, s);
+      }
+    }
+  }
+}
+
 // Working memory of the corner detection, reused from level to level so
 // that it allocates a few times per Extract instead of for every FAST call.
 struct DetectScratch {
-  std::vector<cv::KeyPoint> found;
+  ByteBuffer scores;
   std::vector<uint8_t> cell_filled;
 };
-
-// Appends the corners of cv::FAST on `rect` of `level`, at `threshold` with
-// non-maximum suppression, to *corners. FAST reports nothing within
-// kFastRadius of the image it is given, so it runs on `rect` grown by that
-// much: corners can fall on every pixel of `rect` and on none outside it.
-void AppendFast(const cv::Mat& level, const cv::Rect& rect, int threshold,
-                std::vector<cv::KeyPoint>* found,
-                std::vector<FastCorner>* corners) {
-  const cv::Rect roi(rect.x - kFastRadius, rect.y - kFastRadius,
-                     rect.width + 2 * kFastRadius,
-                     rect.height + 2 * kFastRadius);
-  cv::FAST(level(roi), *found, threshold, true);
-  for (const cv::KeyPoint& k : *found) {
-    FastCorner c;
-    c.x = static_cast<int>(std::lround(k.pt.x)) + roi.x;
-    c.y = static_cast<int>(std::lround(k.pt.y)) + roi.y;
-    c.response = k.response;
-    corners->push_back(c);
-  }
-}
 
 void DetectFastCorners(const cv::Mat& level, const cv::Rect& region,
                        const OrbOptions& options, DetectScratch* scratch,
@@ -146,10 +369,13 @@ void DetectFastCorners(const cv::Mat& level, const cv::Rect& region,
   // corners are the same; on a cell's border row or column a corner can now
   // be suppressed by a stronger neighbour in the next cell, which per-cell
   // FAST never compares it with.
-  AppendFast(level, region, options.fast_threshold, &scratch->found, corners);
+  FastOnRect(level, region, options.fast_threshold, &scratch->scores, corners);
 
   // As ORB-SLAM, a cell without a corner tries again, alone, with the low
   // threshold, so that weakly textured parts of the image still get some.
+  // (A third of the cells on vamr_desk: cv::FAST's per-call cost and its
+  // scalar code on 36-pixel rows made these retries half the detection
+  // time; FastOnRect has neither.)
   const CellGrid grid(region, options.cell_size);
   scratch->cell_filled.assign(grid.NumCells(), 0);
   for (const FastCorner& c : *corners) {
@@ -159,7 +385,7 @@ void DetectFastCorners(const cv::Mat& level, const cv::Rect& region,
     if (scratch->cell_filled[i]) continue;
     const cv::Rect cell = grid.Cell(i);
     if (cell.empty()) continue;
-    AppendFast(level, cell, options.min_fast_threshold, &scratch->found,
+    FastOnRect(level, cell, options.min_fast_threshold, &scratch->scores,
                corners);
   }
 }
@@ -374,7 +600,8 @@ void CentroidMomentsRadius15(const uint8_t* center, int step,
 
 bool OrbOptions::Check() const {
   return num_features > 0 && num_levels >= 1 && scale_factor > 1.0 &&
-         fast_threshold > 0 && min_fast_threshold > 0 &&
+         fast_threshold > 0 && fast_threshold <= kMaxFastThreshold &&
+         min_fast_threshold > 0 &&
          min_fast_threshold <= fast_threshold &&
          edge_threshold >= kMinEdgeThreshold && cell_size >= 8;
 }
@@ -395,6 +622,21 @@ void DetectFastCorners(const cv::Mat& level, const cv::Rect& region,
   THROW_CHECK_EQ(level.type(), CV_8UC1);
   DetectScratch scratch;
   DetectFastCorners(level, region, options, &scratch, corners);
+}
+
+void DetectFastOnRect(const cv::Mat& level, const cv::Rect& rect,
+                      int threshold, std::vector<FastCorner>* corners) {
+  THROW_CHECK(corners != nullptr);
+  THROW_CHECK_EQ(level.type(), CV_8UC1);
+  THROW_CHECK(threshold >= 0 && threshold <= kMaxFastThreshold);
+  corners->clear();
+  if (rect.width <= 0 || rect.height <= 0) return;
+  THROW_CHECK(
+      (cv::Rect(kFastRadius, kFastRadius, level.cols - 2 * kFastRadius,
+                level.rows - 2 * kFastRadius) &
+       rect) == rect);
+  ByteBuffer scores;
+  FastOnRect(level, rect, threshold, &scores, corners);
 }
 
 std::vector<int> CircularPatchHalfWidths(int radius) {

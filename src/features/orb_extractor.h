@@ -26,7 +26,8 @@ struct OrbOptions {
   // Pyramid levels; level l is the input scaled down by scale_factor^l.
   int num_levels = 8;
   double scale_factor = 1.2;
-  // FAST threshold of the pass over the whole level ...
+  // FAST threshold of the pass over the whole level (at most
+  // kMaxFastThreshold) ...
   int fast_threshold = 20;
   // ... and the one tried again in a cell that got no corner from it.
   int min_fast_threshold = 7;
@@ -40,6 +41,9 @@ struct OrbOptions {
 
   bool Check() const;
 };
+
+// Largest FAST threshold (intensity difference of 8-bit pixels).
+constexpr int kMaxFastThreshold = 255;
 
 // Smallest OrbOptions::edge_threshold: the rotated rBRIEF pattern reaches 18
 // pixels from the keypoint.
@@ -128,6 +132,15 @@ struct FastCorner {
 void DetectFastCorners(const cv::Mat& level, const cv::Rect& region,
                        const OrbOptions& options,
                        std::vector<FastCorner>* corners);
+
+// cv::FAST (9 of 16, non-maximum suppression) on `rect` grown by its
+// 3-pixel radius, bit for bit (positions, scores as response, order: row-
+// major), with corners on every pixel of `rect` and none outside it; what
+// DetectFastCorners runs for its passes. The grown rect must lie inside
+// `level` (CV_8UC1) and threshold in [0, kMaxFastThreshold], else throws
+// CheckError. Replaces *corners.
+void DetectFastOnRect(const cv::Mat& level, const cv::Rect& rect,
+                      int threshold, std::vector<FastCorner>* corners);
 
 // Orientation by intensity centroid: the direction in degrees, [0, 360), of
 // the vector from (x, y) to the intensity centroid of the circular patch of

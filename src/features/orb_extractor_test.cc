@@ -2,16 +2,20 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <map>
 #include <set>
+#include <string>
 #include <tuple>
 #include <utility>
 
 #include <gtest/gtest.h>
 #include <opencv2/features2d.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "features/features_test_util.h"
+#include "features/orb_extractor_reference.h"
 #include "features/matcher.h"
 #include "util/check.h"
 #include "test_paths.h"
@@ -174,6 +178,9 @@ TEST(OrbOptionsTest, DefaultsAreValidAndBadValuesAreNot) {
   EXPECT_FALSE(options.Check());
   options = OrbOptions();
   options.min_fast_threshold = options.fast_threshold + 1;
+  EXPECT_FALSE(options.Check());
+  options = OrbOptions();
+  options.fast_threshold = kMaxFastThreshold + 1;
   EXPECT_FALSE(options.Check());
   options = OrbOptions();
   options.num_features = 0;
@@ -370,6 +377,88 @@ TEST(OrbExtractorTest, DescriptorsUseOrbSmoothingOnEveryLevel) {
 // cell); any other cell has exactly per-cell FAST's corners at
 // min_fast_threshold. So every cell in which per-cell FAST finds a corner at
 // the low threshold gets one.
+// cv::FAST with non-maximum suppression on `rect` grown by its radius, as
+// (x, y, response) in its order: what DetectFastOnRect must reproduce.
+std::vector<CornerKey> CvFastOnRect(const cv::Mat& level, const cv::Rect& rect,
+                                    int threshold) {
+  const cv::Rect roi(rect.x - 3, rect.y - 3, rect.width + 6, rect.height + 6);
+  std::vector<cv::KeyPoint> found;
+  cv::FAST(level(roi), found, threshold, true);
+  std::vector<CornerKey> corners;
+  for (const cv::KeyPoint& k : found) {
+    corners.emplace_back(static_cast<int>(std::lround(k.pt.x)) + roi.x,
+                         static_cast<int>(std::lround(k.pt.y)) + roi.y,
+                         k.response);
+  }
+  return corners;
+}
+
+TEST(OrbExtractorTest, DetectFastOnRectEqualsCvFast) {
+  std::vector<cv::Mat> images;
+  images.push_back(test::SyntheticTexture(300, 200, 5));
+  // Noise: corners everywhere, all scores, many ties between neighbours.
+  cv::Mat noise(120, 160, CV_8UC1);
+  cv::RNG rng(7);
+  rng.fill(noise, cv::RNG::UNIFORM, 0, 256);
+  images.push_back(noise);
+  cv::Mat binary = noise > 128;  // Only the extreme differences 0 and 255.
+  images.push_back(binary);
+  cv::Mat low_contrast;
+  test::SyntheticTexture(300, 200, 9).convertTo(low_contrast, CV_8U, 0.1, 120);
+  images.push_back(low_contrast);
+  const std::string dir = test::VamrDeskDir();
+  if (!dir.empty()) {
+    for (int frame : {1, 450}) {
+      images.push_back(test::ReadVamrDeskFrame(dir, frame));
+    }
+  }
+  size_t total = 0;
+  for (const cv::Mat& image : images) {
+    ASSERT_FALSE(image.empty());
+    // A view whose step is not its width, too.
+    const cv::Mat view = image(cv::Rect(1, 2, image.cols - 3, image.rows - 2));
+    for (const cv::Mat& level : {image, view}) {
+      std::vector<cv::Rect> rects = {
+          cv::Rect(3, 3, level.cols - 6, level.rows - 6),
+          cv::Rect(19, 19, level.cols - 38, level.rows - 38)};
+      // Small rects of every width around the 16-pixel vector blocks.
+      for (int width = 1; width <= 50; ++width) {
+        const int x = 3 + rng.uniform(0, level.cols - 6 - width + 1);
+        const int height = rng.uniform(1, 40);
+        const int y = 3 + rng.uniform(0, level.rows - 6 - height + 1);
+        rects.emplace_back(x, y, width, height);
+      }
+      for (const cv::Rect& rect : rects) {
+        for (int threshold : {0, 1, 7, 20, 60, 254, 255}) {
+          std::vector<FastCorner> corners;
+          DetectFastOnRect(level, rect, threshold, &corners);
+          std::vector<CornerKey> got;
+          for (const FastCorner& c : corners) {
+            got.emplace_back(c.x, c.y, c.response);
+          }
+          ASSERT_EQ(got, CvFastOnRect(level, rect, threshold))
+              << "rect " << rect << " threshold " << threshold;
+          total += got.size();
+        }
+      }
+    }
+  }
+  EXPECT_GT(total, 10000u);
+  std::vector<FastCorner> corners;
+  const cv::Mat image = images[0];
+  EXPECT_THROW(DetectFastOnRect(image, cv::Rect(2, 3, 10, 10), 20, &corners),
+               CheckError);
+  // cv::FAST is inconsistent above 255 (its vector code truncates the
+  // threshold to 8 bits, its scalar code does not).
+  EXPECT_THROW(DetectFastOnRect(image, cv::Rect(3, 3, 10, 10), 256, &corners),
+               CheckError);
+  EXPECT_THROW(DetectFastOnRect(image, cv::Rect(3, 3, 10, 10), -1, &corners),
+               CheckError);
+  EXPECT_THROW(
+      DetectFastOnRect(image, cv::Rect(3, 3, image.cols - 5, 10), 20, &corners),
+      CheckError);
+}
+
 TEST(OrbExtractorTest, DetectFastCornersMatchesPerCellFast) {
   std::vector<cv::Mat> images;
   // Texture with a low-contrast half, where many cells need the retry.
@@ -673,6 +762,59 @@ TEST(OrbExtractorTest, RealImageCountSpreadAndLevels) {
     }
     EXPECT_GT(max_shift, 10.0);
   }
+}
+
+// The whole output (keypoints field by field, descriptors byte by byte)
+// equals the plain reference implementation's on real images of both shared
+// sequences and at several feature counts.
+TEST(OrbExtractorTest, RealImagesEqualReferenceImplementation) {
+  struct Sequence {
+    std::string dir;
+    std::vector<std::string> frames;
+  };
+  const std::string root = SLAMDB_SHARED_DATA_DIR;
+  const std::vector<Sequence> sequences = {
+      {root + "/vamr_desk",
+       {"img_0001.jpg", "img_0150.jpg", "img_0300.jpg", "img_0450.jpg",
+        "img_0600.jpg", "img_0736.jpg"}},
+      {root + "/kitti00_200",
+       {"000000.png", "000066.png", "000133.png", "000199.png"}}};
+  int compared = 0;
+  for (const Sequence& sequence : sequences) {
+    std::ifstream probe(sequence.dir + "/camera.yaml");
+    if (!probe.good()) continue;
+    const Camera camera = test::ReadCameraYaml(sequence.dir + "/camera.yaml");
+    for (const std::string& name : sequence.frames) {
+      const cv::Mat image =
+          cv::imread(sequence.dir + "/images/" + name, cv::IMREAD_GRAYSCALE);
+      ASSERT_FALSE(image.empty()) << sequence.dir << "/images/" << name;
+      for (int features : {1500, 400, 5000}) {
+        OrbOptions options;
+        options.num_features = features;
+        const OrbExtractor extractor(options);
+        std::vector<Keypoint> keypoints, expected_keypoints;
+        std::vector<uint8_t> descriptors, expected_descriptors;
+        extractor.Extract(image, camera, &keypoints, &descriptors);
+        test::reference::Extract(extractor, image, camera, &expected_keypoints,
+                                 &expected_descriptors);
+        ASSERT_EQ(keypoints.size(), expected_keypoints.size())
+            << name << " features " << features;
+        for (size_t i = 0; i < keypoints.size(); ++i) {
+          const Keypoint& a = keypoints[i];
+          const Keypoint& b = expected_keypoints[i];
+          ASSERT_TRUE(a.u == b.u && a.v == b.v && a.raw_u == b.raw_u &&
+                      a.raw_v == b.raw_v && a.angle_deg == b.angle_deg &&
+                      a.octave == b.octave)
+              << name << " features " << features << " keypoint " << i;
+        }
+        ASSERT_EQ(descriptors, expected_descriptors)
+            << name << " features " << features;
+        ++compared;
+      }
+    }
+  }
+  if (compared == 0) GTEST_SKIP() << "no shared data at " << root;
+  EXPECT_EQ(compared, 30);
 }
 
 }  // namespace
