@@ -713,13 +713,38 @@ void ComputeOrbDescriptor(const cv::Mat& smoothed, int x, int y,
   // comparisons. The rotation is most of the cost when done one point at a
   // time (the compiler does not vectorize cvRound), so it runs four points
   // per instruction: the same float products and differences, and
-  // v_round rounds to nearest even exactly as cvRound does.
+  // v_round rounds to nearest even exactly as cvRound does. The offset
+  // dy * step + dx is one v_dotprod of (dx, dy) pairs, as int16, with
+  // (1, step): SSE2 has no 32-bit multiply (OpenCV emulates it with
+  // shuffles). The rotated points lie within 19 pixels, so int16 holds
+  // them, and the step when it is below 2^15.
   const PatternPoints& pattern = Pattern();
   alignas(16) int offset[kPatternSamples];
   int i = 0;
 #if CV_SIMD128
   const cv::v_float32x4 va = cv::v_setall_f32(a);
   const cv::v_float32x4 vb = cv::v_setall_f32(b);
+  if (step <= 32767) {
+    const cv::v_int16x8 weights =
+        cv::v_int16x8(1, static_cast<int16_t>(step), 1,
+                      static_cast<int16_t>(step), 1,
+                      static_cast<int16_t>(step), 1,
+                      static_cast<int16_t>(step));
+    for (; i + 8 <= kPatternSamples; i += 8) {
+      const cv::v_float32x4 px0 = cv::v_load(pattern.x + i);
+      const cv::v_float32x4 py0 = cv::v_load(pattern.y + i);
+      const cv::v_float32x4 px1 = cv::v_load(pattern.x + i + 4);
+      const cv::v_float32x4 py1 = cv::v_load(pattern.y + i + 4);
+      const cv::v_int16x8 dx = cv::v_pack(cv::v_round(px0 * va - py0 * vb),
+                                          cv::v_round(px1 * va - py1 * vb));
+      const cv::v_int16x8 dy = cv::v_pack(cv::v_round(px0 * vb + py0 * va),
+                                          cv::v_round(px1 * vb + py1 * va));
+      cv::v_int16x8 pairs0, pairs1;
+      cv::v_zip(dx, dy, pairs0, pairs1);
+      cv::v_store(offset + i, cv::v_dotprod(pairs0, weights));
+      cv::v_store(offset + i + 4, cv::v_dotprod(pairs1, weights));
+    }
+  }
   const cv::v_int32x4 vstep = cv::v_setall_s32(step);
   for (; i + 4 <= kPatternSamples; i += 4) {
     const cv::v_float32x4 px = cv::v_load(pattern.x + i);
@@ -734,6 +759,26 @@ void ComputeOrbDescriptor(const cv::Mat& smoothed, int x, int y,
     const float py = pattern.y[i];
     offset[i] = cvRound(px * b + py * a) * step + cvRound(px * a - py * b);
   }
+#if CV_SIMD128
+  // The two samples of every test gathered (no gather instruction in SSE2),
+  // then 16 tests per comparison: lane l of block j is test 16 j + l, bit
+  // l % 8 of byte 2 j + l / 8, which is the sign mask's bit order.
+  alignas(16) uint8_t first[internal::kOrbPatternTests];
+  alignas(16) uint8_t second[internal::kOrbPatternTests];
+  for (int t = 0; t < internal::kOrbPatternTests; ++t) {
+    first[t] = center[offset[2 * t]];
+    second[t] = center[offset[2 * t + 1]];
+  }
+  for (int j = 0; j < internal::kOrbPatternTests / 16; ++j) {
+    const cv::v_uint8x16 f = cv::v_load(first + 16 * j);
+    const cv::v_uint8x16 s = cv::v_load(second + 16 * j);
+    // first < second exactly when second - first does not saturate to 0.
+    const unsigned bits = static_cast<unsigned>(
+        cv::v_signmask((s - f) != cv::v_setzero_u8()));
+    descriptor[2 * j] = static_cast<uint8_t>(bits & 0xff);
+    descriptor[2 * j + 1] = static_cast<uint8_t>(bits >> 8);
+  }
+#else
   for (int byte = 0; byte < kDescriptorBytes; ++byte) {
     const int* o = offset + 16 * byte;
     unsigned value = 0;
@@ -743,6 +788,7 @@ void ComputeOrbDescriptor(const cv::Mat& smoothed, int x, int y,
     }
     descriptor[byte] = static_cast<uint8_t>(value);
   }
+#endif
 }
 
 OrbExtractor::OrbExtractor(const OrbOptions& options) : options_(options) {

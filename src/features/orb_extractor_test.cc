@@ -764,6 +764,32 @@ TEST(OrbExtractorTest, RealImageCountSpreadAndLevels) {
   }
 }
 
+// ComputeOrbDescriptor equals the one-test-at-a-time reference at any
+// angle, also on an image whose row step does not fit 16 bits (the vector
+// offsets take another path there).
+TEST(OrbExtractorTest, DescriptorEqualsReferenceAtAnyAngleAndStep) {
+  cv::RNG rng(11);
+  for (const cv::Size size : {cv::Size(120, 90), cv::Size(33000, 40)}) {
+    cv::Mat image(size, CV_8UC1);
+    rng.fill(image, cv::RNG::UNIFORM, 0, 256);
+    cv::GaussianBlur(image, image, cv::Size(5, 5), 1.5);
+    for (int i = 0; i < 2000; ++i) {
+      const int x = rng.uniform(kMinEdgeThreshold - 1,
+                                image.cols - kMinEdgeThreshold + 1);
+      const int y = rng.uniform(kMinEdgeThreshold - 1,
+                                image.rows - kMinEdgeThreshold + 1);
+      // Quarter turns and eighths exactly, else anywhere in [0, 360).
+      const float angle = i < 8 ? 45.f * i : rng.uniform(0.f, 360.f);
+      uint8_t got[kDescriptorBytes], expected[kDescriptorBytes];
+      ComputeOrbDescriptor(image, x, y, angle, got);
+      test::reference::Describe(image, x, y, angle, expected);
+      ASSERT_TRUE(std::equal(got, got + kDescriptorBytes, expected))
+          << "size " << size << " at " << x << ", " << y << " angle "
+          << angle;
+    }
+  }
+}
+
 // The whole output (keypoints field by field, descriptors byte by byte)
 // equals the plain reference implementation's on real images of both shared
 // sequences and at several feature counts.
