@@ -2,9 +2,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <memory>
 
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 #include <opencv2/core/hal/intrin.hpp>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -236,6 +242,145 @@ cv::v_uint8x16 FastScores16(const uint8_t* p, const int* circle,
 }
 #endif
 
+#if defined(__GNUC__) && defined(__x86_64__)
+// FastScores16 on 32 pixels at a time with AVX2, for CPUs that have it (the
+// build targets plain x86-64, so OpenCV's universal intrinsics stop at 128
+// bits here; cv::FAST itself dispatches to AVX2 at run time). The same
+// integer operations lane by lane, so the same scores; compiled for AVX2
+// by the target attribute and called only after a CPU check. (GCC does not
+// inline functions of a lower target into these, hence no lambdas.)
+#define SLAMDB_FAST_AVX2 1
+
+__attribute__((target("avx2"))) inline bool AnyAboveAvx2(__m256i x,
+                                                          __m256i t) {
+  const __m256i excess = _mm256_subs_epu8(x, t);
+  return !_mm256_testz_si256(excess, excess);
+}
+
+__attribute__((target("avx2"))) inline __m256i MaxOfMin9Avx2(
+    const __m256i e[16]) {
+  __m256i m2[16], m4[16];
+  for (int k = 0; k < 16; ++k) m2[k] = _mm256_min_epu8(e[k], e[(k + 1) & 15]);
+  for (int k = 0; k < 16; ++k) {
+    m4[k] = _mm256_min_epu8(m2[k], m2[(k + 2) & 15]);
+  }
+  __m256i best = _mm256_setzero_si256();
+  for (int k = 0; k < 16; ++k) {
+    const __m256i m8 = _mm256_min_epu8(m4[k], m4[(k + 4) & 15]);
+    best = _mm256_max_epu8(best, _mm256_min_epu8(m8, e[(k + 8) & 15]));
+  }
+  return best;
+}
+
+__attribute__((target("avx2"))) inline __m256i EvenBoundAvx2(
+    const __m256i e[16]) {
+  __m256i m2[8];
+  for (int j = 0; j < 8; ++j) {
+    m2[j] = _mm256_min_epu8(e[2 * j], e[(2 * j + 2) & 15]);
+  }
+  __m256i bound = _mm256_setzero_si256();
+  for (int j = 0; j < 8; ++j) {
+    bound = _mm256_max_epu8(bound, _mm256_min_epu8(m2[j], m2[(j + 2) & 7]));
+  }
+  return bound;
+}
+
+__attribute__((target("avx2"))) inline __m256i CompassBoundAvx2(
+    __m256i e0, __m256i e4, __m256i e8, __m256i e12) {
+  return _mm256_max_epu8(
+      _mm256_max_epu8(_mm256_min_epu8(e0, e4), _mm256_min_epu8(e4, e8)),
+      _mm256_max_epu8(_mm256_min_epu8(e8, e12), _mm256_min_epu8(e12, e0)));
+}
+
+__attribute__((target("avx2"))) inline __m256i LoadAvx2(const uint8_t* p) {
+  return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
+}
+
+// As FastScores16, for the 32 pixels from p on.
+__attribute__((target("avx2"))) inline __m256i FastScores32(
+    const uint8_t* p, const int* circle, __m256i threshold) {
+  const __m256i v = LoadAvx2(p);
+  __m256i x[16];
+  for (int k = 0; k < 16; k += 4) x[k] = LoadAvx2(p + circle[k]);
+  const bool bright_possible = AnyAboveAvx2(
+      CompassBoundAvx2(_mm256_subs_epu8(x[0], v), _mm256_subs_epu8(x[4], v),
+                       _mm256_subs_epu8(x[8], v), _mm256_subs_epu8(x[12], v)),
+      threshold);
+  const bool dark_possible = AnyAboveAvx2(
+      CompassBoundAvx2(_mm256_subs_epu8(v, x[0]), _mm256_subs_epu8(v, x[4]),
+                       _mm256_subs_epu8(v, x[8]), _mm256_subs_epu8(v, x[12])),
+      threshold);
+  if (!bright_possible && !dark_possible) return _mm256_setzero_si256();
+  for (int k = 2; k < 16; k += 4) x[k] = LoadAvx2(p + circle[k]);
+  bool odd_loaded = false;
+  __m256i strength = _mm256_setzero_si256();
+  __m256i e[16];
+  if (bright_possible) {
+    for (int k = 0; k < 16; k += 2) e[k] = _mm256_subs_epu8(x[k], v);
+    if (AnyAboveAvx2(EvenBoundAvx2(e), threshold)) {
+      for (int k = 1; k < 16; k += 2) x[k] = LoadAvx2(p + circle[k]);
+      odd_loaded = true;
+      for (int k = 1; k < 16; k += 2) e[k] = _mm256_subs_epu8(x[k], v);
+      strength = MaxOfMin9Avx2(e);
+    }
+  }
+  if (dark_possible) {
+    for (int k = 0; k < 16; k += 2) e[k] = _mm256_subs_epu8(v, x[k]);
+    if (AnyAboveAvx2(EvenBoundAvx2(e), threshold)) {
+      if (!odd_loaded) {
+        for (int k = 1; k < 16; k += 2) x[k] = LoadAvx2(p + circle[k]);
+      }
+      for (int k = 1; k < 16; k += 2) e[k] = _mm256_subs_epu8(v, x[k]);
+      strength = _mm256_max_epu8(strength, MaxOfMin9Avx2(e));
+    }
+  }
+  // A - 1 where A > threshold, else 0.
+  const __m256i not_above = _mm256_cmpeq_epi8(
+      _mm256_subs_epu8(strength, threshold), _mm256_setzero_si256());
+  return _mm256_andnot_si256(
+      not_above, _mm256_subs_epu8(strength, _mm256_set1_epi8(1)));
+}
+
+// Scores of a row of w >= 32 pixels from `row` on into out[0, w).
+__attribute__((target("avx2"))) void FastScoresRowAvx2(const uint8_t* row,
+                                                       int w,
+                                                       const int* circle,
+                                                       int threshold,
+                                                       uint8_t* out) {
+  const __m256i t = _mm256_set1_epi8(static_cast<char>(threshold));
+  int c = 0;
+  for (; c + 32 <= w; c += 32) {
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + c),
+                        FastScores32(row + c, circle, t));
+  }
+  if (c < w) {
+    c = w - 32;
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + c),
+                        FastScores32(row + c, circle, t));
+  }
+}
+
+// Scores of the 32 pixels from `row` on into block[0, 32).
+__attribute__((target("avx2"))) void FastScoresBlockAvx2(const uint8_t* row,
+                                                         const int* circle,
+                                                         int threshold,
+                                                         uint8_t* block) {
+  const __m256i t = _mm256_set1_epi8(static_cast<char>(threshold));
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(block),
+                      FastScores32(row, circle, t));
+}
+#endif
+
+// Whether FastOnRect may run its AVX2 code (OpenCV's CPU check, which also
+// honours OPENCV_CPU_DISABLE).
+bool CpuHasAvx2() {
+#ifdef SLAMDB_FAST_AVX2
+  return cv::checkHardwareSupport(CV_CPU_AVX2);
+#else
+  return false;
+#endif
+}
+
 // A byte buffer that grows without initializing its bytes (std::vector
 // zero-fills what it adds).
 struct ByteBuffer {
@@ -252,10 +397,12 @@ struct ByteBuffer {
 
 // cv::FAST with non-maximum suppression on `rect` grown by kFastRadius (so
 // that corners fall on every pixel of `rect`, none outside it), bit for bit,
-// appended to *corners in its order (row-major). `scores` is working memory.
-// The rect grown by kFastRadius must lie inside `level`.
+// appended to *corners in its order (row-major). `scores` is working memory;
+// use_avx2: the CPU has AVX2 (same output either way). The rect grown by
+// kFastRadius must lie inside `level`.
 void FastOnRect(const cv::Mat& level, const cv::Rect& rect, int threshold,
-                ByteBuffer* scores, std::vector<FastCorner>* corners) {
+                bool use_avx2, ByteBuffer* scores,
+                std::vector<FastCorner>* corners) {
   if (rect.width <= 0 || rect.height <= 0) return;
   int circle[16];
   CircleOffsets(static_cast<int>(level.step), circle);
@@ -277,6 +424,21 @@ void FastOnRect(const cv::Mat& level, const cv::Rect& rect, int threshold,
     uint8_t* out = score0 + r * sstep;
     out[-1] = out[w] = 0;
     int c = 0;
+#ifdef SLAMDB_FAST_AVX2
+    if (use_avx2 && w >= 32) {
+      FastScoresRowAvx2(row, w, circle, threshold, out);
+      continue;
+    }
+    // A narrower row (the retried cells are about 30 pixels wide) as one
+    // block of 32 where the level reaches that far (its pixels are read, the
+    // extra lanes' scores dropped), rather than two blocks of 16.
+    if (use_avx2 && rect.x + 32 + kFastRadius <= level.cols) {
+      uint8_t block[32];
+      FastScoresBlockAvx2(row, circle, threshold, block);
+      std::memcpy(out, block, w);
+      continue;
+    }
+#endif
 #if CV_SIMD128
     if (w >= 16) {
       for (; c + 16 <= w; c += 16) {
@@ -351,6 +513,7 @@ void FastOnRect(const cv::Mat& level, const cv::Rect& rect, int threshold,
 struct DetectScratch {
   ByteBuffer scores;
   std::vector<uint8_t> cell_filled;
+  bool use_avx2 = CpuHasAvx2();
 };
 
 void DetectFastCorners(const cv::Mat& level, const cv::Rect& region,
@@ -369,7 +532,8 @@ void DetectFastCorners(const cv::Mat& level, const cv::Rect& region,
   // corners are the same; on a cell's border row or column a corner can now
   // be suppressed by a stronger neighbour in the next cell, which per-cell
   // FAST never compares it with.
-  FastOnRect(level, region, options.fast_threshold, &scratch->scores, corners);
+  FastOnRect(level, region, options.fast_threshold, scratch->use_avx2,
+             &scratch->scores, corners);
 
   // As ORB-SLAM, a cell without a corner tries again, alone, with the low
   // threshold, so that weakly textured parts of the image still get some.
@@ -385,7 +549,8 @@ void DetectFastCorners(const cv::Mat& level, const cv::Rect& region,
     if (scratch->cell_filled[i]) continue;
     const cv::Rect cell = grid.Cell(i);
     if (cell.empty()) continue;
-    FastOnRect(level, cell, options.min_fast_threshold, &scratch->scores,
+    FastOnRect(level, cell, options.min_fast_threshold, scratch->use_avx2,
+               &scratch->scores,
                corners);
   }
 }
@@ -625,7 +790,8 @@ void DetectFastCorners(const cv::Mat& level, const cv::Rect& region,
 }
 
 void DetectFastOnRect(const cv::Mat& level, const cv::Rect& rect,
-                      int threshold, std::vector<FastCorner>* corners) {
+                      int threshold, std::vector<FastCorner>* corners,
+                      FastCode code) {
   THROW_CHECK(corners != nullptr);
   THROW_CHECK_EQ(level.type(), CV_8UC1);
   THROW_CHECK(threshold >= 0 && threshold <= kMaxFastThreshold);
@@ -636,7 +802,8 @@ void DetectFastOnRect(const cv::Mat& level, const cv::Rect& rect,
                 level.rows - 2 * kFastRadius) &
        rect) == rect);
   ByteBuffer scores;
-  FastOnRect(level, rect, threshold, &scores, corners);
+  FastOnRect(level, rect, threshold, code == FastCode::kBest && CpuHasAvx2(),
+             &scores, corners);
 }
 
 std::vector<int> CircularPatchHalfWidths(int radius) {

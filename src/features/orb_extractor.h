@@ -138,9 +138,13 @@ void DetectFastCorners(const cv::Mat& level, const cv::Rect& region,
 // major), with corners on every pixel of `rect` and none outside it; what
 // DetectFastCorners runs for its passes. The grown rect must lie inside
 // `level` (CV_8UC1) and threshold in [0, kMaxFastThreshold], else throws
-// CheckError. Replaces *corners.
+// CheckError. Replaces *corners. `code`: kBest, what Extract runs (AVX2 on
+// x86-64 CPUs that have it), or kBaseline, the 128-bit code every build
+// has; the output is the same.
+enum class FastCode { kBest, kBaseline };
 void DetectFastOnRect(const cv::Mat& level, const cv::Rect& rect,
-                      int threshold, std::vector<FastCorner>* corners);
+                      int threshold, std::vector<FastCorner>* corners,
+                      FastCode code = FastCode::kBest);
 
 // Orientation by intensity centroid: the direction in degrees, [0, 360), of
 // the vector from (x, y) to the intensity centroid of the circular patch of

@@ -421,8 +421,8 @@ TEST(OrbExtractorTest, DetectFastOnRectEqualsCvFast) {
       std::vector<cv::Rect> rects = {
           cv::Rect(3, 3, level.cols - 6, level.rows - 6),
           cv::Rect(19, 19, level.cols - 38, level.rows - 38)};
-      // Small rects of every width around the 16-pixel vector blocks.
-      for (int width = 1; width <= 50; ++width) {
+      // Small rects of every width around the 16- and 32-pixel blocks.
+      for (int width = 1; width <= 80; ++width) {
         const int x = 3 + rng.uniform(0, level.cols - 6 - width + 1);
         const int height = rng.uniform(1, 40);
         const int y = 3 + rng.uniform(0, level.rows - 6 - height + 1);
@@ -430,15 +430,20 @@ TEST(OrbExtractorTest, DetectFastOnRectEqualsCvFast) {
       }
       for (const cv::Rect& rect : rects) {
         for (int threshold : {0, 1, 7, 20, 60, 254, 255}) {
-          std::vector<FastCorner> corners;
-          DetectFastOnRect(level, rect, threshold, &corners);
-          std::vector<CornerKey> got;
-          for (const FastCorner& c : corners) {
-            got.emplace_back(c.x, c.y, c.response);
+          const std::vector<CornerKey> expected =
+              CvFastOnRect(level, rect, threshold);
+          for (FastCode code : {FastCode::kBest, FastCode::kBaseline}) {
+            std::vector<FastCorner> corners;
+            DetectFastOnRect(level, rect, threshold, &corners, code);
+            std::vector<CornerKey> got;
+            for (const FastCorner& c : corners) {
+              got.emplace_back(c.x, c.y, c.response);
+            }
+            ASSERT_EQ(got, expected)
+                << "rect " << rect << " threshold " << threshold << " code "
+                << static_cast<int>(code);
           }
-          ASSERT_EQ(got, CvFastOnRect(level, rect, threshold))
-              << "rect " << rect << " threshold " << threshold;
-          total += got.size();
+          total += expected.size();
         }
       }
     }
