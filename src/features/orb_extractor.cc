@@ -369,6 +369,28 @@ __attribute__((target("avx2"))) void FastScoresBlockAvx2(const uint8_t* row,
   _mm256_storeu_si256(reinterpret_cast<__m256i*>(block),
                       FastScores32(row, circle, t));
 }
+
+// ComputeOrbDescriptor's offsets of the rotated pattern points, 8 per
+// instruction: the same float products and differences (no fused
+// multiply-add: the target is AVX2 alone), the same rounding to nearest
+// even, the offset by AVX2's 32-bit multiply.
+__attribute__((target("avx2"))) void RotatedOffsetsAvx2(
+    const float* px, const float* py, float a, float b, int step,
+    int* offset) {
+  const __m256 va = _mm256_set1_ps(a);
+  const __m256 vb = _mm256_set1_ps(b);
+  const __m256i vstep = _mm256_set1_epi32(step);
+  for (int i = 0; i < kPatternSamples; i += 8) {
+    const __m256 x = _mm256_loadu_ps(px + i);
+    const __m256 y = _mm256_loadu_ps(py + i);
+    const __m256i dx = _mm256_cvtps_epi32(
+        _mm256_sub_ps(_mm256_mul_ps(x, va), _mm256_mul_ps(y, vb)));
+    const __m256i dy = _mm256_cvtps_epi32(
+        _mm256_add_ps(_mm256_mul_ps(x, vb), _mm256_mul_ps(y, va)));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(offset + i),
+                        _mm256_add_epi32(_mm256_mullo_epi32(dy, vstep), dx));
+  }
+}
 #endif
 
 // Whether FastOnRect may run its AVX2 code (OpenCV's CPU check, which also
@@ -791,7 +813,7 @@ void DetectFastCorners(const cv::Mat& level, const cv::Rect& region,
 
 void DetectFastOnRect(const cv::Mat& level, const cv::Rect& rect,
                       int threshold, std::vector<FastCorner>* corners,
-                      FastCode code) {
+                      SimdCode code) {
   THROW_CHECK(corners != nullptr);
   THROW_CHECK_EQ(level.type(), CV_8UC1);
   THROW_CHECK(threshold >= 0 && threshold <= kMaxFastThreshold);
@@ -802,7 +824,7 @@ void DetectFastOnRect(const cv::Mat& level, const cv::Rect& rect,
                 level.rows - 2 * kFastRadius) &
        rect) == rect);
   ByteBuffer scores;
-  FastOnRect(level, rect, threshold, code == FastCode::kBest && CpuHasAvx2(),
+  FastOnRect(level, rect, threshold, code == SimdCode::kBest && CpuHasAvx2(),
              &scores, corners);
 }
 
@@ -868,7 +890,8 @@ float IntensityCentroidAngle(const cv::Mat& level, int x, int y,
 }
 
 void ComputeOrbDescriptor(const cv::Mat& smoothed, int x, int y,
-                          float angle_deg, uint8_t* descriptor) {
+                          float angle_deg, uint8_t* descriptor,
+                          SimdCode code) {
   // Float arithmetic and rounding as in OpenCV's ORB, so that the same
   // keypoint gives the same bits as cv::ORB::compute.
   const float angle = angle_deg * static_cast<float>(CV_PI / 180.0);
@@ -886,8 +909,14 @@ void ComputeOrbDescriptor(const cv::Mat& smoothed, int x, int y,
   // shuffles). The rotated points lie within 19 pixels, so int16 holds
   // them, and the step when it is below 2^15.
   const PatternPoints& pattern = Pattern();
-  alignas(16) int offset[kPatternSamples];
+  alignas(32) int offset[kPatternSamples];
   int i = 0;
+#ifdef SLAMDB_FAST_AVX2
+  if (code == SimdCode::kBest && CpuHasAvx2()) {
+    RotatedOffsetsAvx2(pattern.x, pattern.y, a, b, step, offset);
+    i = kPatternSamples;
+  }
+#endif
 #if CV_SIMD128
   const cv::v_float32x4 va = cv::v_setall_f32(a);
   const cv::v_float32x4 vb = cv::v_setall_f32(b);

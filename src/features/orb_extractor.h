@@ -108,6 +108,11 @@ class OrbExtractor {
 
 // Lower-level steps of Extract, exposed for tests and tools.
 
+// Which vector code a step below may run: kBest, what Extract runs (AVX2
+// on x86-64 CPUs that have it), or kBaseline, the 128-bit code every build
+// has. The output is the same; tests run both.
+enum class SimdCode { kBest, kBaseline };
+
 // A FAST corner of a pyramid level: integer level position and FAST score.
 struct FastCorner {
   int x = 0;
@@ -138,13 +143,10 @@ void DetectFastCorners(const cv::Mat& level, const cv::Rect& region,
 // major), with corners on every pixel of `rect` and none outside it; what
 // DetectFastCorners runs for its passes. The grown rect must lie inside
 // `level` (CV_8UC1) and threshold in [0, kMaxFastThreshold], else throws
-// CheckError. Replaces *corners. `code`: kBest, what Extract runs (AVX2 on
-// x86-64 CPUs that have it), or kBaseline, the 128-bit code every build
-// has; the output is the same.
-enum class FastCode { kBest, kBaseline };
+// CheckError. Replaces *corners. `code` as for ComputeOrbDescriptor.
 void DetectFastOnRect(const cv::Mat& level, const cv::Rect& rect,
                       int threshold, std::vector<FastCorner>* corners,
-                      FastCode code = FastCode::kBest);
+                      SimdCode code = SimdCode::kBest);
 
 // Orientation by intensity centroid: the direction in degrees, [0, 360), of
 // the vector from (x, y) to the intensity centroid of the circular patch of
@@ -163,6 +165,7 @@ std::vector<int> CircularPatchHalfWidths(int radius);
 // image already smoothed (ORB: 7x7 Gaussian, sigma 2). (x, y) must lie at
 // least kMinEdgeThreshold - 1 pixels inside `smoothed` (CV_8UC1).
 void ComputeOrbDescriptor(const cv::Mat& smoothed, int x, int y,
-                          float angle_deg, uint8_t* descriptor);
+                          float angle_deg, uint8_t* descriptor,
+                          SimdCode code = SimdCode::kBest);
 
 }  // namespace slamdb

@@ -432,7 +432,7 @@ TEST(OrbExtractorTest, DetectFastOnRectEqualsCvFast) {
         for (int threshold : {0, 1, 7, 20, 60, 254, 255}) {
           const std::vector<CornerKey> expected =
               CvFastOnRect(level, rect, threshold);
-          for (FastCode code : {FastCode::kBest, FastCode::kBaseline}) {
+          for (SimdCode code : {SimdCode::kBest, SimdCode::kBaseline}) {
             std::vector<FastCorner> corners;
             DetectFastOnRect(level, rect, threshold, &corners, code);
             std::vector<CornerKey> got;
@@ -785,12 +785,15 @@ TEST(OrbExtractorTest, DescriptorEqualsReferenceAtAnyAngleAndStep) {
                                 image.rows - kMinEdgeThreshold + 1);
       // Quarter turns and eighths exactly, else anywhere in [0, 360).
       const float angle = i < 8 ? 45.f * i : rng.uniform(0.f, 360.f);
-      uint8_t got[kDescriptorBytes], expected[kDescriptorBytes];
-      ComputeOrbDescriptor(image, x, y, angle, got);
+      uint8_t expected[kDescriptorBytes];
       test::reference::Describe(image, x, y, angle, expected);
-      ASSERT_TRUE(std::equal(got, got + kDescriptorBytes, expected))
-          << "size " << size << " at " << x << ", " << y << " angle "
-          << angle;
+      for (SimdCode code : {SimdCode::kBest, SimdCode::kBaseline}) {
+        uint8_t got[kDescriptorBytes];
+        ComputeOrbDescriptor(image, x, y, angle, got, code);
+        ASSERT_TRUE(std::equal(got, got + kDescriptorBytes, expected))
+            << "size " << size << " at " << x << ", " << y << " angle "
+            << angle << " code " << static_cast<int>(code);
+      }
     }
   }
 }
