@@ -370,6 +370,64 @@ __attribute__((target("avx2"))) void FastScoresBlockAvx2(const uint8_t* row,
                       FastScores32(row, circle, t));
 }
 
+__attribute__((target("avx2"))) inline __m128i Load16(const uint8_t* p) {
+  return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
+}
+
+// The sum of the 8 int32 lanes.
+__attribute__((target("avx2"))) inline int SumAvx2(__m256i x) {
+  const __m128i half = _mm_add_epi32(_mm256_castsi256_si128(x),
+                                     _mm256_extracti128_si256(x, 1));
+  const __m128i quarter = _mm_add_epi32(half, _mm_srli_si128(half, 8));
+  return _mm_cvtsi128_si32(_mm_add_epi32(quarter, _mm_srli_si128(quarter, 4)));
+}
+
+// CentroidMomentsRadius15 with 16 pixels per instruction: a patch row is
+// the same two 16-byte loads, each widened to one vector of 16 int16.
+__attribute__((target("avx2"))) void CentroidMomentsRadius15Avx2(
+    const uint8_t* center, int step, const int* umax, int* m10, int* m01) {
+  const __m256i u_lanes[2] = {
+      _mm256_setr_epi16(-15, -14, -13, -12, -11, -10, -9, -8, -7, -6, -5, -4,
+                        -3, -2, -1, 0),
+      _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15)};
+  // |u|, and 16 for the duplicate u = 0 (never inside a row).
+  const __m256i abs_u_lanes[2] = {
+      _mm256_setr_epi16(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0),
+      _mm256_setr_epi16(16, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14,
+                        15)};
+  __m256i below[2], above[2];
+  below[0] = _mm256_cvtepu8_epi16(Load16(center - 15));
+  below[1] = _mm256_cvtepu8_epi16(Load16(center));
+  __m256i acc10 = _mm256_setzero_si256();
+  __m256i acc01 = _mm256_setzero_si256();
+  for (int k = 0; k < 2; ++k) {
+    const __m256i inside =
+        _mm256_cmpgt_epi16(_mm256_set1_epi16(16), abs_u_lanes[k]);
+    acc10 = _mm256_add_epi32(
+        acc10, _mm256_madd_epi16(below[k], _mm256_and_si256(u_lanes[k], inside)));
+  }
+  for (int v = 1; v <= 15; ++v) {
+    below[0] = _mm256_cvtepu8_epi16(Load16(center + v * step - 15));
+    below[1] = _mm256_cvtepu8_epi16(Load16(center + v * step));
+    above[0] = _mm256_cvtepu8_epi16(Load16(center - v * step - 15));
+    above[1] = _mm256_cvtepu8_epi16(Load16(center - v * step));
+    const __m256i limit = _mm256_set1_epi16(static_cast<int16_t>(umax[v] + 1));
+    const __m256i weight_v = _mm256_set1_epi16(static_cast<int16_t>(v));
+    for (int k = 0; k < 2; ++k) {
+      const __m256i inside = _mm256_cmpgt_epi16(limit, abs_u_lanes[k]);
+      acc10 = _mm256_add_epi32(
+          acc10,
+          _mm256_madd_epi16(_mm256_add_epi16(below[k], above[k]),
+                            _mm256_and_si256(u_lanes[k], inside)));
+      acc01 = _mm256_add_epi32(
+          acc01, _mm256_madd_epi16(_mm256_sub_epi16(below[k], above[k]),
+                                   _mm256_and_si256(weight_v, inside)));
+    }
+  }
+  *m10 = SumAvx2(acc10);
+  *m01 = SumAvx2(acc01);
+}
+
 // ComputeOrbDescriptor's offsets of the rotated pattern points, 8 per
 // instruction: the same float products and differences (no fused
 // multiply-add: the target is AVX2 alone), the same rounding to nearest
@@ -853,7 +911,7 @@ std::vector<int> CircularPatchHalfWidths(int radius) {
 }
 
 float IntensityCentroidAngle(const cv::Mat& level, int x, int y,
-                             const std::vector<int>& umax) {
+                             const std::vector<int>& umax, SimdCode code) {
   const int radius = static_cast<int>(umax.size()) - 1;
   const int step = static_cast<int>(level.step1());
   const uint8_t* center = level.ptr<uint8_t>(y) + x;
@@ -861,6 +919,12 @@ float IntensityCentroidAngle(const cv::Mat& level, int x, int y,
   // (|m10|, |m01| < 255 * 15 * 31 * 31).
   int m10 = 0;
   int m01 = 0;
+#ifdef SLAMDB_FAST_AVX2
+  if (radius == kOrientationPatchRadius && code == SimdCode::kBest &&
+      CpuHasAvx2()) {
+    CentroidMomentsRadius15Avx2(center, step, umax.data(), &m10, &m01);
+  } else
+#endif
 #if CV_SIMD128
   if (radius == kOrientationPatchRadius) {
     CentroidMomentsRadius15(center, step, umax, &m10, &m01);

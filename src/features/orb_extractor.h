@@ -152,9 +152,11 @@ void DetectFastOnRect(const cv::Mat& level, const cv::Rect& rect,
 // the vector from (x, y) to the intensity centroid of the circular patch of
 // radius kOrientationPatchRadius around it; angles grow from +x towards +y
 // (image rows go down). (x, y) must lie at least the radius inside `level`
-// (CV_8UC1). `umax` as built by CircularPatchHalfWidths.
+// (CV_8UC1). `umax` as built by CircularPatchHalfWidths. `code` as for
+// ComputeOrbDescriptor.
 float IntensityCentroidAngle(const cv::Mat& level, int x, int y,
-                             const std::vector<int>& umax);
+                             const std::vector<int>& umax,
+                             SimdCode code = SimdCode::kBest);
 
 // Half width of each row of the circular patch of the given radius, rows
 // 0 .. radius, symmetric under swapping rows and columns.

@@ -250,8 +250,12 @@ TEST(OrbExtractorTest, IntensityCentroidEqualsNaiveSums) {
     const std::vector<int> umax = CircularPatchHalfWidths(radius);
     for (int y = radius; y < image.rows - radius; y += 3) {
       for (int x = radius; x < image.cols - radius; x += 2) {
-        ASSERT_EQ(IntensityCentroidAngle(image, x, y, umax),
-                  NaiveCentroidAngle(image, x, y, umax))
+        const float expected = NaiveCentroidAngle(image, x, y, umax);
+        ASSERT_EQ(IntensityCentroidAngle(image, x, y, umax), expected)
+            << "radius " << radius << " at " << x << ", " << y;
+        ASSERT_EQ(
+            IntensityCentroidAngle(image, x, y, umax, SimdCode::kBaseline),
+            expected)
             << "radius " << radius << " at " << x << ", " << y;
       }
     }
