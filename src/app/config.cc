@@ -145,10 +145,11 @@ void ApplyConfigYaml(const std::string& text, const std::string& source,
     }
   }
   if (!config->features.Check()) {
-    throw InputError(source +
-                     ": features: invalid values (need num_features > 0, "
-                     "num_levels >= 1, scale_factor > 1, 0 < min_fast_threshold "
-                     "<= fast_threshold, edge_threshold >= 19, cell_size >= 8)");
+    throw InputError(
+        source +
+        ": features: invalid values (need num_features > 0, "
+        "num_levels >= 1, scale_factor > 1, 0 < min_fast_threshold "
+        "<= fast_threshold <= 255, edge_threshold >= 19, cell_size >= 8)");
   }
   if (!config->tracking.Check()) {
     throw InputError(source + ": tracking: invalid values (counts must be "

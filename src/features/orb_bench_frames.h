@@ -79,8 +79,8 @@ inline bool ReadFrames(const std::string& path, Camera* camera,
   frames->clear();
   for (int32_t i = 0; ok && i < count; ++i) {
     int32_t dims[2];
-    ok = std::fread(dims, sizeof(dims), 1, f) == 1 && dims[0] > 0 &&
-         dims[1] > 0;
+    ok =
+        std::fread(dims, sizeof(dims), 1, f) == 1 && dims[0] > 0 && dims[1] > 0;
     if (!ok) break;
     cv::Mat frame(dims[1], dims[0], CV_8UC1);
     ok = std::fread(frame.data, frame.total(), 1, f) == 1;

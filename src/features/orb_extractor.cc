@@ -112,14 +112,14 @@ struct CellGrid {
 
 // The FAST circle in cv::FAST's order (its makeOffsets for the 16-pixel
 // pattern): (dx, dy) around the centre, contiguous along the circle.
-constexpr int kCircle[16][2] = {{0, 3},  {1, 3},   {2, 2},   {3, 1},
-                                {3, 0},  {3, -1},  {2, -2},  {1, -3},
-                                {0, -3}, {-1, -3}, {-2, -2}, {-3, -1},
-                                {-3, 0}, {-3, 1},  {-2, 2},  {-1, 3}};
+constexpr int kCircle[16][2] = {
+    {0, 3},  {1, 3},   {2, 2},   {3, 1},   {3, 0},  {3, -1}, {2, -2}, {1, -3},
+    {0, -3}, {-1, -3}, {-2, -2}, {-3, -1}, {-3, 0}, {-3, 1}, {-2, 2}, {-1, 3}};
 
 // Pixel offsets of the circle in an image with row step `step`.
 void CircleOffsets(int step, int offsets[16]) {
-  for (int k = 0; k < 16; ++k) offsets[k] = kCircle[k][0] + kCircle[k][1] * step;
+  for (int k = 0; k < 16; ++k)
+    offsets[k] = kCircle[k][0] + kCircle[k][1] * step;
 }
 
 // What cv::FAST (9 of 16) decides from, for one pixel: the arc strength A,
@@ -230,11 +230,11 @@ cv::v_uint8x16 FastScores16(const uint8_t* p, const int* circle,
   }
   if (dark_possible) {
     for (int k = 0; k < 16; k += 2) e[k] = v - x[k];
-    strength = cv::v_max(
-        strength, PolarityStrength(e, threshold, [&](cv::v_uint8x16* d) {
-          load_odd();
-          for (int k = 1; k < 16; k += 2) d[k] = v - x[k];
-        }));
+    strength = cv::v_max(strength,
+                         PolarityStrength(e, threshold, [&](cv::v_uint8x16* d) {
+                           load_odd();
+                           for (int k = 1; k < 16; k += 2) d[k] = v - x[k];
+                         }));
   }
   // A - 1 where A > threshold: A - threshold saturates to 0 elsewhere.
   const cv::v_uint8x16 above = (strength - threshold) != cv::v_setzero_u8();
@@ -251,8 +251,7 @@ cv::v_uint8x16 FastScores16(const uint8_t* p, const int* circle,
 // inline functions of a lower target into these, hence no lambdas.)
 #define SLAMDB_FAST_AVX2 1
 
-__attribute__((target("avx2"))) inline bool AnyAboveAvx2(__m256i x,
-                                                          __m256i t) {
+__attribute__((target("avx2"))) inline bool AnyAboveAvx2(__m256i x, __m256i t) {
   const __m256i excess = _mm256_subs_epu8(x, t);
   return !_mm256_testz_si256(excess, excess);
 }
@@ -285,8 +284,10 @@ __attribute__((target("avx2"))) inline __m256i EvenBoundAvx2(
   return bound;
 }
 
-__attribute__((target("avx2"))) inline __m256i CompassBoundAvx2(
-    __m256i e0, __m256i e4, __m256i e8, __m256i e12) {
+__attribute__((target("avx2"))) inline __m256i CompassBoundAvx2(__m256i e0,
+                                                                __m256i e4,
+                                                                __m256i e8,
+                                                                __m256i e12) {
   return _mm256_max_epu8(
       _mm256_max_epu8(_mm256_min_epu8(e0, e4), _mm256_min_epu8(e4, e8)),
       _mm256_max_epu8(_mm256_min_epu8(e8, e12), _mm256_min_epu8(e12, e0)));
@@ -297,8 +298,9 @@ __attribute__((target("avx2"))) inline __m256i LoadAvx2(const uint8_t* p) {
 }
 
 // As FastScores16, for the 32 pixels from p on.
-__attribute__((target("avx2"))) inline __m256i FastScores32(
-    const uint8_t* p, const int* circle, __m256i threshold) {
+__attribute__((target("avx2"))) inline __m256i FastScores32(const uint8_t* p,
+                                                            const int* circle,
+                                                            __m256i threshold) {
   const __m256i v = LoadAvx2(p);
   __m256i x[16];
   for (int k = 0; k < 16; k += 4) x[k] = LoadAvx2(p + circle[k]);
@@ -337,14 +339,13 @@ __attribute__((target("avx2"))) inline __m256i FastScores32(
   // A - 1 where A > threshold, else 0.
   const __m256i not_above = _mm256_cmpeq_epi8(
       _mm256_subs_epu8(strength, threshold), _mm256_setzero_si256());
-  return _mm256_andnot_si256(
-      not_above, _mm256_subs_epu8(strength, _mm256_set1_epi8(1)));
+  return _mm256_andnot_si256(not_above,
+                             _mm256_subs_epu8(strength, _mm256_set1_epi8(1)));
 }
 
 // Scores of a row of w >= 32 pixels from `row` on into out[0, w).
 __attribute__((target("avx2"))) void FastScoresRowAvx2(const uint8_t* row,
-                                                       int w,
-                                                       const int* circle,
+                                                       int w, const int* circle,
                                                        int threshold,
                                                        uint8_t* out) {
   const __m256i t = _mm256_set1_epi8(static_cast<char>(threshold));
@@ -376,8 +377,8 @@ __attribute__((target("avx2"))) inline __m128i Load16(const uint8_t* p) {
 
 // The sum of the 8 int32 lanes.
 __attribute__((target("avx2"))) inline int SumAvx2(__m256i x) {
-  const __m128i half = _mm_add_epi32(_mm256_castsi256_si128(x),
-                                     _mm256_extracti128_si256(x, 1));
+  const __m128i half =
+      _mm_add_epi32(_mm256_castsi256_si128(x), _mm256_extracti128_si256(x, 1));
   const __m128i quarter = _mm_add_epi32(half, _mm_srli_si128(half, 8));
   return _mm_cvtsi128_si32(_mm_add_epi32(quarter, _mm_srli_si128(quarter, 4)));
 }
@@ -393,8 +394,7 @@ __attribute__((target("avx2"))) void CentroidMomentsRadius15Avx2(
   // |u|, and 16 for the duplicate u = 0 (never inside a row).
   const __m256i abs_u_lanes[2] = {
       _mm256_setr_epi16(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0),
-      _mm256_setr_epi16(16, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14,
-                        15)};
+      _mm256_setr_epi16(16, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15)};
   __m256i below[2], above[2];
   below[0] = _mm256_cvtepu8_epi16(Load16(center - 15));
   below[1] = _mm256_cvtepu8_epi16(Load16(center));
@@ -404,7 +404,8 @@ __attribute__((target("avx2"))) void CentroidMomentsRadius15Avx2(
     const __m256i inside =
         _mm256_cmpgt_epi16(_mm256_set1_epi16(16), abs_u_lanes[k]);
     acc10 = _mm256_add_epi32(
-        acc10, _mm256_madd_epi16(below[k], _mm256_and_si256(u_lanes[k], inside)));
+        acc10,
+        _mm256_madd_epi16(below[k], _mm256_and_si256(u_lanes[k], inside)));
   }
   for (int v = 1; v <= 15; ++v) {
     below[0] = _mm256_cvtepu8_epi16(Load16(center + v * step - 15));
@@ -416,9 +417,8 @@ __attribute__((target("avx2"))) void CentroidMomentsRadius15Avx2(
     for (int k = 0; k < 2; ++k) {
       const __m256i inside = _mm256_cmpgt_epi16(limit, abs_u_lanes[k]);
       acc10 = _mm256_add_epi32(
-          acc10,
-          _mm256_madd_epi16(_mm256_add_epi16(below[k], above[k]),
-                            _mm256_and_si256(u_lanes[k], inside)));
+          acc10, _mm256_madd_epi16(_mm256_add_epi16(below[k], above[k]),
+                                   _mm256_and_si256(u_lanes[k], inside)));
       acc01 = _mm256_add_epi32(
           acc01, _mm256_madd_epi16(_mm256_sub_epi16(below[k], above[k]),
                                    _mm256_and_si256(weight_v, inside)));
@@ -432,9 +432,10 @@ __attribute__((target("avx2"))) void CentroidMomentsRadius15Avx2(
 // instruction: the same float products and differences (no fused
 // multiply-add: the target is AVX2 alone), the same rounding to nearest
 // even, the offset by AVX2's 32-bit multiply.
-__attribute__((target("avx2"))) void RotatedOffsetsAvx2(
-    const float* px, const float* py, float a, float b, int step,
-    int* offset) {
+__attribute__((target("avx2"))) void RotatedOffsetsAvx2(const float* px,
+                                                        const float* py,
+                                                        float a, float b,
+                                                        int step, int* offset) {
   const __m256 va = _mm256_set1_ps(a);
   const __m256 vb = _mm256_set1_ps(b);
   const __m256i vstep = _mm256_set1_epi32(step);
@@ -562,14 +563,13 @@ void FastOnRect(const cv::Mat& level, const cv::Rect& rect, int threshold,
       const cv::v_uint8x16 neighbours = cv::v_max(
           cv::v_max(cv::v_max(cv::v_load(mid + c - 1), cv::v_load(mid + c + 1)),
                     cv::v_max(cv::v_load(up + c - 1), cv::v_load(up + c))),
-          cv::v_max(
-              cv::v_max(cv::v_load(up + c + 1), cv::v_load(down + c - 1)),
-              cv::v_max(cv::v_load(down + c), cv::v_load(down + c + 1))));
+          cv::v_max(cv::v_max(cv::v_load(up + c + 1), cv::v_load(down + c - 1)),
+                    cv::v_max(cv::v_load(down + c), cv::v_load(down + c + 1))));
       // s > neighbours, unsigned: s - neighbours does not saturate to 0.
       const cv::v_uint8x16 keep = (s - neighbours) != cv::v_setzero_u8();
       const int first_new = done - c;
-      unsigned bits = static_cast<unsigned>(cv::v_signmask(keep)) >> first_new
-                      << first_new;
+      unsigned bits =
+          static_cast<unsigned>(cv::v_signmask(keep)) >> first_new << first_new;
       for (; bits != 0; bits &= bits - 1) {
         const int lane = __builtin_ctz(bits);
         emit(r, c + lane, mid[c + lane]);
@@ -580,8 +580,7 @@ void FastOnRect(const cv::Mat& level, const cv::Rect& rect, int threshold,
     for (; c < w; ++c) {
       const int s = mid[c];
       if (s > mid[c - 1] && s > mid[c + 1] && s > up[c - 1] && s > up[c] &&
-          s > up[c + 1] && s > down[c - 1] && s > down[c] &&
-          s > down[c + 1]) {
+          s > up[c + 1] && s > down[c - 1] && s > down[c] && s > down[c + 1]) {
         emit(r, c, s);
       }
     }
@@ -630,8 +629,7 @@ void DetectFastCorners(const cv::Mat& level, const cv::Rect& region,
     const cv::Rect cell = grid.Cell(i);
     if (cell.empty()) continue;
     FastOnRect(level, cell, options.min_fast_threshold, scratch->use_avx2,
-               &scratch->scores,
-               corners);
+               &scratch->scores, corners);
   }
 }
 
@@ -846,8 +844,7 @@ void CentroidMomentsRadius15(const uint8_t* center, int step,
 bool OrbOptions::Check() const {
   return num_features > 0 && num_levels >= 1 && scale_factor > 1.0 &&
          fast_threshold > 0 && fast_threshold <= kMaxFastThreshold &&
-         min_fast_threshold > 0 &&
-         min_fast_threshold <= fast_threshold &&
+         min_fast_threshold > 0 && min_fast_threshold <= fast_threshold &&
          edge_threshold >= kMinEdgeThreshold && cell_size >= 8;
 }
 
@@ -869,18 +866,16 @@ void DetectFastCorners(const cv::Mat& level, const cv::Rect& region,
   DetectFastCorners(level, region, options, &scratch, corners);
 }
 
-void DetectFastOnRect(const cv::Mat& level, const cv::Rect& rect,
-                      int threshold, std::vector<FastCorner>* corners,
-                      SimdCode code) {
+void DetectFastOnRect(const cv::Mat& level, const cv::Rect& rect, int threshold,
+                      std::vector<FastCorner>* corners, SimdCode code) {
   THROW_CHECK(corners != nullptr);
   THROW_CHECK_EQ(level.type(), CV_8UC1);
   THROW_CHECK(threshold >= 0 && threshold <= kMaxFastThreshold);
   corners->clear();
   if (rect.width <= 0 || rect.height <= 0) return;
-  THROW_CHECK(
-      (cv::Rect(kFastRadius, kFastRadius, level.cols - 2 * kFastRadius,
-                level.rows - 2 * kFastRadius) &
-       rect) == rect);
+  THROW_CHECK((cv::Rect(kFastRadius, kFastRadius, level.cols - 2 * kFastRadius,
+                        level.rows - 2 * kFastRadius) &
+               rect) == rect);
   ByteBuffer scores;
   FastOnRect(level, rect, threshold, code == SimdCode::kBest && CpuHasAvx2(),
              &scores, corners);
@@ -926,7 +921,7 @@ float IntensityCentroidAngle(const cv::Mat& level, int x, int y,
   } else
 #endif
 #if CV_SIMD128
-  if (radius == kOrientationPatchRadius) {
+      if (radius == kOrientationPatchRadius) {
     CentroidMomentsRadius15(center, step, umax, &m10, &m01);
   } else
 #endif
@@ -954,8 +949,7 @@ float IntensityCentroidAngle(const cv::Mat& level, int x, int y,
 }
 
 void ComputeOrbDescriptor(const cv::Mat& smoothed, int x, int y,
-                          float angle_deg, uint8_t* descriptor,
-                          SimdCode code) {
+                          float angle_deg, uint8_t* descriptor, SimdCode code) {
   // Float arithmetic and rounding as in OpenCV's ORB, so that the same
   // keypoint gives the same bits as cv::ORB::compute.
   const float angle = angle_deg * static_cast<float>(CV_PI / 180.0);
@@ -985,11 +979,9 @@ void ComputeOrbDescriptor(const cv::Mat& smoothed, int x, int y,
   const cv::v_float32x4 va = cv::v_setall_f32(a);
   const cv::v_float32x4 vb = cv::v_setall_f32(b);
   if (step <= 32767) {
-    const cv::v_int16x8 weights =
-        cv::v_int16x8(1, static_cast<int16_t>(step), 1,
-                      static_cast<int16_t>(step), 1,
-                      static_cast<int16_t>(step), 1,
-                      static_cast<int16_t>(step));
+    const cv::v_int16x8 weights = cv::v_int16x8(
+        1, static_cast<int16_t>(step), 1, static_cast<int16_t>(step), 1,
+        static_cast<int16_t>(step), 1, static_cast<int16_t>(step));
     for (; i + 8 <= kPatternSamples; i += 8) {
       const cv::v_float32x4 px0 = cv::v_load(pattern.x + i);
       const cv::v_float32x4 py0 = cv::v_load(pattern.y + i);
@@ -1033,8 +1025,8 @@ void ComputeOrbDescriptor(const cv::Mat& smoothed, int x, int y,
     const cv::v_uint8x16 f = cv::v_load(first + 16 * j);
     const cv::v_uint8x16 s = cv::v_load(second + 16 * j);
     // first < second exactly when second - first does not saturate to 0.
-    const unsigned bits = static_cast<unsigned>(
-        cv::v_signmask((s - f) != cv::v_setzero_u8()));
+    const unsigned bits =
+        static_cast<unsigned>(cv::v_signmask((s - f) != cv::v_setzero_u8()));
     descriptor[2 * j] = static_cast<uint8_t>(bits & 0xff);
     descriptor[2 * j + 1] = static_cast<uint8_t>(bits >> 8);
   }

@@ -144,8 +144,8 @@ void DetectFastCorners(const cv::Mat& level, const cv::Rect& region,
 // DetectFastCorners runs for its passes. The grown rect must lie inside
 // `level` (CV_8UC1) and threshold in [0, kMaxFastThreshold], else throws
 // CheckError. Replaces *corners. `code` as for ComputeOrbDescriptor.
-void DetectFastOnRect(const cv::Mat& level, const cv::Rect& rect,
-                      int threshold, std::vector<FastCorner>* corners,
+void DetectFastOnRect(const cv::Mat& level, const cv::Rect& rect, int threshold,
+                      std::vector<FastCorner>* corners,
                       SimdCode code = SimdCode::kBest);
 
 // Orientation by intensity centroid: the direction in degrees, [0, 360), of

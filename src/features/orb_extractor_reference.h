@@ -53,12 +53,12 @@ inline std::vector<Corner> Detect(const cv::Mat& level, const cv::Rect& region,
                                   const OrbOptions& options) {
   std::vector<Corner> corners;
   AppendFast(level, region, options.fast_threshold, &corners);
-  const int num_cols = std::max(
-      1, static_cast<int>(std::lround(static_cast<double>(region.width) /
-                                      options.cell_size)));
-  const int num_rows = std::max(
-      1, static_cast<int>(std::lround(static_cast<double>(region.height) /
-                                      options.cell_size)));
+  const int num_cols =
+      std::max(1, static_cast<int>(std::lround(
+                      static_cast<double>(region.width) / options.cell_size)));
+  const int num_rows =
+      std::max(1, static_cast<int>(std::lround(
+                      static_cast<double>(region.height) / options.cell_size)));
   const int cell_w = (region.width + num_cols - 1) / num_cols;
   const int cell_h = (region.height + num_rows - 1) / num_rows;
   const std::vector<Corner> first_pass = corners;
@@ -132,9 +132,10 @@ inline std::vector<Corner> Distribute(const std::vector<Corner>& corners,
     s = std::min(std::max(s, 0), num_strips - 1);
     nodes[s].members.push_back(i);
   }
-  nodes.erase(std::remove_if(nodes.begin(), nodes.end(),
-                             [](const QuadNode& n) { return n.members.empty(); }),
-              nodes.end());
+  nodes.erase(
+      std::remove_if(nodes.begin(), nodes.end(),
+                     [](const QuadNode& n) { return n.members.empty(); }),
+      nodes.end());
   while (static_cast<int>(nodes.size()) < target) {
     std::vector<int> order;
     for (int i = 0; i < static_cast<int>(nodes.size()); ++i) {
@@ -253,9 +254,9 @@ inline void Extract(const OrbExtractor& extractor, const cv::Mat& grey,
     const int x0 = edge, y0 = edge;
     const int x1 = level.cols - edge, y1 = level.rows - edge;
     if (x1 <= x0 || y1 <= y0) break;
-    const std::vector<Corner> kept = Distribute(
-        Detect(level, cv::Rect(x0, y0, x1 - x0, y1 - y0), options), x0, y0,
-        x1, y1, extractor.FeaturesPerLevel()[l]);
+    const std::vector<Corner> kept =
+        Distribute(Detect(level, cv::Rect(x0, y0, x1 - x0, y1 - y0), options),
+                   x0, y0, x1, y1, extractor.FeaturesPerLevel()[l]);
     if (kept.empty()) continue;
     const cv::Mat smoothed = Smooth(level);
     const double ratio_x = static_cast<double>(grey.cols) / level.cols;

@@ -15,8 +15,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "features/features_test_util.h"
-#include "features/orb_extractor_reference.h"
 #include "features/matcher.h"
+#include "features/orb_extractor_reference.h"
 #include "util/check.h"
 #include "test_paths.h"
 
@@ -795,8 +795,8 @@ TEST(OrbExtractorTest, DescriptorEqualsReferenceAtAnyAngleAndStep) {
         uint8_t got[kDescriptorBytes];
         ComputeOrbDescriptor(image, x, y, angle, got, code);
         ASSERT_TRUE(std::equal(got, got + kDescriptorBytes, expected))
-            << "size " << size << " at " << x << ", " << y << " angle "
-            << angle << " code " << static_cast<int>(code);
+            << "size " << size << " at " << x << ", " << y << " angle " << angle
+            << " code " << static_cast<int>(code);
       }
     }
   }
