@@ -26,7 +26,8 @@ struct OrbOptions {
   // Pyramid levels; level l is the input scaled down by scale_factor^l.
   int num_levels = 8;
   double scale_factor = 1.2;
-  // FAST threshold of the pass over the whole level ...
+  // FAST threshold of the pass over the whole level (at most
+  // kMaxFastThreshold) ...
   int fast_threshold = 20;
   // ... and the one tried again in a cell that got no corner from it.
   int min_fast_threshold = 7;
@@ -40,6 +41,9 @@ struct OrbOptions {
 
   bool Check() const;
 };
+
+// Largest FAST threshold (intensity difference of 8-bit pixels).
+constexpr int kMaxFastThreshold = 255;
 
 // Smallest OrbOptions::edge_threshold: the rotated rBRIEF pattern reaches 18
 // pixels from the keypoint.
@@ -104,6 +108,11 @@ class OrbExtractor {
 
 // Lower-level steps of Extract, exposed for tests and tools.
 
+// Which vector code a step below may run: kBest, what Extract runs (AVX2
+// on x86-64 CPUs that have it), or kBaseline, the 128-bit code every build
+// has. The output is the same; tests run both.
+enum class SimdCode { kBest, kBaseline };
+
 // A FAST corner of a pyramid level: integer level position and FAST score.
 struct FastCorner {
   int x = 0;
@@ -129,13 +138,25 @@ void DetectFastCorners(const cv::Mat& level, const cv::Rect& region,
                        const OrbOptions& options,
                        std::vector<FastCorner>* corners);
 
+// cv::FAST (9 of 16, non-maximum suppression) on `rect` grown by its
+// 3-pixel radius, bit for bit (positions, scores as response, order: row-
+// major), with corners on every pixel of `rect` and none outside it; what
+// DetectFastCorners runs for its passes. The grown rect must lie inside
+// `level` (CV_8UC1) and threshold in [0, kMaxFastThreshold], else throws
+// CheckError. Replaces *corners. `code` as for ComputeOrbDescriptor.
+void DetectFastOnRect(const cv::Mat& level, const cv::Rect& rect, int threshold,
+                      std::vector<FastCorner>* corners,
+                      SimdCode code = SimdCode::kBest);
+
 // Orientation by intensity centroid: the direction in degrees, [0, 360), of
 // the vector from (x, y) to the intensity centroid of the circular patch of
 // radius kOrientationPatchRadius around it; angles grow from +x towards +y
 // (image rows go down). (x, y) must lie at least the radius inside `level`
-// (CV_8UC1). `umax` as built by CircularPatchHalfWidths.
+// (CV_8UC1). `umax` as built by CircularPatchHalfWidths. `code` as for
+// ComputeOrbDescriptor.
 float IntensityCentroidAngle(const cv::Mat& level, int x, int y,
-                             const std::vector<int>& umax);
+                             const std::vector<int>& umax,
+                             SimdCode code = SimdCode::kBest);
 
 // Half width of each row of the circular patch of the given radius, rows
 // 0 .. radius, symmetric under swapping rows and columns.
@@ -146,6 +167,7 @@ std::vector<int> CircularPatchHalfWidths(int radius);
 // image already smoothed (ORB: 7x7 Gaussian, sigma 2). (x, y) must lie at
 // least kMinEdgeThreshold - 1 pixels inside `smoothed` (CV_8UC1).
 void ComputeOrbDescriptor(const cv::Mat& smoothed, int x, int y,
-                          float angle_deg, uint8_t* descriptor);
+                          float angle_deg, uint8_t* descriptor,
+                          SimdCode code = SimdCode::kBest);
 
 }  // namespace slamdb

@@ -2,17 +2,21 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <map>
 #include <set>
+#include <string>
 #include <tuple>
 #include <utility>
 
 #include <gtest/gtest.h>
 #include <opencv2/features2d.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "features/features_test_util.h"
 #include "features/matcher.h"
+#include "features/orb_extractor_reference.h"
 #include "util/check.h"
 #include "test_paths.h"
 
@@ -176,6 +180,9 @@ TEST(OrbOptionsTest, DefaultsAreValidAndBadValuesAreNot) {
   options.min_fast_threshold = options.fast_threshold + 1;
   EXPECT_FALSE(options.Check());
   options = OrbOptions();
+  options.fast_threshold = kMaxFastThreshold + 1;
+  EXPECT_FALSE(options.Check());
+  options = OrbOptions();
   options.num_features = 0;
   EXPECT_FALSE(options.Check());
   EXPECT_THROW(OrbExtractor{options}, CheckError);
@@ -243,8 +250,12 @@ TEST(OrbExtractorTest, IntensityCentroidEqualsNaiveSums) {
     const std::vector<int> umax = CircularPatchHalfWidths(radius);
     for (int y = radius; y < image.rows - radius; y += 3) {
       for (int x = radius; x < image.cols - radius; x += 2) {
-        ASSERT_EQ(IntensityCentroidAngle(image, x, y, umax),
-                  NaiveCentroidAngle(image, x, y, umax))
+        const float expected = NaiveCentroidAngle(image, x, y, umax);
+        ASSERT_EQ(IntensityCentroidAngle(image, x, y, umax), expected)
+            << "radius " << radius << " at " << x << ", " << y;
+        ASSERT_EQ(
+            IntensityCentroidAngle(image, x, y, umax, SimdCode::kBaseline),
+            expected)
             << "radius " << radius << " at " << x << ", " << y;
       }
     }
@@ -370,6 +381,93 @@ TEST(OrbExtractorTest, DescriptorsUseOrbSmoothingOnEveryLevel) {
 // cell); any other cell has exactly per-cell FAST's corners at
 // min_fast_threshold. So every cell in which per-cell FAST finds a corner at
 // the low threshold gets one.
+// cv::FAST with non-maximum suppression on `rect` grown by its radius, as
+// (x, y, response) in its order: what DetectFastOnRect must reproduce.
+std::vector<CornerKey> CvFastOnRect(const cv::Mat& level, const cv::Rect& rect,
+                                    int threshold) {
+  const cv::Rect roi(rect.x - 3, rect.y - 3, rect.width + 6, rect.height + 6);
+  std::vector<cv::KeyPoint> found;
+  cv::FAST(level(roi), found, threshold, true);
+  std::vector<CornerKey> corners;
+  for (const cv::KeyPoint& k : found) {
+    corners.emplace_back(static_cast<int>(std::lround(k.pt.x)) + roi.x,
+                         static_cast<int>(std::lround(k.pt.y)) + roi.y,
+                         k.response);
+  }
+  return corners;
+}
+
+TEST(OrbExtractorTest, DetectFastOnRectEqualsCvFast) {
+  std::vector<cv::Mat> images;
+  images.push_back(test::SyntheticTexture(300, 200, 5));
+  // Noise: corners everywhere, all scores, many ties between neighbours.
+  cv::Mat noise(120, 160, CV_8UC1);
+  cv::RNG rng(7);
+  rng.fill(noise, cv::RNG::UNIFORM, 0, 256);
+  images.push_back(noise);
+  cv::Mat binary = noise > 128;  // Only the extreme differences 0 and 255.
+  images.push_back(binary);
+  cv::Mat low_contrast;
+  test::SyntheticTexture(300, 200, 9).convertTo(low_contrast, CV_8U, 0.1, 120);
+  images.push_back(low_contrast);
+  const std::string dir = test::VamrDeskDir();
+  if (!dir.empty()) {
+    for (int frame : {1, 450}) {
+      images.push_back(test::ReadVamrDeskFrame(dir, frame));
+    }
+  }
+  size_t total = 0;
+  for (const cv::Mat& image : images) {
+    ASSERT_FALSE(image.empty());
+    // A view whose step is not its width, too.
+    const cv::Mat view = image(cv::Rect(1, 2, image.cols - 3, image.rows - 2));
+    for (const cv::Mat& level : {image, view}) {
+      std::vector<cv::Rect> rects = {
+          cv::Rect(3, 3, level.cols - 6, level.rows - 6),
+          cv::Rect(19, 19, level.cols - 38, level.rows - 38)};
+      // Small rects of every width around the 16- and 32-pixel blocks.
+      for (int width = 1; width <= 80; ++width) {
+        const int x = 3 + rng.uniform(0, level.cols - 6 - width + 1);
+        const int height = rng.uniform(1, 40);
+        const int y = 3 + rng.uniform(0, level.rows - 6 - height + 1);
+        rects.emplace_back(x, y, width, height);
+      }
+      for (const cv::Rect& rect : rects) {
+        for (int threshold : {0, 1, 7, 20, 60, 254, 255}) {
+          const std::vector<CornerKey> expected =
+              CvFastOnRect(level, rect, threshold);
+          for (SimdCode code : {SimdCode::kBest, SimdCode::kBaseline}) {
+            std::vector<FastCorner> corners;
+            DetectFastOnRect(level, rect, threshold, &corners, code);
+            std::vector<CornerKey> got;
+            for (const FastCorner& c : corners) {
+              got.emplace_back(c.x, c.y, c.response);
+            }
+            ASSERT_EQ(got, expected)
+                << "rect " << rect << " threshold " << threshold << " code "
+                << static_cast<int>(code);
+          }
+          total += expected.size();
+        }
+      }
+    }
+  }
+  EXPECT_GT(total, 10000u);
+  std::vector<FastCorner> corners;
+  const cv::Mat image = images[0];
+  EXPECT_THROW(DetectFastOnRect(image, cv::Rect(2, 3, 10, 10), 20, &corners),
+               CheckError);
+  // cv::FAST is inconsistent above 255 (its vector code truncates the
+  // threshold to 8 bits, its scalar code does not).
+  EXPECT_THROW(DetectFastOnRect(image, cv::Rect(3, 3, 10, 10), 256, &corners),
+               CheckError);
+  EXPECT_THROW(DetectFastOnRect(image, cv::Rect(3, 3, 10, 10), -1, &corners),
+               CheckError);
+  EXPECT_THROW(
+      DetectFastOnRect(image, cv::Rect(3, 3, image.cols - 5, 10), 20, &corners),
+      CheckError);
+}
+
 TEST(OrbExtractorTest, DetectFastCornersMatchesPerCellFast) {
   std::vector<cv::Mat> images;
   // Texture with a low-contrast half, where many cells need the retry.
@@ -673,6 +771,88 @@ TEST(OrbExtractorTest, RealImageCountSpreadAndLevels) {
     }
     EXPECT_GT(max_shift, 10.0);
   }
+}
+
+// ComputeOrbDescriptor equals the one-test-at-a-time reference at any
+// angle, also on an image whose row step does not fit 16 bits (the vector
+// offsets take another path there).
+TEST(OrbExtractorTest, DescriptorEqualsReferenceAtAnyAngleAndStep) {
+  cv::RNG rng(11);
+  for (const cv::Size size : {cv::Size(120, 90), cv::Size(33000, 40)}) {
+    cv::Mat image(size, CV_8UC1);
+    rng.fill(image, cv::RNG::UNIFORM, 0, 256);
+    cv::GaussianBlur(image, image, cv::Size(5, 5), 1.5);
+    for (int i = 0; i < 2000; ++i) {
+      const int x = rng.uniform(kMinEdgeThreshold - 1,
+                                image.cols - kMinEdgeThreshold + 1);
+      const int y = rng.uniform(kMinEdgeThreshold - 1,
+                                image.rows - kMinEdgeThreshold + 1);
+      // Quarter turns and eighths exactly, else anywhere in [0, 360).
+      const float angle = i < 8 ? 45.f * i : rng.uniform(0.f, 360.f);
+      uint8_t expected[kDescriptorBytes];
+      test::reference::Describe(image, x, y, angle, expected);
+      for (SimdCode code : {SimdCode::kBest, SimdCode::kBaseline}) {
+        uint8_t got[kDescriptorBytes];
+        ComputeOrbDescriptor(image, x, y, angle, got, code);
+        ASSERT_TRUE(std::equal(got, got + kDescriptorBytes, expected))
+            << "size " << size << " at " << x << ", " << y << " angle " << angle
+            << " code " << static_cast<int>(code);
+      }
+    }
+  }
+}
+
+// The whole output (keypoints field by field, descriptors byte by byte)
+// equals the plain reference implementation's on real images of both shared
+// sequences and at several feature counts.
+TEST(OrbExtractorTest, RealImagesEqualReferenceImplementation) {
+  struct Sequence {
+    std::string dir;
+    std::vector<std::string> frames;
+  };
+  const std::string root = SLAMDB_SHARED_DATA_DIR;
+  const std::vector<Sequence> sequences = {
+      {root + "/vamr_desk",
+       {"img_0001.jpg", "img_0150.jpg", "img_0300.jpg", "img_0450.jpg",
+        "img_0600.jpg", "img_0736.jpg"}},
+      {root + "/kitti00_200",
+       {"000000.png", "000066.png", "000133.png", "000199.png"}}};
+  int compared = 0;
+  for (const Sequence& sequence : sequences) {
+    std::ifstream probe(sequence.dir + "/camera.yaml");
+    if (!probe.good()) continue;
+    const Camera camera = test::ReadCameraYaml(sequence.dir + "/camera.yaml");
+    for (const std::string& name : sequence.frames) {
+      const cv::Mat image =
+          cv::imread(sequence.dir + "/images/" + name, cv::IMREAD_GRAYSCALE);
+      ASSERT_FALSE(image.empty()) << sequence.dir << "/images/" << name;
+      for (int features : {1500, 400, 5000}) {
+        OrbOptions options;
+        options.num_features = features;
+        const OrbExtractor extractor(options);
+        std::vector<Keypoint> keypoints, expected_keypoints;
+        std::vector<uint8_t> descriptors, expected_descriptors;
+        extractor.Extract(image, camera, &keypoints, &descriptors);
+        test::reference::Extract(extractor, image, camera, &expected_keypoints,
+                                 &expected_descriptors);
+        ASSERT_EQ(keypoints.size(), expected_keypoints.size())
+            << name << " features " << features;
+        for (size_t i = 0; i < keypoints.size(); ++i) {
+          const Keypoint& a = keypoints[i];
+          const Keypoint& b = expected_keypoints[i];
+          ASSERT_TRUE(a.u == b.u && a.v == b.v && a.raw_u == b.raw_u &&
+                      a.raw_v == b.raw_v && a.angle_deg == b.angle_deg &&
+                      a.octave == b.octave)
+              << name << " features " << features << " keypoint " << i;
+        }
+        ASSERT_EQ(descriptors, expected_descriptors)
+            << name << " features " << features;
+        ++compared;
+      }
+    }
+  }
+  if (compared == 0) GTEST_SKIP() << "no shared data at " << root;
+  EXPECT_EQ(compared, 30);
 }
 
 }  // namespace
