@@ -82,6 +82,12 @@ bool ParseVideoFramePath(const std::string& path, std::string* file, int64_t* in
   return true;
 }
 
+bool IsVideoFramePath(const std::string& path) {
+  std::string file;
+  int64_t index = 0;
+  return ParseVideoFramePath(path, &file, &index);
+}
+
 VideoInfo ProbeVideo(const std::string& path) {
   if (!PathExists(path)) throw InputError(path + ": no such file");
   if (!IsRegularFile(path)) throw InputError(path + ": not a file");

@@ -22,6 +22,8 @@ std::string VideoFramePath(const std::string& file, int64_t index);
 // Splits "FILE#N" into FILE and N when FILE has a video extension and N is a
 // decimal number; false for anything else (an image file's path).
 bool ParseVideoFramePath(const std::string& path, std::string* file, int64_t* index);
+// Whether `path` names a video frame ("FILE#N" as above), not an image file.
+bool IsVideoFramePath(const std::string& path);
 
 struct VideoInfo {
   int width = 0;

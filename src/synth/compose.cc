@@ -117,9 +117,7 @@ void WriteFrames(const Dataset& dataset, const std::vector<ComposedFrame>& plan,
     const ComposedFrame& f = plan[k];
     FrameOut& fo = (*frames_out)[k];
     const std::string src = dataset.ImagePath(f.source_index);
-    std::string video_file;
-    int64_t video_index = 0;
-    const bool video = ParseVideoFramePath(src, &video_file, &video_index);
+    const bool video = IsVideoFramePath(src);
     std::string ext = video ? std::string(".png")
                             : ToLower(std::filesystem::path(src).extension().string());
     if (ext.empty()) ext = ".png";

@@ -492,13 +492,6 @@ std::string PerturbReadme(const PerturbOptions& options, int input_frames,
 
 }  // namespace
 
-// A frame of a video ("FILE#N"), not an image file.
-bool IsVideoFrame(const std::string& path) {
-  std::string file;
-  int64_t index = 0;
-  return ParseVideoFramePath(path, &file, &index);
-}
-
 PerturbResult PerturbSequence(const PerturbOptions& options,
                               const ProgressCallback& progress) {
   THROW_CHECK(options.Check());
@@ -567,8 +560,18 @@ PerturbResult PerturbSequence(const PerturbOptions& options,
   FramePerturber perturber(camera, options.seed);
   std::vector<FrameOut> frames_out(plan.size());
   std::vector<StampedPose> gt_out;
+  // The last source frame read, for the output frames that share it (the
+  // rotation frames inserted before a frame, and the frame itself when it
+  // is a video's and has to be decoded too).
   int cached_index = -1;
   cv::Mat cached;
+  auto source_grey = [&](int index) -> const cv::Mat& {
+    if (cached_index != index) {
+      cached = read_grey(index);
+      cached_index = index;
+    }
+    return cached;
+  };
   PerturbResult result;
   result.input_frames = n;
   result.output_frames = static_cast<int>(plan.size());
@@ -577,12 +580,11 @@ PerturbResult PerturbSequence(const PerturbOptions& options,
     FrameOut& fo = frames_out[k];
     const bool inserted = f.spec >= 0 && PerturbKindInserts(specs[f.spec].kind);
     char name[32];
-    if (f.spec < 0 && IsVideoFrame(dataset.ImagePath(f.source_index))) {
+    if (f.spec < 0 && IsVideoFramePath(dataset.ImagePath(f.source_index))) {
       // Untouched video frame: decoded, as a PNG.
       std::snprintf(name, sizeof(name), "images/%06zu.png", k);
       fo.image = name;
-      const cv::Mat grey = read_grey(f.source_index);
-      if (!cv::imwrite(JoinPath(dir, fo.image), grey)) {
+      if (!cv::imwrite(JoinPath(dir, fo.image), source_grey(f.source_index))) {
         throw InputError(JoinPath(options.output_dir, fo.image) + ": cannot write");
       }
     } else if (f.spec < 0) {
@@ -597,12 +599,8 @@ PerturbResult PerturbSequence(const PerturbOptions& options,
       std::filesystem::copy_file(src, JoinPath(dir, fo.image), ec);
       if (ec) throw InputError(src + ": cannot copy: " + ec.message());
     } else {
-      if (cached_index != f.source_index) {
-        cached = read_grey(f.source_index);
-        cached_index = f.source_index;
-      }
       Eigen::Quaterniond src_from_out;
-      const cv::Mat image = perturber.Perturb(specs, f, cached, &src_from_out,
+      const cv::Mat image = perturber.Perturb(specs, f, source_grey(f.source_index), &src_from_out,
                                               &fo.valid_fraction);
       fo.degraded = true;
       ++result.degraded_frames;
