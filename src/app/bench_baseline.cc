@@ -3,22 +3,16 @@
 #include <unistd.h>
 
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <vector>
 
 #include "util/check.h"
+#include "util/output_path.h"
 #include "util/subprocess.h"
 #include "util/yaml.h"
 
 namespace slamdb {
 
 namespace {
-
-std::optional<double> Ratio(std::optional<double> num, std::optional<double> den) {
-  if (!num || !den || !(*den > 0)) return std::nullopt;
-  return *num / *den;
-}
 
 // A number of the summary JSON; nullopt when the key is missing or null.
 std::optional<double> Number(const YamlNode& root, const char* key) {
@@ -28,6 +22,11 @@ std::optional<double> Number(const YamlNode& root, const char* key) {
 }
 
 }  // namespace
+
+std::optional<double> OptionalRatio(std::optional<double> num, std::optional<double> den) {
+  if (!num || !den || !(*den > 0)) return std::nullopt;
+  return *num / *den;
+}
 
 BenchCost CostOfSummary(const RunSummary& s) {
   BenchCost c;
@@ -43,7 +42,7 @@ BenchCost CostOfSummary(const RunSummary& s) {
     c.extract_ms = t.extract_ms / static_cast<double>(t.frames);
     c.db_write_ms = t.db_write_ms / static_cast<double>(t.frames);
   }
-  c.db_write_share = Ratio(c.db_write_ms, c.mean_track_ms);
+  c.db_write_share = OptionalRatio(c.db_write_ms, c.mean_track_ms);
   if (s.write_bytes && s.frames > 0) {
     c.write_kb_per_frame = static_cast<double>(*s.write_bytes) / 1e3 / static_cast<double>(s.frames);
   }
@@ -52,10 +51,7 @@ BenchCost CostOfSummary(const RunSummary& s) {
 }
 
 BenchCost ReadSummaryJsonCost(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot read the summary");
-  const std::string text((std::istreambuf_iterator<char>(in)), {});
-  const YamlNode root = ParseYaml(text, path);  // JSON is YAML.
+  const YamlNode root = ParseYaml(ReadFileToString(path), path);  // JSON is YAML.
   const std::optional<double> frames = Number(root, "frames");
   if (!frames) throw InputError(path + ": no \"frames\" in the summary");
   BenchCost c;
@@ -69,7 +65,7 @@ BenchCost ReadSummaryJsonCost(const std::string& path) {
   // The stage_* fields are already per frame.
   c.extract_ms = Number(root, "stage_extract_ms");
   c.db_write_ms = Number(root, "stage_db_write_ms");
-  c.db_write_share = Ratio(c.db_write_ms, c.mean_track_ms);
+  c.db_write_share = OptionalRatio(c.db_write_ms, c.mean_track_ms);
   if (auto w = Number(root, "write_bytes_per_frame")) c.write_kb_per_frame = *w / 1e3;
   if (auto rss = Number(root, "peak_rss_bytes")) c.peak_rss_mb = *rss / 1e6;
   return c;

@@ -23,6 +23,9 @@ struct BenchCost {
 
 BenchCost CostOfSummary(const RunSummary& s);
 
+// num / den; nullopt when either is missing or den is not positive.
+std::optional<double> OptionalRatio(std::optional<double> num, std::optional<double> den);
+
 // Reads what WriteRunSummaryFields wrote (slamdb_run --summary-json). Throws
 // InputError naming the file when it cannot be read or has no "frames".
 BenchCost ReadSummaryJsonCost(const std::string& path);

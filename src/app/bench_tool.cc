@@ -289,9 +289,6 @@ void PrintCosts(const std::vector<BenchRun>& runs) {
                 FormatOptional("%.1f", c.write_kb_per_frame).c_str(),
                 FormatOptional("%.0f", c.peak_rss_mb).c_str());
   };
-  const auto ratio = [](std::optional<double> a, std::optional<double> b) {
-    return (a && b && *b > 0) ? std::optional<double>(*a / *b) : std::nullopt;
-  };
   for (const BenchRun& r : runs) {
     const BenchCost c = CostOfSummary(r.summary);
     row(r.sequence, r.recovery, "this", c);
@@ -300,12 +297,12 @@ void PrintCosts(const std::vector<BenchRun>& runs) {
     row(r.sequence, r.recovery, "baseline", b);
     std::printf("%-26s %-3s %-9s %6s %7s %7s %8s %7s %8s %8s %7s %7s %9s %7s %7s\n",
                 r.sequence.c_str(), r.recovery ? "on" : "off", "this/base", "", "", "", "", "",
-                FormatOptional("%.2fx", ratio(c.mean_track_ms, b.mean_track_ms)).c_str(),
-                FormatOptional("%.2fx", ratio(c.p95_track_ms, b.p95_track_ms)).c_str(),
-                FormatOptional("%.2fx", ratio(c.extract_ms, b.extract_ms)).c_str(),
-                FormatOptional("%.2fx", ratio(c.db_write_ms, b.db_write_ms)).c_str(), "",
-                FormatOptional("%.2fx", ratio(c.write_kb_per_frame, b.write_kb_per_frame)).c_str(),
-                FormatOptional("%.2fx", ratio(c.peak_rss_mb, b.peak_rss_mb)).c_str());
+                FormatOptional("%.2fx", OptionalRatio(c.mean_track_ms, b.mean_track_ms)).c_str(),
+                FormatOptional("%.2fx", OptionalRatio(c.p95_track_ms, b.p95_track_ms)).c_str(),
+                FormatOptional("%.2fx", OptionalRatio(c.extract_ms, b.extract_ms)).c_str(),
+                FormatOptional("%.2fx", OptionalRatio(c.db_write_ms, b.db_write_ms)).c_str(), "",
+                FormatOptional("%.2fx", OptionalRatio(c.write_kb_per_frame, b.write_kb_per_frame)).c_str(),
+                FormatOptional("%.2fx", OptionalRatio(c.peak_rss_mb, b.peak_rss_mb)).c_str());
   }
 }
 
