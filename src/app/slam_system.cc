@@ -297,7 +297,9 @@ struct SlamSystem::Impl {
 
   void RethrowMapperError() {
     if (mapping) mapping->RethrowError();
-    if (scheduler && scheduler->error()) std::rethrow_exception(scheduler->error());
+    if (scheduler) {
+      if (std::exception_ptr e = scheduler->error()) std::rethrow_exception(e);
+    }
   }
 
   // Blocks until local mapping has applied every proposal sent so far.
