@@ -147,27 +147,6 @@ bool InCellInterior(const cv::Rect& cell, int x, int y) {
          y < cell.y + cell.height - 1;
 }
 
-// Naive orientation: the moments summed pixel by pixel over the patch.
-float NaiveCentroidAngle(const cv::Mat& image, int x, int y,
-                         const std::vector<int>& umax) {
-  const int radius = static_cast<int>(umax.size()) - 1;
-  int64_t m10 = 0, m01 = 0;
-  for (int v = -radius; v <= radius; ++v) {
-    for (int u = -umax[std::abs(v)]; u <= umax[std::abs(v)]; ++u) {
-      const int value = image.at<uint8_t>(y + v, x + u);
-      m10 += u * value;
-      m01 += v * value;
-    }
-  }
-  double angle =
-      std::atan2(static_cast<double>(m01), static_cast<double>(m10)) * 180.0 /
-      CV_PI;
-  if (angle < 0) angle += 360.0;
-  float result = static_cast<float>(angle);
-  if (result >= 360.f) result = 0.f;
-  return result;
-}
-
 TEST(OrbOptionsTest, DefaultsAreValidAndBadValuesAreNot) {
   EXPECT_TRUE(OrbOptions().Check());
   OrbOptions options;
@@ -250,7 +229,8 @@ TEST(OrbExtractorTest, IntensityCentroidEqualsNaiveSums) {
     const std::vector<int> umax = CircularPatchHalfWidths(radius);
     for (int y = radius; y < image.rows - radius; y += 3) {
       for (int x = radius; x < image.cols - radius; x += 2) {
-        const float expected = NaiveCentroidAngle(image, x, y, umax);
+        // The naive sums of the reference (pixel by pixel over the patch).
+        const float expected = test::reference::Angle(image, x, y, umax);
         ASSERT_EQ(IntensityCentroidAngle(image, x, y, umax), expected)
             << "radius " << radius << " at " << x << ", " << y;
         ASSERT_EQ(
