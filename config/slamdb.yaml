@@ -86,11 +86,6 @@ tracking:
   # ... or after more than this many while local mapping is idle (ORB-SLAM:
   # 0; in --sequential mode local mapping is always idle) ...
   keyframe_min_frames: 0
-  # Final poses of tracked non-keyframes follow their reference keyframe,
-  # and culled keyframes the nearest surviving one, through every later
-  # bundle adjustment (ORB-SLAM3's trajectory). Off: tracking-time poses
-  # (measured: better on vamr_desk so far, see tracking/tracker.h).
-  frames_follow_keyframes: false
   # ... when the frame tracks fewer than this share of the reference
   # keyframe's points (ORB-SLAM monocular: 0.9).
   keyframe_ref_ratio: 0.9
@@ -102,6 +97,15 @@ tracking:
   # where a hand moves the board (docs/robustness.md).
   keyframe_min_baseline_depth_ratio: 0.02
   keyframe_weak_ratio: 0.5
+  # Final poses of tracked non-keyframes follow their reference keyframe,
+  # and culled keyframes the nearest surviving one, through every later
+  # bundle adjustment (ORB-SLAM3's trajectory). Off: tracking-time poses
+  # (measured: better on vamr_desk so far, see tracking/tracker.h).
+  frames_follow_keyframes: false
+  # With it off, frames still follow their keyframes' corrections: a loop's pose
+  # graph and the global BA after it (not local BA). A synthetic loop:
+  # docs/place_recognition.md.
+  frames_follow_corrections: true
 
 mapping:
   # Covisible keyframes each new keyframe is triangulated with (ORB-SLAM: 20).

@@ -57,6 +57,7 @@ std::vector<Binding> Bindings(SlamdbConfig* c) {
       {"tracking", "keyframe_max_frames", &c->tracking.keyframes.max_frames},
       {"tracking", "keyframe_min_frames", &c->tracking.keyframes.min_frames},
       {"tracking", "frames_follow_keyframes", &c->tracking.frames_follow_keyframes},
+      {"tracking", "frames_follow_corrections", &c->tracking.frames_follow_corrections},
       {"tracking", "keyframe_ref_ratio", &c->tracking.keyframes.ref_ratio},
       {"tracking", "keyframe_min_baseline_depth_ratio",
        &c->tracking.keyframes.min_baseline_depth_ratio},

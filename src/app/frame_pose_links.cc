@@ -5,11 +5,30 @@
 namespace slamdb {
 
 void FramePoseLinks::SetKeyframePose(frame_t keyframe, map_t map,
-                                     const Rigid3d& cam_from_world) {
+                                     const Rigid3d& cam_from_world, Move move) {
   MutexLock lock(&mutex_);
+  const bool known = keyframes_.count(keyframe) > 0;
   KeyframeEntry& e = keyframes_[keyframe];
   if (map != kInvalidMapId) e.map = map;
+  if (known && !follow_every_move_ && move == Move::kLocal) {
+    Rebase(keyframe, e.cam_from_world, cam_from_world);
+  }
   e.cam_from_world = cam_from_world;
+}
+
+void FramePoseLinks::Rebase(frame_t keyframe, const Rigid3d& before, const Rigid3d& after) {
+  // cam_from_keyframe * before == new_cam_from_keyframe * after.
+  const Rigid3d before_from_after = before * after.Inverse();
+  auto [first, last] = links_by_keyframe_.equal_range(keyframe);
+  for (auto it = first; it != last; ++it) {
+    Rigid3d& link = frames_[it->second].cam_from_keyframe;
+    link = link * before_from_after;
+  }
+  auto [child, end] = children_.equal_range(keyframe);
+  for (; child != end; ++child) {
+    KeyframeEntry& c = keyframes_.at(child->second);
+    if (c.parent == keyframe) c.cam_from_parent = c.cam_from_parent * before_from_after;
+  }
 }
 
 void FramePoseLinks::EraseKeyframe(frame_t keyframe) {
@@ -39,6 +58,7 @@ void FramePoseLinks::EraseKeyframe(frame_t keyframe) {
   if (best == kInvalidFrameId) return;
   e.parent = best;
   e.cam_from_parent = e.cam_from_world * keyframes_.at(best).cam_from_world.Inverse();
+  if (!follow_every_move_) children_.emplace(best, keyframe);
 }
 
 void FramePoseLinks::AddFrameLink(frame_t frame, frame_t keyframe,
@@ -48,6 +68,7 @@ void FramePoseLinks::AddFrameLink(frame_t frame, frame_t keyframe,
     auto it = keyframes_.find(keyframe);
     if (it != keyframes_.end()) map = it->second.map;
   }
+  if (!follow_every_move_) links_by_keyframe_.emplace(keyframe, frames_.size());
   frames_.push_back({frame, keyframe, cam_from_keyframe, map});
 }
 

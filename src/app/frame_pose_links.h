@@ -8,6 +8,14 @@
 // trajectory the same way: each frame relative to its reference keyframe, a
 // culled keyframe relative to its parent).
 //
+// Without follow_every_move only corrections move the linked frames (a
+// loop's pose graph and the global BA after it): a keyframe pose set as a
+// local move re-bases its links, so each frame keeps the pose it had
+// relative to the world until a correction moves the keyframe. Local BA
+// refines keyframes a little and, where the scene moves (vamr_desk's board),
+// deforms the older ones; a correction is a large, consistent move that
+// tracking-time poses would miss.
+//
 // Thread-safe: the tracker, the mapper's deltas and the recovery worker call
 // it from their threads.
 #pragma once
@@ -27,11 +35,19 @@ class FramePoseLinks {
  public:
   // chain_culled_keyframes false: a culled keyframe keeps its last pose
   // (and so do the frames linked to it); nothing is written for it.
-  explicit FramePoseLinks(bool chain_culled_keyframes)
-      : chain_culled_keyframes_(chain_culled_keyframes) {}
+  // follow_every_move false: see above.
+  explicit FramePoseLinks(bool chain_culled_keyframes, bool follow_every_move = true)
+      : chain_culled_keyframes_(chain_culled_keyframes),
+        follow_every_move_(follow_every_move) {}
 
-  // The keyframe's latest pose (a new keyframe, or bundle adjustment).
-  void SetKeyframePose(frame_t keyframe, map_t map, const Rigid3d& cam_from_world);
+  // How a keyframe pose came about.
+  enum class Move {
+    kLocal,       // a new keyframe, local or welding bundle adjustment
+    kCorrection,  // a loop correction and the global BA after it
+  };
+  // The keyframe's latest pose.
+  void SetKeyframePose(frame_t keyframe, map_t map, const Rigid3d& cam_from_world,
+                       Move move = Move::kLocal);
   // The keyframe left its map: it follows the nearest surviving keyframe of
   // that map from now on (and keeps its last pose when there is none, or
   // without chain_culled_keyframes).
@@ -73,11 +89,20 @@ class FramePoseLinks {
 
   // The final pose of a keyframe, through its chain of parents.
   Rigid3d FinalKeyframePose(frame_t keyframe) const REQUIRES(mutex_);
+  // The links to `keyframe` and its culled children keep their poses while
+  // it moves from `before` to `after`.
+  void Rebase(frame_t keyframe, const Rigid3d& before, const Rigid3d& after)
+      REQUIRES(mutex_);
 
   const bool chain_culled_keyframes_;
+  const bool follow_every_move_;
   mutable Mutex mutex_;
   std::map<frame_t, KeyframeEntry> keyframes_ GUARDED_BY(mutex_);
   std::vector<FrameLink> frames_ GUARDED_BY(mutex_);
+  // Without follow_every_move: indices into frames_, and the culled
+  // keyframes whose parent each keyframe is.
+  std::multimap<frame_t, size_t> links_by_keyframe_ GUARDED_BY(mutex_);
+  std::multimap<frame_t, frame_t> children_ GUARDED_BY(mutex_);
 };
 
 }  // namespace slamdb

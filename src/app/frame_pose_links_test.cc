@@ -39,6 +39,38 @@ TEST(FramePoseLinksTest, AFrameFollowsItsKeyframeAfterBundleAdjustment) {
   ExpectPoseNear(*links.KeyframePose(10), moved);
 }
 
+TEST(FramePoseLinksTest, WithoutFollowingEveryMoveFramesFollowOnlyCorrections) {
+  FramePoseLinks links(/*chain_culled_keyframes=*/true, /*follow_every_move=*/false);
+  const Rigid3d kf = Pose(0.1, 0, 0, 0), other = Pose(0.0, 1, 0, 0);
+  const Rigid3d frame = Pose(0.2, 0.1, 0, 0.05), culled = Pose(0.05, 0.9, 0, 0);
+  links.SetKeyframePose(10, 1, kf);
+  links.SetKeyframePose(20, 1, other);
+  links.SetKeyframePose(21, 1, culled);
+  links.AddFrameLink(12, 10, frame * kf.Inverse());
+  links.EraseKeyframe(21);  // Follows keyframe 20 from now on.
+  // Local BA moves both survivors: the frame and the culled keyframe stay.
+  const Rigid3d kf_local = Pose(0.12, 0.05, 0.02, 0), other_local = Pose(0.01, 1.1, 0, 0);
+  links.SetKeyframePose(10, 1, kf_local);
+  links.SetKeyframePose(20, 1, other_local);
+  auto final_poses = Final(links);
+  ExpectPoseNear(final_poses.at(12), frame);
+  ExpectPoseNear(final_poses.at(21), culled);
+  // A loop correction moves them with their keyframes.
+  const Rigid3d kf_corrected = Pose(0.3, 0.4, -0.1, 0.2);
+  const Rigid3d other_corrected = Pose(0.25, 1.3, 0.2, 0.1);
+  links.SetKeyframePose(10, 1, kf_corrected, FramePoseLinks::Move::kCorrection);
+  links.SetKeyframePose(20, 1, other_corrected, FramePoseLinks::Move::kCorrection);
+  final_poses = Final(links);
+  ExpectPoseNear(final_poses.at(12), frame * kf_local.Inverse() * kf_corrected);
+  ExpectPoseNear(final_poses.at(21), culled * other_local.Inverse() * other_corrected);
+  // Following every move (the default), the local move counts too.
+  FramePoseLinks every(/*chain_culled_keyframes=*/true);
+  every.SetKeyframePose(10, 1, kf);
+  every.AddFrameLink(12, 10, frame * kf.Inverse());
+  every.SetKeyframePose(10, 1, kf_local);
+  ExpectPoseNear(Final(every).at(12), frame * kf.Inverse() * kf_local);
+}
+
 TEST(FramePoseLinksTest, CulledKeyframesFollowTheNearestSurvivorOfTheirMap) {
   FramePoseLinks links(/*chain_culled_keyframes=*/true);
   const Rigid3d a = Pose(0.0, 0, 0, 0), b = Pose(0.1, 1, 0, 0), c = Pose(0.2, 2, 0, 0);

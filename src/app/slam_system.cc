@@ -119,7 +119,9 @@ struct SlamSystem::Impl {
         mapper(MapperOptionsOf(config), camera, extractor.ScaleFactors(), &ids),
         writer(db, config.database, /*threaded=*/!options.sequential),
         db_path(db->path()),
-        pose_links(config.tracking.frames_follow_keyframes) {
+        pose_links(/*chain_culled_keyframes=*/config.tracking.frames_follow_keyframes ||
+                       config.tracking.frames_follow_corrections,
+                   /*follow_every_move=*/config.tracking.frames_follow_keyframes) {
     if (options.recovery) {
       recovery.emplace(config.recovery, camera, extractor.ScaleFactors(),
                        MakeWalkTriangulator(camera, extractor.ScaleFactors(),
@@ -368,8 +370,19 @@ struct SlamSystem::Impl {
   // change lands in one transaction) and remembers keyframe poses.
   void ApplyDelta(MapDelta delta) {
     if (delta.empty()) return;
+    // A corrected keyframe's local moves first (followed or not, as set),
+    // then the correction, which its frames always follow.
+    std::map<frame_t, Rigid3d> corrected(delta.corrected_keyframes.begin(),
+                                         delta.corrected_keyframes.end());
     for (const auto& [frame_id, pose] : delta.keyframe_poses) {
-      pose_links.SetKeyframePose(frame_id, delta.map_id, pose);
+      auto before = corrected.find(frame_id);
+      if (before != corrected.end()) {
+        pose_links.SetKeyframePose(frame_id, delta.map_id, before->second);
+        pose_links.SetKeyframePose(frame_id, delta.map_id, pose,
+                                   FramePoseLinks::Move::kCorrection);
+      } else {
+        pose_links.SetKeyframePose(frame_id, delta.map_id, pose);
+      }
     }
     for (frame_t id : delta.erased_keyframes) pose_links.EraseKeyframe(id);
     writer.PushMapDelta(std::move(delta));

@@ -153,6 +153,27 @@ TEST(MapEditor, ErasingTooManyObservationsCullsThePoint) {
   EXPECT_EQ(d.erased_observations.size(), 2u);
 }
 
+TEST(MapEditor, NamesTheKeyframesACorrectionMovedWithTheirPosesBefore) {
+  Map map = TwoKeyframeMap(0);
+  const Rigid3d pose3 = map.keyframe(3).cam_from_world;
+  MapEditor editor(&map, {1.0});
+  Rigid3d local;
+  local.translation = Eigen::Vector3d(1, 0, 0);
+  editor.SetKeyframePose(1, local);  // Local BA, before the correction.
+  EXPECT_TRUE(editor.Finish().corrected_keyframes.empty());
+  editor.BeginCorrection();
+  Rigid3d corrected;
+  corrected.translation = Eigen::Vector3d(0, 0, 2);
+  editor.SetKeyframePose(3, corrected);
+  editor.BeginCorrection();  // A second call does not move the start.
+  editor.SetKeyframePose(3, corrected);
+  const MapDelta d = editor.Finish();
+  ASSERT_EQ(d.keyframe_poses.size(), 2u);
+  ASSERT_EQ(d.corrected_keyframes.size(), 1u);
+  EXPECT_EQ(d.corrected_keyframes[0].first, 3);
+  EXPECT_EQ(d.corrected_keyframes[0].second.translation, pose3.translation);
+}
+
 TEST(MapEditor, KeyframesNewErasedAndMoved) {
   Map map = TwoKeyframeMap(0);
   MapEditor editor(&map, {1.0});

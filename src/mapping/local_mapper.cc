@@ -282,6 +282,7 @@ void LocalMapper::Impl::RecognizePlace(MapEntry& entry, frame_t kf_id, MapEditor
   report.merge = std::move(found.merge);
   report.loop = std::move(found.loop);
   if (report.loop && options.correct_loops) {
+    editor->BeginCorrection();
     report.loop_correction = CorrectLoop(*report.loop, options.loop_correction, editor);
     if (report.loop_correction.corrected && options.fuse_points) {
       report.num_fusions +=

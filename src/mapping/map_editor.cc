@@ -180,6 +180,14 @@ void MapEditor::UpdateNormalAndDepth(point3d_t point_id) {
   map_->UpdateNormalAndDepth(point_id, scale_factors_);
 }
 
+void MapEditor::BeginCorrection() {
+  if (pre_correction_poses_) return;
+  pre_correction_poses_.emplace();
+  for (const auto& [id, kf] : map_->keyframes()) {
+    pre_correction_poses_->emplace(id, kf.cam_from_world);
+  }
+}
+
 MapDelta MapEditor::Finish() const {
   MapDelta delta;
   delta.map_id = map_->id();
@@ -227,8 +235,15 @@ MapDelta MapEditor::Finish() const {
   }
   std::sort(delta.erased_keyframes.begin(), delta.erased_keyframes.end());
   for (frame_t id : posed) {
-    if (map_->HasKeyframe(id)) {
-      delta.keyframe_poses.emplace_back(id, map_->keyframe(id).cam_from_world);
+    if (!map_->HasKeyframe(id)) continue;
+    const Rigid3d& pose = map_->keyframe(id).cam_from_world;
+    delta.keyframe_poses.emplace_back(id, pose);
+    if (!pre_correction_poses_) continue;
+    auto before = pre_correction_poses_->find(id);
+    if (before != pre_correction_poses_->end() &&
+        (before->second.translation != pose.translation ||
+         before->second.rotation.coeffs() != pose.rotation.coeffs())) {
+      delta.corrected_keyframes.emplace_back(id, before->second);
     }
   }
   return delta;

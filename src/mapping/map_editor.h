@@ -13,6 +13,7 @@
 #pragma once
 
 #include <map>
+#include <optional>
 #include <set>
 #include <unordered_map>
 #include <utility>
@@ -66,6 +67,11 @@ class MapEditor {
   void MergePoints(point3d_t from, point3d_t into);
   void SetPointPosition(point3d_t point_id, const Eigen::Vector3d& position);
   void SetKeyframePose(frame_t frame_id, const Rigid3d& cam_from_world);
+  // What moves keyframes from here on is a correction (a loop's pose graph,
+  // the global BA after it): the delta names every keyframe it moved with
+  // its pose before (MapDelta::corrected_keyframes). Only the first call of
+  // an edit counts.
+  void BeginCorrection();
   void UpdateDescriptor(point3d_t point_id);
   void UpdateNormalAndDepth(point3d_t point_id);
 
@@ -88,7 +94,8 @@ class MapEditor {
   //   are gone now, including those of culled points and erased keyframes.
   // - new_keyframes / erased_keyframes (a keyframe added and erased within
   //   the edit is in neither); keyframe_poses: the final pose of every live
-  //   keyframe added or moved.
+  //   keyframe added or moved; corrected_keyframes: those of them a
+  //   correction moved, with their poses when it began.
   // The lists are disjoint, so they can be applied in any order, except
   // that a point must be upserted before observations naming it are added.
   MapDelta Finish() const;
@@ -111,6 +118,8 @@ class MapEditor {
   std::vector<frame_t> erased_keyframes_;
   std::set<frame_t> moved_keyframes_;
   std::vector<std::pair<point3d_t, point3d_t>> merges_;
+  // Every keyframe's pose when BeginCorrection was called.
+  std::optional<std::map<frame_t, Rigid3d>> pre_correction_poses_;
 };
 
 }  // namespace slamdb

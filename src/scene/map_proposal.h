@@ -89,6 +89,9 @@ struct MapDelta {
   std::vector<frame_t> new_keyframes;
   std::vector<frame_t> erased_keyframes;
   std::vector<std::pair<frame_t, Rigid3d>> keyframe_poses;
+  // Of those, the keyframes a correction (loop, global BA) moved, with
+  // their poses before it (local BA of the same keyframe came first).
+  std::vector<std::pair<frame_t, Rigid3d>> corrected_keyframes;
 
   bool empty() const {
     return upserted_points.empty() && culled_points.empty() &&

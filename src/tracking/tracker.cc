@@ -622,7 +622,7 @@ void Tracker::Impl::DecideKeyframe(const TrackedFrame& frame,
     idle.mapping_idle = true;
     out->keyframe_deferred = NeedNewKeyframe(idle, options.keyframes);
   }
-  if (!need && options.frames_follow_keyframes) {
+  if (!need && (options.frames_follow_keyframes || options.frames_follow_corrections)) {
     // Its final pose follows this keyframe's (app's FramePoseLinks); a
     // keyframe the map does not hold yet cannot be followed: the best one.
     record.reference_keyframe_id =

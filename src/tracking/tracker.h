@@ -142,6 +142,13 @@ struct TrackerOptions {
   // moved by hand, deforms the early keyframes; kitti00_200 unchanged
   // (1.052 m either way).
   bool frames_follow_keyframes = false;
+  // Without frames_follow_keyframes: the same links, but frames follow only
+  // corrections of their keyframes (a loop's pose graph, the global BA
+  // after it; app's FramePoseLinks), not local BA. Measured on the 1,500-
+  // frame synthetic loop (docs/place_recognition.md): ATE of the tracked
+  // frames 0.88 cm on, 2.33 cm off (0.82 cm following every move); on
+  // vamr_desk (no loop) nothing changes.
+  bool frames_follow_corrections = true;
 
   bool Check() const;
 };
