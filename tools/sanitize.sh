@@ -38,7 +38,18 @@ if [ "$PART" = all ] || [ "$PART" = asan ]; then
   long+='|MapReuseTest\.LocalizesALaterStretchInTheMapOfAnEarlierRun'
   long+='|CrashTest\.ResumedRunMatchesAnUninterruptedOne'
   long+='|ColmapCheckToolTest\.(KittiPrefix|VamrPrefix).*'
-  long+='|CalibrateToolTest\.(KittiCameraRefinedOnTheFirstHalfHoldsOnTheSecond|WrongCameraIsRefinedToTheRenderedOne))$'
+  long+='|CalibrateToolTest\.(KittiCameraRefinedOnTheFirstHalfHoldsOnTheSecond|WrongCameraIsRefinedToTheRenderedOne)'
+  # Also left out: tests whose code another test kept here runs under ASan
+  # too (in parentheses), and the runs of colmap and chromium, which are
+  # not instrumented (433 of the 1,300 s of ASan ctest here).
+  long+='|VideoTest\.AVideoWithoutCalibrationGetsARunAReportAndAColmapExport'  # (AVideoOfARealSequence...)
+  long+='|FisheyeTest\.ARealSequenceSeenThroughAFisheyeTracksAsTheOriginal'  # (camera, scene tests)
+  long+='|ReportToolTest\.ABReportOfARotatedSampleHasEvalsFiguresAndRendersInChromium'  # (ABReportOfAnOccluded...)
+  long+='|RunToolTest\.RecoveryPoliciesInThreadedMode'  # (the TSan run below, threaded with recovery keyframes)
+  long+='|RunToolTest\.NovelRecoveredFramesBecomeKeyframesWhenAsked'  # (RecoverToolMakesKeyframesWhenAsked)
+  long+='|PlaceRecognitionRealTest\.NeighbouringViewsOfVamrDeskAreRecognized'  # (...OfKittiAreRecognized)
+  long+='|SynthToolsTest\.SynthWritesASequenceThatOpenDatasetReadsBack'  # (PerturbedSynthGroundTruth...)
+  long+='|ExportColmapTest\.SampleRunRoundTripsThroughColmap)$'  # (the export's unit tests)
   if [ "${SLAMDB_ASAN_ALL:-0}" = 1 ]; then long='^$'; fi
   ctest --test-dir build-asan --output-on-failure -j2 --timeout 1800 -E "$long"
   echo "asan+ubsan: the test suite passed"
