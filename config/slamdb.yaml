@@ -175,3 +175,9 @@ recovery:
   triangulate_points: true
   keyframe_ref_ratio: 0.9
   keyframe_min_gap: 5
+  # Nor does a degraded frame (fewer keypoints than this share of
+  # features.num_features: blurred, dark), nor one that moved less than this
+  # share of its points' median depth from its best keyframe (as
+  # tracking.keyframe_min_baseline_depth_ratio).
+  keyframe_min_keypoint_share: 0.8
+  keyframe_min_baseline_depth_ratio: 0.02

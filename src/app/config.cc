@@ -84,6 +84,9 @@ std::vector<Binding> Bindings(SlamdbConfig* c) {
       {"recovery", "triangulate_points", &c->recovery.triangulate_points},
       {"recovery", "keyframe_ref_ratio", &c->recovery.keyframe_ref_ratio},
       {"recovery", "keyframe_min_gap", &c->recovery.keyframe_min_gap},
+      {"recovery", "keyframe_min_keypoint_share", &c->recovery.keyframe_min_keypoint_share},
+      {"recovery", "keyframe_min_baseline_depth_ratio",
+       &c->recovery.keyframe_min_baseline_depth_ratio},
   };
 }
 
@@ -172,6 +175,12 @@ void ApplyConfigYaml(const std::string& text, const std::string& source,
                      ": database: invalid values (max_queue_jobs, batch_frames "
                      "and batch_ms must be positive)");
   }
+}
+
+RecoveryOptions RecoveryOptionsOf(const SlamdbConfig& config) {
+  RecoveryOptions options = config.recovery;
+  options.expected_keypoints = config.features.num_features;
+  return options;
 }
 
 SlamdbConfig LoadConfig(const std::string& path) {

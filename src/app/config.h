@@ -29,6 +29,10 @@ struct SlamdbConfig {
   bool detect_loops = true;
 };
 
+// config.recovery with what it takes from the other sections (the
+// extractor's keypoint budget).
+RecoveryOptions RecoveryOptionsOf(const SlamdbConfig& config);
+
 // The defaults, overridden by the keys in `path`. Throws InputError naming
 // the file (and line) for unreadable files, unknown keys, bad values and
 // values that fail the Options' Check().

@@ -124,7 +124,7 @@ int RunSlamdbRecover(int argc, char** argv) {
     const std::vector<double> scales = PyramidScaleFactors(
         config.features.num_levels, config.features.scale_factor);
     const RecoveryWorker worker(
-        config.recovery, cameras.front().second, scales,
+        RecoveryOptionsOf(config), cameras.front().second, scales,
         MakeWalkTriangulator(cameras.front().second, scales, config.mapping));
     // Local mapping for the keyframes from recovery, with ids after the
     // database's.

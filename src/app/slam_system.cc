@@ -123,7 +123,7 @@ struct SlamSystem::Impl {
                        config.tracking.frames_follow_corrections,
                    /*follow_every_move=*/config.tracking.frames_follow_keyframes) {
     if (options.recovery) {
-      recovery.emplace(config.recovery, camera, extractor.ScaleFactors(),
+      recovery.emplace(RecoveryOptionsOf(config), camera, extractor.ScaleFactors(),
                        MakeWalkTriangulator(camera, extractor.ScaleFactors(),
                                             config.mapping));
     }

@@ -9,5 +9,5 @@ target_include_directories(slamdb_recovery PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(slamdb_recovery PUBLIC slamdb_estimators slamdb_db slamdb_scene slamdb_features)
 
 slamdb_add_test(recovery_test
-  SOURCES frame_registration_test.cc
+  SOURCES frame_registration_test.cc recovery_worker_test.cc
   LIBS slamdb_recovery)

@@ -130,10 +130,31 @@ void AddStepTimes(const FrameRegistrationResult& r, FrameRecovery* out) {
 
 }  // namespace
 
+bool IsNovelRecoveredFrame(const RecoveryOptions& options, const Map& map,
+                           const NovelFrameQuery& frame) {
+  if (frame.best_keyframe == kInvalidFrameId || !map.HasKeyframe(frame.best_keyframe) ||
+      GapToNearestKeyframe(map, frame.frame_id) < options.keyframe_min_gap) {
+    return false;
+  }
+  if (static_cast<double>(frame.num_keypoints) <
+      options.keyframe_min_keypoint_share * options.expected_keypoints) {
+    return false;
+  }
+  const Keyframe& best = map.keyframe(frame.best_keyframe);
+  if (frame.num_inliers >=
+      options.keyframe_ref_ratio * TrackedPointsOf(map, best, options.keyframe_min_observations)) {
+    return false;
+  }
+  return options.keyframe_min_baseline_depth_ratio <= 0 ||
+         BaselineDepthRatio(map, frame.cam_from_world, frame.point_ids, best) >=
+             options.keyframe_min_baseline_depth_ratio;
+}
+
 bool RecoveryOptions::Check() const {
   return registration.Check() && max_consecutive_failures >= 1 &&
          keyframe_ref_ratio > 0 && keyframe_min_gap >= 1 &&
-         keyframe_min_observations >= 1;
+         keyframe_min_observations >= 1 && keyframe_min_keypoint_share >= 0 &&
+         expected_keypoints >= 0 && keyframe_min_baseline_depth_ratio >= 0;
 }
 
 void WriteFrameRecovery(const FrameRecovery& f, map_t map_id, Database* db) {
@@ -322,13 +343,15 @@ RecoveryReport RecoveryWorker::Recover(const RecoveryTrigger& trigger,
           report.num_walk_points += n;
           out.triangulate_ms += triangulation.ElapsedMs();
         }
-        if (options_.insert_keyframes && r.best_keyframe != kInvalidFrameId &&
-            GapToNearestKeyframe(*map, id) >= options_.keyframe_min_gap) {
-          const int reference_points =
-              TrackedPointsOf(*map, map->keyframe(r.best_keyframe),
-                              options_.keyframe_min_observations);
-          out.is_keyframe = r.num_inliers < options_.keyframe_ref_ratio *
-                                                reference_points;
+        if (options_.insert_keyframes) {
+          NovelFrameQuery query;
+          query.frame_id = id;
+          query.num_keypoints = features->size();
+          query.num_inliers = r.num_inliers;
+          query.best_keyframe = r.best_keyframe;
+          query.cam_from_world = r.cam_from_world;
+          for (const PointMatch& m : out.point_matches) query.point_ids.push_back(m.point_id);
+          out.is_keyframe = IsNovelRecoveredFrame(options_, *map, query);
         }
       } else {
         out.reason = r.reason;

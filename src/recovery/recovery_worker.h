@@ -74,6 +74,15 @@ struct RecoveryOptions {
   bool insert_keyframes = false;
   double keyframe_ref_ratio = 0.9;
   int keyframe_min_gap = 5;
+  // Nor does a degraded frame (blurred, dark: fewer keypoints than this
+  // share of expected_keypoints, the extractor's budget; 0: any), whose
+  // points would be poorly placed, or one that moved less than this share
+  // of its points' median depth from its best keyframe (as tracking's
+  // keyframes, tracking.keyframe_min_baseline_depth_ratio; 0: any): it
+  // adds nothing local BA can triangulate.
+  double keyframe_min_keypoint_share = 0.8;
+  int expected_keypoints = 0;
+  double keyframe_min_baseline_depth_ratio = 0.02;
   // Points of the best keyframe counted for the ratio: those with at least
   // this many observations (ORB-SLAM's nMinObs).
   int keyframe_min_observations = 2;
@@ -82,6 +91,21 @@ struct RecoveryOptions {
 
   bool Check() const;
 };
+
+// A recovered frame, as the keyframe decision sees it.
+struct NovelFrameQuery {
+  frame_t frame_id = kInvalidFrameId;
+  size_t num_keypoints = 0;
+  int num_inliers = 0;
+  frame_t best_keyframe = kInvalidFrameId;  // Of the registration.
+  Rigid3d cam_from_world;
+  std::vector<point3d_t> point_ids;  // Its inlier map points.
+};
+
+// Whether the recovered frame is a keyframe the map lacks (options'
+// keyframe_* fields; insert_keyframes is the caller's).
+bool IsNovelRecoveredFrame(const RecoveryOptions& options, const Map& map,
+                           const NovelFrameQuery& frame);
 
 struct RecoveryTrigger {
   EventType cause = EventType::kInit;  // kInit, kReinit or kRelocalization.

@@ -179,4 +179,14 @@ class Map {
   std::vector<MergedMap> merged_maps_;
 };
 
+// How far the camera of `frame_from_world` is from `reference`'s centre,
+// as a share of the median depth (in that camera) of its matched points
+// `point_ids` (kInvalidPoint3dId and points not in `map` skipped); infinity
+// without a point in front. Tracking's keyframe decision
+// (KeyframeDecisionInput::baseline_depth_ratio) and the recovery worker's
+// keyframes use it.
+double BaselineDepthRatio(const Map& map, const Rigid3d& frame_from_world,
+                          const std::vector<point3d_t>& point_ids,
+                          const Keyframe& reference);
+
 }  // namespace slamdb

@@ -1,7 +1,6 @@
 #include "tracking/keyframe_decision.h"
 
 #include <algorithm>
-#include <limits>
 
 #include "util/check.h"
 
@@ -46,23 +45,6 @@ int CountTrackedPoints(const Map& map, const Keyframe& keyframe,
     n += obs >= min_observations;
   }
   return n;
-}
-
-double BaselineDepthRatio(const Map& map, const Rigid3d& frame_from_world,
-                          const std::vector<point3d_t>& point_ids,
-                          const Keyframe& reference) {
-  std::vector<double> depths;
-  for (point3d_t id : point_ids) {
-    if (id == kInvalidPoint3dId || !map.HasPoint(id)) continue;
-    depths.push_back((frame_from_world * map.point(id).position).z());
-  }
-  if (depths.empty()) return std::numeric_limits<double>::infinity();
-  const size_t mid = depths.size() / 2;
-  std::nth_element(depths.begin(), depths.begin() + mid, depths.end());
-  if (!(depths[mid] > 0)) return std::numeric_limits<double>::infinity();
-  const Eigen::Vector3d center =
-      frame_from_world.rotation.conjugate() * -frame_from_world.translation;
-  return (center - reference.Center()).norm() / depths[mid];
 }
 
 }  // namespace slamdb

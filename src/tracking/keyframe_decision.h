@@ -81,11 +81,4 @@ bool NeedNewKeyframe(const KeyframeDecisionInput& input,
 int CountTrackedPoints(const Map& map, const Keyframe& keyframe,
                        int min_observations, int extra_observations = 0);
 
-// KeyframeDecisionInput::baseline_depth_ratio of `frame_from_world` with its
-// matched points `point_ids` (kInvalidPoint3dId and points not in `map`
-// skipped) against `reference`.
-double BaselineDepthRatio(const Map& map, const Rigid3d& frame_from_world,
-                          const std::vector<point3d_t>& point_ids,
-                          const Keyframe& reference);
-
 }  // namespace slamdb
