@@ -163,10 +163,9 @@ recovery:
   max_consecutive_failures: 30
   # Novel recovered frames become keyframes: they see less than
   # keyframe_ref_ratio of their best keyframe's points and lie at least
-  # keyframe_min_gap frames from every keyframe. Off: so far they made
-  # forward tracking worse in some runs (see the recovery issue's note);
-  # without them forward tracking is identical to --no-recovery.
-  insert_keyframes: false
+  # keyframe_min_gap frames from every keyframe (and below). Off: forward
+  # tracking is identical to --no-recovery (docs/robustness.md has both).
+  insert_keyframes: true
   # A frame that cannot be registered against its neighbour's points is
   # tried again with new points triangulated between the neighbour and a
   # recovered frame up to three frames after it (local mapping's tests);

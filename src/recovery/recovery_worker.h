@@ -63,15 +63,13 @@ struct RecoveryOptions {
   int max_consecutive_failures = 30;
   // Also try frames an earlier run marked unrecoverable (slamdb_recover).
   bool retry_unrecoverable = false;
-  // Keyframes from recovered frames (see above). Off by default: on
-  // vamr_desk and its perturbations they change the rest of the run
-  // (keyframes, culling) enough to lower forward tracking in some cases,
-  // and forward tracking must not get worse. recovery_bench.sh --config
-  // with this on (2026-12-18): blur online TCR 0.889 vs 0.940 without
-  // recovery, ATE 2.25 vs 2.15 cm with pure rotation, 2.26 vs 2.23 cm dark;
-  // lower ATE on the other four cases.
-  // Without them, forward tracking is bit-identical to --no-recovery.
-  bool insert_keyframes = false;
+  // Keyframes from recovered frames (see above). On vamr_desk's seven
+  // recovery cases (tools/recovery_bench.sh, 2026-12-24) they lower the ATE
+  // of frames 0-389 or leave it within 0.2 mm, and on the synthetic loop
+  // they take the frames before the initialization from 12.7 to 0.8 cm
+  // (docs/robustness.md). Off: forward tracking is bit-identical to
+  // --no-recovery.
+  bool insert_keyframes = true;
   double keyframe_ref_ratio = 0.9;
   int keyframe_min_gap = 5;
   // Nor does a degraded frame (blurred, dark: fewer keypoints than this
