@@ -176,6 +176,8 @@ struct Database::Statements {
         delete_observation(db, path,
                            "DELETE FROM observations WHERE point_id = ?1 AND "
                            "frame_id = ?2"),
+        delete_observations_of_frame(db, path,
+                                     "DELETE FROM observations WHERE frame_id = ?1"),
         insert_event(db, path,
                      "INSERT INTO events (run_id, type, frame_id, map_id, "
                      "detail) VALUES (?1, ?2, ?3, ?4, ?5)"),
@@ -291,6 +293,7 @@ struct Database::Statements {
   Statement upsert_point;
   Statement insert_observation;
   Statement delete_observation;
+  Statement delete_observations_of_frame;
   Statement insert_event;
   Statement insert_merge;
   Statement select_merged_away;
@@ -325,7 +328,8 @@ struct Database::Statements {
             &insert_features, &insert_matches, &insert_point_matches, &update_recovered,
             &update_tracked, &replace_matches, &update_point_matches, &mark_point_culled,
             &update_unrecoverable, &update_pose, &update_keyframe, &update_matched_points,
-            &upsert_point, &insert_observation, &delete_observation, &insert_event,
+            &upsert_point, &insert_observation, &delete_observation,
+            &delete_observations_of_frame, &insert_event,
             &insert_merge, &select_merged_away, &select_frames_of_map, &update_merged_frame,
             &select_point_positions_of_map, &update_merged_point, &select_run, &finish_run,
             &select_cameras, &select_maps, &select_frames, &select_frame,
@@ -825,6 +829,13 @@ void Database::DeleteObservation(point3d_t point_id, frame_t frame_id) {
   ScopedReset reset(&s);
   s.BindInt64(1, point_id);
   s.BindInt64(2, frame_id);
+  s.Run();
+}
+
+void Database::DeleteObservationsOfFrame(frame_t frame_id) {
+  Statement& s = stmts_->delete_observations_of_frame;
+  ScopedReset reset(&s);
+  s.BindInt64(1, frame_id);
   s.Run();
 }
 

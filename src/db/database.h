@@ -188,6 +188,8 @@ class Database {
   void MarkPointCulled(point3d_t point_id);
   void WriteObservations(const std::vector<Observation>& observations);
   void DeleteObservation(point3d_t point_id, frame_t frame_id);
+  // Every observation by `frame_id` (a culled keyframe's), in one statement.
+  void DeleteObservationsOfFrame(frame_t frame_id);
   void WriteEvent(const EventRecord& event, int64_t run_id = kCurrentRun);
   // Records a merge (a map_merges row) and moves every frames and map_points
   // row of from_map_id (lost frames and culled points too) into into_map_id:

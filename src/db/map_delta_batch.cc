@@ -1,5 +1,6 @@
 #include "db/map_delta_batch.h"
 
+#include <set>
 #include <vector>
 
 namespace slamdb {
@@ -43,14 +44,29 @@ void MapDeltaBatch::Write(Database* db) const {
       culled.push_back(id);
     }
   }
+  // Keyframes erased in the batch lose all their observations (MapEditor's
+  // EraseKeyframe erases each, so the batch names every one the database
+  // holds): one statement each instead of one per observation. A keyframe
+  // that observes a point again after it was erased (not made by MapEditor)
+  // keeps the row deletes.
+  std::set<frame_t> erased_frames;
+  for (const auto& [id, is_keyframe] : keyframe_flags_) {
+    if (!is_keyframe) erased_frames.insert(id);
+  }
   std::vector<Observation> added;
   for (const auto& [key, keypoint] : observations_) {
-    if (keypoint >= 0) added.push_back({key.first, key.second, keypoint});
+    if (keypoint >= 0) {
+      added.push_back({key.first, key.second, keypoint});
+      erased_frames.erase(key.second);
+    }
   }
   db->WriteObservations(added);
   for (const auto& [key, keypoint] : observations_) {
-    if (keypoint < 0) db->DeleteObservation(key.first, key.second);
+    if (keypoint < 0 && !erased_frames.count(key.second)) {
+      db->DeleteObservation(key.first, key.second);
+    }
   }
+  for (frame_t id : erased_frames) db->DeleteObservationsOfFrame(id);
   for (point3d_t id : culled) db->MarkPointCulled(id);
   for (const auto& [id, is_keyframe] : keyframe_flags_) db->UpdateKeyframeFlag(id, is_keyframe);
   for (const auto& [id, pose] : keyframe_poses_) db->UpdateFramePose(id, pose);

@@ -4,7 +4,11 @@
 // batch not at all. Writing the folded change leaves the tables as writing
 // the deltas one after another would (Database::WriteMapPoint and the other
 // calls of app's WriteMapDelta): per key the last change wins; a point culled
-// after it was upserted is upserted with culled = 1.
+// after it was upserted is upserted with culled = 1. One difference: a
+// keyframe erased in the batch loses every observation row it has, by one
+// statement, where the deltas delete the rows they name; the two agree
+// because MapEditor names every observation of an erased keyframe and the
+// database holds the map's observations (deltas are its only writer).
 //
 // Thread safety: none; the DatabaseWriter's applying thread owns it.
 #pragma once
@@ -25,10 +29,11 @@ class MapDeltaBatch {
   bool empty() const;
   int num_deltas() const { return num_deltas_; }
 
-  // Writes the net change: points, added observations, erased observations,
-  // culled points, keyframe flags, keyframe poses (in this order, each by id;
-  // a point is written before observations naming it). Runs several
-  // statements: call it inside a transaction.
+  // Writes the net change: points, added observations, erased observations
+  // (those of erased keyframes by frame), culled points, keyframe flags,
+  // keyframe poses (in this order, each by id; a point is written before
+  // observations naming it). Runs several statements: call it inside a
+  // transaction.
   void Write(Database* db) const;
 
  private:

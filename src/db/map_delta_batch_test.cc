@@ -1,5 +1,6 @@
 #include "db/map_delta_batch.h"
 
+#include <algorithm>
 #include <random>
 #include <set>
 
@@ -62,18 +63,37 @@ class DeltaGenerator {
       live_.insert(id);
       existed_.insert(id);
     }
+    // An erased keyframe loses all its observations (MapEditor::EraseKeyframe)
+    // and gains none in the same delta.
+    const frame_t kf = Uniform(kFrames);
+    const bool erase_kf = Uniform(2) == 0;
     std::set<std::pair<point3d_t, frame_t>> keys;
     for (int i = 0; i < 15; ++i) {
       const std::pair<point3d_t, frame_t> key{Uniform(kPoints), Uniform(kFrames)};
-      if (!existed_.count(key.first) || !keys.insert(key).second) continue;
+      if (!existed_.count(key.first) || (erase_kf && key.second == kf) ||
+          !keys.insert(key).second) {
+        continue;
+      }
       if (Uniform(3) == 0) {
         d.erased_observations.push_back(key);
+        observed_.erase(key);
       } else {
         d.added_observations.push_back({key.first, key.second, Uniform(40)});
+        observed_.insert(key);
       }
     }
-    const frame_t kf = Uniform(kFrames);
-    (Uniform(2) ? d.new_keyframes : d.erased_keyframes).push_back(kf);
+    if (erase_kf) {
+      for (auto it = observed_.begin(); it != observed_.end();) {
+        if (it->second == kf) {
+          d.erased_observations.push_back(*it);
+          it = observed_.erase(it);
+        } else {
+          ++it;
+        }
+      }
+      std::sort(d.erased_observations.begin(), d.erased_observations.end());
+    }
+    (erase_kf ? d.erased_keyframes : d.new_keyframes).push_back(kf);
     d.keyframe_poses.emplace_back(Uniform(kFrames), test::MakePose(Uniform(10)));
     return d;
   }
@@ -83,6 +103,7 @@ class DeltaGenerator {
   std::mt19937 rng_;
   std::set<point3d_t> live_;
   std::set<point3d_t> existed_;  // Rows exist (culled points keep theirs).
+  std::set<std::pair<point3d_t, frame_t>> observed_;  // Observation rows.
 };
 
 // The delta calls of app's WriteMapDelta, one delta at a time.
@@ -149,6 +170,51 @@ TEST(MapDeltaBatch, APointMovedByEveryDeltaIsWrittenOnce) {
   EXPECT_EQ(db.ReadMapPoints()[0].position.x(), 4);
   ASSERT_EQ(db.ReadObservations().size(), 1u);
   EXPECT_EQ(db.ReadObservations()[0].keypoint_idx, 4);
+}
+
+int64_t Executions(const Database& db, const std::string& sql_prefix) {
+  for (const StatementProfile& p : db.StatementProfiles()) {
+    if (p.sql.rfind(sql_prefix, 0) == 0) return p.executions;
+  }
+  return 0;
+}
+
+TEST(MapDeltaBatch, AnErasedKeyframeLosesItsObservationsInOneStatement) {
+  Database db(":memory:", Database::Mode::kCreate);
+  WriteParents(&db);
+  MapDelta made;
+  for (point3d_t id = 0; id < 10; ++id) {
+    MapPointRecord p;
+    p.point_id = id;
+    p.map_id = 0;
+    made.upserted_points.push_back(p);
+    made.added_observations.push_back({id, 2, static_cast<int32_t>(id)});
+    made.added_observations.push_back({id, 3, static_cast<int32_t>(id)});
+  }
+  made.new_keyframes = {2, 3};
+  MapDeltaBatch first;
+  first.Add(made);
+  first.Write(&db);
+  ASSERT_EQ(db.ReadObservationsOfFrame(2).size(), 10u);
+
+  // Keyframe 2 erased: its observations, one of which an earlier delta of
+  // the batch moved, and an observation of keyframe 3.
+  MapDeltaBatch second;
+  MapDelta moved;
+  moved.added_observations.push_back({4, 2, 20});
+  second.Add(moved);
+  MapDelta erased;
+  for (point3d_t id = 0; id < 10; ++id) erased.erased_observations.emplace_back(id, 2);
+  erased.erased_observations.emplace_back(5, 3);
+  erased.erased_keyframes = {2};
+  second.Add(erased);
+  const int64_t row_deletes = Executions(db, "DELETE FROM observations WHERE point_id");
+  second.Write(&db);
+  EXPECT_EQ(Executions(db, "DELETE FROM observations WHERE frame_id"), 1);
+  EXPECT_EQ(Executions(db, "DELETE FROM observations WHERE point_id") - row_deletes, 1);
+  EXPECT_TRUE(db.ReadObservationsOfFrame(2).empty());
+  EXPECT_EQ(db.ReadObservationsOfFrame(3).size(), 9u);
+  EXPECT_FALSE(db.ReadFrameRow(2)->is_keyframe);
 }
 
 // Through the writer on a real file, threaded and sequential: deltas between
