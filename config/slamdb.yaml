@@ -30,6 +30,12 @@ database:
   # ... or when the open batch is this old (milliseconds), whichever is first.
   # A crash loses at most the uncommitted batch.
   batch_ms: 200
+  # A map point that bundle adjustment moved by at most this much (map units;
+  # the first map has median depth 1) from its written position is written
+  # later (with the next larger move, event, flush or the end of the run), so
+  # a crash leaves every point within this of its latest position. 0 writes
+  # every move.
+  point_move_threshold: 0.01
 
 tracking:
   # A frame is tracked when local-map tracking keeps at least this many

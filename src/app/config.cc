@@ -33,6 +33,7 @@ std::vector<Binding> Bindings(SlamdbConfig* c) {
       {"database", "max_queue_jobs", &c->database.max_queue_jobs},
       {"database", "batch_frames", &c->database.batch_frames},
       {"database", "batch_ms", &c->database.batch_ms},
+      {"database", "point_move_threshold", &c->database.point_move_threshold},
       {"tracking", "min_inliers", &c->tracking.min_inliers},
       {"tracking", "min_inliers_after_relocalization",
        &c->tracking.min_inliers_after_relocalization},
@@ -169,7 +170,7 @@ void ApplyConfigYaml(const std::string& text, const std::string& source,
   if (!config->database.Check()) {
     throw InputError(source +
                      ": database: invalid values (max_queue_jobs, batch_frames "
-                     "and batch_ms must be positive)");
+                     "and batch_ms must be positive, point_move_threshold not negative)");
   }
 }
 

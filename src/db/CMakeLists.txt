@@ -30,6 +30,7 @@ add_library(slamdb_db
   database.cc
   database_writer.cc
   map_delta_batch.cc
+  point_move_filter.cc
   sqlite_util.cc
   ${SLAMDB_SCHEMA_CC}
   ${SLAMDB_COLMAP_SQL_CC}
@@ -39,5 +40,5 @@ target_link_libraries(slamdb_db PUBLIC slamdb_scene SQLite::SQLite3 Threads::Thr
 
 slamdb_add_test(db_test
   SOURCES blob_test.cc colmap_database_test.cc database_test.cc database_writer_test.cc
-          map_delta_batch_test.cc
+          map_delta_batch_test.cc point_move_filter_test.cc
   LIBS slamdb_db)

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "db/map_delta_batch.h"
+#include "db/point_move_filter.h"
 #include "db/sqlite_util.h"
 #include "util/check.h"
 #include "util/job_queue.h"
@@ -33,7 +34,8 @@ struct DatabaseWriter::Impl {
       : db(database),
         options(writer_options),
         threaded(is_threaded),
-        queue(static_cast<size_t>(writer_options.max_queue_jobs)) {}
+        queue(static_cast<size_t>(writer_options.max_queue_jobs)),
+        point_filter(writer_options.point_move_threshold) {}
 
   // The writer thread: applies jobs in order, commits full or old batches.
   void Run() {
@@ -71,19 +73,24 @@ struct DatabaseWriter::Impl {
     const double cpu_start_ms = ThreadCpuMs();
     try {
       if (item->flushed) {
+        WritePendingDeltas();  // Only in an open batch: deltas open one.
+        if (point_filter.has_deferred()) {
+          OpenBatch();
+          WriteDeferredPoints();
+        }
         CommitBatch();
       } else {
-        if (!batch) {
-          batch.emplace(db);
-          batch_frames = 0;
-          batch_age.Restart();
-        }
+        OpenBatch();
         if (item->delta) {
           pending_deltas.Add(*item->delta);
         } else {
           // Frame rows commute with the pending deltas (they name frames
-          // written before them); every other job sees them written.
-          if (!item->is_frame) WritePendingDeltas();
+          // written before them); every other job sees them written, with
+          // the deferred point positions (a merge moves the points).
+          if (!item->is_frame) {
+            WritePendingDeltas();
+            WriteDeferredPoints();
+          }
           RunJob(std::move(item->job));
         }
         if (item->is_frame) ++batch_frames;
@@ -117,12 +124,32 @@ struct DatabaseWriter::Impl {
     batch_jobs.push_back(std::move(job));
   }
 
-  // The map deltas folded so far, written as one job.
+  void OpenBatch() {
+    if (batch) return;
+    batch.emplace(db);
+    batch_frames = 0;
+    batch_age.Restart();
+  }
+
+  // The map deltas folded so far, without the point moves the filter
+  // defers, written as one job. (The filter decides here, once: the job
+  // captures what it writes, so a replay writes the same.)
   void WritePendingDeltas() {
     if (pending_deltas.empty()) return;
-    auto folded = std::make_shared<const MapDeltaBatch>(std::move(pending_deltas));
+    auto folded = std::make_shared<MapDeltaBatch>(std::move(pending_deltas));
     pending_deltas = MapDeltaBatch();
-    RunJob([folded](Database& db) { folded->Write(&db); });
+    folded->DeferPointMoves(&point_filter);
+    std::shared_ptr<const MapDeltaBatch> job_batch = std::move(folded);
+    RunJob([job_batch](Database& db) { job_batch->Write(&db); });
+  }
+
+  // The deferred point positions, written as one job.
+  void WriteDeferredPoints() {
+    if (!point_filter.has_deferred()) return;
+    auto points = std::make_shared<const std::vector<MapPointRecord>>(point_filter.TakeDeferred());
+    RunJob([points](Database& db) {
+      for (const MapPointRecord& p : *points) db.WriteMapPoint(p);
+    });
   }
 
   // Rolls back the open batch and commits the jobs it had applied again.
@@ -255,6 +282,7 @@ struct DatabaseWriter::Impl {
   std::optional<Database::Transaction> batch;  // The open batch, if any.
   std::vector<Job> batch_jobs;                  // The jobs applied in it.
   MapDeltaBatch pending_deltas;                 // Its deltas not yet written.
+  PointMoveFilter point_filter;                 // Point moves written later.
   int batch_frames = 0;                         // Frame jobs in it.
   Timer batch_age;                              // Since it was opened.
 

@@ -40,8 +40,13 @@ struct DatabaseWriterOptions {
   int max_queue_jobs = 256;  // Push blocks when this many jobs are waiting.
   int batch_frames = 10;     // Commit after this many frame jobs ...
   double batch_ms = 200;     // ... or when the open batch is this old.
+  // A map point moved by bundle adjustment, and by no more than this (map
+  // units; the first map has median depth 1) from the position last written,
+  // is written later (PointMoveFilter); 0 writes every move.
+  double point_move_threshold = 0.01;
   bool Check() const {
-    return max_queue_jobs > 0 && batch_frames > 0 && batch_ms > 0;
+    return max_queue_jobs > 0 && batch_frames > 0 && batch_ms > 0 &&
+           point_move_threshold >= 0;
   }
 };
 
@@ -66,10 +71,15 @@ class DatabaseWriter {
   // A change of local mapping. The deltas of a batch are folded into one
   // (MapDeltaBatch: a point moved by several bundle adjustments is written
   // once) and written before the next job that is not a frame, or before the
-  // batch commits; the committed tables are those of writing each delta in
+  // batch commits. Small moves of points are deferred (PointMoveFilter,
+  // options.point_move_threshold): a commit leaves every point within the
+  // threshold of its latest position, and the deferred positions are written
+  // before every job that is not a frame or a delta, and by Flush and Close;
+  // from then on the committed tables are those of writing each delta in
   // turn. An empty delta is dropped.
   void PushMapDelta(MapDelta delta);
-  // Blocks until every job pushed so far is committed.
+  // Blocks until every job pushed so far is committed (deferred point
+  // positions too).
   void Flush();
   // Flush, then stop the thread. Further pushes are errors (CheckError).
   void Close();

@@ -35,6 +35,24 @@ void MapDeltaBatch::Add(const MapDelta& delta) {
 
 bool MapDeltaBatch::empty() const { return num_deltas_ == 0; }
 
+void MapDeltaBatch::DeferPointMoves(PointMoveFilter* filter) {
+  for (auto it = points_.begin(); it != points_.end();) {
+    PointChange& c = it->second;
+    if (c.upsert) {
+      if (filter->Defer(*c.upsert)) {
+        it = points_.erase(it);
+        continue;
+      }
+    } else if (c.culled) {
+      if (std::optional<MapPointRecord> upsert = filter->TakeCulled(it->first)) {
+        c.upsert = std::move(upsert);
+        c.culled = false;
+      }
+    }
+    ++it;
+  }
+}
+
 void MapDeltaBatch::Write(Database* db) const {
   std::vector<point3d_t> culled;
   for (const auto& [id, c] : points_) {

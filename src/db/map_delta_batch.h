@@ -18,6 +18,7 @@
 #include <utility>
 
 #include "db/database.h"
+#include "db/point_move_filter.h"
 #include "scene/map_proposal.h"
 
 namespace slamdb {
@@ -28,6 +29,11 @@ class MapDeltaBatch {
   void Add(const MapDelta& delta);
   bool empty() const;
   int num_deltas() const { return num_deltas_; }
+
+  // Leaves out the point upserts `filter` defers and turns the culls of
+  // deferred points into upserts of their latest records (culled); call it
+  // once, right before Write.
+  void DeferPointMoves(PointMoveFilter* filter);
 
   // Writes the net change: points, added observations, erased observations
   // (those of erased keyframes by frame), culled points, keyframe flags,
