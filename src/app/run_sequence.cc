@@ -250,6 +250,10 @@ void PrintDatabaseProfile(const Database& db, const StageTimes& stages) {
               total_ms / frames, stages.db_write_ms / frames, stages.db_write_cpu_ms / frames,
               static_cast<long long>(db.PagesWritten()),
               db.PagesWritten() * page_kb / frames, page_kb * 1e3);
+  if (stages.db_checkpoints > 0) {
+    std::printf("  WAL checkpoints on their own thread: %lld, %.3f ms per frame\n",
+                static_cast<long long>(stages.db_checkpoints), stages.db_checkpoint_ms / frames);
+  }
 }
 
 }  // namespace

@@ -599,6 +599,8 @@ struct SlamSystem::Impl {
     StageTimes t = times;
     t.db_write_ms = writer.busy_ms();
     t.db_write_cpu_ms = writer.busy_cpu_ms();
+    t.db_checkpoints = writer.checkpoints();
+    t.db_checkpoint_ms = writer.checkpoint_ms();
     return t;
   }
 

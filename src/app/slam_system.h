@@ -106,6 +106,10 @@ struct StageTimes {
   // and its CPU time in it.
   double db_write_ms = 0;
   double db_write_cpu_ms = 0;
+  // Threaded: the writer's WAL checkpoints on their own thread (not in
+  // db_write_ms).
+  int64_t db_checkpoints = 0;
+  double db_checkpoint_ms = 0;
 };
 
 // Frames processed so far by status, and the map the tracker is in

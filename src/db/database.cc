@@ -474,7 +474,9 @@ void Database::SetWritePragmas() {
   // map pages every batch rewrites are copied into the file once per
   // checkpoint, and there are fewer fsyncs. vamr_desk --sequential:
   // write_bytes 540 -> 417 KB/frame, COMMIT 1.9 -> 1.4 ms/frame.
-  ExecuteSql(db_, path_, "PRAGMA wal_autocheckpoint = 10000");
+  const std::string autocheckpoint =
+      "PRAGMA wal_autocheckpoint = " + std::to_string(kWalCheckpointPages);
+  ExecuteSql(db_, path_, autocheckpoint.c_str());
 }
 
 void Database::CreateSchemaFile(const std::string& path) {
@@ -1279,6 +1281,35 @@ void Database::FinishWriting() {
   // Checkpoints the WAL into the file and removes the -wal and -shm files;
   // needs every other connection closed.
   ExecuteSql(db_, path_, "PRAGMA journal_mode = DELETE");
+}
+
+void Database::SetWalCommitHook(std::function<void(int)> on_commit) {
+  if (path_ == ":memory:") return;
+  wal_commit_hook_ = std::move(on_commit);
+  if (wal_commit_hook_) {
+    // Replaces the auto-checkpoint, which is a WAL hook too.
+    sqlite3_wal_hook(
+        db_,
+        [](void* hook, sqlite3*, const char*, int pages) {
+          (*static_cast<std::function<void(int)>*>(hook))(pages);
+          return SQLITE_OK;
+        },
+        &wal_commit_hook_);
+  } else {
+    CheckSqlite(sqlite3_wal_autocheckpoint(db_, kWalCheckpointPages), db_, path_,
+                "wal_autocheckpoint");
+  }
+}
+
+bool Database::CheckpointPassive() {
+  int wal_pages = 0;
+  int copied = 0;
+  const int rc = sqlite3_wal_checkpoint_v2(db_, "main", SQLITE_CHECKPOINT_PASSIVE,
+                                           &wal_pages, &copied);
+  // SQLITE_BUSY: another checkpoint is running; this one is not needed.
+  if (rc == SQLITE_BUSY) return true;
+  CheckSqlite(rc, db_, path_, "wal_checkpoint(PASSIVE)");
+  return wal_pages >= 0;
 }
 
 std::vector<StatementProfile> Database::StatementProfiles() const {

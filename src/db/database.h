@@ -11,7 +11,8 @@
 //   InputError naming the file: there is no silent migration.
 // - Connections use WAL with synchronous=NORMAL and foreign keys on; a
 //   writing connection checkpoints every 10,000 WAL pages (the -wal file
-//   grows to about 40 MB while it writes; FinishWriting folds it in).
+//   grows to about 40 MB while it writes; FinishWriting folds it in), or
+//   leaves that to another connection (SetWalCommitHook).
 // - Every SQLite error becomes an InputError (user-caused: bad/locked file) or
 //   a CheckError (API misuse), whose message names the file and the statement.
 // - All values go through bound parameters; statements are prepared once per
@@ -25,6 +26,7 @@
 // read while the writer writes).
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -247,6 +249,19 @@ class Database {
   // leaves no -wal / -shm files behind. No other connection may be open.
   void FinishWriting();
 
+  // WAL checkpoints by another connection (the DatabaseWriter's checkpoint
+  // thread). SetWalCommitHook: this connection stops checkpointing at its
+  // commits and calls `on_commit(pages)` after each, with the pages the WAL
+  // then holds; an empty function gives the commits their checkpoints back
+  // (every kWalCheckpointPages). The hook runs on the committing thread,
+  // inside Commit, and must not use the connection. No-op for ":memory:".
+  // CheckpointPassive: copies the committed WAL pages into the file without
+  // waiting for (or blocking) a writer on another connection; false when
+  // the database is not in WAL mode.
+  static constexpr int kWalCheckpointPages = 10000;
+  void SetWalCommitHook(std::function<void(int)> on_commit);
+  bool CheckpointPassive();
+
   // Benchmarks: the statements of this connection that ran, most time
   // first; and the pages it wrote (to the WAL, or to the file without one;
   // SQLITE_DBSTATUS_CACHE_WRITE) and their size in bytes.
@@ -273,6 +288,7 @@ class Database {
   sqlite3* db_ = nullptr;
   struct Statements;
   std::unique_ptr<Statements> stmts_;  // Prepared statements, reused.
+  std::function<void(int)> wal_commit_hook_;  // SetWalCommitHook.
 };
 
 // The schema SQL compiled into the binary from schema/slamdb.sql.

@@ -175,6 +175,62 @@ struct DatabaseWriter::Impl {
     batch_frames = 0;
   }
 
+  // Threaded mode, file database: WAL checkpoints run on a thread of their
+  // own with their own connection, so the writer's commits only append to
+  // the WAL (a checkpoint at commit cost the writer a copy of 10,000 pages
+  // and two fsyncs every ~180 frames: vamr_desk 0.6 of its 1.0 ms/frame in
+  // COMMIT). PASSIVE checkpoints never block the writer; the next
+  // transaction after a complete one restarts the WAL.
+  void StartCheckpoints() {
+    if (db->path() == ":memory:") return;
+    checkpoint_db = std::make_unique<Database>(db->path(), Database::Mode::kReadWrite);
+    db->SetWalCommitHook([this](int pages) {
+      if (pages < Database::kWalCheckpointPages) return;
+      MutexLock lock(&checkpoint_mutex);
+      checkpoint_wanted = true;
+      checkpoint_cv.Signal();
+    });
+    checkpoint_thread = std::thread([this] { RunCheckpoints(); });
+  }
+
+  void RunCheckpoints() {
+    while (true) {
+      {
+        MutexLock lock(&checkpoint_mutex);
+        while (!checkpoint_wanted && !checkpoint_stop) checkpoint_cv.Wait(&checkpoint_mutex);
+        if (checkpoint_stop) return;
+        checkpoint_wanted = false;
+      }
+      Timer timer;
+      try {
+        checkpoint_db->CheckpointPassive();
+      } catch (...) {
+        MutexLock lock(&checkpoint_mutex);
+        checkpoint_error = std::current_exception();
+        return;
+      }
+      checkpoints.fetch_add(1);
+      checkpoint_ms.store(checkpoint_ms.load() + timer.ElapsedMs());
+    }
+  }
+
+  // After the writer thread ended: joins the checkpoint thread, closes its
+  // connection and gives the writer's connection its checkpoints back.
+  // Throws the checkpoint thread's error, if any.
+  void StopCheckpoints() {
+    if (!checkpoint_thread.joinable()) return;
+    {
+      MutexLock lock(&checkpoint_mutex);
+      checkpoint_stop = true;
+      checkpoint_cv.Signal();
+    }
+    checkpoint_thread.join();
+    checkpoint_db.reset();
+    db->SetWalCommitHook(nullptr);
+    MutexLock lock(&checkpoint_mutex);
+    if (checkpoint_error) std::rethrow_exception(checkpoint_error);
+  }
+
   // Threaded mode: a new frame waits while batch_frames frames are pushed
   // but not committed, so a crash loses at most that many.
   void WaitForRoom() {
@@ -268,6 +324,11 @@ struct DatabaseWriter::Impl {
       queue.Stop();
       if (thread.joinable()) thread.join();
     }
+    try {
+      StopCheckpoints();
+    } catch (...) {
+      if (!flush_error) flush_error = std::current_exception();
+    }
     if (flush_error) std::rethrow_exception(flush_error);
     ThrowIfFailed();
   }
@@ -302,6 +363,17 @@ struct DatabaseWriter::Impl {
   std::atomic<int64_t> commits{0};
   std::atomic<double> busy_ms{0};
   std::atomic<double> busy_cpu_ms{0};
+
+  // The checkpoint thread (threaded mode) and its connection.
+  std::unique_ptr<Database> checkpoint_db;
+  std::thread checkpoint_thread;
+  Mutex checkpoint_mutex;
+  CondVar checkpoint_cv;
+  bool checkpoint_wanted GUARDED_BY(checkpoint_mutex) = false;
+  bool checkpoint_stop GUARDED_BY(checkpoint_mutex) = false;
+  std::exception_ptr checkpoint_error GUARDED_BY(checkpoint_mutex);
+  std::atomic<int64_t> checkpoints{0};
+  std::atomic<double> checkpoint_ms{0};  // Written by the checkpoint thread.
 };
 
 DatabaseWriter::DatabaseWriter(Database* db, const DatabaseWriterOptions& options,
@@ -311,7 +383,10 @@ DatabaseWriter::DatabaseWriter(Database* db, const DatabaseWriterOptions& option
   THROW_CHECK_MSG(sqlite3_db_readonly(db->handle(), "main") == 0,
                   db->path() << " is read-only");
   impl_ = std::make_unique<Impl>(db, options, threaded);
-  if (threaded) impl_->thread = std::thread([this] { impl_->Run(); });
+  if (threaded) {
+    impl_->StartCheckpoints();
+    impl_->thread = std::thread([this] { impl_->Run(); });
+  }
 }
 
 DatabaseWriter::~DatabaseWriter() {
@@ -355,5 +430,9 @@ int64_t DatabaseWriter::commits() const { return impl_->commits.load(); }
 double DatabaseWriter::busy_ms() const { return impl_->busy_ms.load(); }
 
 double DatabaseWriter::busy_cpu_ms() const { return impl_->busy_cpu_ms.load(); }
+
+int64_t DatabaseWriter::checkpoints() const { return impl_->checkpoints.load(); }
+
+double DatabaseWriter::checkpoint_ms() const { return impl_->checkpoint_ms.load(); }
 
 }  // namespace slamdb

@@ -9,6 +9,11 @@
 // batch_frames frames, and none committed more than batch_ms before it
 // unless the writer was busy with one job for longer.
 //
+// Threaded mode on a file: WAL checkpoints run on a second thread with its
+// own connection (PASSIVE, every Database::kWalCheckpointPages WAL pages),
+// not inside the writer's commits; Close joins it and gives the connection
+// its own checkpoints back.
+//
 // Sequential mode (threaded = false) applies each job on the caller's thread
 // with the same batching by frames; the age limit is not used, so commit
 // boundaries (and commits()) are deterministic.
@@ -91,6 +96,10 @@ class DatabaseWriter {
   int64_t commits() const;
   double busy_ms() const;
   double busy_cpu_ms() const;
+  // Threaded mode: the WAL checkpoints of the checkpoint thread, and their
+  // wall time (not in busy_ms).
+  int64_t checkpoints() const;
+  double checkpoint_ms() const;
 
  private:
   struct Impl;

@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <filesystem>
 #include <stdexcept>
 #include <thread>
 
@@ -83,6 +84,36 @@ TEST(DatabaseWriter, ThreadedAndSequentialWriteIdenticalDatabases) {
   // 5 batches of 10 frames, then the closing event in a batch of its own.
   EXPECT_EQ(sequential_commits, 6);
   EXPECT_EQ(threaded_commits, 6);
+}
+
+// Threaded on a file: the checkpoint thread copies the WAL into the file
+// while the writer still writes (the writer's commits do not), and after
+// Close the connection checkpoints at its commits again.
+TEST(DatabaseWriter, ThreadedCheckpointsOnAThreadOfItsOwn) {
+  TempPath tmp("checkpoints");
+  Database db(tmp.path(), Database::Mode::kCreate);
+  const std::string wal = tmp.path() + "-wal";
+  DatabaseWriterOptions options;
+  options.batch_frames = 10;
+  {
+    DatabaseWriter writer(&db, options, /*threaded=*/true);
+    PushParents(&writer);
+    // 1,500 keypoints: 84 KB of features a frame, 10,000 pages in ~480 frames.
+    frame_t f = 0;
+    for (; f < 700; ++f) writer.PushFrame(MakeFrameRecord(f, FrameStatus::kTracked, 1500));
+    writer.Flush();
+    for (int i = 0; i < 200 && writer.checkpoints() == 0; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    EXPECT_GE(writer.checkpoints(), 1);
+    // The checkpoint copied the pages into the file: it is much larger than
+    // the schema alone while the writer is open.
+    EXPECT_GT(std::filesystem::file_size(tmp.path()), 30u << 20);
+    writer.Close();
+    EXPECT_EQ(writer.frames_written(), 700);
+  }
+  EXPECT_EQ(db.IntegrityCheck(), "ok");
+  EXPECT_EQ(db.ReadFrames().size(), 700u);
 }
 
 TEST(DatabaseWriter, SequentialCommitsEveryBatchFrames) {
