@@ -90,6 +90,38 @@ int64_t OptionalId(const Statement& s, int col, int64_t invalid) {
   return s.IsNull(col) ? invalid : s.ColumnInt64(col);
 }
 
+// Rows per statement of the multi-row writes (WriteObservations,
+// WriteMapPoints): one statement step per row cost more than the row.
+constexpr int kRowsPerInsert = 32;
+
+// "(?1, ?2, ?3), (?4, ?5, ?6), ..." : `rows` groups of `columns` parameters.
+std::string ValuesList(int rows, int columns) {
+  std::string values;
+  for (int r = 0; r < rows; ++r) {
+    values += r ? ", (" : "(";
+    for (int c = 0; c < columns; ++c) {
+      values += (c ? ", ?" : "?") + std::to_string(r * columns + c + 1);
+    }
+    values += ")";
+  }
+  return values;
+}
+
+std::string UpsertPointsSql(int rows) {
+  return "INSERT INTO map_points (point_id, map_id, x, y, z, origin, created_frame_id, "
+         "descriptor, culled) VALUES " +
+         ValuesList(rows, 9) +
+         " ON CONFLICT (point_id) DO UPDATE SET map_id = excluded.map_id, x = excluded.x, "
+         "y = excluded.y, z = excluded.z, origin = excluded.origin, created_frame_id = "
+         "excluded.created_frame_id, descriptor = excluded.descriptor, culled = "
+         "excluded.culled";
+}
+
+std::string InsertObservationsSql(int rows) {
+  return "INSERT OR REPLACE INTO observations (point_id, frame_id, keypoint_idx) VALUES " +
+         ValuesList(rows, 3);
+}
+
 }  // namespace
 
 // All statements of a connection, prepared once when it is opened.
@@ -161,18 +193,10 @@ struct Database::Statements {
         update_matched_points(db, path,
                               "UPDATE frames SET num_matched_points = ?2 "
                               "WHERE frame_id = ?1"),
-        upsert_point(
-            db, path,
-            "INSERT INTO map_points (point_id, map_id, x, y, z, origin, "
-            "created_frame_id, descriptor, culled) VALUES (?1, ?2, ?3, ?4, "
-            "?5, ?6, ?7, ?8, ?9) ON CONFLICT (point_id) DO UPDATE SET map_id "
-            "= excluded.map_id, x = excluded.x, y = excluded.y, z = "
-            "excluded.z, origin = excluded.origin, created_frame_id = "
-            "excluded.created_frame_id, descriptor = excluded.descriptor, "
-            "culled = excluded.culled"),
-        insert_observation(db, path,
-                           "INSERT OR REPLACE INTO observations (point_id, "
-                           "frame_id, keypoint_idx) VALUES (?1, ?2, ?3)"),
+        upsert_point(db, path, UpsertPointsSql(1).c_str()),
+        upsert_points(db, path, UpsertPointsSql(kRowsPerInsert).c_str()),
+        insert_observation(db, path, InsertObservationsSql(1).c_str()),
+        insert_observations(db, path, InsertObservationsSql(kRowsPerInsert).c_str()),
         delete_observation(db, path,
                            "DELETE FROM observations WHERE point_id = ?1 AND "
                            "frame_id = ?2"),
@@ -291,7 +315,9 @@ struct Database::Statements {
   Statement update_keyframe;
   Statement update_matched_points;
   Statement upsert_point;
+  Statement upsert_points;  // kRowsPerInsert rows.
   Statement insert_observation;
+  Statement insert_observations;  // kRowsPerInsert rows.
   Statement delete_observation;
   Statement delete_observations_of_frame;
   Statement insert_event;
@@ -328,7 +354,8 @@ struct Database::Statements {
             &insert_features, &insert_matches, &insert_point_matches, &update_recovered,
             &update_tracked, &replace_matches, &update_point_matches, &mark_point_culled,
             &update_unrecoverable, &update_pose, &update_keyframe, &update_matched_points,
-            &upsert_point, &insert_observation, &delete_observation,
+            &upsert_point, &upsert_points, &insert_observation, &insert_observations,
+            &delete_observation,
             &delete_observations_of_frame, &insert_event,
             &insert_merge, &select_merged_away, &select_frames_of_map, &update_merged_frame,
             &select_point_positions_of_map, &update_merged_point, &select_run, &finish_run,
@@ -800,30 +827,62 @@ void Database::UpdateKeyframeFlag(frame_t frame_id, bool is_keyframe) {
                   "frame " << frame_id << " is not in " << path_);
 }
 
+namespace {
+
+// Binds the 9 columns of UpsertPointsSql's row `row`.
+void BindPoint(Statement* s, int row, const MapPointRecord& point) {
+  const int first = row * 9 + 1;
+  s->BindInt64(first, point.point_id);
+  s->BindInt64(first + 1, point.map_id);
+  s->BindDouble(first + 2, point.position.x());
+  s->BindDouble(first + 3, point.position.y());
+  s->BindDouble(first + 4, point.position.z());
+  s->BindText(first + 5, ToString(point.origin));
+  s->BindInt64(first + 6, point.created_frame_id);
+  s->BindBlob(first + 7, point.descriptor.data(), point.descriptor.size());
+  s->BindInt64(first + 8, point.culled ? 1 : 0);
+}
+
+void BindObservation(Statement* s, int row, const Observation& o) {
+  const int first = row * 3 + 1;
+  s->BindInt64(first, o.point_id);
+  s->BindInt64(first + 1, o.frame_id);
+  s->BindInt64(first + 2, o.keypoint_idx);
+}
+
+// Writes `rows` in order: kRowsPerInsert at a time through `many`, the
+// rest one at a time through `one`.
+template <typename Row, typename BindRow>
+void WriteRows(const std::vector<Row>& rows, Statement* many, Statement* one, BindRow bind) {
+  size_t i = 0;
+  for (; i + kRowsPerInsert <= rows.size(); i += kRowsPerInsert) {
+    ScopedReset reset(many);
+    for (int r = 0; r < kRowsPerInsert; ++r) bind(many, r, rows[i + r]);
+    many->Run();
+  }
+  for (; i < rows.size(); ++i) {
+    ScopedReset reset(one);
+    bind(one, 0, rows[i]);
+    one->Run();
+  }
+}
+
+}  // namespace
+
 void Database::WriteMapPoint(const MapPointRecord& point) {
   Statement& s = stmts_->upsert_point;
   ScopedReset reset(&s);
-  s.BindInt64(1, point.point_id);
-  s.BindInt64(2, point.map_id);
-  s.BindDouble(3, point.position.x());
-  s.BindDouble(4, point.position.y());
-  s.BindDouble(5, point.position.z());
-  s.BindText(6, ToString(point.origin));
-  s.BindInt64(7, point.created_frame_id);
-  s.BindBlob(8, point.descriptor.data(), point.descriptor.size());
-  s.BindInt64(9, point.culled ? 1 : 0);
+  BindPoint(&s, 0, point);
   s.Run();
 }
 
+void Database::WriteMapPoints(const std::vector<MapPointRecord>& points) {
+  WriteRows(points, &stmts_->upsert_points, &stmts_->upsert_point, BindPoint);
+}
+
 void Database::WriteObservations(const std::vector<Observation>& observations) {
-  Statement& s = stmts_->insert_observation;
-  for (const Observation& o : observations) {
-    ScopedReset reset(&s);
-    s.BindInt64(1, o.point_id);
-    s.BindInt64(2, o.frame_id);
-    s.BindInt64(3, o.keypoint_idx);
-    s.Run();
-  }
+  WriteRows(observations, &stmts_->insert_observations, &stmts_->insert_observation,
+            BindObservation);
 }
 
 void Database::DeleteObservation(point3d_t point_id, frame_t frame_id) {

@@ -186,6 +186,9 @@ class Database {
   void UpdateKeyframeFlag(frame_t frame_id, bool is_keyframe);
   // Insert or replace (positions change after bundle adjustment).
   void WriteMapPoint(const MapPointRecord& point);
+  // WriteMapPoint of each, in order, 32 rows per statement (as
+  // WriteObservations).
+  void WriteMapPoints(const std::vector<MapPointRecord>& points);
   // Marks a point removed from the map (its row and observations stay).
   void MarkPointCulled(point3d_t point_id);
   void WriteObservations(const std::vector<Observation>& observations);

@@ -2,6 +2,7 @@
 
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <regex>
 
 #include <gmock/gmock.h>
@@ -296,6 +297,69 @@ TEST(Database, UpdatesOfTheLedger) {
   db.UpdateFrameRecovered(3, 0, recovered_pose, 9, false);
   EXPECT_EQ(db.ReadFrameRow(3)->status, FrameStatus::kRecovered);
   EXPECT_EQ(db.ReadFrameRow(3)->lost_reason, FailureReason::kTrackingFailed);
+}
+
+// 70 rows: two statements of 32 rows and 6 of one, the same rows as 70
+// single writes, a later row of a key replacing an earlier one.
+TEST(Database, ManyPointsAndObservationsAreWrittenSeveralRowsAStatement) {
+  Database db(":memory:", Database::Mode::kCreate);
+  WriteParents(&db);
+  db.WriteFrame(MakeFrameRecord(0, FrameStatus::kTracked));
+  db.WriteFrame(MakeFrameRecord(1, FrameStatus::kTracked));
+  std::vector<MapPointRecord> points;
+  std::vector<Observation> observations;
+  for (int i = 0; i < 70; ++i) {
+    MapPointRecord p;
+    p.point_id = 100 + i;
+    p.map_id = i % 2;
+    p.position = Eigen::Vector3d(i, -0.5 * i, 2);
+    p.origin = i % 3 ? PointOrigin::kTracking : PointOrigin::kRecovery;
+    p.created_frame_id = i % 2;
+    p.descriptor[i % kDescriptorBytes] = static_cast<uint8_t>(i);
+    p.culled = i % 5 == 0;
+    points.push_back(p);
+    observations.push_back({100 + i, i % 2, i});
+  }
+  points[40] = points[3];  // Point 103 again, moved.
+  points[40].position.x() = 42;
+  observations[40] = {103, 0, 99};
+  db.WriteMapPoints(points);
+  db.WriteObservations(observations);
+
+  std::map<point3d_t, MapPointRecord> expected_points;
+  for (const MapPointRecord& p : points) expected_points[p.point_id] = p;
+  const std::vector<MapPointRecord> read = db.ReadMapPoints();
+  ASSERT_EQ(read.size(), expected_points.size());
+  for (const MapPointRecord& p : read) {
+    const MapPointRecord& e = expected_points.at(p.point_id);
+    EXPECT_EQ(p.map_id, e.map_id);
+    EXPECT_EQ(p.position, e.position);
+    EXPECT_EQ(p.origin, e.origin);
+    EXPECT_EQ(p.created_frame_id, e.created_frame_id);
+    EXPECT_EQ(p.descriptor, e.descriptor);
+    EXPECT_EQ(p.culled, e.culled);
+  }
+  EXPECT_EQ(expected_points.at(103).position.x(), 42);
+  std::map<std::pair<point3d_t, frame_t>, int32_t> expected_observations;
+  for (const Observation& o : observations) {
+    expected_observations[{o.point_id, o.frame_id}] = o.keypoint_idx;
+  }
+  const std::vector<Observation> read_observations = db.ReadObservations();
+  ASSERT_EQ(read_observations.size(), expected_observations.size());
+  for (const Observation& o : read_observations) {
+    EXPECT_EQ(o.keypoint_idx, expected_observations.at({o.point_id, o.frame_id}));
+  }
+  EXPECT_EQ(expected_observations.at({103, 0}), 99);
+  int64_t executions = 0;
+  int64_t statements = 0;
+  for (const StatementProfile& p : db.StatementProfiles()) {
+    if (p.sql.rfind("INSERT OR REPLACE INTO observations", 0) == 0) {
+      executions += p.executions;
+      ++statements;
+    }
+  }
+  EXPECT_EQ(statements, 2);
+  EXPECT_EQ(executions, 2 + 6);
 }
 
 TEST(Database, MapPointsObservationsEvents) {

@@ -147,9 +147,7 @@ struct DatabaseWriter::Impl {
   void WriteDeferredPoints() {
     if (!point_filter.has_deferred()) return;
     auto points = std::make_shared<const std::vector<MapPointRecord>>(point_filter.TakeDeferred());
-    RunJob([points](Database& db) {
-      for (const MapPointRecord& p : *points) db.WriteMapPoint(p);
-    });
+    RunJob([points](Database& db) { db.WriteMapPoints(*points); });
   }
 
   // Rolls back the open batch and commits the jobs it had applied again.

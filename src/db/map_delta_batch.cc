@@ -55,13 +55,15 @@ void MapDeltaBatch::DeferPointMoves(PointMoveFilter* filter) {
 
 void MapDeltaBatch::Write(Database* db) const {
   std::vector<point3d_t> culled;
+  std::vector<MapPointRecord> upserts;
   for (const auto& [id, c] : points_) {
     if (c.upsert) {
-      db->WriteMapPoint(*c.upsert);
+      upserts.push_back(*c.upsert);
     } else if (c.culled) {
       culled.push_back(id);
     }
   }
+  db->WriteMapPoints(upserts);
   // Keyframes erased in the batch lose all their observations (MapEditor's
   // EraseKeyframe erases each, so the batch names every one the database
   // holds): one statement each instead of one per observation. A keyframe
