@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "db/map_delta_batch.h"
+#include "db/point_move_filter.h"
 #include "db/sqlite_util.h"
 #include "util/check.h"
 #include "util/job_queue.h"
@@ -33,7 +34,8 @@ struct DatabaseWriter::Impl {
       : db(database),
         options(writer_options),
         threaded(is_threaded),
-        queue(static_cast<size_t>(writer_options.max_queue_jobs)) {}
+        queue(static_cast<size_t>(writer_options.max_queue_jobs)),
+        point_filter(writer_options.point_move_threshold) {}
 
   // The writer thread: applies jobs in order, commits full or old batches.
   void Run() {
@@ -71,19 +73,24 @@ struct DatabaseWriter::Impl {
     const double cpu_start_ms = ThreadCpuMs();
     try {
       if (item->flushed) {
+        WritePendingDeltas();  // Only in an open batch: deltas open one.
+        if (point_filter.has_deferred()) {
+          OpenBatch();
+          WriteDeferredPoints();
+        }
         CommitBatch();
       } else {
-        if (!batch) {
-          batch.emplace(db);
-          batch_frames = 0;
-          batch_age.Restart();
-        }
+        OpenBatch();
         if (item->delta) {
           pending_deltas.Add(*item->delta);
         } else {
           // Frame rows commute with the pending deltas (they name frames
-          // written before them); every other job sees them written.
-          if (!item->is_frame) WritePendingDeltas();
+          // written before them); every other job sees them written, with
+          // the deferred point positions (a merge moves the points).
+          if (!item->is_frame) {
+            WritePendingDeltas();
+            WriteDeferredPoints();
+          }
           RunJob(std::move(item->job));
         }
         if (item->is_frame) ++batch_frames;
@@ -117,12 +124,30 @@ struct DatabaseWriter::Impl {
     batch_jobs.push_back(std::move(job));
   }
 
-  // The map deltas folded so far, written as one job.
+  void OpenBatch() {
+    if (batch) return;
+    batch.emplace(db);
+    batch_frames = 0;
+    batch_age.Restart();
+  }
+
+  // The map deltas folded so far, without the point moves the filter
+  // defers, written as one job. (The filter decides here, once: the job
+  // captures what it writes, so a replay writes the same.)
   void WritePendingDeltas() {
     if (pending_deltas.empty()) return;
-    auto folded = std::make_shared<const MapDeltaBatch>(std::move(pending_deltas));
+    auto folded = std::make_shared<MapDeltaBatch>(std::move(pending_deltas));
     pending_deltas = MapDeltaBatch();
-    RunJob([folded](Database& db) { folded->Write(&db); });
+    folded->DeferPointMoves(&point_filter);
+    std::shared_ptr<const MapDeltaBatch> job_batch = std::move(folded);
+    RunJob([job_batch](Database& db) { job_batch->Write(&db); });
+  }
+
+  // The deferred point positions, written as one job.
+  void WriteDeferredPoints() {
+    if (!point_filter.has_deferred()) return;
+    auto points = std::make_shared<const std::vector<MapPointRecord>>(point_filter.TakeDeferred());
+    RunJob([points](Database& db) { db.WriteMapPoints(*points); });
   }
 
   // Rolls back the open batch and commits the jobs it had applied again.
@@ -146,6 +171,62 @@ struct DatabaseWriter::Impl {
     }
     committed_cv.SignalAll();
     batch_frames = 0;
+  }
+
+  // Threaded mode, file database: WAL checkpoints run on a thread of their
+  // own with their own connection, so the writer's commits only append to
+  // the WAL (a checkpoint at commit cost the writer a copy of 10,000 pages
+  // and two fsyncs every ~180 frames: vamr_desk 0.6 of its 1.0 ms/frame in
+  // COMMIT). PASSIVE checkpoints never block the writer; the next
+  // transaction after a complete one restarts the WAL.
+  void StartCheckpoints() {
+    if (db->path() == ":memory:") return;
+    checkpoint_db = std::make_unique<Database>(db->path(), Database::Mode::kReadWrite);
+    db->SetWalCommitHook([this](int pages) {
+      if (pages < Database::kWalCheckpointPages) return;
+      MutexLock lock(&checkpoint_mutex);
+      checkpoint_wanted = true;
+      checkpoint_cv.Signal();
+    });
+    checkpoint_thread = std::thread([this] { RunCheckpoints(); });
+  }
+
+  void RunCheckpoints() {
+    while (true) {
+      {
+        MutexLock lock(&checkpoint_mutex);
+        while (!checkpoint_wanted && !checkpoint_stop) checkpoint_cv.Wait(&checkpoint_mutex);
+        if (checkpoint_stop) return;
+        checkpoint_wanted = false;
+      }
+      Timer timer;
+      try {
+        checkpoint_db->CheckpointPassive();
+      } catch (...) {
+        MutexLock lock(&checkpoint_mutex);
+        checkpoint_error = std::current_exception();
+        return;
+      }
+      checkpoints.fetch_add(1);
+      checkpoint_ms.store(checkpoint_ms.load() + timer.ElapsedMs());
+    }
+  }
+
+  // After the writer thread ended: joins the checkpoint thread, closes its
+  // connection and gives the writer's connection its checkpoints back.
+  // Throws the checkpoint thread's error, if any.
+  void StopCheckpoints() {
+    if (!checkpoint_thread.joinable()) return;
+    {
+      MutexLock lock(&checkpoint_mutex);
+      checkpoint_stop = true;
+      checkpoint_cv.Signal();
+    }
+    checkpoint_thread.join();
+    checkpoint_db.reset();
+    db->SetWalCommitHook(nullptr);
+    MutexLock lock(&checkpoint_mutex);
+    if (checkpoint_error) std::rethrow_exception(checkpoint_error);
   }
 
   // Threaded mode: a new frame waits while batch_frames frames are pushed
@@ -241,6 +322,11 @@ struct DatabaseWriter::Impl {
       queue.Stop();
       if (thread.joinable()) thread.join();
     }
+    try {
+      StopCheckpoints();
+    } catch (...) {
+      if (!flush_error) flush_error = std::current_exception();
+    }
     if (flush_error) std::rethrow_exception(flush_error);
     ThrowIfFailed();
   }
@@ -255,6 +341,7 @@ struct DatabaseWriter::Impl {
   std::optional<Database::Transaction> batch;  // The open batch, if any.
   std::vector<Job> batch_jobs;                  // The jobs applied in it.
   MapDeltaBatch pending_deltas;                 // Its deltas not yet written.
+  PointMoveFilter point_filter;                 // Point moves written later.
   int batch_frames = 0;                         // Frame jobs in it.
   Timer batch_age;                              // Since it was opened.
 
@@ -274,6 +361,17 @@ struct DatabaseWriter::Impl {
   std::atomic<int64_t> commits{0};
   std::atomic<double> busy_ms{0};
   std::atomic<double> busy_cpu_ms{0};
+
+  // The checkpoint thread (threaded mode) and its connection.
+  std::unique_ptr<Database> checkpoint_db;
+  std::thread checkpoint_thread;
+  Mutex checkpoint_mutex;
+  CondVar checkpoint_cv;
+  bool checkpoint_wanted GUARDED_BY(checkpoint_mutex) = false;
+  bool checkpoint_stop GUARDED_BY(checkpoint_mutex) = false;
+  std::exception_ptr checkpoint_error GUARDED_BY(checkpoint_mutex);
+  std::atomic<int64_t> checkpoints{0};
+  std::atomic<double> checkpoint_ms{0};  // Written by the checkpoint thread.
 };
 
 DatabaseWriter::DatabaseWriter(Database* db, const DatabaseWriterOptions& options,
@@ -283,7 +381,10 @@ DatabaseWriter::DatabaseWriter(Database* db, const DatabaseWriterOptions& option
   THROW_CHECK_MSG(sqlite3_db_readonly(db->handle(), "main") == 0,
                   db->path() << " is read-only");
   impl_ = std::make_unique<Impl>(db, options, threaded);
-  if (threaded) impl_->thread = std::thread([this] { impl_->Run(); });
+  if (threaded) {
+    impl_->StartCheckpoints();
+    impl_->thread = std::thread([this] { impl_->Run(); });
+  }
 }
 
 DatabaseWriter::~DatabaseWriter() {
@@ -327,5 +428,9 @@ int64_t DatabaseWriter::commits() const { return impl_->commits.load(); }
 double DatabaseWriter::busy_ms() const { return impl_->busy_ms.load(); }
 
 double DatabaseWriter::busy_cpu_ms() const { return impl_->busy_cpu_ms.load(); }
+
+int64_t DatabaseWriter::checkpoints() const { return impl_->checkpoints.load(); }
+
+double DatabaseWriter::checkpoint_ms() const { return impl_->checkpoint_ms.load(); }
 
 }  // namespace slamdb

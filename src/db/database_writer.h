@@ -9,6 +9,11 @@
 // batch_frames frames, and none committed more than batch_ms before it
 // unless the writer was busy with one job for longer.
 //
+// Threaded mode on a file: WAL checkpoints run on a second thread with its
+// own connection (PASSIVE, every Database::kWalCheckpointPages WAL pages),
+// not inside the writer's commits; Close joins it and gives the connection
+// its own checkpoints back.
+//
 // Sequential mode (threaded = false) applies each job on the caller's thread
 // with the same batching by frames; the age limit is not used, so commit
 // boundaries (and commits()) are deterministic.
@@ -40,8 +45,13 @@ struct DatabaseWriterOptions {
   int max_queue_jobs = 256;  // Push blocks when this many jobs are waiting.
   int batch_frames = 10;     // Commit after this many frame jobs ...
   double batch_ms = 200;     // ... or when the open batch is this old.
+  // A map point moved by bundle adjustment, and by no more than this (map
+  // units; the first map has median depth 1) from the position last written,
+  // is written later (PointMoveFilter); 0 writes every move.
+  double point_move_threshold = 0.01;
   bool Check() const {
-    return max_queue_jobs > 0 && batch_frames > 0 && batch_ms > 0;
+    return max_queue_jobs > 0 && batch_frames > 0 && batch_ms > 0 &&
+           point_move_threshold >= 0;
   }
 };
 
@@ -66,10 +76,15 @@ class DatabaseWriter {
   // A change of local mapping. The deltas of a batch are folded into one
   // (MapDeltaBatch: a point moved by several bundle adjustments is written
   // once) and written before the next job that is not a frame, or before the
-  // batch commits; the committed tables are those of writing each delta in
+  // batch commits. Small moves of points are deferred (PointMoveFilter,
+  // options.point_move_threshold): a commit leaves every point within the
+  // threshold of its latest position, and the deferred positions are written
+  // before every job that is not a frame or a delta, and by Flush and Close;
+  // from then on the committed tables are those of writing each delta in
   // turn. An empty delta is dropped.
   void PushMapDelta(MapDelta delta);
-  // Blocks until every job pushed so far is committed.
+  // Blocks until every job pushed so far is committed (deferred point
+  // positions too).
   void Flush();
   // Flush, then stop the thread. Further pushes are errors (CheckError).
   void Close();
@@ -81,6 +96,10 @@ class DatabaseWriter {
   int64_t commits() const;
   double busy_ms() const;
   double busy_cpu_ms() const;
+  // Threaded mode: the WAL checkpoints of the checkpoint thread, and their
+  // wall time (not in busy_ms).
+  int64_t checkpoints() const;
+  double checkpoint_ms() const;
 
  private:
   struct Impl;
