@@ -15,10 +15,12 @@ add_library(slamdb_app
   frame_pose_links.cc
   merged_maps.cc
   map_loader.cc
+  matrix_tool.cc
   perturb_tool.cc
   recover_tool.cc
   recovery_scheduler.cc
   report_tool.cc
+  robustness_matrix.cc
   run_sequence.cc
   run_summary.cc
   run_tool.cc
@@ -37,5 +39,5 @@ target_compile_definitions(slamdb_app PRIVATE SLAMDB_VERSION="${PROJECT_VERSION}
 
 slamdb_add_test(app_test
   SOURCES cli_test.cc config_test.cc frame_pose_links_test.cc merged_maps_test.cc
-    recovery_scheduler_test.cc run_summary_test.cc
+    recovery_scheduler_test.cc robustness_matrix_test.cc run_summary_test.cc
   LIBS slamdb_app)
