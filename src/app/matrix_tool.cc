@@ -479,6 +479,8 @@ int RunSlamdbMatrix(int argc, char** argv) {
         sequences_to_run.push_back(job);
       }
     }
+    size_t to_make = 0;
+    for (const PerturbJob& job : sequences_to_run) to_make += !report.cells[job.cell].specs.empty();
     std::atomic<size_t> made{0};
     RunParallel(sequences_to_run.size(), plan.jobs, [&](size_t i) {
       const PerturbJob& job = sequences_to_run[i];
@@ -488,7 +490,7 @@ int RunSlamdbMatrix(int argc, char** argv) {
           sequences[std::find(sequence_names.begin(), sequence_names.end(), cell.sequence) -
                     sequence_names.begin()];
       MakePerturbedSequence(plan, seq, cell, job);
-      std::fprintf(stderr, "%s: sequence %zu/%zu %s\n", kProgram, ++made, sequences_to_run.size(),
+      std::fprintf(stderr, "%s: sequence %zu/%zu %s\n", kProgram, ++made, to_make,
                    job.dir.c_str());
     });
 
