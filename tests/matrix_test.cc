@@ -175,7 +175,8 @@ TEST_F(MatrixToolTest, TheSameBuildAsBaselineIsNotWorse) {
             std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find("\n0 cells worse beyond noise\n"), std::string::npos) << r.output;
-  const YamlNode& runs = Json("a.json").Get("cells")[0].Get("runs");
+  const YamlNode root = Json("a.json");
+  const YamlNode& runs = root.Get("cells")[0].Get("runs");
   ASSERT_EQ(runs.size(), 2u);
   EXPECT_EQ(runs[0].GetString("build"), "this");
   EXPECT_EQ(runs[1].GetString("build"), "baseline");
@@ -240,7 +241,8 @@ TEST_F(MatrixToolTest, BadInputsAreOneLineErrorsAndWriteNothing) {
 }
 
 // kitti00_200 with moving_object_bench.sh's object (0.35 of the width for
-// 3 s = 30 frames at 10 Hz), strength 1, without recovery: one run.
+// 3 s), strength 1, without recovery: one run. Its rgb.txt steps 0.1036 s
+// (9.65 Hz; camera.yaml's fps 10 is nominal), so 3 s are 29 frames.
 TEST_F(MatrixToolTest, KittiObjectCell) {
   const std::string shared = SLAMDB_SHARED_DATA_DIR;
   if (!IsDirectory(shared + "/kitti00_200")) GTEST_SKIP() << "kitti00_200 not present";
@@ -248,8 +250,9 @@ TEST_F(MatrixToolTest, KittiObjectCell) {
                                  " --sequences kitti00_200 --kinds object --strengths 1 --seeds 0 "
                                  "--recovery off --json " + Path("a.json"));
   ASSERT_EQ(r.exit_code, 0) << r.output << ReadTextFile(Path("stderr.txt"));
-  const YamlNode& cell = Json("a.json").Get("cells")[0];
-  EXPECT_EQ(cell.Get("specs")[0].GetString("spec"), "object:80:30:0.35");
+  const YamlNode root = Json("a.json");
+  const YamlNode& cell = root.Get("cells")[0];
+  EXPECT_EQ(cell.Get("specs")[0].GetString("spec"), "object:80:29:0.35");
   const YamlNode& run = cell.Get("runs")[0];
   ASSERT_FALSE(run.GetBool("failed")) << run.GetString("error");
   EXPECT_EQ(run.GetInt("frames"), 200);
