@@ -11,10 +11,8 @@
 #include <filesystem>
 #include <map>
 #include <optional>
-#include <set>
 #include <string>
 #include <thread>
-#include <tuple>
 #include <vector>
 
 #include "app/cli.h"
@@ -400,6 +398,10 @@ int RunSlamdbMatrix(int argc, char** argv) {
       sequence_names.push_back(name);
     }
     if (sequences.empty()) throw UsageError("--sequences is empty");
+    const auto sequence_of = [&](const std::string& name) -> const MatrixSequence& {
+      return sequences[std::find(sequence_names.begin(), sequence_names.end(), name) -
+                       sequence_names.begin()];
+    };
     std::vector<MatrixKind> kinds;
     const std::vector<std::string> kind_names =
         args.Has("kinds") ? SplitFields(args.Get("kinds"), ",") : DefaultMatrixKinds();
@@ -435,9 +437,7 @@ int RunSlamdbMatrix(int argc, char** argv) {
     }
     report.cells = MatrixCells(sequence_names, kinds, strengths, seeds);
     for (MatrixCell& cell : report.cells) {
-      const MatrixSequence& seq =
-          sequences[std::find(sequence_names.begin(), sequence_names.end(), cell.sequence) -
-                    sequence_names.begin()];
+      const MatrixSequence& seq = sequence_of(cell.sequence);
       const MatrixKind& kind = *std::find_if(
           kinds.begin(), kinds.end(), [&](const MatrixKind& k) { return k.name == cell.kind; });
       cell.specs = MatrixSpecs(kind, cell.strength, seq.timing, seq.name);
@@ -464,9 +464,7 @@ int RunSlamdbMatrix(int argc, char** argv) {
     std::map<std::pair<size_t, int>, size_t> job_of;  // (cell, seed) -> index.
     for (size_t i = 0; i < report.cells.size(); ++i) {
       const MatrixCell& cell = report.cells[i];
-      const MatrixSequence& seq =
-          sequences[std::find(sequence_names.begin(), sequence_names.end(), cell.sequence) -
-                    sequence_names.begin()];
+      const MatrixSequence& seq = sequence_of(cell.sequence);
       for (int seed : cell.seeds) {
         PerturbJob job;
         job.cell = i;
@@ -486,9 +484,7 @@ int RunSlamdbMatrix(int argc, char** argv) {
       const PerturbJob& job = sequences_to_run[i];
       const MatrixCell& cell = report.cells[job.cell];
       if (cell.specs.empty()) return;
-      const MatrixSequence& seq =
-          sequences[std::find(sequence_names.begin(), sequence_names.end(), cell.sequence) -
-                    sequence_names.begin()];
+      const MatrixSequence& seq = sequence_of(cell.sequence);
       MakePerturbedSequence(plan, seq, cell, job);
       std::fprintf(stderr, "%s: sequence %zu/%zu %s\n", kProgram, ++made, to_make,
                    job.dir.c_str());
