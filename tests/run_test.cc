@@ -452,14 +452,16 @@ TEST_F(RunToolTest, KittiAsFastAsPossibleLosesNoFrameToLocalMapping) {
 // A car moving forward, initialized late (tracking.initialize_from_frame):
 // walking back from the first map, each earlier frame sees less of it. With
 // walk points (recovery.triangulate_points) the walk goes on to the start;
-// without, it ends after a few frames. Forward tracking is the same.
+// without, it ends after a few frames. Forward tracking is the same (without
+// recovery keyframes, which would make the two runs' maps differ; with them
+// the walk's recovered frames measured 0.31 m).
 TEST_F(RunToolTest, WalkPointsCarryRecoveryBackBeforeALateKittiInitialization) {
   const std::string seq = kShared + "/kitti00_200";
   if (!fs::exists(seq)) GTEST_SKIP() << "kitti00_200 not present";
   for (const char* name : {"walk", "nowalk"}) {
     std::ofstream(Path(std::string(name) + ".yaml"))
-        << "tracking:\n  initialize_from_frame: 30\nrecovery:\n  triangulate_points: "
-        << (std::string(name) == "walk" ? "true" : "false") << "\n";
+        << "tracking:\n  initialize_from_frame: 30\nrecovery:\n  insert_keyframes: false\n"
+        << "  triangulate_points: " << (std::string(name) == "walk" ? "true" : "false") << "\n";
     const CommandResult r = RunSlamdbRunTool(
         "--dataset " + seq + " --max-frames 60 --sequential --gt " + seq +
         "/groundtruth.txt --config " + Path(std::string(name) + ".yaml") + " --db " +
