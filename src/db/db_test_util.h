@@ -166,11 +166,14 @@ inline std::string DumpDatabase(sqlite3* db) {
 }
 
 // The opening of a small hand-made run in `db`: the run row (version
-// "test", `dataset_path`), a 640x480 pinhole camera with f = 500 and the
-// principal point at the centre, and map 0 (an initialization at frame 0).
+// "test", `dataset_path`, a fixed start time, so that two such databases
+// compare equal), a 640x480 pinhole camera with f = 500 and the principal
+// point at the centre, and map 0 (an initialization at frame 0).
 inline void WriteSmallRunHeader(Database* db, const std::string& dataset_path = "") {
   RunInfo run;
   run.program_version = "test";
+  run.started_at = "2024-05-01T12:00:00Z";
+  run.config_yaml = "{}";
   run.dataset_path = dataset_path;
   db->WriteRun(run);
   Camera camera;

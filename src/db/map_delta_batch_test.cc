@@ -19,19 +19,7 @@ constexpr int kFrames = 6;
 constexpr int kPoints = 40;
 
 void WriteParents(Database* db) {
-  RunInfo run;
-  run.program_version = "slamdb test";
-  run.started_at = "2024-05-01T12:00:00Z";
-  run.config_yaml = "{}";
-  db->WriteRun(run);
-  Camera c;
-  c.width = 640;
-  c.height = 480;
-  c.fx = c.fy = 500;
-  c.cx = 320;
-  c.cy = 240;
-  db->WriteCamera(c);
-  db->WriteMap({0, 0, MapReason::kInit});
+  test::WriteSmallRunHeader(db);
   for (frame_t i = 0; i < kFrames; ++i) db->WriteFrame(MakeFrameRecord(i, FrameStatus::kTracked));
 }
 
