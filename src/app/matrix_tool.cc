@@ -10,6 +10,7 @@
 #include <exception>
 #include <filesystem>
 #include <map>
+#include <stdexcept>
 #include <optional>
 #include <string>
 #include <thread>
@@ -375,6 +376,175 @@ void AddMatrixOptions(ArgParser* args) {
   args->Required("data");
 }
 
+// The sequences --sequences names, each once.
+std::vector<MatrixSequence> OpenSequences(ArgParser& args, const std::string& data_dir) {
+  std::vector<MatrixSequence> sequences;
+  for (const std::string& name :
+       SplitFields(args.GetOptional("sequences").value_or("vamr_desk,kitti00_200"), ",")) {
+    for (const MatrixSequence& s : sequences) {
+      if (s.name == name) throw UsageError("--sequences names " + name + " twice");
+    }
+    sequences.push_back(OpenMatrixSequence(data_dir, name));
+  }
+  if (sequences.empty()) throw UsageError("--sequences is empty");
+  return sequences;
+}
+
+const MatrixSequence& SequenceNamed(const std::vector<MatrixSequence>& sequences,
+                                    const std::string& name) {
+  for (const MatrixSequence& s : sequences) {
+    if (s.name == name) return s;
+  }
+  throw std::logic_error("no sequence " + name);
+}
+
+// The kinds --kinds names (or the default ones), each once.
+std::vector<MatrixKind> ParseKinds(ArgParser& args) {
+  std::vector<MatrixKind> kinds;
+  const std::vector<std::string> names =
+      args.Has("kinds") ? SplitFields(args.Get("kinds"), ",") : DefaultMatrixKinds();
+  for (const std::string& name : names) {
+    for (const MatrixKind& k : kinds) {
+      if (k.name == name) throw UsageError("--kinds names " + name + " twice");
+    }
+    kinds.push_back(ParseMatrixKind(name));
+  }
+  if (kinds.empty()) throw UsageError("--kinds is empty");
+  return kinds;
+}
+
+// --jobs, --config, --bin and --baseline-bin, checked; the baseline is
+// noted in `report`.
+MatrixPlan ReadPlan(ArgParser& args, MatrixReport* report) {
+  MatrixPlan plan;
+  plan.jobs = args.GetInt("jobs", 1);
+  if (plan.jobs < 1) throw UsageError("--jobs must be at least 1");
+  plan.config_path = args.GetOptional("config").value_or("");
+  if (!plan.config_path.empty() && !IsRegularFile(plan.config_path)) {
+    throw InputError(plan.config_path + ": no such file (--config)");
+  }
+  plan.bin = args.GetOptional("bin").value_or(OwnFolder());
+  RequireTool(plan.bin, "slamdb_run", "--bin");
+  RequireTool(plan.bin, "slamdb_perturb", "--bin");
+  if (auto base = args.GetOptional("baseline-bin")) {
+    plan.baseline_bin = *base;
+    RequireTool(plan.baseline_bin, "slamdb_run", "--baseline-bin");
+    report->has_baseline = true;
+    report->baseline_bin = plan.baseline_bin;
+  }
+  return plan;
+}
+
+// The cells of the report with their specs, each checked against its
+// sequence, and the frames they perturb.
+void PlanCells(const std::vector<MatrixSequence>& sequences, const std::vector<MatrixKind>& kinds,
+               const std::vector<int>& strengths, const std::vector<int>& seeds,
+               MatrixReport* report) {
+  std::vector<std::string> names;
+  for (const MatrixSequence& s : sequences) names.push_back(s.name);
+  report->cells = MatrixCells(names, kinds, strengths, seeds);
+  for (MatrixCell& cell : report->cells) {
+    const MatrixSequence& seq = SequenceNamed(sequences, cell.sequence);
+    const MatrixKind& kind = *std::find_if(
+        kinds.begin(), kinds.end(), [&](const MatrixKind& k) { return k.name == cell.kind; });
+    cell.specs = MatrixSpecs(kind, cell.strength, seq.timing, seq.name);
+    std::vector<PerturbSpec> parsed;
+    for (const std::string& s : cell.specs) parsed.push_back(ParsePerturbSpec(s));
+    ValidatePerturbSpecs(parsed, seq.timing.frames);
+    cell.events = PerturbedOutputFrames(parsed);
+  }
+}
+
+// One perturbed sequence per (cell, seed), made once by slamdb_perturb
+// (a cell without specs runs on the sequence as it is).
+std::vector<PerturbJob> MakeSequences(const MatrixReport& report,
+                                      const std::vector<MatrixSequence>& sequences,
+                                      const MatrixPlan& plan) {
+  std::vector<PerturbJob> jobs;
+  for (size_t i = 0; i < report.cells.size(); ++i) {
+    const MatrixCell& cell = report.cells[i];
+    const MatrixSequence& seq = SequenceNamed(sequences, cell.sequence);
+    for (int seed : cell.seeds) {
+      PerturbJob job;
+      job.cell = i;
+      job.seed = seed;
+      job.dir = cell.specs.empty() ? seq.dir : plan.work + "/sequences/" + CellFileName(cell, seed);
+      if (!seq.groundtruth.empty()) {
+        job.groundtruth = cell.specs.empty() ? seq.groundtruth : job.dir + "/groundtruth.txt";
+      }
+      jobs.push_back(job);
+    }
+  }
+  size_t to_make = 0;
+  for (const PerturbJob& job : jobs) to_make += !report.cells[job.cell].specs.empty();
+  std::atomic<size_t> made{0};
+  RunParallel(jobs.size(), plan.jobs, [&](size_t i) {
+    const PerturbJob& job = jobs[i];
+    const MatrixCell& cell = report.cells[job.cell];
+    if (cell.specs.empty()) return;
+    MakePerturbedSequence(plan, SequenceNamed(sequences, cell.sequence), cell, job);
+    std::fprintf(stderr, "%s: sequence %zu/%zu %s\n", kProgram, ++made, to_make,
+                 job.dir.c_str());
+  });
+  return jobs;
+}
+
+// Every run: cell, seed, recovery setting, this build then the baseline.
+void RunAll(const std::vector<PerturbJob>& jobs, const MatrixPlan& plan, MatrixReport* report) {
+  for (const PerturbJob& job : jobs) {
+    for (bool rec : report->recovery) {
+      for (bool baseline : {false, true}) {
+        if (baseline && !report->has_baseline) continue;
+        MatrixRun run;
+        run.cell = job.cell;
+        run.seed = job.seed;
+        run.recovery = rec;
+        run.baseline = baseline;
+        report->runs.push_back(run);
+      }
+    }
+  }
+  std::map<std::pair<size_t, int>, size_t> job_of;  // (cell, seed) -> index.
+  for (size_t i = 0; i < jobs.size(); ++i) job_of[{jobs[i].cell, jobs[i].seed}] = i;
+  std::atomic<size_t> done{0};
+  RunParallel(report->runs.size(), plan.jobs, [&](size_t i) {
+    MatrixRun& run = report->runs[i];
+    const MatrixCell& cell = report->cells[run.cell];
+    const std::string name = CellFileName(cell, run.seed) + (run.recovery ? ".on" : ".off") +
+                             (run.baseline ? ".baseline" : "");
+    run.figures = RunOne(plan, jobs[job_of.at({run.cell, run.seed})], run, name);
+    const RunFigures& f = run.figures;
+    std::fprintf(stderr, "%s: run %zu/%zu %s: %s\n", kProgram, ++done, report->runs.size(),
+                 name.c_str(),
+                 f.failed ? f.error.c_str()
+                          : ("online " + FormatOptional("%.3f", f.online_tcr) + ", overall " +
+                             FormatOptional("%.3f", f.overall_tcr) + ", " +
+                             FormatOptional("%.0f", f.wall_s) + " s")
+                                .c_str());
+  });
+}
+
+// Prints the table, writes the outputs asked for; 1 when a run failed.
+int WriteOutputs(const MatrixReport& report, std::optional<ScopedOutput>* markdown_out,
+                 std::optional<ScopedOutput>* json_out) {
+  const std::string markdown = RenderMatrixMarkdown(report);
+  std::fputs(markdown.c_str(), stdout);
+  if (*markdown_out) {
+    WriteFileAtomically((*markdown_out)->temp_path(), markdown);
+    (*markdown_out)->Commit();
+  }
+  if (*json_out) {
+    WriteFileAtomically((*json_out)->temp_path(), RenderMatrixJson(report));
+    (*json_out)->Commit();
+  }
+  size_t failed = 0;
+  for (const MatrixRun& run : report.runs) failed += run.figures.failed;
+  if (failed == 0) return 0;
+  std::fprintf(stderr, "%s: %zu of %zu runs failed (see the table)\n", kProgram, failed,
+               report.runs.size());
+  return 1;
+}
+
 }  // namespace
 
 int RunSlamdbMatrix(int argc, char** argv) {
@@ -387,31 +557,8 @@ int RunSlamdbMatrix(int argc, char** argv) {
     // Every input is checked before the first run.
     const std::string data_dir = args.Get("data");
     if (!IsDirectory(data_dir)) throw InputError(data_dir + ": no such folder (--data)");
-    std::vector<MatrixSequence> sequences;
-    std::vector<std::string> sequence_names;
-    for (const std::string& name :
-         SplitFields(args.GetOptional("sequences").value_or("vamr_desk,kitti00_200"), ",")) {
-      if (std::find(sequence_names.begin(), sequence_names.end(), name) != sequence_names.end()) {
-        throw UsageError("--sequences names " + name + " twice");
-      }
-      sequences.push_back(OpenMatrixSequence(data_dir, name));
-      sequence_names.push_back(name);
-    }
-    if (sequences.empty()) throw UsageError("--sequences is empty");
-    const auto sequence_of = [&](const std::string& name) -> const MatrixSequence& {
-      return sequences[std::find(sequence_names.begin(), sequence_names.end(), name) -
-                       sequence_names.begin()];
-    };
-    std::vector<MatrixKind> kinds;
-    const std::vector<std::string> kind_names =
-        args.Has("kinds") ? SplitFields(args.Get("kinds"), ",") : DefaultMatrixKinds();
-    for (const std::string& name : kind_names) {
-      for (const MatrixKind& k : kinds) {
-        if (k.name == name) throw UsageError("--kinds names " + name + " twice");
-      }
-      kinds.push_back(ParseMatrixKind(name));
-    }
-    if (kinds.empty()) throw UsageError("--kinds is empty");
+    const std::vector<MatrixSequence> sequences = OpenSequences(args, data_dir);
+    const std::vector<MatrixKind> kinds = ParseKinds(args);
     const std::vector<int> strengths =
         ParseIntList(args.GetOptional("strengths").value_or("1,2,3"), "strengths",
                      kMinMatrixStrength, kMaxMatrixStrength);
@@ -419,33 +566,8 @@ int RunSlamdbMatrix(int argc, char** argv) {
         ParseIntList(args.GetOptional("seeds").value_or("0,1,2"), "seeds", 0, 1000000);
     MatrixReport report;
     report.recovery = ParseRecovery(args.GetOptional("recovery").value_or("on,off"));
-    MatrixPlan plan;
-    plan.jobs = args.GetInt("jobs", 1);
-    if (plan.jobs < 1) throw UsageError("--jobs must be at least 1");
-    plan.config_path = args.GetOptional("config").value_or("");
-    if (!plan.config_path.empty() && !IsRegularFile(plan.config_path)) {
-      throw InputError(plan.config_path + ": no such file (--config)");
-    }
-    plan.bin = args.GetOptional("bin").value_or(OwnFolder());
-    RequireTool(plan.bin, "slamdb_run", "--bin");
-    RequireTool(plan.bin, "slamdb_perturb", "--bin");
-    if (auto base = args.GetOptional("baseline-bin")) {
-      plan.baseline_bin = *base;
-      RequireTool(plan.baseline_bin, "slamdb_run", "--baseline-bin");
-      report.has_baseline = true;
-      report.baseline_bin = plan.baseline_bin;
-    }
-    report.cells = MatrixCells(sequence_names, kinds, strengths, seeds);
-    for (MatrixCell& cell : report.cells) {
-      const MatrixSequence& seq = sequence_of(cell.sequence);
-      const MatrixKind& kind = *std::find_if(
-          kinds.begin(), kinds.end(), [&](const MatrixKind& k) { return k.name == cell.kind; });
-      cell.specs = MatrixSpecs(kind, cell.strength, seq.timing, seq.name);
-      std::vector<PerturbSpec> parsed;
-      for (const std::string& s : cell.specs) parsed.push_back(ParsePerturbSpec(s));
-      ValidatePerturbSpecs(parsed, seq.timing.frames);
-      cell.events = PerturbedOutputFrames(parsed);
-    }
+    MatrixPlan plan = ReadPlan(args, &report);
+    PlanCells(sequences, kinds, strengths, seeds, &report);
     report.note = args.GetOptional("note").value_or("");
     report.command = args.command_line();
     std::optional<ScopedOutput> markdown_out, json_out;
@@ -459,88 +581,11 @@ int RunSlamdbMatrix(int argc, char** argv) {
     }
 
     const Timer total;
-    // The perturbed sequences, each made once.
-    std::vector<PerturbJob> sequences_to_run;
-    std::map<std::pair<size_t, int>, size_t> job_of;  // (cell, seed) -> index.
-    for (size_t i = 0; i < report.cells.size(); ++i) {
-      const MatrixCell& cell = report.cells[i];
-      const MatrixSequence& seq = sequence_of(cell.sequence);
-      for (int seed : cell.seeds) {
-        PerturbJob job;
-        job.cell = i;
-        job.seed = seed;
-        job.dir = cell.specs.empty() ? seq.dir : plan.work + "/sequences/" + CellFileName(cell, seed);
-        if (!seq.groundtruth.empty()) {
-          job.groundtruth = cell.specs.empty() ? seq.groundtruth : job.dir + "/groundtruth.txt";
-        }
-        job_of[{i, seed}] = sequences_to_run.size();
-        sequences_to_run.push_back(job);
-      }
-    }
-    size_t to_make = 0;
-    for (const PerturbJob& job : sequences_to_run) to_make += !report.cells[job.cell].specs.empty();
-    std::atomic<size_t> made{0};
-    RunParallel(sequences_to_run.size(), plan.jobs, [&](size_t i) {
-      const PerturbJob& job = sequences_to_run[i];
-      const MatrixCell& cell = report.cells[job.cell];
-      if (cell.specs.empty()) return;
-      const MatrixSequence& seq = sequence_of(cell.sequence);
-      MakePerturbedSequence(plan, seq, cell, job);
-      std::fprintf(stderr, "%s: sequence %zu/%zu %s\n", kProgram, ++made, to_make,
-                   job.dir.c_str());
-    });
-
-    // The runs: cell, seed, recovery setting, this build then the baseline.
-    for (const PerturbJob& job : sequences_to_run) {
-      for (bool rec : report.recovery) {
-        for (bool baseline : {false, true}) {
-          if (baseline && !report.has_baseline) continue;
-          MatrixRun run;
-          run.cell = job.cell;
-          run.seed = job.seed;
-          run.recovery = rec;
-          run.baseline = baseline;
-          report.runs.push_back(run);
-        }
-      }
-    }
-    std::atomic<size_t> done{0};
-    RunParallel(report.runs.size(), plan.jobs, [&](size_t i) {
-      MatrixRun& run = report.runs[i];
-      const MatrixCell& cell = report.cells[run.cell];
-      const std::string name = CellFileName(cell, run.seed) + (run.recovery ? ".on" : ".off") +
-                               (run.baseline ? ".baseline" : "");
-      run.figures = RunOne(plan, sequences_to_run[job_of.at({run.cell, run.seed})], run, name);
-      const RunFigures& f = run.figures;
-      std::fprintf(stderr, "%s: run %zu/%zu %s: %s\n", kProgram, ++done, report.runs.size(),
-                   name.c_str(),
-                   f.failed ? f.error.c_str()
-                            : ("online " + FormatOptional("%.3f", f.online_tcr) + ", overall " +
-                               FormatOptional("%.3f", f.overall_tcr) + ", " +
-                               FormatOptional("%.0f", f.wall_s) + " s")
-                                  .c_str());
-    });
+    const std::vector<PerturbJob> jobs = MakeSequences(report, sequences, plan);
+    RunAll(jobs, plan, &report);
     report.wall_s = total.ElapsedSeconds();
     report.date = UtcNow();
-
-    const std::string markdown = RenderMatrixMarkdown(report);
-    std::fputs(markdown.c_str(), stdout);
-    if (markdown_out) {
-      WriteFileAtomically(markdown_out->temp_path(), markdown);
-      markdown_out->Commit();
-    }
-    if (json_out) {
-      WriteFileAtomically(json_out->temp_path(), RenderMatrixJson(report));
-      json_out->Commit();
-    }
-    size_t failed = 0;
-    for (const MatrixRun& run : report.runs) failed += run.figures.failed;
-    if (failed > 0) {
-      std::fprintf(stderr, "%s: %zu of %zu runs failed (see the table)\n", kProgram, failed,
-                   report.runs.size());
-      return 1;
-    }
-    return 0;
+    return WriteOutputs(report, &markdown_out, &json_out);
   });
 }
 
