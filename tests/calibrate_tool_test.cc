@@ -82,7 +82,11 @@ TEST_F(CalibrateToolTest, WrongCameraIsRefinedToTheRenderedOne) {
   EXPECT_NEAR(refined.camera.cx, truth.cx, 1.5);
   EXPECT_NEAR(refined.camera.cy, truth.cy, 1.5);
   EXPECT_EQ(refined.camera.width, truth.width);
-  EXPECT_EQ(refined.camera.k1, 0.0);
+  // Rendered without distortion: k1, k2 are refined (the default) and stay
+  // near 0 (measured 0.0047).
+  EXPECT_NEAR(refined.camera.k1, 0.0, 0.01);
+  EXPECT_NEAR(refined.camera.k2, 0.0, 0.02);
+  EXPECT_EQ(refined.camera.p1, 0.0);
   ASSERT_TRUE(refined.fps.has_value());
   EXPECT_NEAR(*refined.fps, 30.0, 0.1);
 
@@ -133,18 +137,17 @@ TEST_F(CalibrateToolTest, WrongCameraIsRefinedToTheRenderedOne) {
   }
 }
 
-// The forward-SLAM issue's KITTI figure: with the dataset's intrinsics the
-// map's scale grows by 7% through the turn (ATE 1.05 m; COLMAP's own SIFT
-// reconstruction with them fixed: 1.15 m). Refined from the run's own map
-// (images only), fx is 703 (COLMAP's self-calibration on its SIFT
-// features: 700.6, on slamdb's matches: 701.2), and the run with the
-// refined camera meets the bounds: measured ATE 0.304 m, online TCR
-// 100% (bounds: <= 0.85 m, >= 99%).
-// kitti00_200 with the dataset's camera drifts in scale through the turn
-// (ATE ~1.05 m). A camera refined from the first half alone (frames 0-99,
-// --calibration-frames 100) must hold on the second half, which took no part
-// in the calibration: the ATE of frames 100-199 (same Sim(3) as the whole run)
-// is below the bound and below half the given camera's.
+// kitti00_200 with the dataset's camera (fx = fy = 718.856, no distortion)
+// drifts in scale through the turn: the map grows by 7% (ATE 1.05 m), and
+// COLMAP's own SIFT reconstruction of the turn with that camera fixed does
+// the same. The rectified images keep some radial distortion: refined from
+// slamdb's whole map, fx 717.3, k1 0.021, k2 -0.010 (COLMAP on its SIFT
+// features of frames 80-140, fx fixed: k1 0.026, k2 -0.011), and the run
+// with that camera has ATE 0.20 m (docs/usage.md). A camera refined from
+// the first half alone (frames 0-99, --calibration-frames 100) must hold on
+// the second half, which took no part in the calibration: the ATE of frames
+// 100-199 (same Sim(3) as the whole run) is below the bound and below half
+// the given camera's (measured 0.41 m against 1.21 m).
 TEST_F(CalibrateToolTest, KittiCameraRefinedOnTheFirstHalfHoldsOnTheSecond) {
   const std::string seq = kShared + "/kitti00_200";
   if (!fs::exists(seq)) GTEST_SKIP() << "kitti00_200 not present";
@@ -164,9 +167,14 @@ TEST_F(CalibrateToolTest, KittiCameraRefinedOnTheFirstHalfHoldsOnTheSecond) {
     const auto cameras = db.ReadCameras();
     ASSERT_EQ(cameras.size(), 1u);
     const Camera& refined = cameras.front().second;
-    EXPECT_GT(refined.fx, 695.0);  // 718.856 given.
-    EXPECT_LT(refined.fx, 712.0);
+    // fx stays within 2% of the dataset's 718.856 (measured 724.3); k1 comes
+    // out positive as from the whole map.
+    EXPECT_NEAR(refined.fx, 718.856, 0.02 * 718.856);
     EXPECT_EQ(refined.fy, refined.fx);
+    EXPECT_GT(refined.k1, 0.01);
+    EXPECT_LT(refined.k1, 0.04);
+    std::cout << "refined on frames 0-99: fx " << refined.fx << " k1 " << refined.k1
+              << " k2 " << refined.k2 << "\n";
   }
   EXPECT_GE(JsonNumber(after, "online_tcr"), 0.99);
   EXPECT_LE(JsonNumber(after, "ate_rmse_m"), 0.85);

@@ -40,4 +40,5 @@ target_compile_definitions(slamdb_app PRIVATE SLAMDB_VERSION="${PROJECT_VERSION}
 slamdb_add_test(app_test
   SOURCES cli_test.cc config_test.cc frame_pose_links_test.cc merged_maps_test.cc
     recovery_scheduler_test.cc robustness_matrix_test.cc run_summary_test.cc
+    self_calibration_test.cc
   LIBS slamdb_app)

@@ -38,7 +38,7 @@ int RunSlamdbCalibrate(int argc, char** argv) {
     ArgParser args(kProgram,
                    "Refines the run camera's intrinsics from the run's map (self-calibration, "
                    "images only, no ground truth): one global bundle adjustment of the keyframe "
-                   "poses, points and fx, cx, cy. Prints the given and refined values with their "
+                   "poses, points and fx, cx, cy, k1, k2. Prints the given and refined values with their "
                    "standard deviation, the reprojection error before and after and the next "
                    "slamdb_run --camera command; writes the camera in the slamdb camera.yaml "
                    "format.");
@@ -49,6 +49,7 @@ int RunSlamdbCalibrate(int argc, char** argv) {
                  "refine fy apart from fx (default: keep the given fy / fx; a camera moving in "
                  "a plane and turning about its normal, as a car, does not determine it)");
     args.AddFlag("fixed-principal-point", "keep the given cx, cy");
+    args.AddFlag("fixed-distortion", "keep the given radial distortion k1, k2 (default: refine them)");
     args.AddFlag("json", "print one JSON object instead of a table");
     args.AddFlag("overwrite", "replace an existing --out");
     args.Required("db");
@@ -65,6 +66,7 @@ int RunSlamdbCalibrate(int argc, char** argv) {
     IntrinsicsRefinementOptions options;
     options.refine_aspect_ratio = args.Has("refine-aspect-ratio");
     options.refine_principal_point = !args.Has("fixed-principal-point");
+    options.refine_radial_distortion = !args.Has("fixed-distortion");
     const RunCalibration c = CalibrateFromRun(db, map_id, options);
     const IntrinsicsRefinementResult& r = c.result;
     const Camera& given = c.given;
@@ -77,10 +79,10 @@ int RunSlamdbCalibrate(int argc, char** argv) {
     char comment[512];
     std::snprintf(comment, sizeof(comment),
                   "Refined by slamdb_calibrate from %s, map %lld (%zu keyframes, %d "
-                  "observations): fx %.3f fy %.3f cx %.3f cy %.3f were given.",
+                  "observations): fx %.3f fy %.3f cx %.3f cy %.3f k1 %.6f k2 %.6f were given.",
                   db.path().c_str(), static_cast<long long>(c.map_id),
                   c.num_keyframes, r.num_observations, given.fx, given.fy,
-                  given.cx, given.cy);
+                  given.cx, given.cy, given.k1, given.k2);
     WriteCameraYaml(out.temp_path(), r.camera, FrameRateOf(db.ReadFrames()), comment);
     out.Commit();
 
@@ -96,11 +98,13 @@ int RunSlamdbCalibrate(int argc, char** argv) {
         const Camera& c = std::string(which) == "given" ? given : r.camera;
         w.Key(which).BeginObject();
         w.Field("fx", c.fx).Field("fy", c.fy).Field("cx", c.cx).Field("cy", c.cy);
+        w.Field("k1", c.k1).Field("k2", c.k2);
         w.EndObject();
       }
       if (r.has_sigmas) {
         w.Key("sigma").BeginObject();
         w.Field("fx", r.fx_sigma).Field("fy", r.fy_sigma).Field("cx", r.cx_sigma).Field("cy", r.cy_sigma);
+        w.Field("k1", r.k1_sigma).Field("k2", r.k2_sigma);
         w.EndObject();
       } else {
         w.Key("sigma").Null();
@@ -119,13 +123,20 @@ int RunSlamdbCalibrate(int argc, char** argv) {
                 r.num_observations, r.num_inliers);
     std::printf("               %12s %12s %9s%s\n", "given", "refined", "change",
                 r.has_sigmas ? "     sigma" : "");
-    const double g[4] = {given.fx, given.fy, given.cx, given.cy};
-    const double f[4] = {r.camera.fx, r.camera.fy, r.camera.cx, r.camera.cy};
-    const char* names[4] = {"fx", "fy", "cx", "cy"};
-    const double sigma[4] = {r.fx_sigma, r.fy_sigma, r.cx_sigma, r.cy_sigma};
-    for (int i = 0; i < 4; ++i) {
-      std::printf("%-14s %12.3f %12.3f %+8.2f%%", names[i], g[i], f[i], Percent(g[i], f[i]));
-      if (r.has_sigmas) std::printf(" %9.3f", sigma[i]);
+    const double g[6] = {given.fx, given.fy, given.cx, given.cy, given.k1, given.k2};
+    const double f[6] = {r.camera.fx, r.camera.fy, r.camera.cx, r.camera.cy, r.camera.k1,
+                         r.camera.k2};
+    const char* names[6] = {"fx", "fy", "cx", "cy", "k1", "k2"};
+    const double sigma[6] = {r.fx_sigma, r.fy_sigma, r.cx_sigma, r.cy_sigma, r.k1_sigma,
+                             r.k2_sigma};
+    for (int i = 0; i < 6; ++i) {
+      if (i < 4) {
+        std::printf("%-14s %12.3f %12.3f %+8.2f%%", names[i], g[i], f[i], Percent(g[i], f[i]));
+        if (r.has_sigmas) std::printf(" %9.3f", sigma[i]);
+      } else {  // Distortion: the change is absolute (the given one may be 0).
+        std::printf("%-14s %12.6f %12.6f %+9.6f", names[i], g[i], f[i], f[i] - g[i]);
+        if (r.has_sigmas) std::printf(" %9.6f", sigma[i]);
+      }
       std::printf("\n");
     }
     if (!r.has_sigmas) {

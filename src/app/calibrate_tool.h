@@ -5,8 +5,9 @@
 //                    [--overwrite]
 //
 // One global bundle adjustment over the map's keyframe poses, points and the
-// camera's fx, fy, cx, cy (RefineIntrinsics: distortion kept, residuals in
-// the pixels where the keypoints were detected). The default map is the one
+// camera's fx, fy, cx, cy and radial distortion k1, k2 (RefineIntrinsics: the
+// other coefficients kept, residuals in the pixels where the keypoints were
+// detected; --fixed-distortion keeps k1, k2 too). The default map is the one
 // with the most keyframes. Prints the given and refined intrinsics with
 // their change, the reprojection error before and after, and the next
 // command; writes the refined camera in slamdb's camera.yaml format (with

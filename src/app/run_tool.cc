@@ -102,6 +102,7 @@ std::optional<RunCalibration> CalibrationPass(const Dataset& dataset, const Came
                                               const SlamdbConfig& config, const RunInfo& run,
                                               const std::string& pass_db,
                                               const SequenceRunOptions& options,
+                                              const IntrinsicsRefinementOptions& refinement,
                                               std::string* failure) {
   RemoveDatabaseFiles(pass_db);
   RunSequence(dataset, camera, config, run, pass_db, options);
@@ -110,7 +111,7 @@ std::optional<RunCalibration> CalibrationPass(const Dataset& dataset, const Came
     *failure = "the pass made no map";
     return std::nullopt;
   }
-  RunCalibration c = CalibrateFromRun(db, std::nullopt, IntrinsicsRefinementOptions());
+  RunCalibration c = CalibrateFromRun(db, std::nullopt, refinement);
   if (!c.result.success) {
     *failure = c.result.failure;
     return std::nullopt;
@@ -121,19 +122,22 @@ std::optional<RunCalibration> CalibrationPass(const Dataset& dataset, const Came
 // slamdb_run --self-calibrate: passes over the dataset, or over its first
 // `calibration_frames` frames when > 0 (sequential, no recovery, into a
 // database next to `db_path` that is removed again), each refining the
-// camera it ran with over its largest map, until the refinement keeps the
-// focal length (FocalLengthConverged) or after `max_passes`: a map made with
-// a wrong focal length refines it only part of the way (kitti00_200 from
-// 745: 706, then 702; true 719). More passes need not converge: on
-// vamr_desk, whose distortion the guessed camera lacks, they went 451 -> 431
-// -> 419 -> 395 -> 391 -> 375 -> 359 (true 421), hence a default of 2.
-// Returns the last refined camera, or `camera` when the first pass fails
-// (said on stdout); prints each pass.
+// camera it ran with over its largest map (fx, cx, cy and, unless
+// `refinement` holds them, k1, k2), until the refinement keeps the camera
+// (CameraConverged) or after `max_passes`. A map made with a wrong camera
+// refines it only part of the way, hence several passes for a guessed one:
+// kitti00_200 from 745 and no distortion: 721, then 718.2 (true 718.9) and
+// k1 0.022, 0.024; vamr_desk from 451: 411, 389, 387, 387, 393, 395 with k1
+// -0.12 ... -0.23 (true 421, -0.30; docs/usage.md). Focal length alone,
+// without the distortion, did not converge on vamr_desk: 451 -> 431 -> 419
+// -> 395 -> 391 -> 375 -> 359. Returns the last refined camera, or `camera`
+// when the first pass fails (said on stdout); prints each pass.
 
 Camera SelfCalibrate(const Dataset& dataset, const Camera& camera,
                      const SlamdbConfig& config, const RunInfo& run,
                      const std::string& db_path, size_t calibration_frames,
-                     int max_passes, SequenceRunOptions options) {
+                     int max_passes, const IntrinsicsRefinementOptions& refinement,
+                     SequenceRunOptions options) {
   const std::string pass_db = db_path + ".calibration-pass";
   struct Remover {
     std::string path;
@@ -156,7 +160,8 @@ Camera SelfCalibrate(const Dataset& dataset, const Camera& camera,
     const Timer timer;
     std::string failure;
     const std::optional<RunCalibration> c =
-        CalibrationPass(dataset, pass_camera, config, run, pass_db, options, &failure);
+        CalibrationPass(dataset, pass_camera, config, run, pass_db, options, refinement,
+                        &failure);
     if (!c) {
       std::printf("self-calibration  pass %d failed (%s) in %.1f s; %s\n", pass,
                   failure.c_str(), timer.ElapsedSeconds(),
@@ -166,12 +171,13 @@ Camera SelfCalibrate(const Dataset& dataset, const Camera& camera,
     const Camera& r = c->result.camera;
     std::printf(
         "self-calibration  pass %d (%zu frames) and refinement %.1f s, map %lld (%zu "
-        "keyframes): fx %.3f -> %.3f, fy %.3f -> %.3f, cx %.3f -> %.3f, cy %.3f -> %.3f\n",
+        "keyframes): fx %.3f -> %.3f, fy %.3f -> %.3f, cx %.3f -> %.3f, cy %.3f -> %.3f, "
+        "k1 %.4f -> %.4f, k2 %.4f -> %.4f\n",
         pass, pass_frames, timer.ElapsedSeconds(), static_cast<long long>(c->map_id),
         c->num_keyframes, pass_camera.fx, r.fx, pass_camera.fy, r.fy, pass_camera.cx, r.cx,
-        pass_camera.cy, r.cy);
+        pass_camera.cy, r.cy, pass_camera.k1, r.k1, pass_camera.k2, r.k2);
     refined = r;
-    if (FocalLengthConverged(pass_camera.fx, r.fx)) break;
+    if (CameraConverged(pass_camera, r)) break;
     pass_camera = r;
   }
   return refined;
@@ -222,15 +228,18 @@ int RunSlamdbRun(int argc, char** argv) {
                    "default 1), or 'unlimited': tracking waits for recovery");
     args.AddFlag("self-calibrate",
                  "run the sequence twice: a first, sequential pass without recovery "
-                 "whose map refines the camera's fx, cx, cy (as slamdb_calibrate), "
+                 "whose map refines the camera's fx, cx, cy, k1, k2 (as slamdb_calibrate), "
                  "then the run itself with the refined camera (--resume and --map keep the "
                  "database's camera)");
     args.AddFlag("no-self-calibrate",
                  "keep the guessed camera of a dataset without a camera file as it is");
     args.AddOption("calibration-passes",
                    "with --self-calibrate: passes at most, each run with the camera the last "
-                   "refined, until the focal length moves by less than 1% (default: 2 for a guessed "
+                   "refined, until it moves no pixel by 1% of the half diagonal (default: 4 for a guessed "
                    "camera, else 1)");
+    args.AddFlag("fixed-distortion",
+                 "with --self-calibrate: keep the camera's radial distortion k1, k2 (default: "
+                 "refine them with the focal length and principal point)");
     args.AddOption("calibration-frames",
                    "with --self-calibrate: the first pass covers only the first N frames "
                    "(default: all)");
@@ -252,6 +261,7 @@ int RunSlamdbRun(int argc, char** argv) {
     args.Needs("calibration-frames", "self-calibrate");
     args.Needs("map-id", "map");
     args.Excludes("calibration-passes", "no-self-calibrate");
+    args.Excludes("fixed-distortion", "no-self-calibrate");
     args.Excludes("self-calibrate", "no-self-calibrate");
     if (!args.ParseOrPrintHelp(argc, argv)) return 0;
     ApplyLogOptions(kProgram, args);
@@ -331,7 +341,7 @@ int RunSlamdbRun(int argc, char** argv) {
                  " px, 0.6 x the larger image side)" +
                  (self_calibrate ? ", refined by --self-calibrate" : ""));
     }
-    const int calibration_passes = args.GetInt("calibration-passes", camera_guessed ? 2 : 1);
+    const int calibration_passes = args.GetInt("calibration-passes", camera_guessed ? 4 : 1);
     if (dataset.frame_rate_assumed && !resume_db) {
       LogWarning(dataset.source + ": no frame rate given; " +
                  std::to_string(static_cast<int>(kAssumedFrameRate)) +
@@ -400,9 +410,11 @@ int RunSlamdbRun(int argc, char** argv) {
       options.on_frame = [&](const RunProgress& p) { progress->Update(p); };
     }
     if (self_calibrate) {
+      IntrinsicsRefinementOptions refinement;
+      refinement.refine_radial_distortion = !args.Has("fixed-distortion");
       camera = SelfCalibrate(dataset, camera, config, run, db_path,
                              static_cast<size_t>(calibration_frames), calibration_passes,
-                             options);
+                             refinement, options);
     }
     const StageTimes stages =
         RunSequence(dataset, camera, config, run, db_path, options);

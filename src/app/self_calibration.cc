@@ -73,8 +73,17 @@ RunCalibration CalibrateFromRun(const Database& db, std::optional<map_t> map_id,
   return c;
 }
 
-bool FocalLengthConverged(double run_fx, double refined_fx, double tolerance) {
-  return std::abs(refined_fx - run_fx) <= tolerance * run_fx;
+bool CameraConverged(const Camera& run, const Camera& refined, double tolerance) {
+  const double half_diagonal = 0.5 * std::hypot(run.width, run.height);
+  double largest = 0;
+  for (int i = 0; i <= 8; ++i) {
+    for (int j = 0; j <= 8; ++j) {
+      const Eigen::Vector2d px(run.width * i / 8.0, run.height * j / 8.0);
+      const Eigen::Vector2d moved = refined.NormalizedToImage(run.ImageToNormalized(px));
+      largest = std::max(largest, (moved - px).norm());
+    }
+  }
+  return largest < tolerance * half_diagonal;
 }
 
 }  // namespace slamdb

@@ -24,8 +24,13 @@ struct RunCalibration {
 RunCalibration CalibrateFromRun(const Database& db, std::optional<map_t> map_id,
                                 IntrinsicsRefinementOptions options);
 
-// Whether a calibration pass run at focal length `run_fx` has converged: its
-// refinement to `refined_fx` moved it by less than `tolerance` (relative).
-bool FocalLengthConverged(double run_fx, double refined_fx, double tolerance = 0.01);
+// Whether a calibration pass run with camera `run` has converged: its
+// refinement `refined` moves no pixel of the image (a 9 x 9 grid over it,
+// corners included; the ray `run` gives it, projected by `refined`) by
+// `tolerance` of the half diagonal or more. A focal length change of 1% moves
+// the corners by about 1%; so does a k1 change of 0.01 / r^2 there (vamr_desk:
+// 0.008), which a test of fx alone would miss while the distortion still
+// moves.
+bool CameraConverged(const Camera& run, const Camera& refined, double tolerance = 0.01);
 
 }  // namespace slamdb

@@ -19,22 +19,23 @@ namespace slamdb {
 namespace {
 
 // Image-pixel reprojection error under free pinhole intrinsics (fx fy cx cy)
-// and the camera's fixed distortion (radial-tangential or Kannala-Brandt). Parameter blocks: rotation
-// (w x y z), translation (3), world point (3), intrinsics (4: fx, the aspect
-// ratio fy / fx, cx, cy).
+// and the camera's distortion (radial-tangential or Kannala-Brandt), of which
+// k1 and k2 are a parameter block (held constant unless refined) and the
+// other coefficients fixed. Parameter blocks: rotation (w x y z), translation
+// (3), world point (3), intrinsics (4: fx, the aspect ratio fy / fx, cx, cy),
+// radial distortion (2: k1, k2).
 class ImageReprojectionFunctor {
  public:
   ImageReprojectionFunctor(const Eigen::Vector2d& observed, const Camera& camera,
                            double sqrt_information)
       : observed_(observed),
         fisheye_(camera.IsFisheye()),
-        k1_(camera.k1), k2_(camera.k2), p1_(camera.p1), p2_(camera.p2),
-        k3_(camera.k3), k4_(camera.k4),
+        p1_(camera.p1), p2_(camera.p2), k3_(camera.k3), k4_(camera.k4),
         sqrt_information_(sqrt_information) {}
 
   template <typename T>
   bool operator()(const T* rotation, const T* translation, const T* point,
-                  const T* intrinsics, T* residuals) const {
+                  const T* intrinsics, const T* radial, T* residuals) const {
     T p[3];
     ceres::UnitQuaternionRotatePoint(rotation, point, p);
     p[0] += translation[0];
@@ -42,10 +43,11 @@ class ImageReprojectionFunctor {
     p[2] += translation[2];
     if (p[2] <= T(kMinDepth)) return false;
     T xd, yd;
+    const T x = p[0] / p[2], y = p[1] / p[2];
     if (fisheye_) {
-      DistortKannalaBrandt(k1_, k2_, k3_, k4_, T(p[0] / p[2]), T(p[1] / p[2]), &xd, &yd);
+      DistortKannalaBrandt(radial[0], radial[1], T(k3_), T(k4_), x, y, &xd, &yd);
     } else {
-      DistortNormalized(k1_, k2_, p1_, p2_, k3_, T(p[0] / p[2]), T(p[1] / p[2]), &xd, &yd);
+      DistortNormalized(radial[0], radial[1], T(p1_), T(p2_), T(k3_), x, y, &xd, &yd);
     }
     residuals[0] = T(sqrt_information_) *
                    (intrinsics[0] * xd + intrinsics[2] - T(observed_.x()));
@@ -59,14 +61,14 @@ class ImageReprojectionFunctor {
                                      const Camera& camera,
                                      double sqrt_information) {
     return new ceres::AutoDiffCostFunction<ImageReprojectionFunctor, 2, 4, 3,
-                                           3, 4>(
+                                           3, 4, 2>(
         new ImageReprojectionFunctor(observed, camera, sqrt_information));
   }
 
  private:
   const Eigen::Vector2d observed_;
   const bool fisheye_;
-  const double k1_, k2_, p1_, p2_, k3_, k4_;
+  const double p1_, p2_, k3_, k4_;
   const double sqrt_information_;
 };
 
@@ -151,6 +153,7 @@ IntrinsicsRefinementResult RefineIntrinsics(
   }
   std::array<double, 4> intrinsics = {camera.fx, camera.fy / camera.fx,
                                       camera.cx, camera.cy};
+  std::array<double, 2> radial = {camera.k1, camera.k2};
 
   ceres::Problem::Options problem_options;
   problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -169,7 +172,10 @@ IntrinsicsRefinementResult RefineIntrinsics(
     ceres_problem.AddResidualBlock(
         ImageReprojectionFunctor::Create(o.image_uv, camera, sqrt_information),
         &huber, pose.rotation.data(), pose.translation.data(),
-        points.at(o.point_id).data(), intrinsics.data());
+        points.at(o.point_id).data(), intrinsics.data(), radial.data());
+  }
+  if (!options.refine_radial_distortion) {
+    ceres_problem.SetParameterBlockConstant(radial.data());
   }
   for (auto& [id, pose] : poses) {
     ceres_problem.SetManifold(pose.rotation.data(), &quaternion_manifold);
@@ -208,6 +214,7 @@ IntrinsicsRefinementResult RefineIntrinsics(
     ordering->AddElementToGroup(pose.translation.data(), 1);
   }
   ordering->AddElementToGroup(intrinsics.data(), 1);
+  ordering->AddElementToGroup(radial.data(), 1);
 
   ceres::Solver::Options solver_options;
   SetCommonSolverOptions(&solver_options);
@@ -220,7 +227,8 @@ IntrinsicsRefinementResult RefineIntrinsics(
   result.num_iterations = static_cast<int>(summary.iterations.size());
   if (!summary.IsSolutionUsable() || !std::isfinite(summary.final_cost) ||
       !(intrinsics[0] > 0) || !(intrinsics[1] > 0) ||
-      !std::isfinite(intrinsics[2]) || !std::isfinite(intrinsics[3])) {
+      !std::isfinite(intrinsics[2]) || !std::isfinite(intrinsics[3]) ||
+      !std::isfinite(radial[0]) || !std::isfinite(radial[1])) {
     result.failure = "solver failed: " + summary.message;
     return result;
   }
@@ -230,6 +238,8 @@ IntrinsicsRefinementResult RefineIntrinsics(
   result.camera.fy = intrinsics[0] * intrinsics[1];
   result.camera.cx = intrinsics[2];
   result.camera.cy = intrinsics[3];
+  result.camera.k1 = radial[0];
+  result.camera.k2 = radial[1];
   for (const auto& [id, pose] : poses) {
     result.poses[id] = Rigid3d(
         Eigen::Quaterniond(pose.rotation[0], pose.rotation[1], pose.rotation[2],
@@ -271,11 +281,15 @@ IntrinsicsRefinementResult RefineIntrinsics(
     covariance_options.algorithm_type = ceres::SPARSE_QR;
     covariance_options.num_threads = 1;
     ceres::Covariance covariance(covariance_options);
-    const std::vector<std::pair<const double*, const double*>> blocks = {
+    std::vector<std::pair<const double*, const double*>> blocks = {
         {intrinsics.data(), intrinsics.data()}};
+    if (options.refine_radial_distortion) blocks.push_back({radial.data(), radial.data()});
     double c[16];
+    double d[4];
     if (covariance.Compute(blocks, &ceres_problem) &&
-        covariance.GetCovarianceBlock(intrinsics.data(), intrinsics.data(), c)) {
+        covariance.GetCovarianceBlock(intrinsics.data(), intrinsics.data(), c) &&
+        (!options.refine_radial_distortion ||
+         covariance.GetCovarianceBlock(radial.data(), radial.data(), d))) {
       // fx, aspect a, cx, cy; fy = fx a, so var(fy) = a^2 var(fx) +
       // fx^2 var(a) + 2 a fx cov(fx, a).
       const double a = intrinsics[1], f = intrinsics[0];
@@ -283,6 +297,10 @@ IntrinsicsRefinementResult RefineIntrinsics(
       result.fy_sigma = std::sqrt(std::max(0.0, a * a * c[0] + f * f * c[5] + 2 * a * f * c[1]));
       result.cx_sigma = std::sqrt(c[10]);
       result.cy_sigma = std::sqrt(c[15]);
+      if (options.refine_radial_distortion) {
+        result.k1_sigma = std::sqrt(d[0]);
+        result.k2_sigma = std::sqrt(d[3]);
+      }
       result.has_sigmas = true;
     }
   }

@@ -1,6 +1,8 @@
 // Self-calibration of the pinhole intrinsics: one global bundle adjustment
-// over keyframe poses, map points and the camera's fx, fy, cx, cy together
-// (COLMAP's mapper with ba_refine_focal_length / ba_refine_principal_point).
+// over keyframe poses, map points and the camera's fx, fy, cx, cy (and, when
+// asked, its radial distortion k1, k2) together (COLMAP's mapper with
+// ba_refine_focal_length / ba_refine_principal_point /
+// ba_refine_extra_params).
 //
 // Why: a monocular map inherits every error of the calibration it is given.
 // On kitti00_200 the dataset's intrinsics (fx = fy = 718.856) make the scale
@@ -10,8 +12,8 @@
 // measurements only, never ground truth.
 //
 // The residual is in image (distorted) pixels: the point is projected by the
-// pose, distorted with the camera's fixed k1 k2 p1 p2 k3, then mapped by the
-// free K, and compared with the keypoint where it was detected. It is
+// pose, distorted with the camera's k1 k2 (fixed or free) and fixed p1 p2 k3
+// (k3 k4 of a fisheye), then mapped by the free K, and compared with the keypoint where it was detected. It is
 // weighted by the octave's information (as BundleAdjust) under a Huber loss.
 //
 // Gauge: the pose with the lowest id is held constant, and so is the largest
@@ -63,6 +65,13 @@ struct IntrinsicsRefinementOptions {
   // stays the given one by default (COLMAP's SIMPLE_PINHOLE keeps it 1).
   bool refine_aspect_ratio = false;
   bool refine_principal_point = true;
+  // The radial distortion k1, k2 (of either model; the other coefficients
+  // stay). kitti00_200's rectified images are not free of it: COLMAP's own
+  // SIFT reconstruction of its turn (frames 80-140, fx fixed at the
+  // dataset's 718.856) refines k1 = 0.026, k2 = -0.011 (12 px at the
+  // image's sides), and with them neither COLMAP's map nor slamdb's keeps the
+  // 7% scale change through the turn (docs/usage.md).
+  bool refine_radial_distortion = false;
   // The solve fails with fewer poses or observations than these (the focal
   // length of a handful of views is not determined).
   int min_poses = 3;
@@ -76,7 +85,7 @@ struct IntrinsicsRefinementResult {
   // Why it failed: "too few poses", "too few observations", "the first pose
   // observes nothing", "solver failed: ...".
   std::string failure;
-  Camera camera;  // The input camera with fx, fy, cx, cy refined.
+  Camera camera;  // The input camera with fx, fy, cx, cy (and k1, k2) refined.
   std::unordered_map<frame_t, Rigid3d> poses;
   std::unordered_map<point3d_t, Eigen::Vector3d> points;
   // Taking part: the point is in front of the camera and seen by >= 2 poses.
@@ -94,6 +103,7 @@ struct IntrinsicsRefinementResult {
   // covariance could not be computed (rank deficient).
   bool has_sigmas = false;
   double fx_sigma = 0, fy_sigma = 0, cx_sigma = 0, cy_sigma = 0;
+  double k1_sigma = 0, k2_sigma = 0;
 };
 
 // Throws CheckError if !options.Check() or the camera is invalid.

@@ -142,6 +142,66 @@ TEST(IntrinsicsRefinementTest, RecoversIntrinsicsFromAWrongStart) {
   EXPECT_NEAR(r.fy_sigma, r.fx_sigma * truth.fy / truth.fx, 1e-9);
 }
 
+TEST(IntrinsicsRefinementTest, RefinesRadialDistortionWhenAsked) {
+  // Started with no radial distortion (k1 -0.12, k2 0.03 true) and the focal
+  // length 4% off: with k1, k2 free both come back; held, the focal length
+  // absorbs what it can and the reprojection stays above the noise.
+  const Camera truth = TrueCamera();
+  const Scene s = MakeScene(truth, 0.5, /*perturb=*/true);
+  Camera start = truth;
+  start.fx = 480;
+  start.fy = 480 * truth.fy / truth.fx;
+  start.k1 = 0;
+  start.k2 = 0;
+  IntrinsicsRefinementOptions options;
+  options.refine_radial_distortion = true;
+  const IntrinsicsRefinementResult r = RefineIntrinsics(s.noisy, start, options);
+  ASSERT_TRUE(r.success) << r.failure;
+  EXPECT_NEAR(r.camera.fx, truth.fx, 0.005 * truth.fx);
+  EXPECT_NEAR(r.camera.k1, truth.k1, 0.01);
+  EXPECT_NEAR(r.camera.k2, truth.k2, 0.02);
+  EXPECT_LT(r.final_rms_px, 0.8);
+  // Tangential terms are not refined.
+  EXPECT_EQ(r.camera.p1, start.p1);
+  EXPECT_EQ(r.camera.p2, start.p2);
+  ASSERT_TRUE(r.has_sigmas);
+  EXPECT_GT(r.k1_sigma, 0.0);
+  EXPECT_LT(std::abs(r.camera.k1 - truth.k1), 5 * r.k1_sigma);
+  EXPECT_LT(std::abs(r.camera.k2 - truth.k2), 5 * r.k2_sigma);
+
+  options.refine_radial_distortion = false;
+  const IntrinsicsRefinementResult held = RefineIntrinsics(s.noisy, start, options);
+  ASSERT_TRUE(held.success) << held.failure;
+  EXPECT_EQ(held.camera.k1, 0.0);
+  EXPECT_EQ(held.camera.k2, 0.0);
+  EXPECT_EQ(held.k1_sigma, 0.0);
+  // Measured: 0.92 px against 0.66 px, fx 2.3 px off against 0.2 px.
+  EXPECT_GT(held.final_rms_px, 1.2 * r.final_rms_px);
+  EXPECT_GT(std::abs(held.camera.fx - truth.fx), 4 * std::abs(r.camera.fx - truth.fx));
+}
+
+TEST(IntrinsicsRefinementTest, RefinesFisheyeRadialTermsWhenAsked) {
+  Camera truth = TrueCamera();
+  truth.model = CameraModel::kKannalaBrandt;
+  truth.p1 = truth.p2 = 0;
+  truth.k1 = 0.02;
+  truth.k2 = -0.005;
+  truth.k3 = 0.001;
+  truth.k4 = 0;
+  const Scene s = MakeScene(truth, 0.5, /*perturb=*/true);
+  Camera start = truth;
+  start.k1 = 0;
+  start.k2 = 0;
+  IntrinsicsRefinementOptions options;
+  options.refine_radial_distortion = true;
+  const IntrinsicsRefinementResult r = RefineIntrinsics(s.noisy, start, options);
+  ASSERT_TRUE(r.success) << r.failure;
+  EXPECT_NEAR(r.camera.k1, truth.k1, 0.005);
+  EXPECT_NEAR(r.camera.fx, truth.fx, 0.005 * truth.fx);
+  EXPECT_EQ(r.camera.k3, truth.k3);
+  EXPECT_LT(r.final_rms_px, 0.8);
+}
+
 TEST(IntrinsicsRefinementTest, RefinesTheAspectRatioWhenAskedAndDetermined) {
   const Camera truth = TrueCamera();
   const Scene s = MakeScene(truth, 0.5, /*perturb=*/true, /*bob=*/true);

@@ -17,21 +17,22 @@
 namespace slamdb {
 
 // OpenCV's radial-tangential distortion of the normalized point (x, y):
-// Camera::Distort, templated so that Ceres cost functions (jets) share it.
-template <typename T>
-void DistortNormalized(double k1, double k2, double p1, double p2, double k3,
+// Camera::Distort, templated so that Ceres cost functions (jets) share it;
+// the coefficients are of type K, double or T (a refinement of them).
+template <typename T, typename K>
+void DistortNormalized(const K& k1, const K& k2, const K& p1, const K& p2, const K& k3,
                        const T& x, const T& y, T* xd, T* yd) {
   const T r2 = x * x + y * y;
   const T radial = T(1) + r2 * (T(k1) + r2 * (T(k2) + r2 * T(k3)));
-  *xd = x * radial + T(2 * p1) * x * y + T(p2) * (r2 + T(2) * x * x);
-  *yd = y * radial + T(p1) * (r2 + T(2) * y * y) + T(2 * p2) * x * y;
+  *xd = x * radial + T(2.0 * p1) * x * y + T(p2) * (r2 + T(2) * x * x);
+  *yd = y * radial + T(p1) * (r2 + T(2) * y * y) + T(2.0 * p2) * x * y;
 }
 
 // The Kannala-Brandt distortion of the normalized point (x, y) (a ray
 // (x, y, 1)), templated for Ceres jets as DistortNormalized.
-template <typename T>
-void DistortKannalaBrandt(double k1, double k2, double k3, double k4, const T& x, const T& y,
-                          T* xd, T* yd) {
+template <typename T, typename K>
+void DistortKannalaBrandt(const K& k1, const K& k2, const K& k3, const K& k4, const T& x,
+                          const T& y, T* xd, T* yd) {
   using std::atan;
   using std::sqrt;
   const T r2 = x * x + y * y;
