@@ -20,6 +20,14 @@ slamdb_add_test(map_merge_test
   LIBS slamdb_db slamdb_util)
 add_dependencies(map_merge_test slamdb_run_tool slamdb_synth_tool slamdb_compose_tool)
 
+# Loop closing end to end on a synthetic room circled twice (slamdb_synth,
+# slamdb_run with and without loop correction).
+slamdb_add_test(loop_closing_test
+  LABELS integration
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/loop_closing_test.cc
+  LIBS slamdb_db slamdb_io slamdb_geometry slamdb_util)
+add_dependencies(loop_closing_test slamdb_run_tool slamdb_synth_tool)
+
 # Video files as datasets, with and without a camera file (issue 19).
 slamdb_add_test(video_test
   LABELS integration real_data

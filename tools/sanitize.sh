@@ -36,6 +36,7 @@ if [ "$PART" = all ] || [ "$PART" = asan ]; then
   long+='|DataSample\.ShippedSequenceIsWhatSlamdbSynthRenders'
   long+='|MapMergeTest\.TheSecondMapIsMergedIntoTheFirstWhenTheCameraComesBack'
   long+='|MapReuseTest\.LocalizesALaterStretchInTheMapOfAnEarlierRun'
+  long+='|LoopClosingTest\.ADriftingLoopIsClosedAndTheAteFallsByHalf'
   long+='|CrashTest\.ResumedRunMatchesAnUninterruptedOne'
   long+='|ColmapCheckToolTest\.(KittiPrefix|VamrPrefix).*'
   long+='|CalibrateToolTest\.(KittiCameraRefinedOnTheFirstHalfHoldsOnTheSecond|WrongCameraIsRefinedToTheRenderedOne)'

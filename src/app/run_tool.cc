@@ -223,6 +223,10 @@ int RunSlamdbRun(int argc, char** argv) {
                  "bytes, time per frame) and the pages written");
     args.AddFlag("realtime", "feed frames at their timestamps");
     args.AddFlag("no-recovery", "do not run the recovery worker");
+    args.AddFlag("no-loop-closing",
+                 "detect and report loops but do not correct them, nor run the global BA "
+                 "after one (mapping.correct_loops and mapping.global_ba false; stored with "
+                 "the run's configuration)");
     args.AddOption("recovery-policy",
                    "recovered keyframes allowed per live frame (threaded mode; "
                    "default 1), or 'unlimited': tracking waits for recovery");
@@ -252,6 +256,7 @@ int RunSlamdbRun(int argc, char** argv) {
     args.Excludes("resume", "dataset");
     args.Excludes("resume", "db");
     args.Excludes("resume", "config");
+    args.Excludes("resume", "no-loop-closing");
     args.Excludes("resume", "camera");
     args.Excludes("resume", "overwrite");
     args.Excludes("resume", "map");
@@ -293,6 +298,10 @@ int RunSlamdbRun(int argc, char** argv) {
     }
     SlamdbConfig config;
     if (auto path = args.GetOptional("config")) config = LoadConfig(*path);
+    if (args.Has("no-loop-closing")) {
+      config.mapping.correct_loops = false;
+      config.mapping.global_ba = false;
+    }
     DatasetOptions dataset_options;
     if (args.Has("fps")) {
       dataset_options.fps = args.GetDouble("fps", 0);
