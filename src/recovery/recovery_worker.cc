@@ -19,18 +19,6 @@ std::shared_ptr<const FrameFeatures> FeaturesOf(FrameRecord* record) {
   return features;
 }
 
-// Points of `kf` with at least `min_observations` observations.
-int TrackedPointsOf(const Map& map, const Keyframe& kf, int min_observations) {
-  int n = 0;
-  for (point3d_t id : kf.point_ids) {
-    if (id != kInvalidPoint3dId &&
-        static_cast<int>(map.point(id).observations.size()) >= min_observations) {
-      ++n;
-    }
-  }
-  return n;
-}
-
 // Frames between `id` and the map's keyframe nearest to it.
 frame_t GapToNearestKeyframe(const Map& map, frame_t id) {
   frame_t gap = std::numeric_limits<frame_t>::max();
@@ -142,7 +130,7 @@ bool IsNovelRecoveredFrame(const RecoveryOptions& options, const Map& map,
   }
   const Keyframe& best = map.keyframe(frame.best_keyframe);
   if (frame.num_inliers >=
-      options.keyframe_ref_ratio * TrackedPointsOf(map, best, options.keyframe_min_observations)) {
+      options.keyframe_ref_ratio * CountTrackedPoints(map, best, options.keyframe_min_observations)) {
     return false;
   }
   return options.keyframe_min_baseline_depth_ratio <= 0 ||

@@ -189,4 +189,12 @@ double BaselineDepthRatio(const Map& map, const Rigid3d& frame_from_world,
                           const std::vector<point3d_t>& point_ids,
                           const Keyframe& reference);
 
+// ORB-SLAM's KeyFrame::TrackedMapPoints(min_observations): the keyframe's
+// points in `map` seen by at least `min_observations` keyframes, each point
+// credited `extra_observations` more (1 for a keyframe proposed but not yet
+// in the map, whose own observations are missing). Tracking's keyframe
+// decision and the recovery worker's keyframes use it.
+int CountTrackedPoints(const Map& map, const Keyframe& keyframe,
+                       int min_observations, int extra_observations = 0);
+
 }  // namespace slamdb

@@ -35,16 +35,5 @@ bool NeedNewKeyframe(const KeyframeDecisionInput& input,
   return (due || idle_due) && weak && !moved_too_little;
 }
 
-int CountTrackedPoints(const Map& map, const Keyframe& keyframe,
-                       int min_observations, int extra_observations) {
-  int n = 0;
-  for (point3d_t id : keyframe.point_ids) {
-    if (id == kInvalidPoint3dId || !map.HasPoint(id)) continue;
-    const int obs = static_cast<int>(map.point(id).observations.size()) +
-                    extra_observations;
-    n += obs >= min_observations;
-  }
-  return n;
-}
 
 }  // namespace slamdb

@@ -74,11 +74,4 @@ struct KeyframeDecisionInput {
 bool NeedNewKeyframe(const KeyframeDecisionInput& input,
                      const KeyframeDecisionOptions& options);
 
-// ORB-SLAM's KeyFrame::TrackedMapPoints(min_observations): the keyframe's
-// points in `map` seen by at least `min_observations` keyframes, each point
-// credited `extra_observations` more (1 for a keyframe proposed but not yet
-// in the map, whose own observations are missing).
-int CountTrackedPoints(const Map& map, const Keyframe& keyframe,
-                       int min_observations, int extra_observations = 0);
-
 }  // namespace slamdb
