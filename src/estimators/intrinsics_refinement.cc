@@ -86,6 +86,184 @@ std::optional<Eigen::Vector2d> ProjectToImage(const Camera& camera,
   return camera.NormalizedToImage(Eigen::Vector2d(p.x() / p.z(), p.y() / p.z()));
 }
 
+// The observations that take part: known pose and point, in front, of a
+// point that two poses or more observe (one view fixes a ray, not a point,
+// and would make the covariance rank deficient); their count per pose.
+std::vector<size_t> ObservationsTakingPart(const IntrinsicsRefinementProblem& problem,
+                                           const Camera& camera,
+                                           std::map<frame_t, int>* observations_per_pose) {
+  std::vector<size_t> candidates;
+  std::map<point3d_t, int> views_per_point;
+  for (size_t i = 0; i < problem.observations.size(); ++i) {
+    const IntrinsicsObservation& o = problem.observations[i];
+    const auto pose = problem.poses.find(o.pose_id);
+    const auto point = problem.points.find(o.point_id);
+    if (pose == problem.poses.end() || point == problem.points.end()) continue;
+    if (!ProjectToImage(camera, pose->second, point->second)) continue;
+    candidates.push_back(i);
+    ++views_per_point[o.point_id];
+  }
+  std::vector<size_t> used;
+  for (size_t i : candidates) {
+    const IntrinsicsObservation& o = problem.observations[i];
+    if (views_per_point.at(o.point_id) < 2) continue;
+    used.push_back(i);
+    ++(*observations_per_pose)[o.pose_id];
+  }
+  return used;
+}
+
+// The inliers of the end among `used`, and their pixel errors before
+// (`camera`, the problem's poses and points) and after (`result`'s).
+void MeasureReprojection(const IntrinsicsRefinementProblem& problem, const Camera& camera,
+                         const std::vector<size_t>& used,
+                         const IntrinsicsRefinementOptions& options,
+                         IntrinsicsRefinementResult* result) {
+  double sum_before = 0, sum_after = 0;
+  for (size_t i : used) {
+    const IntrinsicsObservation& o = problem.observations[i];
+    const std::optional<Eigen::Vector2d> after = ProjectToImage(
+        result->camera, result->poses.at(o.pose_id), result->points.at(o.point_id));
+    if (!after) continue;
+    const double e2 = (*after - o.image_uv).squaredNorm();
+    if (e2 * OctaveInformation(o.octave, options.scale_factor) >
+        options.chi2_threshold) {
+      continue;
+    }
+    const std::optional<Eigen::Vector2d> before = ProjectToImage(
+        camera, problem.poses.at(o.pose_id), problem.points.at(o.point_id));
+    if (!before) continue;
+    ++result->num_inliers;
+    sum_after += e2;
+    sum_before += (*before - o.image_uv).squaredNorm();
+  }
+  if (result->num_inliers > 0) {
+    result->initial_rms_px = std::sqrt(sum_before / result->num_inliers);
+    result->final_rms_px = std::sqrt(sum_after / result->num_inliers);
+  }
+}
+
+// Standard deviations of the free intrinsics (and k1, k2 when
+// `refine_radial`) from the Gauss-Newton covariance at the solution of
+// `ceres_problem` (its gauge makes it full rank); has_sigmas false when it
+// cannot be computed.
+void ComputeSigmas(const std::array<double, 4>& intrinsics, const std::array<double, 2>& radial,
+                   bool refine_radial, ceres::Problem* ceres_problem,
+                   IntrinsicsRefinementResult* result) {
+  ceres::Covariance::Options covariance_options;
+  covariance_options.algorithm_type = ceres::SPARSE_QR;
+  covariance_options.num_threads = 1;
+  ceres::Covariance covariance(covariance_options);
+  std::vector<std::pair<const double*, const double*>> blocks = {
+      {intrinsics.data(), intrinsics.data()}};
+  if (refine_radial) blocks.push_back({radial.data(), radial.data()});
+  double c[16];
+  double d[4];
+  if (covariance.Compute(blocks, ceres_problem) &&
+      covariance.GetCovarianceBlock(intrinsics.data(), intrinsics.data(), c) &&
+      (!refine_radial ||
+       covariance.GetCovarianceBlock(radial.data(), radial.data(), d))) {
+    // fx, aspect a, cx, cy; fy = fx a, so var(fy) = a^2 var(fx) +
+    // fx^2 var(a) + 2 a fx cov(fx, a).
+    const double a = intrinsics[1], f = intrinsics[0];
+    result->fx_sigma = std::sqrt(c[0]);
+    result->fy_sigma = std::sqrt(std::max(0.0, a * a * c[0] + f * f * c[5] + 2 * a * f * c[1]));
+    result->cx_sigma = std::sqrt(c[10]);
+    result->cy_sigma = std::sqrt(c[15]);
+    if (refine_radial) {
+      result->k1_sigma = std::sqrt(d[0]);
+      result->k2_sigma = std::sqrt(d[3]);
+    }
+    result->has_sigmas = true;
+  }
+}
+
+// The gauge: pose `first` constant, and of pose `second` the largest
+// component of the translation (the scale). Returns the manifold the
+// problem uses, which must outlive it.
+std::unique_ptr<ceres::SubsetManifold> HoldGauge(frame_t first, frame_t second,
+                                                 std::map<frame_t, PoseBlocks>* poses,
+                                                 ceres::Problem* ceres_problem) {
+  ceres_problem->SetParameterBlockConstant(poses->at(first).rotation.data());
+  ceres_problem->SetParameterBlockConstant(poses->at(first).translation.data());
+  std::array<double, 3>& t = poses->at(second).translation;
+  int largest = 0;
+  for (int k = 1; k < 3; ++k) {
+    if (std::abs(t[k]) > std::abs(t[largest])) largest = k;
+  }
+  auto gauge = std::make_unique<ceres::SubsetManifold>(3, std::vector<int>{largest});
+  ceres_problem->SetManifold(t.data(), gauge.get());
+  return gauge;
+}
+
+// Holds the aspect ratio and the principal point unless `options` refine
+// them. Returns the manifold the problem uses (null: none), which must
+// outlive it.
+std::unique_ptr<ceres::SubsetManifold> HoldIntrinsics(const IntrinsicsRefinementOptions& options,
+                                                      std::array<double, 4>* intrinsics,
+                                                      ceres::Problem* ceres_problem) {
+  std::vector<int> constant;
+  if (!options.refine_aspect_ratio) constant.push_back(1);
+  if (!options.refine_principal_point) {
+    constant.push_back(2);
+    constant.push_back(3);
+  }
+  if (constant.empty()) return nullptr;
+  auto manifold = std::make_unique<ceres::SubsetManifold>(4, constant);
+  ceres_problem->SetManifold(intrinsics->data(), manifold.get());
+  return manifold;
+}
+
+// Solves `ceres_problem` with the points first in the elimination order
+// (Schur on the poses, K and the distortion).
+ceres::Solver::Summary SolvePointsFirst(std::map<frame_t, PoseBlocks>* poses,
+                                        std::map<point3d_t, std::array<double, 3>>* points,
+                                        std::array<double, 4>* intrinsics,
+                                        std::array<double, 2>* radial, int max_iterations,
+                                        ceres::Problem* ceres_problem) {
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  for (auto& [id, x] : *points) ordering->AddElementToGroup(x.data(), 0);
+  for (auto& [id, pose] : *poses) {
+    ordering->AddElementToGroup(pose.rotation.data(), 1);
+    ordering->AddElementToGroup(pose.translation.data(), 1);
+  }
+  ordering->AddElementToGroup(intrinsics->data(), 1);
+  ordering->AddElementToGroup(radial->data(), 1);
+
+  ceres::Solver::Options solver_options;
+  SetCommonSolverOptions(&solver_options);
+  solver_options.max_num_iterations = max_iterations;
+  solver_options.linear_solver_ordering = ordering;
+  SetSchurLinearSolver(static_cast<int>(poses->size()), kMaxFreePosesForDenseSchur,
+                       &solver_options);
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options, ceres_problem, &summary);
+  return summary;
+}
+
+// The solution's camera, poses and points into `result`.
+void TakeSolution(const std::map<frame_t, PoseBlocks>& poses,
+                  const std::map<point3d_t, std::array<double, 3>>& points,
+                  const std::array<double, 4>& intrinsics, const std::array<double, 2>& radial,
+                  IntrinsicsRefinementResult* result) {
+  result->camera.fx = intrinsics[0];
+  result->camera.fy = intrinsics[0] * intrinsics[1];
+  result->camera.cx = intrinsics[2];
+  result->camera.cy = intrinsics[3];
+  result->camera.k1 = radial[0];
+  result->camera.k2 = radial[1];
+  for (const auto& [id, pose] : poses) {
+    result->poses[id] = Rigid3d(
+        Eigen::Quaterniond(pose.rotation[0], pose.rotation[1], pose.rotation[2],
+                           pose.rotation[3]),
+        Eigen::Vector3d(pose.translation[0], pose.translation[1],
+                        pose.translation[2]));
+  }
+  for (const auto& [id, x] : points) {
+    result->points[id] = Eigen::Vector3d(x[0], x[1], x[2]);
+  }
+}
+
 }  // namespace
 
 bool IntrinsicsRefinementOptions::Check() const {
@@ -103,28 +281,9 @@ IntrinsicsRefinementResult RefineIntrinsics(
   result.poses = problem.poses;
   result.points = problem.points;
 
-  // The observations that take part: known pose and point, in front, of a
-  // point that two poses or more observe (one view fixes a ray, not a point,
-  // and would make the covariance rank deficient).
-  std::vector<size_t> candidates;
-  std::map<point3d_t, int> views_per_point;
-  for (size_t i = 0; i < problem.observations.size(); ++i) {
-    const IntrinsicsObservation& o = problem.observations[i];
-    const auto pose = problem.poses.find(o.pose_id);
-    const auto point = problem.points.find(o.point_id);
-    if (pose == problem.poses.end() || point == problem.points.end()) continue;
-    if (!ProjectToImage(camera, pose->second, point->second)) continue;
-    candidates.push_back(i);
-    ++views_per_point[o.point_id];
-  }
-  std::vector<size_t> used;
   std::map<frame_t, int> observations_per_pose;
-  for (size_t i : candidates) {
-    const IntrinsicsObservation& o = problem.observations[i];
-    if (views_per_point.at(o.point_id) < 2) continue;
-    used.push_back(i);
-    ++observations_per_pose[o.pose_id];
-  }
+  const std::vector<size_t> used =
+      ObservationsTakingPart(problem, camera, &observations_per_pose);
   result.num_observations = static_cast<int>(used.size());
   if (static_cast<int>(observations_per_pose.size()) < options.min_poses) {
     result.failure = "too few poses";
@@ -180,50 +339,11 @@ IntrinsicsRefinementResult RefineIntrinsics(
   for (auto& [id, pose] : poses) {
     ceres_problem.SetManifold(pose.rotation.data(), &quaternion_manifold);
   }
-  ceres_problem.SetParameterBlockConstant(poses.at(first).rotation.data());
-  ceres_problem.SetParameterBlockConstant(poses.at(first).translation.data());
-  {
-    const std::array<double, 3>& t = poses.at(second).translation;
-    int largest = 0;
-    for (int k = 1; k < 3; ++k) {
-      if (std::abs(t[k]) > std::abs(t[largest])) largest = k;
-    }
-    scale_gauge = std::make_unique<ceres::SubsetManifold>(
-        3, std::vector<int>{largest});
-    ceres_problem.SetManifold(poses.at(second).translation.data(),
-                              scale_gauge.get());
-  }
+  scale_gauge = HoldGauge(first, second, &poses, &ceres_problem);
+  intrinsics_manifold = HoldIntrinsics(options, &intrinsics, &ceres_problem);
 
-  std::vector<int> constant_intrinsics;
-  if (!options.refine_aspect_ratio) constant_intrinsics.push_back(1);
-  if (!options.refine_principal_point) {
-    constant_intrinsics.push_back(2);
-    constant_intrinsics.push_back(3);
-  }
-  if (!constant_intrinsics.empty()) {
-    intrinsics_manifold =
-        std::make_unique<ceres::SubsetManifold>(4, constant_intrinsics);
-    ceres_problem.SetManifold(intrinsics.data(), intrinsics_manifold.get());
-  }
-
-  // Points first in the elimination order (Schur on the poses + K).
-  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-  for (auto& [id, x] : points) ordering->AddElementToGroup(x.data(), 0);
-  for (auto& [id, pose] : poses) {
-    ordering->AddElementToGroup(pose.rotation.data(), 1);
-    ordering->AddElementToGroup(pose.translation.data(), 1);
-  }
-  ordering->AddElementToGroup(intrinsics.data(), 1);
-  ordering->AddElementToGroup(radial.data(), 1);
-
-  ceres::Solver::Options solver_options;
-  SetCommonSolverOptions(&solver_options);
-  solver_options.max_num_iterations = options.max_iterations;
-  solver_options.linear_solver_ordering = ordering;
-  SetSchurLinearSolver(static_cast<int>(poses.size()), kMaxFreePosesForDenseSchur,
-                       &solver_options);
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver_options, &ceres_problem, &summary);
+  const ceres::Solver::Summary summary = SolvePointsFirst(
+      &poses, &points, &intrinsics, &radial, options.max_iterations, &ceres_problem);
   result.num_iterations = static_cast<int>(summary.iterations.size());
   if (!summary.IsSolutionUsable() || !std::isfinite(summary.final_cost) ||
       !(intrinsics[0] > 0) || !(intrinsics[1] > 0) ||
@@ -234,76 +354,11 @@ IntrinsicsRefinementResult RefineIntrinsics(
   }
   result.converged = summary.termination_type == ceres::CONVERGENCE;
 
-  result.camera.fx = intrinsics[0];
-  result.camera.fy = intrinsics[0] * intrinsics[1];
-  result.camera.cx = intrinsics[2];
-  result.camera.cy = intrinsics[3];
-  result.camera.k1 = radial[0];
-  result.camera.k2 = radial[1];
-  for (const auto& [id, pose] : poses) {
-    result.poses[id] = Rigid3d(
-        Eigen::Quaterniond(pose.rotation[0], pose.rotation[1], pose.rotation[2],
-                           pose.rotation[3]),
-        Eigen::Vector3d(pose.translation[0], pose.translation[1],
-                        pose.translation[2]));
-  }
-  for (const auto& [id, x] : points) {
-    result.points[id] = Eigen::Vector3d(x[0], x[1], x[2]);
-  }
+  TakeSolution(poses, points, intrinsics, radial, &result);
 
-  // Inliers of the end, and their pixel errors before and after.
-  double sum_before = 0, sum_after = 0;
-  for (size_t i : used) {
-    const IntrinsicsObservation& o = problem.observations[i];
-    const std::optional<Eigen::Vector2d> after = ProjectToImage(
-        result.camera, result.poses.at(o.pose_id), result.points.at(o.point_id));
-    if (!after) continue;
-    const double e2 = (*after - o.image_uv).squaredNorm();
-    if (e2 * OctaveInformation(o.octave, options.scale_factor) >
-        options.chi2_threshold) {
-      continue;
-    }
-    const std::optional<Eigen::Vector2d> before = ProjectToImage(
-        camera, problem.poses.at(o.pose_id), problem.points.at(o.point_id));
-    if (!before) continue;
-    ++result.num_inliers;
-    sum_after += e2;
-    sum_before += (*before - o.image_uv).squaredNorm();
-  }
-  if (result.num_inliers > 0) {
-    result.initial_rms_px = std::sqrt(sum_before / result.num_inliers);
-    result.final_rms_px = std::sqrt(sum_after / result.num_inliers);
-  }
-  // Standard deviations of the free intrinsics from the Gauss-Newton
-  // covariance at the solution (the gauge fixed above makes it full rank).
-  {
-    ceres::Covariance::Options covariance_options;
-    covariance_options.algorithm_type = ceres::SPARSE_QR;
-    covariance_options.num_threads = 1;
-    ceres::Covariance covariance(covariance_options);
-    std::vector<std::pair<const double*, const double*>> blocks = {
-        {intrinsics.data(), intrinsics.data()}};
-    if (options.refine_radial_distortion) blocks.push_back({radial.data(), radial.data()});
-    double c[16];
-    double d[4];
-    if (covariance.Compute(blocks, &ceres_problem) &&
-        covariance.GetCovarianceBlock(intrinsics.data(), intrinsics.data(), c) &&
-        (!options.refine_radial_distortion ||
-         covariance.GetCovarianceBlock(radial.data(), radial.data(), d))) {
-      // fx, aspect a, cx, cy; fy = fx a, so var(fy) = a^2 var(fx) +
-      // fx^2 var(a) + 2 a fx cov(fx, a).
-      const double a = intrinsics[1], f = intrinsics[0];
-      result.fx_sigma = std::sqrt(c[0]);
-      result.fy_sigma = std::sqrt(std::max(0.0, a * a * c[0] + f * f * c[5] + 2 * a * f * c[1]));
-      result.cx_sigma = std::sqrt(c[10]);
-      result.cy_sigma = std::sqrt(c[15]);
-      if (options.refine_radial_distortion) {
-        result.k1_sigma = std::sqrt(d[0]);
-        result.k2_sigma = std::sqrt(d[3]);
-      }
-      result.has_sigmas = true;
-    }
-  }
+  MeasureReprojection(problem, camera, used, options, &result);
+  ComputeSigmas(intrinsics, radial, options.refine_radial_distortion, &ceres_problem,
+                &result);
   result.success = true;
   return result;
 }
