@@ -19,21 +19,16 @@
 #include "db/database.h"
 #include "geometry/align.h"
 #include "io/trajectory.h"
+#include "summary_json.h"
 #include "temp_dir_test.h"
 #include "test_paths.h"
 #include "test_util.h"
-#include "util/output_path.h"
-#include "util/yaml.h"
 
 namespace slamdb {
 namespace {
 
 constexpr int kFrames = 1500;
 constexpr int kLapFrames = 750;  // slamdb_synth --loop: 25 s per lap at 30 fps.
-
-std::string Tool(const std::string& name) {
-  return std::string(SLAMDB_TOOLS_DIR) + "/" + name;
-}
 
 class LoopClosingTest : public TempDirTest {
  protected:
@@ -42,16 +37,14 @@ class LoopClosingTest : public TempDirTest {
   // slamdb_run --sequential on the room, correcting loops or not; its summary.
   std::map<std::string, std::string> Run(bool correct_loops, const std::string& db) {
     const std::string seq = Path("room");
-    const CommandResult r = RunCommand(
-        Tool("slamdb_run") + " --dataset " + seq + " --db " + Path(db) + " --gt " + seq +
-        "/groundtruth.txt --sequential" + (correct_loops ? "" : " --no-loop-closing") +
-        " --summary-json " + Path(db + ".json") + " 2>&1");
+    const CommandResult r = RunSlamdbTool(
+        "slamdb_run", "--dataset " + seq + " --db " + Path(db) + " --gt " + seq +
+                          "/groundtruth.txt --sequential" +
+                          (correct_loops ? "" : " --no-loop-closing") + " --summary-json " +
+                          Path(db + ".json"));
     EXPECT_EQ(r.exit_code, 0) << r.output;
     std::cout << r.output;
-    const YamlNode root = ParseYaml(ReadFileToString(Path(db + ".json")), Path(db + ".json"));
-    std::map<std::string, std::string> out;
-    for (size_t i = 0; i < root.size(); ++i) out[root.keys()[i]] = root[i].AsString();
-    return out;
+    return ReadSummaryJson(Path(db + ".json"));
   }
 
   // The loop gap of a run: after one Sim(3) of every posed frame onto the
@@ -101,8 +94,8 @@ class LoopClosingTest : public TempDirTest {
 
 TEST_F(LoopClosingTest, ADriftingLoopIsClosedAndTheAteFallsByHalf) {
   const CommandResult synth =
-      RunCommand(Tool("slamdb_synth") + " --out " + Path("room") + " --loop --frames " +
-                 std::to_string(kFrames) + " --width 360 --height 270 2>&1");
+      RunSlamdbTool("slamdb_synth", "--out " + Path("room") + " --loop --frames " +
+                                        std::to_string(kFrames) + " --width 360 --height 270");
   ASSERT_EQ(synth.exit_code, 0) << synth.output;
 
   const std::map<std::string, std::string> open = Run(/*correct_loops=*/false, "open.db");

@@ -16,18 +16,14 @@
 #include <string>
 
 #include "db/database.h"
+#include "summary_json.h"
 #include "temp_dir_test.h"
 #include "test_paths.h"
 #include "test_util.h"
 #include "util/output_path.h"
-#include "util/yaml.h"
 
 namespace slamdb {
 namespace {
-
-std::string Tool(const std::string& name) {
-  return std::string(SLAMDB_TOOLS_DIR) + "/" + name;
-}
 
 class MapMergeTest : public TempDirTest {
  protected:
@@ -35,13 +31,12 @@ class MapMergeTest : public TempDirTest {
 
   // Renders the room (56 s here) and cuts the jump into it.
   void MakeJump() {
-    const CommandResult synth = RunCommand(
-        Tool("slamdb_synth") + " --out " + Path("room") +
-        " --loop --frames 1000 --width 480 --height 360 2>&1");
+    const CommandResult synth = RunSlamdbTool(
+        "slamdb_synth", "--out " + Path("room") + " --loop --frames 1000 --width 480 --height 360");
     ASSERT_EQ(synth.exit_code, 0) << synth.output;
-    const CommandResult compose = RunCommand(Tool("slamdb_compose") + " --in " + Path("room") +
-                                             " --out " + Path("jump") +
-                                             " --ranges 0:250,500:999 2>&1");
+    const CommandResult compose = RunSlamdbTool(
+        "slamdb_compose", "--in " + Path("room") + " --out " + Path("jump") +
+                              " --ranges 0:250,500:999");
     ASSERT_EQ(compose.exit_code, 0) << compose.output;
   }
 
@@ -51,16 +46,13 @@ class MapMergeTest : public TempDirTest {
     std::ofstream(config) << "mapping:\n  merge_maps: " << (merge_maps ? "true" : "false")
                           << "\n";
     const std::string seq = Path("jump");
-    const CommandResult r = RunCommand(
-        Tool("slamdb_run") + " --dataset " + seq + " --db " + Path("run.db") +
-        " --gt " + seq + "/groundtruth.txt --sequential --overwrite --config " + config +
-        " --summary-json " + Path("s.json") + " 2>&1");
+    const CommandResult r = RunSlamdbTool(
+        "slamdb_run", "--dataset " + seq + " --db " + Path("run.db") + " --gt " + seq +
+                          "/groundtruth.txt --sequential --overwrite --config " + config +
+                          " --summary-json " + Path("s.json"));
     EXPECT_EQ(r.exit_code, 0) << r.output;
     std::cout << r.output;
-    const YamlNode root = ParseYaml(ReadFileToString(Path("s.json")), Path("s.json"));
-    std::map<std::string, std::string> out;
-    for (size_t i = 0; i < root.size(); ++i) out[root.keys()[i]] = root[i].AsString();
-    return out;
+    return ReadSummaryJson(Path("s.json"));
   }
 };
 

@@ -15,6 +15,7 @@
 
 #include "db/database.h"
 #include "util/output_path.h"
+#include "summary_json.h"
 #include "util/yaml.h"
 
 #include "temp_dir_test.h"
@@ -34,13 +35,9 @@ class RunToolTest : public TempDirTest {
  protected:
   RunToolTest() : TempDirTest("slamdb_run_test_") {}
 
-  // The --summary-json object (flat: numbers or null), read with the YAML
-  // reader (JSON's flow mapping is YAML).
+  // The --summary-json object (ReadSummaryJson).
   std::map<std::string, std::string> Summary(const std::string& path) const {
-    const YamlNode root = ParseYaml(ReadFileToString(path), path);
-    std::map<std::string, std::string> out;
-    for (size_t i = 0; i < root.size(); ++i) out[root.keys()[i]] = root[i].AsString();
-    return out;
+    return ReadSummaryJson(path);
   }
 
   // Runs the sequence folder `seq` in sequential mode against its ground
