@@ -14,7 +14,8 @@
 #               report, bad input, map reuse, recovery); and their bounds are
 #               for the Release build's floating point (vamr_desk ATE 2.03 cm
 #               in Release, 2.53 cm in this -O1 build);
-#   build-tsan  slamdb_run with ThreadSanitizer, built by clang (whose
+#   build-tsan  slamdb_run and global_ba_test (the global BA's thread) with
+#               ThreadSanitizer, built by clang (whose
 #               -Wthread-safety checks the lock annotations); a threaded run (tracking,
 #               local mapping, recovery worker and database writer in their
 #               own threads) on the first SLAMDB_TSAN_FRAMES (default 300)
@@ -57,18 +58,26 @@ if [ "$PART" = all ] || [ "$PART" = asan ]; then
 fi
 
 if [ "$PART" = all ] || [ "$PART" = tsan ]; then
+  # clang: its -Wthread-safety checks the lock annotations of every file the
+  # tool is built from (CMakeLists.txt turns it on for clang).
+  cmake -S . -B build-tsan -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=Release \
+    -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" -DSLAMDB_SANITIZE=thread -DSLAMDB_BUILD_TESTS=ON > /dev/null
+  cmake --build build-tsan -j2 --target slamdb_run_tool global_ba_test
+  out=$(mktemp -d)
+  trap 'rm -rf "$out"' EXIT
+  # The global BA's own thread (a loop or merge starts it; the run below
+  # has none): its tests start, replace and cancel jobs.
+  if ! build-tsan/src/mapping/global_ba_test > "$out/gba.log" 2>&1; then
+    cat "$out/gba.log"
+    echo "tsan: global_ba_test failed (report above)"
+    exit 1
+  fi
+  echo "tsan: global_ba_test passed"
   seq=../shared/data/vamr_desk
   if [ ! -d "$seq" ]; then
     echo "tsan: $seq is absent, threaded run skipped"
     exit 0
   fi
-  # clang: its -Wthread-safety checks the lock annotations of every file the
-  # tool is built from (CMakeLists.txt turns it on for clang).
-  cmake -S . -B build-tsan -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=Release \
-    -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" -DSLAMDB_SANITIZE=thread -DSLAMDB_BUILD_TESTS=OFF > /dev/null
-  cmake --build build-tsan -j2 --target slamdb_run_tool
-  out=$(mktemp -d)
-  trap 'rm -rf "$out"' EXIT
   # Threaded (no --sequential), recovery on with its keyframes (handed to
   # local mapping, one per live frame); the run must end normally and TSan
   # must report nothing.

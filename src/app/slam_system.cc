@@ -90,9 +90,11 @@ std::shared_ptr<const Vocabulary> BuiltInVocabulary() {
   return std::shared_ptr<const Vocabulary>(&ShippedVocabulary(), [](const Vocabulary*) {});
 }
 
-LocalMapperOptions MapperOptionsOf(const SlamdbConfig& config) {
+LocalMapperOptions MapperOptionsOf(const SlamdbConfig& config, bool sequential) {
   LocalMapperOptions options = config.mapping;
   if (config.detect_loops) options.vocabulary = BuiltInVocabulary();
+  // Threaded runs: neither tracking nor local mapping waits for it.
+  options.global_ba_in_thread = !sequential;
   return options;
 }
 
@@ -116,7 +118,7 @@ struct SlamSystem::Impl {
         options(options),
         extractor(config.features),
         tracker(TrackerOptionsOf(config), camera, extractor.ScaleFactors(), &ids),
-        mapper(MapperOptionsOf(config), camera, extractor.ScaleFactors(), &ids),
+        mapper(MapperOptionsOf(config, options.sequential), camera, extractor.ScaleFactors(), &ids),
         writer(db, config.database, /*threaded=*/!options.sequential),
         db_path(db->path()),
         pose_links(/*chain_culled_keyframes=*/config.tracking.frames_follow_keyframes ||
@@ -311,8 +313,20 @@ struct SlamSystem::Impl {
 
   bool MappingIdle() { return !mapping || mapping->Idle(); }
 
+  // A global BA finished in its thread (threaded runs; with `wait`, the
+  // running one) reaches the map, the database and the frames' links.
+  void TakeGlobalBa(bool wait) {
+    std::optional<LocalMapper::GlobalBaChange> change = mapper.TakeGlobalBundleAdjustment(wait);
+    if (!change) return;
+    ApplyDelta(std::move(change->delta));
+    MutexLock lock(&times_mutex);
+    times.global_bas += change->summary.ran;
+    times.global_ba_ms += change->ms;
+  }
+
   // Local mapping of one proposal, timed.
   void RunMapper(MapProposal proposal) {
+    TakeGlobalBa(/*wait=*/false);
     const Timer timer;
     ApplyDelta(mapper.Process(std::move(proposal)));
     const LocalMappingReport& r = mapper.LastReport();
@@ -598,6 +612,8 @@ struct SlamSystem::Impl {
     }
     WaitForMapper();  // Keyframes recovery sent.
     RethrowMapperError();
+    // Local mapping is idle: this thread may act for it.
+    TakeGlobalBa(/*wait=*/true);
     // Non-keyframes and culled keyframes follow their keyframes' final poses.
     std::vector<std::pair<frame_t, Rigid3d>> updates = pose_links.FinalPoses();
     writer.Push([updates = std::move(updates)](Database& db) {

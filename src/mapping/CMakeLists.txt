@@ -4,6 +4,7 @@ add_library(slamdb_mapping
   atlas.cc
   culling.cc
   fusion.cc
+  global_ba.cc
   local_ba.cc
   local_mapper.cc
   loop_correction.cc
@@ -23,6 +24,11 @@ slamdb_add_test(mapping_test
   SOURCES atlas_test.cc culling_test.cc fusion_test.cc local_ba_test.cc
           local_mapper_test.cc loop_detection_test.cc point_creation_test.cc
           triangulation_search_test.cc
+  LIBS slamdb_mapping)
+
+# Its own executable: tools/sanitize.sh runs it under ThreadSanitizer.
+slamdb_add_test(global_ba_test
+  SOURCES global_ba_test.cc
   LIBS slamdb_mapping)
 
 # Local mapping on real ORB features with ground-truth poses (skipped

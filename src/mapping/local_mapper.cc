@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "mapping/atlas.h"
+#include "mapping/global_ba.h"
 #include "mapping/map_editor.h"
 #include "mapping/mapping_context.h"
 #include "util/check.h"
@@ -37,6 +38,9 @@ struct LocalMapper::Impl {
       // A recognition too weak to merge does not stop the search.
       detection.min_merge_inliers = o.map_merge.min_inliers;
       loops = std::make_unique<LoopDetector>(detection, o.vocabulary, context);
+    }
+    if (o.global_ba && o.global_ba_in_thread) {
+      global_ba = std::make_unique<GlobalBaWorker>(context, o.global_ba_options);
     }
   }
 
@@ -73,6 +77,8 @@ struct LocalMapper::Impl {
   // Null without a vocabulary.
   std::unique_ptr<LoopDetector> loops;
   std::optional<MergeChange> merge_change;
+  // options.global_ba_in_thread (else null).
+  std::unique_ptr<GlobalBaWorker> global_ba;
   // Set by StopLocalBundleAdjustment (any thread), cleared per keyframe.
   std::atomic<bool> stop_ba{false};
 
@@ -294,6 +300,11 @@ void LocalMapper::Impl::RecognizePlace(MapEntry& entry, frame_t kf_id, MapEditor
 
 void LocalMapper::Impl::AdjustWholeMap(const MapEntry& entry, MapEditor* editor) {
   if (!options.global_ba) return;
+  if (global_ba) {
+    global_ba->Start(MakeGlobalBaJob(entry.map, entry.first_keyframe));
+    report.global_ba_started = true;
+    return;
+  }
   const Timer timer;
   BundleAdjustmentOptions ba = options.global_ba_options;
   ba.stop = &stop_ba;
@@ -443,6 +454,27 @@ MapDelta LocalMapper::Process(MapProposal proposal) {
   }
   impl.report.total_ms = total.ElapsedMs();
   return delta;
+}
+
+std::optional<LocalMapper::GlobalBaChange> LocalMapper::TakeGlobalBundleAdjustment(bool wait) {
+  Impl& impl = *impl_;
+  if (!impl.global_ba) return std::nullopt;
+  std::optional<GlobalBaOutcome> outcome = impl.global_ba->Take(wait);
+  if (!outcome || !impl.atlas.HasMap(outcome->job.map_id)) return std::nullopt;
+  const map_t map_id = outcome->job.map_id;
+  MapEditor editor(&impl.atlas.entry(map_id).map, impl.context.scale_factors);
+  editor.BeginCorrection();
+  GlobalBaChange change;
+  change.summary = ApplyGlobalBa(*outcome, impl.context,
+                                 impl.options.min_observations_after_erase, &editor);
+  change.ms = outcome->ms;
+  change.delta = editor.Finish();
+  if (map_id == impl.atlas.active_map_id()) {
+    impl.Publish();
+  } else {
+    impl.PublishOthers(map_id);
+  }
+  return change;
 }
 
 std::optional<LocalMapper::MergeChange> LocalMapper::TakeMerge() {

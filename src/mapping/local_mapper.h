@@ -90,9 +90,13 @@ struct LocalMapperOptions {
   bool merge_maps = true;
   MapMergeOptions map_merge;
   // After a corrected loop or a merge, a bundle adjustment of the whole map
-  // (ORB-SLAM: 10 iterations, robust, in its own thread). Here it runs in
-  // the mapping thread, stopped like local BA by StopLocalBundleAdjustment.
+  // (ORB-SLAM: 10 iterations, robust, in its own thread).
   bool global_ba = true;
+  // Where it runs. false (--sequential): inline, in Process(), stopped like
+  // local BA by StopLocalBundleAdjustment. true (threaded runs): in its own
+  // thread (global_ba.h), which a later loop or merge stops and restarts;
+  // TakeGlobalBundleAdjustment applies its result.
+  bool global_ba_in_thread = false;
   BundleAdjustmentOptions global_ba_options = [] {
     BundleAdjustmentOptions o;
     o.max_iterations = 10;
@@ -121,8 +125,10 @@ struct LocalMappingReport {
   std::optional<DetectedMerge> merge;
   MapMergeReport map_merge;
   map_t merged_map_id = kInvalidMapId;
-  LocalBundleAdjustmentSummary global_ba;  // After a loop or a merge.
+  // After a loop or a merge: run inline, or started in its thread.
+  LocalBundleAdjustmentSummary global_ba;
   double global_ba_ms = 0;
+  bool global_ba_started = false;
   double insert_ms = 0, point_culling_ms = 0, creation_ms = 0, fusion_ms = 0,
          local_ba_ms = 0, keyframe_culling_ms = 0, loop_detection_ms = 0,
          snapshot_ms = 0, total_ms = 0;
@@ -151,6 +157,20 @@ class LocalMapper {
     MapDelta delta;
   };
   std::optional<MergeChange> TakeMerge();
+
+  // options.global_ba_in_thread: the global BA that has finished since the
+  // last call (with `wait`: the running one, once it has), applied to its
+  // map (GlobalBaChange::delta, a correction that frames follow), which is
+  // published again. Nothing when none is pending, and when its map was
+  // merged into another since. Call from the thread that runs Process(),
+  // between two of them: the database applies the delta before the next
+  // Process()'s.
+  struct GlobalBaChange {
+    MapDelta delta;
+    LocalBundleAdjustmentSummary summary;
+    double ms = 0;  // The adjustment's time in its thread.
+  };
+  std::optional<GlobalBaChange> TakeGlobalBundleAdjustment(bool wait);
 
   // Thread-safe (ORB-SLAM's InterruptBA): the local bundle adjustment of the
   // keyframe being processed stops after its current iteration, so a
