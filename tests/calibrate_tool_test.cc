@@ -193,6 +193,32 @@ TEST_F(CalibrateToolTest, KittiCameraRefinedOnTheFirstHalfHoldsOnTheSecond) {
   EXPECT_LT(refined_half, 0.5 * given_half);
 }
 
+// Without a camera file slamdb_run self-calibrates by default, and so takes
+// --calibration-frames without --self-calibrate.
+TEST_F(CalibrateToolTest, AGuessedCameraTakesCalibrationFramesAlone) {
+  const std::string seq = Path("nocam");
+  std::filesystem::create_directory(seq);
+  std::filesystem::copy(kSample + "/images", seq + "/images",
+                        std::filesystem::copy_options::recursive);
+  std::filesystem::copy_file(kSample + "/rgb.txt", seq + "/rgb.txt");
+  const CommandResult r =
+      RunTool("slamdb_run", "--dataset " + seq + " --db " + Path("nocam.db") +
+                                " --sequential --calibration-frames 120 --calibration-passes 1"
+                                " --max-frames 150");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("pass 1 (120 frames)"));
+  EXPECT_THAT(r.output, HasSubstr("camera         guessed, self-calibrated: "));
+  // The sample initializes after frame 60: a pass that ends before makes no
+  // map, and the summary does not call the guess calibrated.
+  const CommandResult early =
+      RunTool("slamdb_run", "--dataset " + seq + " --db " + Path("early.db") +
+                                " --sequential --calibration-frames 40 --calibration-passes 1"
+                                " --max-frames 50 --no-recovery");
+  ASSERT_EQ(early.exit_code, 0) << early.output;
+  EXPECT_THAT(early.output, HasSubstr("pass 1 failed (the pass made no map)"));
+  EXPECT_THAT(early.output, HasSubstr("camera         guessed, self-calibration failed: "));
+}
+
 TEST_F(CalibrateToolTest, ErrorsAreOneLineAndLeaveNothing) {
   const std::string program = "slamdb_calibrate: error: ";
   const std::string out = Path("camera.yaml");
@@ -225,7 +251,12 @@ TEST_F(CalibrateToolTest, ErrorsAreOneLineAndLeaveNothing) {
   r = RunTool("slamdb_run", "--dataset " + kSample + " --db " + Path("x.db") +
                                 " --calibration-frames 50");
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_THAT(r.output, HasSubstr("--calibration-frames requires --self-calibrate"));
+  // A camera file is given, so nothing self-calibrates by default.
+  EXPECT_THAT(r.output, HasSubstr("--calibration-frames needs --self-calibrate"));
+  r = RunTool("slamdb_run", "--dataset " + kSample + " --db " + Path("x.db") +
+                                " --no-self-calibrate --calibration-frames 50");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.output, HasSubstr("--no-self-calibrate excludes --calibration-frames"));
   r = RunTool("slamdb_run", "--dataset " + kSample + " --db " + Path("x.db") +
                                 " --self-calibrate --calibration-frames 1");
   EXPECT_EQ(r.exit_code, 2);

@@ -40,7 +40,7 @@ if [ "$PART" = all ] || [ "$PART" = asan ]; then
   long+='|LoopClosingTest\.ADriftingLoopIsClosedAndTheAteFallsByHalf'
   long+='|CrashTest\.ResumedRunMatchesAnUninterruptedOne'
   long+='|ColmapCheckToolTest\.(KittiPrefix|VamrPrefix).*'
-  long+='|CalibrateToolTest\.(KittiCameraRefinedOnTheFirstHalfHoldsOnTheSecond|WrongCameraIsRefinedToTheRenderedOne)'
+  long+='|CalibrateToolTest\.(KittiCameraRefinedOnTheFirstHalfHoldsOnTheSecond|WrongCameraIsRefinedToTheRenderedOne|AGuessedCameraTakesCalibrationFramesAlone)'
   # Also left out: tests whose code another test kept here runs under ASan
   # too (in parentheses), and the runs of colmap and chromium, which are
   # not instrumented (433 of the 1,300 s of ASan ctest here).

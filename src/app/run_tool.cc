@@ -130,10 +130,9 @@ std::optional<RunCalibration> CalibrationPass(const Dataset& dataset, const Came
 // k1 0.022, 0.024; vamr_desk from 451: 411, 389, 387, 387, 393, 395 with k1
 // -0.12 ... -0.23 (true 421, -0.30; docs/usage.md). Focal length alone,
 // without the distortion, did not converge on vamr_desk: 451 -> 431 -> 419
-// -> 395 -> 391 -> 375 -> 359. Returns the last refined camera, or `camera`
+// -> 395 -> 391 -> 375 -> 359. Returns the last refined camera, nothing
 // when the first pass fails (said on stdout); prints each pass.
-
-Camera SelfCalibrate(const Dataset& dataset, const Camera& camera,
+std::optional<Camera> SelfCalibrate(const Dataset& dataset, const Camera& camera,
                      const SlamdbConfig& config, const RunInfo& run,
                      const std::string& db_path, size_t calibration_frames,
                      int max_passes, const IntrinsicsRefinementOptions& refinement,
@@ -155,7 +154,7 @@ Camera SelfCalibrate(const Dataset& dataset, const Camera& camera,
                                  ? std::min(options.max_frames, dataset.frames.size())
                                  : dataset.frames.size();
   Camera pass_camera = camera;
-  Camera refined = camera;
+  std::optional<Camera> refined;
   for (int pass = 1; pass <= max_passes; ++pass) {
     const Timer timer;
     std::string failure;
@@ -245,8 +244,8 @@ int RunSlamdbRun(int argc, char** argv) {
                  "with --self-calibrate: keep the camera's radial distortion k1, k2 (default: "
                  "refine them with the focal length and principal point)");
     args.AddOption("calibration-frames",
-                   "with --self-calibrate: the first pass covers only the first N frames "
-                   "(default: all)");
+                   "with --self-calibrate (the default without a camera file): the first "
+                   "pass covers only the first N frames (default: all)");
     args.AddFlag("overwrite", "replace existing outputs");
     args.AddFlag("progress",
                  "show the progress line on stderr even when it is not a terminal");
@@ -263,7 +262,7 @@ int RunSlamdbRun(int argc, char** argv) {
     args.Excludes("resume", "map-id");
     args.Excludes("self-calibrate", "resume");
     args.Excludes("self-calibrate", "map");
-    args.Needs("calibration-frames", "self-calibrate");
+    args.Excludes("calibration-frames", "no-self-calibrate");
     args.Needs("map-id", "map");
     args.Excludes("calibration-passes", "no-self-calibrate");
     args.Excludes("fixed-distortion", "no-self-calibrate");
@@ -350,6 +349,10 @@ int RunSlamdbRun(int argc, char** argv) {
                  " px, 0.6 x the larger image side)" +
                  (self_calibrate ? ", refined by --self-calibrate" : ""));
     }
+    if (calibration_frames > 0 && !self_calibrate) {
+      throw UsageError("--calibration-frames needs --self-calibrate (implied only when the "
+                       "dataset has no camera file)");
+    }
     const int calibration_passes = args.GetInt("calibration-passes", camera_guessed ? 4 : 1);
     if (dataset.frame_rate_assumed && !resume_db) {
       LogWarning(dataset.source + ": no frame rate given; " +
@@ -418,12 +421,17 @@ int RunSlamdbRun(int argc, char** argv) {
       progress.emplace();
       options.on_frame = [&](const RunProgress& p) { progress->Update(p); };
     }
+    bool self_calibrated = false;
     if (self_calibrate) {
       IntrinsicsRefinementOptions refinement;
       refinement.refine_radial_distortion = !args.Has("fixed-distortion");
-      camera = SelfCalibrate(dataset, camera, config, run, db_path,
-                             static_cast<size_t>(calibration_frames), calibration_passes,
-                             refinement, options);
+      if (std::optional<Camera> refined =
+              SelfCalibrate(dataset, camera, config, run, db_path,
+                            static_cast<size_t>(calibration_frames), calibration_passes,
+                            refinement, options)) {
+        camera = *refined;
+        self_calibrated = true;
+      }
     }
     const StageTimes stages =
         RunSequence(dataset, camera, config, run, db_path, options);
@@ -434,7 +442,9 @@ int RunSlamdbRun(int argc, char** argv) {
       const Database db(db_path, Database::Mode::kReadOnly);
       const std::vector<FrameRow> rows = db.ReadFrames();
       summary = SummarizeRun(db, rows, wall_s, stages, gt ? &*gt : nullptr);
-      summary.camera_origin = camera_source + (self_calibrate ? ", self-calibrated" : "");
+      summary.camera_origin = camera_source + (self_calibrated  ? ", self-calibrated"
+                                               : self_calibrate ? ", self-calibration failed"
+                                                                : "");
       if (trajectory_out) {
         WriteTrajectories(rows, trajectory_out->temp_path(),
                           keyframes_out->temp_path());
