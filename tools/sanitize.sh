@@ -51,7 +51,11 @@ if [ "$PART" = all ] || [ "$PART" = asan ]; then
   long+='|RunToolTest\.NovelRecoveredFramesBecomeKeyframesWhenAsked'  # (RecoverToolMakesKeyframesWhenAsked)
   long+='|PlaceRecognitionRealTest\.NeighbouringViewsOfVamrDeskAreRecognized'  # (...OfKittiAreRecognized)
   long+='|SynthToolsTest\.SynthWritesASequenceThatOpenDatasetReadsBack'  # (PerturbedSynthGroundTruth...)
-  long+='|ExportColmapTest\.SampleRunRoundTripsThroughColmap)$'  # (the export's unit tests)
+  long+='|ExportColmapTest\.SampleRunRoundTripsThroughColmap'  # (the export's unit tests)
+  long+='|MatrixToolTest\.(KittiObjectCell|BlurredSampleGivesEachRunsOwnFigures)'  # (...TheSameBuildAsBaselineIsNotWorse)
+  long+='|RunToolTest\.RecoverToolRecoversAFinishedRunFromItsRows'  # (RecoverToolMakesKeyframesWhenAsked)
+  long+='|BenchToolTest\.BaselineBuildRunsTheSameAndIsCompared'  # (ComparesRecoveryOnAndOff...)
+  long+='|RunToolTest\.SequentialModeIsDeterministic)$'  # (SyntheticSampleIsTracked..., twice over)
   if [ "${SLAMDB_ASAN_ALL:-0}" = 1 ]; then long='^$'; fi
   ctest --test-dir build-asan --output-on-failure -j2 --timeout 1800 -E "$long"
   echo "asan+ubsan: the test suite passed"
