@@ -252,7 +252,7 @@ TEST_F(CalibrateToolTest, ErrorsAreOneLineAndLeaveNothing) {
                                 " --calibration-frames 50");
   EXPECT_EQ(r.exit_code, 2);
   // A camera file is given, so nothing self-calibrates by default.
-  EXPECT_THAT(r.output, HasSubstr("--calibration-frames needs --self-calibrate"));
+  EXPECT_THAT(r.output, HasSubstr("--calibration-frames requires --self-calibrate"));
   r = RunTool("slamdb_run", "--dataset " + kSample + " --db " + Path("x.db") +
                                 " --no-self-calibrate --calibration-frames 50");
   EXPECT_EQ(r.exit_code, 2);

@@ -133,10 +133,11 @@ std::optional<RunCalibration> CalibrationPass(const Dataset& dataset, const Came
 // -> 395 -> 391 -> 375 -> 359. Returns the last refined camera, nothing
 // when the first pass fails (said on stdout); prints each pass.
 std::optional<Camera> SelfCalibrate(const Dataset& dataset, const Camera& camera,
-                     const SlamdbConfig& config, const RunInfo& run,
-                     const std::string& db_path, size_t calibration_frames,
-                     int max_passes, const IntrinsicsRefinementOptions& refinement,
-                     SequenceRunOptions options) {
+                                    const SlamdbConfig& config, const RunInfo& run,
+                                    const std::string& db_path, size_t calibration_frames,
+                                    int max_passes,
+                                    const IntrinsicsRefinementOptions& refinement,
+                                    SequenceRunOptions options) {
   const std::string pass_db = db_path + ".calibration-pass";
   struct Remover {
     std::string path;
@@ -350,7 +351,7 @@ int RunSlamdbRun(int argc, char** argv) {
                  (self_calibrate ? ", refined by --self-calibrate" : ""));
     }
     if (calibration_frames > 0 && !self_calibrate) {
-      throw UsageError("--calibration-frames needs --self-calibrate (implied only when the "
+      throw UsageError("--calibration-frames requires --self-calibrate (implied only when the "
                        "dataset has no camera file)");
     }
     const int calibration_passes = args.GetInt("calibration-passes", camera_guessed ? 4 : 1);
@@ -442,7 +443,7 @@ int RunSlamdbRun(int argc, char** argv) {
       const Database db(db_path, Database::Mode::kReadOnly);
       const std::vector<FrameRow> rows = db.ReadFrames();
       summary = SummarizeRun(db, rows, wall_s, stages, gt ? &*gt : nullptr);
-      summary.camera_origin = camera_source + (self_calibrated  ? ", self-calibrated"
+      summary.camera_origin = camera_source + (self_calibrated ? ", self-calibrated"
                                                : self_calibrate ? ", self-calibration failed"
                                                                 : "");
       if (trajectory_out) {

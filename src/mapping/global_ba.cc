@@ -1,7 +1,6 @@
 #include "mapping/global_ba.h"
 
 #include <algorithm>
-#include <exception>
 #include <map>
 #include <utility>
 
@@ -30,16 +29,29 @@ std::map<frame_t, Rigid3d> NewKeyframePoses(const Map& map,
   for (const auto& [id, pose] : result.poses) {
     if (map.HasKeyframe(id)) after[id] = pose;
   }
+  std::vector<frame_t> waiting;
   for (frame_t id : map.KeyframeIds()) {
-    if (after.count(id)) continue;
-    for (frame_t parent : CovisibleKeyframes(map, id, 0, context)) {
-      auto it = after.find(parent);
-      if (it == after.end()) continue;
-      const Rigid3d from_parent =
-          map.keyframe(id).cam_from_world * map.keyframe(parent).cam_from_world.Inverse();
-      after[id] = from_parent * it->second;
-      break;
+    if (!after.count(id)) waiting.push_back(id);
+  }
+  // Round by round: a keyframe follows only parents posed in earlier rounds,
+  // so the result does not depend on the order of the ids.
+  while (!waiting.empty()) {
+    std::map<frame_t, Rigid3d> followed;
+    std::vector<frame_t> still_waiting;
+    for (frame_t id : waiting) {
+      for (frame_t parent : CovisibleKeyframes(map, id, 0, context)) {
+        auto it = after.find(parent);
+        if (it == after.end()) continue;
+        const Rigid3d from_parent =
+            map.keyframe(id).cam_from_world * map.keyframe(parent).cam_from_world.Inverse();
+        followed[id] = from_parent * it->second;
+        break;
+      }
+      if (!followed.count(id)) still_waiting.push_back(id);
     }
+    if (followed.empty()) break;
+    after.insert(followed.begin(), followed.end());
+    waiting = std::move(still_waiting);
   }
   return after;
 }
@@ -52,6 +64,17 @@ frame_t PointParent(const MapPoint& point, const std::map<frame_t, Rigid3d>& aft
     if (after.count(frame_id)) return frame_id;
   }
   return kInvalidFrameId;
+}
+
+// Whether the map still holds observation `o` of the problem: the point,
+// seen by the keyframe in the keypoint at o.uv.
+bool ObservesAt(const Map& map, const BundleAdjustmentObservation& o) {
+  if (!map.HasPoint(o.point_id) || !map.HasKeyframe(o.pose_id)) return false;
+  const auto& observations = map.point(o.point_id).observations;
+  auto it = observations.find(o.pose_id);
+  if (it == observations.end()) return false;
+  const Keypoint& kp = map.keyframe(o.pose_id).keypoints()[it->second];
+  return kp.u == o.uv.x() && kp.v == o.uv.y();
 }
 
 }  // namespace
@@ -104,9 +127,8 @@ LocalBundleAdjustmentSummary ApplyGlobalBa(const GlobalBaOutcome& outcome,
   }
   for (size_t k : result.outlier_observations) {
     const BundleAdjustmentObservation& o = problem.observations[k];
-    if (!map.HasPoint(o.point_id) || !map.point(o.point_id).observations.count(o.pose_id)) {
-      continue;  // Erased or culled since.
-    }
+    if (!ObservesAt(map, o)) continue;  // Erased, culled or moved since.
+
     ++s.num_outliers;
     if (editor->EraseObservation(o.point_id, o.pose_id, min_observations_after_erase)) {
       ++s.num_culled_points;
@@ -118,61 +140,15 @@ LocalBundleAdjustmentSummary ApplyGlobalBa(const GlobalBaOutcome& outcome,
   return s;
 }
 
-GlobalBaWorker::GlobalBaWorker(const MappingContext& context, BundleAdjustmentOptions options)
-    : K_(context.K), options_(std::move(options)) {
-  options_.scale_factor = context.scale_factor;
-  options_.stop = &stop_;
-  THROW_CHECK(options_.Check());
-}
-
-GlobalBaWorker::~GlobalBaWorker() { Cancel(); }
-
-void GlobalBaWorker::Join() {
-  if (thread_.joinable()) thread_.join();
-}
-
-void GlobalBaWorker::Cancel() {
-  stop_.store(true, std::memory_order_relaxed);
-  Join();
-  stop_.store(false, std::memory_order_relaxed);
-  MutexLock lock(&mutex_);
-  done_ = false;
-  outcome_.reset();
-  error_ = nullptr;
-}
-
-void GlobalBaWorker::Start(GlobalBaJob job) {
-  Cancel();
-  thread_ = std::thread([this, job = std::move(job)]() mutable {
-    const Timer timer;
-    GlobalBaOutcome outcome;
-    std::exception_ptr error;
-    try {
-      outcome.result = BundleAdjust(job.problem, K_, options_);
-    } catch (...) {
-      error = std::current_exception();
-    }
-    outcome.ms = timer.ElapsedMs();
-    outcome.job = std::move(job);
-    MutexLock lock(&mutex_);
-    outcome_ = std::move(outcome);
-    error_ = error;
-    done_ = true;
-  });
-}
-
-std::optional<GlobalBaOutcome> GlobalBaWorker::Take(bool wait) {
-  if (!thread_.joinable()) return std::nullopt;
-  if (!wait) {
-    MutexLock lock(&mutex_);
-    if (!done_) return std::nullopt;
-  }
-  Join();
-  MutexLock lock(&mutex_);
-  std::optional<GlobalBaOutcome> outcome = std::move(outcome_);
-  outcome_.reset();
-  done_ = false;
-  if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
+GlobalBaOutcome RunGlobalBaJob(GlobalBaJob job, const MappingContext& context,
+                               BundleAdjustmentOptions options, const std::atomic<bool>& stop) {
+  options.scale_factor = context.scale_factor;
+  options.stop = &stop;
+  const Timer timer;
+  GlobalBaOutcome outcome;
+  outcome.result = BundleAdjust(job.problem, context.K, options);
+  outcome.ms = timer.ElapsedMs();
+  outcome.job = std::move(job);
   return outcome;
 }
 

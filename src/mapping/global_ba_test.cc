@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "mapping/mapping_test_util.h"
+#include "util/background_task.h"
 
 namespace slamdb {
 namespace {
@@ -105,6 +106,8 @@ TEST_F(GlobalBaTest, WhatWasMadeSinceFollowsAndWhatWasErasedIsSkipped) {
     if (o.pose_id == 1 && map_->point(o.point_id).observations.size() > 3) outlier_of_1 = k;
     if (o.pose_id == 2) outlier_of_2 = k;
   }
+  ASSERT_EQ(outcome.job.problem.observations[outlier_of_1].pose_id, 1);
+  ASSERT_EQ(outcome.job.problem.observations[outlier_of_2].pose_id, 2);
   outcome.result.outlier_observations = {std::min(outlier_of_1, outlier_of_2),
                                          std::max(outlier_of_1, outlier_of_2)};
   const BundleAdjustmentObservation outlier = outcome.job.problem.observations[outlier_of_1];
@@ -140,6 +143,79 @@ TEST_F(GlobalBaTest, WhatWasMadeSinceFollowsAndWhatWasErasedIsSkipped) {
   EXPECT_EQ(corrected, (std::set<frame_t>{1, 3, 4, 5}));
 }
 
+// Keyframes made since whose ids run down from the job (as the recovery
+// worker's, registered walking back): each follows the neighbour it shares
+// most points with once that one has a new pose, whatever the id order.
+TEST_F(GlobalBaTest, AChainOfNewKeyframesFollowsFromItsEndAtTheJob) {
+  // The job: keyframes 3-5 (gauge 5); 0-2 made since, 2 next to the job.
+  Map before = *map_;
+  for (frame_t id : {0, 1, 2}) before.EraseKeyframe(id);
+  GlobalBaOutcome outcome;
+  outcome.job = MakeGlobalBaJob(before, /*gauge=*/5);
+  ASSERT_EQ(outcome.job.problem.poses.size(), 3u);
+  // Not rigid: keyframes 3 and 4 move apart, so the parent chosen shows.
+  outcome.result.success = true;
+  outcome.result.poses = outcome.job.problem.poses;
+  outcome.result.points = outcome.job.problem.points;
+  const Rigid3d move3(Eigen::Quaterniond(Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitY())),
+                      Eigen::Vector3d(0.05, 0, 0));
+  const Rigid3d move4(Eigen::Quaterniond(Eigen::AngleAxisd(-0.02, Eigen::Vector3d::UnitX())),
+                      Eigen::Vector3d(0, 0.05, 0));
+  outcome.result.poses.at(3) = outcome.result.poses.at(3) * move3.Inverse();
+  outcome.result.poses.at(4) = outcome.result.poses.at(4) * move4.Inverse();
+
+  // Covisibility edges only between neighbours: the weight above what
+  // keyframe 0 shares with any keyframe of the job.
+  const auto shared = [&](frame_t a, frame_t b) {
+    int n = 0;
+    for (const auto& [pid, p] : map_->points()) n += p.observations.count(a) && p.observations.count(b);
+    return n;
+  };
+  MappingContext context = context_;
+  context.min_covisibility_weight = std::max({shared(0, 3), shared(0, 4), shared(0, 5)}) + 1;
+  ASSERT_GE(shared(0, 1), context.min_covisibility_weight);
+  ASSERT_GE(shared(1, 2), context.min_covisibility_weight);
+  ASSERT_GE(shared(2, 3), context.min_covisibility_weight);
+
+  // Who follows whom: the most covisible among those posed a round before.
+  const auto most_shared = [&](frame_t id, const std::set<frame_t>& posed) {
+    for (frame_t n : CovisibleKeyframes(*map_, id, 0, context)) {
+      if (posed.count(n)) return n;
+    }
+    return kInvalidFrameId;
+  };
+  std::map<frame_t, Rigid3d> expected = {{3, outcome.result.poses.at(3)},
+                                         {4, outcome.result.poses.at(4)},
+                                         {5, outcome.result.poses.at(5)}};
+  std::set<frame_t> posed = {3, 4, 5}, waiting = {0, 1, 2};
+  int rounds = 0;
+  while (!waiting.empty()) {
+    std::map<frame_t, Rigid3d> round;
+    for (frame_t id : waiting) {
+      const frame_t parent = most_shared(id, posed);
+      if (parent == kInvalidFrameId) continue;
+      round[id] = map_->keyframe(id).cam_from_world *
+                  map_->keyframe(parent).cam_from_world.Inverse() * expected.at(parent);
+    }
+    ASSERT_FALSE(round.empty());
+    for (const auto& [id, pose] : round) {
+      expected[id] = pose;
+      posed.insert(id);
+      waiting.erase(id);
+    }
+    ++rounds;
+  }
+  // The premise: keyframe 0 waits for 1 or 2 (it shares too little with
+  // the job), so one pass in id order would not do.
+  EXPECT_GE(rounds, 2);
+
+  MapEditor editor(map_.get(), world_.scale_factors);
+  ASSERT_TRUE(ApplyGlobalBa(outcome, context, 2, &editor).ran);
+  for (frame_t id : {0, 1, 2}) {
+    ExpectNear(map_->keyframe(id).cam_from_world, expected.at(id), "followed");
+  }
+}
+
 TEST_F(GlobalBaTest, AStoppedOrFailedAdjustmentChangesNothing) {
   GlobalBaOutcome outcome;
   outcome.job = MakeGlobalBaJob(*map_, 0);
@@ -161,8 +237,9 @@ TEST_F(GlobalBaTest, AStoppedOrFailedAdjustmentChangesNothing) {
   }
 }
 
-// The worker's thread runs the same adjustment as the inline global BA.
-TEST_F(GlobalBaTest, TheWorkerGivesWhatTheInlineAdjustmentGives) {
+// Run in a thread of its own (as LocalMapper does), the job gives exactly
+// what the inline global BA gives.
+TEST_F(GlobalBaTest, InItsOwnThreadItGivesWhatTheInlineAdjustmentGives) {
   std::mt19937_64 rng(5);
   std::normal_distribution<double> g(0.0, 1.0);
   for (frame_t id : {1, 2, 3, 4, 5}) {
@@ -177,14 +254,11 @@ TEST_F(GlobalBaTest, TheWorkerGivesWhatTheInlineAdjustmentGives) {
   BundleAdjustmentOptions options;
   options.max_iterations = 10;
 
-  GlobalBaWorker worker(context_, options);
-  EXPECT_FALSE(worker.Take(/*wait=*/true).has_value());  // None started.
-  worker.Start(MakeGlobalBaJob(*map_, 0));
-  EXPECT_TRUE(worker.Pending());
-  const std::optional<GlobalBaOutcome> outcome = worker.Take(/*wait=*/true);
+  BackgroundTask<GlobalBaOutcome> task;
+  task.Start([job = MakeGlobalBaJob(*map_, 0), context = context_, options](
+                 const std::atomic<bool>& stop) { return RunGlobalBaJob(job, context, options, stop); });
+  const std::optional<GlobalBaOutcome> outcome = task.Take(/*wait=*/true);
   ASSERT_TRUE(outcome.has_value());
-  EXPECT_FALSE(worker.Pending());
-  EXPECT_FALSE(worker.Take(/*wait=*/true).has_value());  // Taken once.
   ASSERT_TRUE(outcome->result.success);
   EXPECT_FALSE(outcome->result.stopped);
 
@@ -202,23 +276,15 @@ TEST_F(GlobalBaTest, TheWorkerGivesWhatTheInlineAdjustmentGives) {
   }
 }
 
-// A new loop's job replaces the running one; Cancel drops it.
-TEST_F(GlobalBaTest, ANewJobReplacesTheRunningOneAndCancelDropsIt) {
-  GlobalBaWorker worker(context_, BundleAdjustmentOptions());
-  GlobalBaJob first = MakeGlobalBaJob(*map_, 0);
-  GlobalBaJob second = first;
-  first.map_id = 7;
-  second.map_id = 8;
-  worker.Start(first);
-  worker.Start(second);
-  const std::optional<GlobalBaOutcome> outcome = worker.Take(/*wait=*/true);
-  ASSERT_TRUE(outcome.has_value());
-  EXPECT_EQ(outcome->job.map_id, 8);
-
-  worker.Start(first);
-  worker.Cancel();
-  EXPECT_FALSE(worker.Pending());
-  EXPECT_FALSE(worker.Take(/*wait=*/true).has_value());
+// A stop asked for ends the adjustment early, and the result says so (the
+// map owner then drops it).
+TEST_F(GlobalBaTest, AStoppedJobSaysSo) {
+  const std::atomic<bool> stop{true};
+  const GlobalBaOutcome outcome =
+      RunGlobalBaJob(MakeGlobalBaJob(*map_, 0), context_, BundleAdjustmentOptions(), stop);
+  EXPECT_TRUE(outcome.result.stopped);
+  MapEditor editor(map_.get(), world_.scale_factors);
+  EXPECT_FALSE(ApplyGlobalBa(outcome, context_, 2, &editor).ran);
 }
 
 }  // namespace

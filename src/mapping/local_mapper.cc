@@ -10,6 +10,7 @@
 #include "mapping/map_editor.h"
 #include "mapping/mapping_context.h"
 #include "util/check.h"
+#include "util/background_task.h"
 #include "util/mutex.h"
 #include "util/timer.h"
 
@@ -38,9 +39,6 @@ struct LocalMapper::Impl {
       // A recognition too weak to merge does not stop the search.
       detection.min_merge_inliers = o.map_merge.min_inliers;
       loops = std::make_unique<LoopDetector>(detection, o.vocabulary, context);
-    }
-    if (o.global_ba && o.global_ba_in_thread) {
-      global_ba = std::make_unique<GlobalBaWorker>(context, o.global_ba_options);
     }
   }
 
@@ -77,8 +75,11 @@ struct LocalMapper::Impl {
   // Null without a vocabulary.
   std::unique_ptr<LoopDetector> loops;
   std::optional<MergeChange> merge_change;
-  // options.global_ba_in_thread (else null).
-  std::unique_ptr<GlobalBaWorker> global_ba;
+  // options.global_ba_in_thread: the global BA's thread. One job at a time:
+  // a later loop or merge, in this map or another, stops the running one (as
+  // ORB-SLAM's single global BA thread), the newest correction being the one
+  // to refine. Start() waits for the stopped job's solver iteration to end.
+  BackgroundTask<GlobalBaOutcome> global_ba;
   // Set by StopLocalBundleAdjustment (any thread), cleared per keyframe.
   std::atomic<bool> stop_ba{false};
 
@@ -300,9 +301,12 @@ void LocalMapper::Impl::RecognizePlace(MapEntry& entry, frame_t kf_id, MapEditor
 
 void LocalMapper::Impl::AdjustWholeMap(const MapEntry& entry, MapEditor* editor) {
   if (!options.global_ba) return;
-  if (global_ba) {
-    global_ba->Start(MakeGlobalBaJob(entry.map, entry.first_keyframe));
-    report.global_ba_started = true;
+  if (options.global_ba_in_thread) {
+    global_ba.Start([job = MakeGlobalBaJob(entry.map, entry.first_keyframe),
+                     context = context, ba = options.global_ba_options](
+                        const std::atomic<bool>& stop) mutable {
+      return RunGlobalBaJob(std::move(job), context, ba, stop);
+    });
     return;
   }
   const Timer timer;
@@ -458,8 +462,7 @@ MapDelta LocalMapper::Process(MapProposal proposal) {
 
 std::optional<LocalMapper::GlobalBaChange> LocalMapper::TakeGlobalBundleAdjustment(bool wait) {
   Impl& impl = *impl_;
-  if (!impl.global_ba) return std::nullopt;
-  std::optional<GlobalBaOutcome> outcome = impl.global_ba->Take(wait);
+  std::optional<GlobalBaOutcome> outcome = impl.global_ba.Take(wait);
   if (!outcome || !impl.atlas.HasMap(outcome->job.map_id)) return std::nullopt;
   const map_t map_id = outcome->job.map_id;
   MapEditor editor(&impl.atlas.entry(map_id).map, impl.context.scale_factors);

@@ -125,10 +125,9 @@ struct LocalMappingReport {
   std::optional<DetectedMerge> merge;
   MapMergeReport map_merge;
   map_t merged_map_id = kInvalidMapId;
-  // After a loop or a merge: run inline, or started in its thread.
+  // After a loop or a merge, when run inline (else TakeGlobalBundleAdjustment).
   LocalBundleAdjustmentSummary global_ba;
   double global_ba_ms = 0;
-  bool global_ba_started = false;
   double insert_ms = 0, point_culling_ms = 0, creation_ms = 0, fusion_ms = 0,
          local_ba_ms = 0, keyframe_culling_ms = 0, loop_detection_ms = 0,
          snapshot_ms = 0, total_ms = 0;
@@ -162,8 +161,9 @@ class LocalMapper {
   // last call (with `wait`: the running one, once it has), applied to its
   // map (GlobalBaChange::delta, a correction that frames follow), which is
   // published again. Nothing when none is pending, and when its map was
-  // merged into another since. Call from the thread that runs Process(),
-  // between two of them: the database applies the delta before the next
+  // merged into another since. Not thread-safe: from the thread that runs
+  // Process(), between two of them, or from the owner once no Process() runs
+  // (at the end of a run). The database applies the delta before the next
   // Process()'s.
   struct GlobalBaChange {
     MapDelta delta;

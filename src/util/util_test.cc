@@ -5,8 +5,10 @@
 #include <memory>
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
 #include <thread>
 
+#include "util/background_task.h"
 #include "util/check.h"
 #include "util/job_queue.h"
 #include "util/json.h"
@@ -75,6 +77,54 @@ TEST(JobQueue, ProducerConsumerKeepsOrderAndBound) {
 TEST(JobQueue, PopForTimesOut) {
   JobQueue<int> q(1);
   EXPECT_FALSE(q.PopFor(std::chrono::milliseconds(5)).has_value());
+}
+
+TEST(BackgroundTask, TheResultIsTakenOnceAndWaitWaitsForIt) {
+  BackgroundTask<int> task;
+  EXPECT_FALSE(task.Take(/*wait=*/true).has_value());  // None started.
+  std::atomic<bool> release{false};
+  task.Start([&](const std::atomic<bool>&) {
+    while (!release.load()) std::this_thread::yield();
+    return 7;
+  });
+  EXPECT_TRUE(task.Pending());
+  EXPECT_FALSE(task.Take(/*wait=*/false).has_value());  // Still running.
+  release = true;
+  EXPECT_EQ(task.Take(/*wait=*/true), 7);
+  EXPECT_FALSE(task.Pending());
+  EXPECT_FALSE(task.Take(/*wait=*/true).has_value());  // Taken once.
+}
+
+// A new task stops the running one (it sees its stop flag and returns) and
+// its result is dropped; Cancel drops too; the flag is clear for the next.
+TEST(BackgroundTask, ANewTaskStopsAndDropsTheRunningOne) {
+  BackgroundTask<int> task;
+  std::atomic<bool> first_stopped{false};
+  task.Start([&](const std::atomic<bool>& stop) {
+    while (!stop.load()) std::this_thread::yield();
+    first_stopped = true;
+    return 1;
+  });
+  task.Start([](const std::atomic<bool>& stop) { return stop.load() ? -1 : 2; });
+  EXPECT_TRUE(first_stopped);
+  EXPECT_EQ(task.Take(/*wait=*/true), 2);
+
+  task.Start([](const std::atomic<bool>& stop) {
+    while (!stop.load()) std::this_thread::yield();
+    return 3;
+  });
+  task.Cancel();
+  EXPECT_FALSE(task.Pending());
+  EXPECT_FALSE(task.Take(/*wait=*/true).has_value());
+}
+
+TEST(BackgroundTask, WhatTheTaskThrowsTakeRethrows) {
+  BackgroundTask<int> task;
+  task.Start([](const std::atomic<bool>&) -> int { throw std::runtime_error("bad job"); });
+  EXPECT_THROW(task.Take(/*wait=*/true), std::runtime_error);
+  EXPECT_FALSE(task.Pending());
+  task.Start([](const std::atomic<bool>&) { return 4; });  // Usable again.
+  EXPECT_EQ(task.Take(/*wait=*/true), 4);
 }
 
 TEST(OrderedWorker, RunsInTicketOrderAndWaitsForEachTicket) {
