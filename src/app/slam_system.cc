@@ -345,6 +345,15 @@ struct SlamSystem::Impl {
     times.keyframe_culling_ms += r.keyframe_culling_ms;
     times.snapshot_ms += r.snapshot_ms;
     times.loop_detection_ms += r.loop_detection_ms;
+    if (r.keyframe_id != kInvalidFrameId && LogEnabled(LogLevel::kDebug)) {
+      const LoopDetectionStats& l = r.loop_stats;
+      LogDebug("keyframe " + std::to_string(r.keyframe_id) + " of map " +
+               std::to_string(r.map_id) + ": place recognition: " +
+               std::to_string(l.candidates) + " loop candidates (" +
+               std::to_string(l.consistent_candidates) + " consistent), " +
+               std::to_string(l.merge_candidates) + " merge candidates (" +
+               std::to_string(l.consistent_merge_candidates) + " consistent)");
+    }
     if (r.loop) {
       ++times.loops_detected;
       times.loops_corrected += r.loop_correction.corrected ? 1 : 0;
