@@ -20,8 +20,9 @@ GlobalBaJob MakeGlobalBaJob(const Map& map, frame_t gauge_keyframe) {
 namespace {
 
 // The new pose of every keyframe of the map: the job's, then those made
-// since, in id order, each following its most covisible keyframe that has
-// one. Keyframes that find none keep their pose (not listed).
+// since, round by round, each following its most covisible keyframe posed
+// in an earlier round. Keyframes that find none keep their pose (not
+// listed).
 std::map<frame_t, Rigid3d> NewKeyframePoses(const Map& map,
                                             const BundleAdjustmentResult& result,
                                             const MappingContext& context) {
@@ -86,11 +87,7 @@ LocalBundleAdjustmentSummary ApplyGlobalBa(const GlobalBaOutcome& outcome,
   const BundleAdjustmentProblem& problem = outcome.job.problem;
   const BundleAdjustmentResult& result = outcome.result;
   THROW_CHECK_EQ(editor->map().id(), outcome.job.map_id);
-  LocalBundleAdjustmentSummary s;
-  s.num_fixed_keyframes = static_cast<int>(problem.fixed_pose_ids.size());
-  s.num_free_keyframes = static_cast<int>(problem.poses.size()) - s.num_fixed_keyframes;
-  s.num_points = static_cast<int>(problem.points.size());
-  s.num_observations = static_cast<int>(problem.observations.size());
+  LocalBundleAdjustmentSummary s = SummarizeProblem(problem);
   s.initial_cost = result.initial_cost;
   s.final_cost = result.final_cost;
   s.stopped = result.stopped;
@@ -128,7 +125,6 @@ LocalBundleAdjustmentSummary ApplyGlobalBa(const GlobalBaOutcome& outcome,
   for (size_t k : result.outlier_observations) {
     const BundleAdjustmentObservation& o = problem.observations[k];
     if (!ObservesAt(map, o)) continue;  // Erased, culled or moved since.
-
     ++s.num_outliers;
     if (editor->EraseObservation(o.point_id, o.pose_id, min_observations_after_erase)) {
       ++s.num_culled_points;

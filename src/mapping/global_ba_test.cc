@@ -23,15 +23,9 @@ class GlobalBaTest : public ::testing::Test {
     }
     std::vector<const test::SyntheticKeyframe*> ptrs;
     for (const auto& kf : kfs_) ptrs.push_back(&kf);
-    std::map<int, int> count;
-    for (const auto& kf : kfs_) {
-      for (int t : kf.truth) count[t] += t >= 0;
-    }
-    for (const auto& [t, n] : count) {
-      if (n >= 3) labels_.insert(t);
-    }
-    map_ = std::make_unique<Map>(test::MakeMapWithPoints(
-        0, ptrs, world_, std::vector<int>(labels_.begin(), labels_.end()), &ids_));
+    const std::vector<int> labels = test::LabelsSeenAtLeast(kfs_, 3);
+    labels_.insert(labels.begin(), labels.end());
+    map_ = std::make_unique<Map>(test::MakeMapWithPoints(0, ptrs, world_, labels, &ids_));
   }
 
   // The map as a job started before keyframe `newest` was made would see it.

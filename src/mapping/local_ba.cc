@@ -104,6 +104,15 @@ LocalBundleAdjustmentSummary GlobalBundleAdjust(frame_t gauge_keyframe,
                       min_observations_after_erase, editor);
 }
 
+LocalBundleAdjustmentSummary SummarizeProblem(const BundleAdjustmentProblem& problem) {
+  LocalBundleAdjustmentSummary s;
+  s.num_fixed_keyframes = static_cast<int>(problem.fixed_pose_ids.size());
+  s.num_free_keyframes = static_cast<int>(problem.poses.size()) - s.num_fixed_keyframes;
+  s.num_points = static_cast<int>(problem.points.size());
+  s.num_observations = static_cast<int>(problem.observations.size());
+  return s;
+}
+
 LocalBundleAdjustmentSummary AdjustWindow(const LocalWindow& window, frame_t gauge_keyframe,
                                           const MappingContext& context,
                                           const BundleAdjustmentOptions& options,
@@ -111,14 +120,9 @@ LocalBundleAdjustmentSummary AdjustWindow(const LocalWindow& window, frame_t gau
                                           MapEditor* editor) {
   THROW_CHECK(options.Check());
   const Map& map = editor->map();
-  LocalBundleAdjustmentSummary s;
   const BundleAdjustmentProblem problem =
       BuildLocalProblem(map, window, gauge_keyframe);
-  s.num_fixed_keyframes = static_cast<int>(problem.fixed_pose_ids.size());
-  s.num_free_keyframes =
-      static_cast<int>(problem.poses.size()) - s.num_fixed_keyframes;
-  s.num_points = static_cast<int>(problem.points.size());
-  s.num_observations = static_cast<int>(problem.observations.size());
+  LocalBundleAdjustmentSummary s = SummarizeProblem(problem);
   if (problem.fixed_pose_ids.empty()) {
     s.skipped_reason = "no fixed keyframe";
     return s;

@@ -78,6 +78,10 @@ struct LocalBundleAdjustmentSummary {
   bool stopped = false;  // options.ba.stop ended it early.
 };
 
+// The summary's sizes of `problem` (free and fixed keyframes, points,
+// observations); the rest is left for the caller.
+LocalBundleAdjustmentSummary SummarizeProblem(const BundleAdjustmentProblem& problem);
+
 // Every keyframe of the map free (ids ascending) and every observed point
 // (ids ascending), nothing fixed: with the gauge keyframe, a global BA.
 LocalWindow WholeMapWindow(const Map& map);

@@ -22,16 +22,8 @@ class LocalBaTest : public ::testing::Test {
     std::vector<const test::SyntheticKeyframe*> ptrs;
     for (const auto& kf : kfs_) ptrs.push_back(&kf);
     // World points seen by at least three keyframes.
-    std::map<int, int> count;
-    for (const auto& kf : kfs_) {
-      for (int t : kf.truth) count[t] += t >= 0;
-    }
-    std::vector<int> labels;
-    for (const auto& [t, n] : count) {
-      if (n >= 3) labels.push_back(t);
-    }
-    map_ = std::make_unique<Map>(
-        test::MakeMapWithPoints(0, ptrs, world_, labels, &ids_));
+    map_ = std::make_unique<Map>(test::MakeMapWithPoints(
+        0, ptrs, world_, test::LabelsSeenAtLeast(kfs_, 3), &ids_));
   }
 
   std::vector<point3d_t> AllPoints() const {

@@ -472,6 +472,7 @@ std::optional<LocalMapper::GlobalBaChange> LocalMapper::TakeGlobalBundleAdjustme
                                  impl.options.min_observations_after_erase, &editor);
   change.ms = outcome->ms;
   change.delta = editor.Finish();
+  if (!change.summary.ran) return change;  // Nothing applied: the snapshots hold.
   if (map_id == impl.atlas.active_map_id()) {
     impl.Publish();
   } else {

@@ -297,6 +297,21 @@ inline Map MakeMapWithPoints(map_t map_id,
   return map;
 }
 
+// World point labels with at least `min_count` keypoints among `kfs`,
+// ascending.
+inline std::vector<int> LabelsSeenAtLeast(const std::vector<SyntheticKeyframe>& kfs,
+                                          int min_count) {
+  std::map<int, int> count;
+  for (const SyntheticKeyframe& kf : kfs) {
+    for (int t : kf.truth) count[t] += t >= 0;
+  }
+  std::vector<int> out;
+  for (const auto& [t, n] : count) {
+    if (n >= min_count) out.push_back(t);
+  }
+  return out;
+}
+
 // World point labels seen by every one of `kfs`.
 inline std::vector<int> CommonLabels(
     const std::vector<const SyntheticKeyframe*>& kfs) {
