@@ -15,16 +15,30 @@
 
 namespace {
 
+// The folder the inputs are written to, removed when the fuzzer exits
+// (libFuzzer ends with exit(), which runs static destructors).
+class FuzzDir {
+ public:
+  FuzzDir()
+      : path_(std::filesystem::temp_directory_path() /
+              ("slamdb_dataset_fuzz_" + std::to_string(::getpid()))) {
+    std::filesystem::create_directories(path_ / "images");
+    std::ofstream(path_ / "images" / "a.png") << "x";
+    std::ofstream(path_ / "images" / "b.png") << "x";
+  }
+  ~FuzzDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
 const std::filesystem::path& Dir() {
-  static const std::filesystem::path dir = [] {
-    const auto d = std::filesystem::temp_directory_path() /
-                   ("slamdb_dataset_fuzz_" + std::to_string(::getpid()));
-    std::filesystem::create_directories(d / "images");
-    std::ofstream(d / "images" / "a.png") << "x";
-    std::ofstream(d / "images" / "b.png") << "x";
-    return d;
-  }();
-  return dir;
+  static const FuzzDir dir;
+  return dir.path();
 }
 
 }  // namespace
