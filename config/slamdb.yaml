@@ -103,6 +103,13 @@ tracking:
   # where a hand moves the board (docs/robustness.md).
   keyframe_min_baseline_depth_ratio: 0.02
   keyframe_weak_ratio: 0.5
+  # A frame with fewer keypoints than this share of its reference
+  # keyframe's (blur, darkness, noise, an occluder) becomes a keyframe only
+  # while the map is young or it tracks fewer than
+  # keyframe_degraded_max_inliers points, close to lost (0: no such test, as
+  # ORB-SLAM; tracking/keyframe_decision.h has the measurements).
+  keyframe_min_keypoint_share: 0.9
+  keyframe_degraded_max_inliers: 90
   # Final poses of tracked non-keyframes follow their reference keyframe,
   # and culled keyframes the nearest surviving one, through every later
   # bundle adjustment (ORB-SLAM3's trajectory). Off: tracking-time poses

@@ -9,7 +9,8 @@ namespace slamdb {
 bool KeyframeDecisionOptions::Check() const {
   return max_frames >= 0 && min_frames >= 0 && ref_ratio > 0 &&
          min_inliers >= 0 && min_observations >= 1 && min_baseline_depth_ratio >= 0 &&
-         weak_ratio >= 0 && weak_ratio <= 1;
+         weak_ratio >= 0 && weak_ratio <= 1 && min_keypoint_share >= 0 &&
+         min_keypoint_share <= 1 && degraded_max_inliers >= 0;
 }
 
 bool NeedNewKeyframe(const KeyframeDecisionInput& input,
@@ -32,7 +33,9 @@ bool NeedNewKeyframe(const KeyframeDecisionInput& input,
       !input.young_map &&
       input.baseline_depth_ratio < options.min_baseline_depth_ratio &&
       input.num_inliers >= options.weak_ratio * input.reference_tracked_points;
-  return (due || idle_due) && weak && !moved_too_little;
+  const bool degraded = !input.young_map && input.keypoint_share < options.min_keypoint_share &&
+                        input.num_inliers >= options.degraded_max_inliers;
+  return (due || idle_due) && weak && !moved_too_little && !degraded;
 }
 
 

@@ -41,6 +41,20 @@ struct KeyframeDecisionOptions {
   // and PointCreationOptions' 0.02, 1.33x; docs/robustness.md).
   double min_baseline_depth_ratio = 0.02;
   double weak_ratio = 0.5;
+  // Not in ORB-SLAM: a frame with fewer keypoints than min_keypoint_share
+  // times its reference keyframe's is degraded (blur, darkness, noise or an
+  // occluder took detail away) and becomes a keyframe only while the map is
+  // young or tracking is close to lost, with fewer than
+  // degraded_max_inliers inliers (0: no such test). Its points would be
+  // triangulated from imprecise keypoints and tracking after the
+  // degradation would follow them instead of the map before it: vamr_desk
+  // with blur:221:45:6 (1,200-1,300 keypoints of 1,500, 160-340 inliers) made
+  // 4 keyframes in the blur, and frames 0-389 ended 57 mm off against 3 mm
+  // without them. On a drive the view leaves the reference keyframe's
+  // within a second: kitti00_200 with blur:60:14:6 (60 inliers at its
+  // first blurred frame, 33 five frames later) was lost without keyframes.
+  double min_keypoint_share = 0.9;
+  int degraded_max_inliers = 90;
 
   bool Check() const;
 };
@@ -66,11 +80,14 @@ struct KeyframeDecisionInput {
   // baseline test, it must grow to be kept (a blurred stretch's new map was
   // dropped as too young otherwise).
   bool young_map = false;
+  // The frame's keypoints over the reference keyframe's; 1 when unknown.
+  double keypoint_share = 1;
 };
 
 // Whether the frame becomes a keyframe. No keyframe within max_frames of a
 // relocalization once the map has more than max_frames keyframes (ORB-SLAM),
-// nor from a frame that tracks well but has moved too little (above).
+// nor from a frame that tracks well but has moved too little, nor from a
+// degraded frame (above).
 bool NeedNewKeyframe(const KeyframeDecisionInput& input,
                      const KeyframeDecisionOptions& options);
 

@@ -98,6 +98,37 @@ TEST(KeyframeDecisionTest, AFrameThatOnlyTurnedWaitsUntilTrackingGetsWeak) {
   EXPECT_TRUE(NeedNewKeyframe(in, orb));
 }
 
+TEST(KeyframeDecisionTest, ADegradedFrameIsNoKeyframe) {
+  const KeyframeDecisionOptions options;
+  EXPECT_EQ(options.min_keypoint_share, 0.9);  // ORB-SLAM: no such test.
+  KeyframeDecisionInput in = Input();
+  in.keypoint_share = 0.85;  // blur:221:45:6 on vamr_desk: 1,270 of 1,500.
+  in.num_inliers = options.degraded_max_inliers;
+  in.reference_tracked_points = 400;
+  EXPECT_FALSE(NeedNewKeyframe(in, options));
+  // Weak tracking does not override it: the points would be the blur's.
+  in.weak_tracking = true;
+  EXPECT_FALSE(NeedNewKeyframe(in, options));
+  // Close to lost: a keyframe from the degraded frame rather than a loss.
+  in.num_inliers = options.degraded_max_inliers - 1;
+  EXPECT_TRUE(NeedNewKeyframe(in, options));
+  in.num_inliers = options.degraded_max_inliers;
+  in.keypoint_share = options.min_keypoint_share;
+  EXPECT_TRUE(NeedNewKeyframe(in, options));
+  // More keypoints than the reference: no test.
+  in.keypoint_share = 1.3;
+  EXPECT_TRUE(NeedNewKeyframe(in, options));
+  // A young map must grow to be kept.
+  in.keypoint_share = 0.5;
+  in.young_map = true;
+  EXPECT_TRUE(NeedNewKeyframe(in, options));
+  // 0 turns the test off.
+  KeyframeDecisionOptions orb = options;
+  orb.min_keypoint_share = 0;
+  in.young_map = false;
+  EXPECT_TRUE(NeedNewKeyframe(in, orb));
+}
+
 TEST(KeyframeDecisionTest, BaselineDepthRatioOfTheFrameAgainstItsReference) {
   const test::SyntheticWorld world = test::MakeWorld(500);
   std::vector<test::SyntheticFrame> frames;

@@ -612,6 +612,10 @@ void Tracker::Impl::DecideKeyframe(const TrackedFrame& frame,
   input.mapping_idle = mapping_idle;
   input.weak_tracking = weak_tracking;
   input.young_map = keyframes_in_map < options.min_keyframes_to_keep_map;
+  if (reference_keyframe.features && reference_keyframe.features->size() > 0) {
+    input.keypoint_share = static_cast<double>(frame.features->size()) /
+                           static_cast<double>(reference_keyframe.features->size());
+  }
   if (options.keyframes.min_baseline_depth_ratio > 0) {
     input.baseline_depth_ratio =
         BaselineDepthRatio(map(), frame.cam_from_world, frame.point_ids, reference_keyframe);
