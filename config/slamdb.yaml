@@ -132,6 +132,12 @@ mapping:
   # Free keyframes in local bundle adjustment, best covisible first (0: all
   # covisible keyframes, as ORB-SLAM).
   local_ba_max_keyframes: 0
+  # Fewest fixed keyframes in local bundle adjustment (the map's first one
+  # counts); with fewer, the oldest local ones are fixed too. One fixed
+  # camera leaves the scale free, and it drifts: 2 holds vamr_desk's scale
+  # (frames 0-389 2.9 -> 1.9 mm) but loses kitti00_200's moving-object case
+  # for now (1: ORB-SLAM's window; docs/robustness.md).
+  local_ba_min_fixed_keyframes: 1
   # New points nearer to either keyframe than this share of its median
   # scene depth are dropped (0: none are; ORB-SLAM has no such test): moving
   # objects triangulate near the camera and shrink the map (0.3: vamr_desk's

@@ -69,6 +69,8 @@ std::vector<Binding> Bindings(SlamdbConfig* c) {
       {"mapping", "triangulation_neighbors",
        &c->mapping.point_creation.num_neighbors},
       {"mapping", "local_ba_max_keyframes", &c->mapping.local_ba.max_local_keyframes},
+      {"mapping", "local_ba_min_fixed_keyframes",
+       &c->mapping.local_ba.min_fixed_keyframes},
       {"mapping", "min_point_depth_share", &c->mapping.point_creation.min_depth_share},
       {"mapping", "min_baseline_depth_ratio",
        &c->mapping.point_creation.min_baseline_depth_ratio},

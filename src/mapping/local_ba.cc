@@ -8,7 +8,7 @@
 namespace slamdb {
 
 bool LocalBundleAdjustmentOptions::Check() const {
-  return ba.Check() && max_local_keyframes >= 0;
+  return ba.Check() && max_local_keyframes >= 0 && min_fixed_keyframes >= 0;
 }
 
 LocalWindow GatherLocalWindow(const Map& map, frame_t keyframe_id,
@@ -83,13 +83,31 @@ LocalWindow WholeMapWindow(const Map& map) {
   return w;
 }
 
+void FixOldestLocalKeyframes(frame_t gauge_keyframe, int min_fixed, LocalWindow* window) {
+  std::vector<frame_t>& local = window->local_keyframes;
+  int fixed = static_cast<int>(window->fixed_keyframes.size());
+  if (std::find(local.begin(), local.end(), gauge_keyframe) != local.end()) ++fixed;
+  // Nothing fixed: nothing anchors the window at all, and it is skipped.
+  while (fixed > 0 && fixed < min_fixed) {
+    auto oldest = local.end();
+    for (auto it = local.begin() + (local.empty() ? 0 : 1); it != local.end(); ++it) {
+      if (*it != gauge_keyframe && (oldest == local.end() || *it < *oldest)) oldest = it;
+    }
+    if (oldest == local.end()) return;
+    window->fixed_keyframes.push_back(*oldest);
+    local.erase(oldest);
+    ++fixed;
+  }
+}
+
 LocalBundleAdjustmentSummary LocalBundleAdjust(
     frame_t keyframe_id, frame_t gauge_keyframe, const MappingContext& context,
     const LocalBundleAdjustmentOptions& options,
     int min_observations_after_erase, MapEditor* editor) {
   THROW_CHECK(options.Check());
-  const LocalWindow window = GatherLocalWindow(editor->map(), keyframe_id, context,
-                                               options.max_local_keyframes);
+  LocalWindow window = GatherLocalWindow(editor->map(), keyframe_id, context,
+                                         options.max_local_keyframes);
+  FixOldestLocalKeyframes(gauge_keyframe, options.min_fixed_keyframes, &window);
   return AdjustWindow(window, gauge_keyframe, context, options.ba,
                       min_observations_after_erase, editor);
 }

@@ -5,8 +5,9 @@
 // Window: the keyframe and its covisible keyframes are free ("local"); the
 // points they observe are optimized; keyframes that observe those points
 // without being local are fixed. The map's first keyframe is fixed when it
-// is in the window (the gauge). With no fixed keyframe at all the
-// adjustment is skipped (ORB-SLAM3 does the same).
+// is in the window (the gauge), and when some are fixed but fewer than
+// min_fixed_keyframes, the oldest local keyframes are fixed too. With no fixed keyframe at all
+// the adjustment is skipped (ORB-SLAM3 does the same).
 //
 // Thread safety: none (mutates the map through the editor).
 #pragma once
@@ -37,6 +38,17 @@ struct LocalBundleAdjustmentOptions {
   // Most local (free) keyframes, the new one included; 0: every covisible
   // keyframe (ORB-SLAM).
   int max_local_keyframes = 0;
+  // Fewest fixed keyframes (the gauge keyframe counts): with fewer, the
+  // oldest local keyframes other than the new one are fixed too. A single
+  // fixed camera leaves monocular scale free (scaling the window about it
+  // changes no reprojection), and successive adjustments let it drift: on
+  // vamr_desk with an occluded stretch, where every keyframe is covisible
+  // and only the first is fixed, eight local BAs shrank the whole map
+  // 0.38x about the first camera. 1 is ORB-SLAM3's window (only the
+  // keyframes outside it are fixed) and still the default: 2 holds
+  // vamr_desk's scale (docs/robustness.md) but tips kitti00_200 with a
+  // moving object, tracked on 16-40 inliers for 10 frames, into a loss.
+  int min_fixed_keyframes = 1;
 
   bool Check() const;
 };
@@ -85,6 +97,12 @@ LocalBundleAdjustmentSummary SummarizeProblem(const BundleAdjustmentProblem& pro
 // Every keyframe of the map free (ids ascending) and every observed point
 // (ids ascending), nothing fixed: with the gauge keyframe, a global BA.
 LocalWindow WholeMapWindow(const Map& map);
+
+// Moves the oldest local keyframes (lowest ids), never the new one (the
+// first), to the fixed ones until `min_fixed` are fixed, counting
+// `gauge_keyframe` when it is local; fewer when the window has no more, and
+// none when none is fixed (such a window is skipped).
+void FixOldestLocalKeyframes(frame_t gauge_keyframe, int min_fixed, LocalWindow* window);
 
 // Runs local BA around `keyframe_id` and applies it: free poses and point
 // positions are updated, outlier observations (chi2 above the threshold or

@@ -132,6 +132,98 @@ TEST_F(LocalBaTest, RecoversPerturbedPosesAndPointsWithTheGaugeFixed) {
   EXPECT_EQ(delta.upserted_points.size(), map_->NumPoints());
 }
 
+TEST_F(LocalBaTest, RecoversPerturbedPosesAndPointsWithTwoFixedKeyframes) {
+  // Every keyframe is covisible, so only the gauge is fixed by the window;
+  // with min_fixed_keyframes 2 the oldest local keyframe (1) is fixed with it
+  // to hold the scale. With
+  // both at the truth, no scale alignment is needed: the free keyframes come
+  // back to the truth and the points to the error the same adjustment
+  // reaches from the truth (their observations are noisy).
+  LocalBundleAdjustmentOptions two;
+  two.min_fixed_keyframes = 2;
+  const std::vector<frame_t> moved = {2, 3, 4, 5};
+  const std::vector<point3d_t> points = AllPoints();
+  const Map unperturbed = *map_;
+  {
+    MapEditor editor(map_.get(), world_.scale_factors);
+    ASSERT_TRUE(LocalBundleAdjust(5, /*gauge=*/0, context_, two, 3,
+                                  &editor)
+                    .ran);
+  }
+  const double floor = Errors(moved, points, false).second;
+  *map_ = unperturbed;
+
+  Perturb(moved, points);
+  const Rigid3d first = map_->keyframe(0).cam_from_world;
+  const Rigid3d second = map_->keyframe(1).cam_from_world;
+  const auto [pose_before, point_before] = Errors(moved, points, false);
+  MapEditor editor(map_.get(), world_.scale_factors);
+  const LocalBundleAdjustmentSummary s = LocalBundleAdjust(
+      5, /*gauge=*/0, context_, two, 3, &editor);
+  ASSERT_TRUE(s.ran) << s.skipped_reason;
+  EXPECT_EQ(s.num_fixed_keyframes, 2);
+  EXPECT_EQ(s.num_free_keyframes, 4);
+  const auto [pose_after, point_after] = Errors(moved, points, false);
+  EXPECT_LT(pose_after, 0.1 * pose_before);
+  EXPECT_LT(point_after, 1.1 * floor);
+  EXPECT_LT(floor, 0.75 * point_before);
+  EXPECT_LT(s.final_cost, s.initial_cost);
+  // The fixed keyframes did not move.
+  EXPECT_EQ(map_->keyframe(0).cam_from_world.translation, first.translation);
+  EXPECT_EQ(map_->keyframe(0).cam_from_world.rotation.coeffs(),
+            first.rotation.coeffs());
+  EXPECT_EQ(map_->keyframe(1).cam_from_world.translation, second.translation);
+  // The delta lists the moved poses and points.
+  const MapDelta delta = editor.Finish();
+  EXPECT_EQ(delta.keyframe_poses.size(), 4u);
+  EXPECT_EQ(delta.upserted_points.size(), map_->NumPoints());
+}
+
+// One fixed camera leaves the scale free: a window shrunk about it costs
+// nothing more, and only a second fixed keyframe brings the scale back.
+TEST_F(LocalBaTest, ASecondFixedKeyframeHoldsTheScale) {
+  const std::vector<frame_t> free = {1, 2, 3, 4, 5};
+  const std::vector<point3d_t> points = AllPoints();
+  const auto shrink = [&](double s) {
+    const Eigen::Vector3d c0 = map_->keyframe(0).Center();
+    for (frame_t id : free) {
+      Rigid3d& pose = map_->keyframe(id).cam_from_world;
+      const Eigen::Vector3d c = c0 + s * (pose.Inverse().translation - c0);
+      pose.translation = -(pose.rotation * c);
+    }
+    for (point3d_t pid : points) {
+      Eigen::Vector3d& x = map_->point(pid).position;
+      x = c0 + s * (x - c0);
+    }
+  };
+  const auto mean_center_error = [&] {
+    return Errors(free, points, /*align_scale=*/false).first;
+  };
+  const Map truth = *map_;
+  for (int min_fixed : {1, 2}) {
+    *map_ = truth;
+    // Keyframe 1's centre is 0.5 of the way to 0's, as is every other one:
+    // with keyframe 1 fixed at the truth, the adjustment must undo it.
+    shrink(0.5);
+    if (min_fixed == 2) map_->keyframe(1).cam_from_world = truth.keyframe(1).cam_from_world;
+    const double before = mean_center_error();
+    LocalBundleAdjustmentOptions options;
+    options.min_fixed_keyframes = min_fixed;
+    options.ba.max_iterations = 20;
+    MapEditor editor(map_.get(), world_.scale_factors);
+    const LocalBundleAdjustmentSummary s =
+        LocalBundleAdjust(5, /*gauge=*/0, context_, options, 3, &editor);
+    ASSERT_TRUE(s.ran) << s.skipped_reason;
+    EXPECT_EQ(s.num_fixed_keyframes, min_fixed);
+    const double after = mean_center_error();
+    if (min_fixed == 1) {
+      EXPECT_GT(after, 0.9 * before) << "nothing holds the scale";
+    } else {
+      EXPECT_LT(after, 0.05 * before);
+    }
+  }
+}
+
 // The global BA (after a loop or a merge): every keyframe free but the
 // gauge, every point, nothing else fixed.
 TEST_F(LocalBaTest, GlobalBundleAdjustmentFreesEveryKeyframeButTheGauge) {
@@ -244,7 +336,8 @@ TEST_F(LocalBaTest, ErasesOutlierObservations) {
 }
 
 TEST_F(LocalBaTest, SkipsWithoutAFixedKeyframe) {
-  // Every keyframe is local and no gauge is given: nothing holds the gauge.
+  // Every keyframe is local and no gauge is given: nothing holds the gauge,
+  // and no local keyframe is fixed in its place.
   const Rigid3d before = map_->keyframe(3).cam_from_world;
   MapEditor editor(map_.get(), world_.scale_factors);
   const LocalBundleAdjustmentSummary s = LocalBundleAdjust(
