@@ -134,11 +134,11 @@ TEST_F(LocalBaTest, RecoversPerturbedPosesAndPointsWithTheGaugeFixed) {
 
 TEST_F(LocalBaTest, RecoversPerturbedPosesAndPointsWithTwoFixedKeyframes) {
   // Every keyframe is covisible, so only the gauge is fixed by the window;
-  // with min_fixed_keyframes 2 the oldest local keyframe (1) is fixed with it
-  // to hold the scale. With
-  // both at the truth, no scale alignment is needed: the free keyframes come
-  // back to the truth and the points to the error the same adjustment
-  // reaches from the truth (their observations are noisy).
+  // with min_fixed_keyframes 2 the oldest local keyframe (1) is fixed with
+  // it to hold the scale. With both at the truth no scale alignment is
+  // needed: the free keyframes come back to the truth and the points to the
+  // error the same adjustment reaches from the truth (their observations
+  // are noisy).
   LocalBundleAdjustmentOptions two;
   two.min_fixed_keyframes = 2;
   const std::vector<frame_t> moved = {2, 3, 4, 5};
@@ -146,9 +146,7 @@ TEST_F(LocalBaTest, RecoversPerturbedPosesAndPointsWithTwoFixedKeyframes) {
   const Map unperturbed = *map_;
   {
     MapEditor editor(map_.get(), world_.scale_factors);
-    ASSERT_TRUE(LocalBundleAdjust(5, /*gauge=*/0, context_, two, 3,
-                                  &editor)
-                    .ran);
+    ASSERT_TRUE(LocalBundleAdjust(5, /*gauge=*/0, context_, two, 3, &editor).ran);
   }
   const double floor = Errors(moved, points, false).second;
   *map_ = unperturbed;
