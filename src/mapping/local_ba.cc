@@ -88,9 +88,9 @@ void FixOldestLocalKeyframes(frame_t gauge_keyframe, int min_fixed, LocalWindow*
   int fixed = static_cast<int>(window->fixed_keyframes.size());
   if (std::find(local.begin(), local.end(), gauge_keyframe) != local.end()) ++fixed;
   // Nothing fixed: nothing anchors the window at all, and it is skipped.
-  while (fixed > 0 && fixed < min_fixed) {
+  while (fixed > 0 && fixed < min_fixed && local.size() > 1) {
     auto oldest = local.end();
-    for (auto it = local.begin() + (local.empty() ? 0 : 1); it != local.end(); ++it) {
+    for (auto it = local.begin() + 1; it != local.end(); ++it) {
       if (*it != gauge_keyframe && (oldest == local.end() || *it < *oldest)) oldest = it;
     }
     if (oldest == local.end()) return;

@@ -6,8 +6,8 @@
 // points they observe are optimized; keyframes that observe those points
 // without being local are fixed. The map's first keyframe is fixed when it
 // is in the window (the gauge), and when some are fixed but fewer than
-// min_fixed_keyframes, the oldest local keyframes are fixed too. With no fixed keyframe at all
-// the adjustment is skipped (ORB-SLAM3 does the same).
+// min_fixed_keyframes, the oldest local keyframes are fixed too. With no
+// fixed keyframe at all the adjustment is skipped (ORB-SLAM3 does the same).
 //
 // Thread safety: none (mutates the map through the editor).
 #pragma once
