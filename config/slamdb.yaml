@@ -123,6 +123,9 @@ tracking:
 mapping:
   # Covisible keyframes each new keyframe is triangulated with (ORB-SLAM: 20).
   triangulation_neighbors: 20
+  # And this many more: the keyframes nearest in frame id that are not among
+  # those (the last few keyframes when tracking forward). 0: covisible only.
+  triangulation_temporal_neighbors: 0
   # Keyframe pairs whose baseline is under this share of the median scene
   # depth are not triangulated (ORB-SLAM: 0.01, under its own parallax gate;
   # 0.02 = tan 1.15 degrees: with less a pair can only make points nearer

@@ -68,6 +68,8 @@ std::vector<Binding> Bindings(SlamdbConfig* c) {
        &c->tracking.keyframes.degraded_max_inliers},
       {"mapping", "triangulation_neighbors",
        &c->mapping.point_creation.num_neighbors},
+      {"mapping", "triangulation_temporal_neighbors",
+       &c->mapping.point_creation.num_temporal_neighbors},
       {"mapping", "local_ba_max_keyframes", &c->mapping.local_ba.max_local_keyframes},
       {"mapping", "local_ba_min_fixed_keyframes",
        &c->mapping.local_ba.min_fixed_keyframes},

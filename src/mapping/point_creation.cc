@@ -1,6 +1,9 @@
 #include "mapping/point_creation.h"
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
+#include <set>
 
 #include "geometry/triangulation.h"
 #include "util/check.h"
@@ -25,7 +28,8 @@ std::optional<double> SquaredReprojectionError(const Keyframe& kf,
 }  // namespace
 
 bool PointCreationOptions::Check() const {
-  return num_neighbors >= 1 && min_baseline_depth_ratio >= 0 &&
+  return num_neighbors >= 1 && num_temporal_neighbors >= 0 &&
+         min_baseline_depth_ratio >= 0 &&
          min_depth_share >= 0 && min_depth_share < 1 &&
          max_parallax_cos > 0 && max_parallax_cos <= 1 &&
          reprojection_chi2 > 0 && scale_consistency_factor >= 1 &&
@@ -81,6 +85,32 @@ std::optional<Eigen::Vector3d> TriangulateKeypointPair(
   return x;
 }
 
+std::vector<frame_t> TriangulationNeighbors(const Map& map, frame_t keyframe_id,
+                                            const MappingContext& context,
+                                            const PointCreationOptions& options) {
+  std::vector<frame_t> neighbors =
+      CovisibleKeyframes(map, keyframe_id, options.num_neighbors, context);
+  if (options.num_temporal_neighbors == 0) return neighbors;
+  const std::set<frame_t> covisible(neighbors.begin(), neighbors.end());
+  const std::vector<frame_t> ids = map.KeyframeIds();  // increasing
+  // Walk outward from keyframe_id's place in the id order.
+  auto after = std::upper_bound(ids.begin(), ids.end(), keyframe_id);
+  auto before = std::lower_bound(ids.begin(), ids.end(), keyframe_id);
+  int added = 0;
+  while (added < options.num_temporal_neighbors &&
+         (before != ids.begin() || after != ids.end())) {
+    const bool take_before =
+        before != ids.begin() &&
+        (after == ids.end() ||
+         keyframe_id - *std::prev(before) <= *after - keyframe_id);
+    const frame_t id = take_before ? *--before : *after++;
+    if (covisible.count(id) > 0) continue;
+    neighbors.push_back(id);
+    ++added;
+  }
+  return neighbors;
+}
+
 std::vector<point3d_t> CreateNewMapPoints(frame_t keyframe_id,
                                           const MappingContext& context,
                                           const PointCreationOptions& options,
@@ -90,7 +120,7 @@ std::vector<point3d_t> CreateNewMapPoints(frame_t keyframe_id,
   const Map& map = editor->map();
   std::vector<point3d_t> created;
   const std::vector<frame_t> neighbors =
-      CovisibleKeyframes(map, keyframe_id, options.num_neighbors, context);
+      TriangulationNeighbors(map, keyframe_id, context, options);
   // The new keyframe's median depth before any of its new points.
   const double min_depth1 =
       options.min_depth_share > 0

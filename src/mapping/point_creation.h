@@ -20,6 +20,13 @@ namespace slamdb {
 struct PointCreationOptions {
   // Covisible keyframes paired with the new one (ORB-SLAM monocular: 20).
   int num_neighbors = 20;
+  // Besides those, the keyframes nearest to the new one in frame id (its
+  // predecessors when tracking forward, a recovered gap's two sides), up to
+  // this many, each once. When the view turns over to new ground, as on a
+  // drive past a moving object, the covisible keyframes share few keypoints
+  // with the new one while the last few keyframes share the most (ORB-SLAM3
+  // adds the previous keyframes in inertial mode only). 0: covisible only.
+  int num_temporal_neighbors = 0;
   // Pairs whose baseline / median scene depth of the neighbour is below this
   // are skipped (too little parallax to triangulate). ORB-SLAM's 0.01 gives
   // the median-depth point half the parallax gate below (0.57 degrees), so
@@ -67,8 +74,16 @@ std::optional<Eigen::Vector3d> TriangulateKeypointPair(
     const Keyframe& kf1, int idx1, const Keyframe& kf2, int idx2,
     const MappingContext& context, const PointCreationOptions& options);
 
-// Creates the new points of keyframe `keyframe_id`: for each of its best
-// covisible keyframes (in order), SearchForTriangulation, then
+// The keyframes CreateNewMapPoints pairs with `keyframe_id`: its best
+// `num_neighbors` covisible ones in covisibility order, then up to
+// `num_temporal_neighbors` more, those nearest in frame id first (the earlier
+// on a tie), none twice and never `keyframe_id` itself.
+std::vector<frame_t> TriangulationNeighbors(const Map& map, frame_t keyframe_id,
+                                            const MappingContext& context,
+                                            const PointCreationOptions& options);
+
+// Creates the new points of keyframe `keyframe_id`: for each of its
+// TriangulationNeighbors (in order), SearchForTriangulation, then
 // TriangulateKeypointPair for each pair. A new point gets an id from `ids`,
 // observations in both keyframes, origin kRecovery if the new keyframe comes
 // from recovery (else kTracking), first_keyframe = keyframe_id, and its

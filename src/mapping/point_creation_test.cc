@@ -119,6 +119,56 @@ TEST_F(PointCreationTest, CreatesCorrectPointsFromNeighbours) {
   EXPECT_EQ(delta.added_observations.size(), 2 * created.size());
 }
 
+TEST_F(PointCreationTest, TemporalNeighboursAreTheNearestInFrameId) {
+  // Keyframes without points: nothing is covisible.
+  std::vector<test::SyntheticKeyframe> kfs;
+  std::vector<const test::SyntheticKeyframe*> ptrs;
+  for (frame_t id : {3, 5, 8, 9, 20}) {
+    kfs.push_back(test::MakeKeyframe(world_, id, test::PathPose(0)));
+  }
+  for (const auto& kf : kfs) ptrs.push_back(&kf);
+  IdSource ids;
+  const Map map = test::MakeMapWithPoints(0, ptrs, world_, {}, &ids);
+  PointCreationOptions options;
+  EXPECT_TRUE(TriangulationNeighbors(map, 8, context_, options).empty());
+  options.num_temporal_neighbors = 3;
+  EXPECT_EQ(TriangulationNeighbors(map, 8, context_, options),
+            std::vector<frame_t>({9, 5, 3}));
+  // Forward tracking: the predecessors, nearest first.
+  EXPECT_EQ(TriangulationNeighbors(map, 20, context_, options),
+            std::vector<frame_t>({9, 8, 5}));
+  // A tie goes to the earlier keyframe; fewer keyframes than asked for.
+  options.num_temporal_neighbors = 10;
+  EXPECT_EQ(TriangulationNeighbors(map, 5, context_, options),
+            std::vector<frame_t>({3, 8, 9, 20}));
+}
+
+TEST_F(PointCreationTest, TemporalNeighboursTriangulateWithoutCovisibility) {
+  // Keyframes 10 and 11 share planted points; 12 has none, so it is covisible
+  // with nothing and only its temporal neighbours give it new points.
+  IdSource ids(1000);
+  const std::vector<const test::SyntheticKeyframe*> kfs = {&kfs_[0], &kfs_[1]};
+  const std::vector<int> common = test::CommonLabels(kfs);
+  std::vector<int> planted;
+  for (size_t k = 0; k < common.size(); k += 5) planted.push_back(common[k]);
+  Map map = test::MakeMapWithPoints(0, kfs, world_, planted, &ids);
+  map.AddKeyframe(kfs_[2].keyframe);
+  MapEditor editor(&map, world_.scale_factors);
+  PointCreationOptions options;
+  EXPECT_TRUE(CreateNewMapPoints(12, context_, options, &ids, &editor).empty());
+  options.num_temporal_neighbors = 2;
+  const std::vector<point3d_t> created =
+      CreateNewMapPoints(12, context_, options, &ids, &editor);
+  ASSERT_GT(created.size(), 50u);
+  std::set<frame_t> partners;
+  for (point3d_t pid : created) {
+    const MapPoint& p = map.point(pid);
+    ASSERT_GE(truth_.LabelOf(p), 0) << "point " << pid << " from a wrong match";
+    for (const auto& [fid, idx] : p.observations) partners.insert(fid);
+  }
+  EXPECT_EQ(partners, std::set<frame_t>({10, 11, 12}));
+}
+
 TEST_F(PointCreationTest, RecoveredKeyframesMakeRecoveryPoints) {
   IdSource ids;
   kfs_[2].keyframe.from_recovery = true;
