@@ -14,7 +14,7 @@
 #               report, bad input, map reuse, recovery); and their bounds are
 #               for the Release build's floating point (vamr_desk ATE 2.03 cm
 #               in Release, 2.53 cm in this -O1 build);
-#   build-tsan  slamdb_run, global_ba_test and util_test's thread tests with
+#   build-tsan  slamdb_run, global_ba_test, util_test's and mapping_test's thread tests with
 #               ThreadSanitizer, built by clang (whose
 #               -Wthread-safety checks the lock annotations); a threaded run (tracking,
 #               local mapping, recovery worker and database writer in their
@@ -66,19 +66,21 @@ if [ "$PART" = all ] || [ "$PART" = tsan ]; then
   # tool is built from (CMakeLists.txt turns it on for clang).
   cmake -S . -B build-tsan -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=Release \
     -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" -DSLAMDB_SANITIZE=thread -DSLAMDB_BUILD_TESTS=ON > /dev/null
-  cmake --build build-tsan -j2 --target slamdb_run_tool global_ba_test util_test
+  cmake --build build-tsan -j2 --target slamdb_run_tool global_ba_test util_test mapping_test
   out=$(mktemp -d)
   trap 'rm -rf "$out"' EXIT
-  # The global BA's own thread (a loop or merge starts it; the run below
-  # has none): its tests start, replace and cancel jobs.
+  # The global BA's own thread and the place recognition thread (a loop or
+  # merge starts the first; the run below has none): their tests start,
+  # replace and cancel jobs, and recognize on snapshots the test changes on.
   if ! { build-tsan/src/mapping/global_ba_test &&
-          build-tsan/src/util/util_test --gtest_filter='BackgroundTask.*:OrderedWorker.*'; } \
+          build-tsan/src/util/util_test --gtest_filter='BackgroundTask.*:OrderedWorker.*' &&
+          build-tsan/src/mapping/mapping_test --gtest_filter='LoopDetectionTest.TheWorkerThread*'; } \
         > "$out/gba.log" 2>&1; then
     cat "$out/gba.log"
-    echo "tsan: global_ba_test or util_test failed (report above)"
+    echo "tsan: global_ba_test, util_test's or mapping_test's thread tests failed (report above)"
     exit 1
   fi
-  echo "tsan: global_ba_test and util_test's thread tests passed"
+  echo "tsan: global_ba_test and the thread tests of util_test and mapping_test passed"
   seq=../shared/data/vamr_desk
   if [ ! -d "$seq" ]; then
     echo "tsan: $seq is absent, threaded run skipped"

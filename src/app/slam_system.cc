@@ -95,6 +95,8 @@ LocalMapperOptions MapperOptionsOf(const SlamdbConfig& config, bool sequential) 
   if (config.detect_loops) options.vocabulary = BuiltInVocabulary();
   // Threaded runs: neither tracking nor local mapping waits for it.
   options.global_ba_in_thread = !sequential;
+  // And loop and merge detection in theirs (ORB-SLAM's LoopClosing).
+  options.place_recognition_in_thread = !sequential;
   return options;
 }
 
@@ -324,9 +326,24 @@ struct SlamSystem::Impl {
     times.global_ba_ms += change->ms;
   }
 
+  // What the place recognition thread found (threaded runs; with `wait`,
+  // for every keyframe sent), applied by local mapping, reaches the
+  // database: a loop's correction, a merge.
+  void TakePlaces(bool wait) {
+    for (LocalMapper::PlaceChange& change : mapper.TakePlaceRecognitions(wait)) {
+      const Timer timer;
+      ApplyDelta(std::move(change.delta));
+      if (change.merge) ApplyMerge(std::move(*change.merge), change.report);
+      MutexLock lock(&times_mutex);
+      times.mapping_ms += timer.ElapsedMs();
+      CountPlaces(change.report);
+    }
+  }
+
   // Local mapping of one proposal, timed.
   void RunMapper(MapProposal proposal) {
     TakeGlobalBa(/*wait=*/false);
+    TakePlaces(/*wait=*/false);
     const Timer timer;
     ApplyDelta(mapper.Process(std::move(proposal)));
     const LocalMappingReport& r = mapper.LastReport();
@@ -344,6 +361,21 @@ struct SlamSystem::Impl {
     times.local_ba_ms += r.local_ba_ms;
     times.keyframe_culling_ms += r.keyframe_culling_ms;
     times.snapshot_ms += r.snapshot_ms;
+    times.local_bas_stopped += r.local_ba.stopped;
+    if (r.local_ba.ran) {
+      ++times.local_bas;
+      times.ba_free_keyframes += r.local_ba.num_free_keyframes;
+      times.ba_fixed_keyframes += r.local_ba.num_fixed_keyframes;
+      times.ba_points += r.local_ba.num_points;
+      times.ba_observations += r.local_ba.num_observations;
+    }
+    if (!options.sequential) return;  // Place recognition: TakePlaces.
+    CountPlaces(r);
+  }
+
+  // The place recognition figures of a report: its time, the log line, the
+  // loop event, the global BA run inline.
+  void CountPlaces(const LocalMappingReport& r) REQUIRES(times_mutex) {
     times.loop_detection_ms += r.loop_detection_ms;
     if (r.keyframe_id != kInvalidFrameId && LogEnabled(LogLevel::kDebug)) {
       const LoopDetectionStats& l = r.loop_stats;
@@ -363,14 +395,6 @@ struct SlamSystem::Impl {
     }
     times.global_bas += r.global_ba.ran;
     times.global_ba_ms += r.global_ba_ms;
-    times.local_bas_stopped += r.local_ba.stopped;
-    if (r.local_ba.ran) {
-      ++times.local_bas;
-      times.ba_free_keyframes += r.local_ba.num_free_keyframes;
-      times.ba_fixed_keyframes += r.local_ba.num_fixed_keyframes;
-      times.ba_points += r.local_ba.num_points;
-      times.ba_observations += r.local_ba.num_observations;
-    }
   }
 
   // Hands a proposal to local mapping and returns its ticket (0 in
@@ -621,7 +645,9 @@ struct SlamSystem::Impl {
     }
     WaitForMapper();  // Keyframes recovery sent.
     RethrowMapperError();
-    // Local mapping is idle: this thread may act for it.
+    // Local mapping is idle: this thread may act for it. The last
+    // recognitions first: a loop or merge they apply starts a global BA.
+    TakePlaces(/*wait=*/true);
     TakeGlobalBa(/*wait=*/true);
     // Non-keyframes and culled keyframes follow their keyframes' final poses.
     std::vector<std::pair<frame_t, Rigid3d>> updates = pose_links.FinalPoses();

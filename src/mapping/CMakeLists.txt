@@ -12,6 +12,7 @@ add_library(slamdb_mapping
   loop_detection.cc
   map_editor.cc
   mapping_context.cc
+  place_recognition_worker.cc
   point_creation.cc
   triangulation_search.cc
 )

@@ -9,6 +9,7 @@
 #include "mapping/global_ba.h"
 #include "mapping/map_editor.h"
 #include "mapping/mapping_context.h"
+#include "mapping/place_recognition_worker.h"
 #include "util/check.h"
 #include "util/background_task.h"
 #include "util/mutex.h"
@@ -27,6 +28,14 @@ bool LocalMapperOptions::Check() const {
 
 using MergeChange = LocalMapper::MergeChange;
 
+namespace {
+
+// The live map as a snapshot that does not own it, for inline place
+// recognition (which runs before the map changes again).
+MapSnapshot Unowned(const Map& map) { return MapSnapshot(MapSnapshot(), &map); }
+
+}  // namespace
+
 struct LocalMapper::Impl {
   Impl(const LocalMapperOptions& o, const Camera& camera,
        const std::vector<double>& scale_factors, IdSource* id_source)
@@ -38,7 +47,9 @@ struct LocalMapper::Impl {
       LoopDetectionOptions detection = o.loop_detection;
       // A recognition too weak to merge does not stop the search.
       detection.min_merge_inliers = o.map_merge.min_inliers;
-      loops = std::make_unique<LoopDetector>(detection, o.vocabulary, context);
+      places = std::make_unique<PlaceRecognitionWorker>(
+          std::make_unique<LoopDetector>(detection, o.vocabulary, context),
+          o.place_recognition_in_thread);
     }
   }
 
@@ -50,8 +61,18 @@ struct LocalMapper::Impl {
   // The map of the atlas a proposal for `map_id` goes to (the map it was
   // merged into, if it was), and the move of its poses (identity if none).
   map_t LiveMap(map_t map_id, Sim3d* live_from_proposed) const;
-  // Step 7 for keyframe kf_id of `entry`: merge, or loop and correction.
+  // Step 7 for keyframe kf_id of `entry`: merge, or loop and correction
+  // (in a thread: queued for after the keyframe's publication).
   void RecognizePlace(MapEntry& entry, frame_t kf_id, MapEditor* editor);
+  // The queued step 7, with the snapshots just published.
+  void SendQueuedRecognition();
+  // What place recognition found for kf_id of `entry`: report.merge (made
+  // by the caller) or report.loop, corrected here.
+  void ApplyRecognition(MapEntry& entry, frame_t kf_id, PlaceRecognitionResult found,
+                        MapEditor* editor);
+  // A recognition from the thread applied to the live maps, when what it
+  // names is still there; false when it is stale.
+  bool ApplyThreadRecognition(Recognition r, MapDelta* delta);
   // The global BA after a loop or a merge (options.global_ba).
   void AdjustWholeMap(const MapEntry& entry, MapEditor* editor);
   // Moves the active map into report.merge's map (see TakeMerge).
@@ -73,7 +94,16 @@ struct LocalMapper::Impl {
   // See PublishBeforeLocalBundleAdjustment (empty: no early publication).
   std::function<void()> published_before_ba;
   // Null without a vocabulary.
-  std::unique_ptr<LoopDetector> loops;
+  std::unique_ptr<PlaceRecognitionWorker> places;
+  // options.place_recognition_in_thread: what Process() sends to the worker
+  // once it has published the keyframe's map (or the new map).
+  struct QueuedRecognition {
+    map_t map_id = kInvalidMapId;
+    frame_t keyframe_id = kInvalidFrameId;  // kInvalidFrameId: index only.
+    std::vector<frame_t> index;             // A new map's keyframes.
+    bool merge = false;                     // Look for merges too.
+  };
+  std::optional<QueuedRecognition> queued_recognition;
   std::optional<MergeChange> merge_change;
   // options.global_ba_in_thread: the global BA's thread. One job at a time:
   // a later loop or merge, in this map or another, stops the running one (as
@@ -137,8 +167,13 @@ MapDelta LocalMapper::Impl::ProcessInitialMap(InitialMapProposal proposal) {
     editor.UpdateDescriptor(pid);
     editor.UpdateNormalAndDepth(pid);
   }
-  if (loops != nullptr) {
-    for (frame_t id : entry.map.KeyframeIds()) loops->Process(entry.map, id);
+  if (places != nullptr) {
+    if (options.place_recognition_in_thread) {
+      queued_recognition = QueuedRecognition{entry.map.id(), kInvalidFrameId,
+                                             entry.map.KeyframeIds(), false};
+    } else {
+      places->Index(Unowned(entry.map), entry.map.KeyframeIds());
+    }
   }
   return editor.Finish();
 }
@@ -274,18 +309,55 @@ map_t LocalMapper::Impl::LiveMap(map_t map_id, Sim3d* live_from_proposed) const 
 }
 
 void LocalMapper::Impl::RecognizePlace(MapEntry& entry, frame_t kf_id, MapEditor* editor) {
-  if (loops == nullptr) return;
-  for (frame_t id : editor->erased_keyframes()) loops->Erase(id);
+  if (places == nullptr) return;
+  places->Erase(editor->erased_keyframes());
   if (!entry.map.HasKeyframe(kf_id)) return;
   // Merges only from the active map (a recovered keyframe of an older map
   // is indexed and checked for loops).
-  std::vector<const Map*> others;
-  if (options.merge_maps && entry.map.id() == atlas.active_map_id()) {
+  const bool merge = options.merge_maps && entry.map.id() == atlas.active_map_id();
+  if (options.place_recognition_in_thread) {
+    queued_recognition = QueuedRecognition{entry.map.id(), kf_id, {}, merge};
+    return;
+  }
+  std::vector<MapSnapshot> others;
+  if (merge) {
     for (map_t id : atlas.MapIds()) {
-      if (id != entry.map.id()) others.push_back(&atlas.entry(id).map);
+      if (id != entry.map.id()) others.push_back(Unowned(atlas.entry(id).map));
     }
   }
-  PlaceRecognitionResult found = loops->Recognize(entry.map, kf_id, others, &report.loop_stats);
+  std::optional<Recognition> r = places->Recognize(Unowned(entry.map), kf_id, std::move(others));
+  report.loop_stats = r->stats;
+  ApplyRecognition(entry, kf_id, std::move(r->found), editor);
+}
+
+void LocalMapper::Impl::SendQueuedRecognition() {
+  if (!queued_recognition) return;
+  const QueuedRecognition q = std::move(*queued_recognition);
+  queued_recognition.reset();
+  MapSnapshot map;
+  std::vector<MapSnapshot> others;
+  {
+    MutexLock lock(&snapshot_mutex);
+    if (snapshot != nullptr && snapshot->id() == q.map_id) {
+      map = snapshot;
+    } else if (auto it = other_snapshots.find(q.map_id); it != other_snapshots.end()) {
+      map = it->second;
+    }
+    if (q.merge) {
+      for (const auto& [id, other] : other_snapshots) {
+        if (id != q.map_id) others.push_back(other);
+      }
+    }
+  }
+  THROW_CHECK_MSG(map != nullptr, "map " << q.map_id << " was not published");
+  if (!q.index.empty()) places->Index(map, q.index);
+  if (q.keyframe_id != kInvalidFrameId) {
+    places->Recognize(std::move(map), q.keyframe_id, std::move(others));
+  }
+}
+
+void LocalMapper::Impl::ApplyRecognition(MapEntry& entry, frame_t kf_id,
+                                         PlaceRecognitionResult found, MapEditor* editor) {
   report.merge = std::move(found.merge);
   report.loop = std::move(found.loop);
   if (report.loop && options.correct_loops) {
@@ -297,6 +369,53 @@ void LocalMapper::Impl::RecognizePlace(MapEntry& entry, frame_t kf_id, MapEditor
     }
     if (report.loop_correction.corrected) AdjustWholeMap(entry, editor);
   }
+}
+
+namespace {
+
+// Point pairs of a recognition made on snapshots, followed to the live
+// points (`first` in `a`, `second` in `b`); pairs with a culled point dropped.
+void ResolvePointMatches(const MapEntry& a, const MapEntry& b, DetectedLoop* match) {
+  std::vector<std::pair<point3d_t, point3d_t>> live;
+  for (const auto& [p, q] : match->point_matches) {
+    const point3d_t lp = a.Resolve(p), lq = b.Resolve(q);
+    if (lp != kInvalidPoint3dId && lq != kInvalidPoint3dId) live.emplace_back(lp, lq);
+  }
+  match->point_matches = std::move(live);
+}
+
+}  // namespace
+
+bool LocalMapper::Impl::ApplyThreadRecognition(Recognition r, MapDelta* delta) {
+  report.map_id = r.map_id;
+  report.keyframe_id = r.keyframe_id;
+  report.loop_stats = r.stats;
+  report.loop_detection_ms = r.ms;
+  // The keyframe's map may have been merged into another since.
+  if (!atlas.HasMap(r.map_id)) return false;
+  MapEntry& entry = atlas.entry(r.map_id);
+  if (!entry.map.HasKeyframe(r.keyframe_id)) return false;
+  if (r.found.merge) {
+    DetectedMerge& merge = *r.found.merge;
+    if (!options.merge_maps || r.map_id != atlas.active_map_id() ||
+        merge.into_map_id == r.map_id || !atlas.HasMap(merge.into_map_id) ||
+        !atlas.entry(merge.into_map_id).map.HasKeyframe(merge.match.loop_keyframe_id)) {
+      return false;
+    }
+    ResolvePointMatches(entry, atlas.entry(merge.into_map_id), &merge.match);
+    report.merge = std::move(merge);
+    MergeActiveMap(r.map_id, r.keyframe_id);
+    return true;
+  }
+  if (!r.found.loop) return true;
+  if (!entry.map.HasKeyframe(r.found.loop->loop_keyframe_id)) return false;
+  ResolvePointMatches(entry, entry, &*r.found.loop);
+  MapEditor editor(&entry.map, context.scale_factors);
+  ApplyRecognition(entry, r.keyframe_id, std::move(r.found), &editor);
+  for (const auto& [from, into] : editor.merges()) entry.replaced_by[from] = into;
+  places->Erase(editor.erased_keyframes());
+  *delta = editor.Finish();
+  return true;
 }
 
 void LocalMapper::Impl::AdjustWholeMap(const MapEntry& entry, MapEditor* editor) {
@@ -359,10 +478,8 @@ void LocalMapper::Impl::MergeActiveMap(map_t from_id, frame_t kf_id) {
                       options.min_observations_after_erase, &editor);
   }
   AdjustWholeMap(into, &editor);
-  for (frame_t id : editor.erased_keyframes()) {
-    into.grids.Erase(id);
-    loops->Erase(id);
-  }
+  for (frame_t id : editor.erased_keyframes()) into.grids.Erase(id);
+  places->Erase(editor.erased_keyframes());
   // Whoever holds a pose or a point id of the merged map finds it here.
   into.replaced_by.insert(from.replaced_by.begin(), from.replaced_by.end());
   for (const auto& [a, b] : editor.merges()) into.replaced_by[a] = b;
@@ -380,7 +497,7 @@ void LocalMapper::Impl::MergeActiveMap(map_t from_id, frame_t kf_id) {
   merge_change = std::move(change);
   report.merged_map_id = from_id;
   report.map_id = merge.into_map_id;
-  loops->MapMerged(from_id, merge.into_map_id);
+  places->MapMerged(from_id, merge.into_map_id);
   atlas.RetireMerged(from_id, merge.into_map_id);
 }
 
@@ -456,8 +573,35 @@ MapDelta LocalMapper::Process(MapProposal proposal) {
     impl.Publish();
     impl.report.snapshot_ms += timer.ElapsedMs();
   }
+  impl.SendQueuedRecognition();
   impl.report.total_ms = total.ElapsedMs();
   return delta;
+}
+
+std::vector<LocalMapper::PlaceChange> LocalMapper::TakePlaceRecognitions(bool wait) {
+  Impl& impl = *impl_;
+  std::vector<PlaceChange> changes;
+  if (impl.places == nullptr) return changes;
+  for (Recognition& r : impl.places->Take(wait)) {
+    impl.report = LocalMappingReport();
+    impl.merge_change.reset();
+    PlaceChange change;
+    const map_t active_before = impl.atlas.active_map_id();
+    const map_t map_id = r.map_id;
+    change.applied = impl.ApplyThreadRecognition(std::move(r), &change.delta);
+    change.report = impl.report;
+    change.merge = std::move(impl.merge_change);
+    impl.merge_change.reset();
+    if (change.merge || !change.delta.empty()) {
+      if (impl.atlas.active_map_id() != active_before || change.merge ||
+          map_id == impl.atlas.active_map_id()) {
+        impl.Publish();
+      }
+      impl.PublishOthers(change.merge ? change.merge->record.into_map_id : map_id);
+    }
+    changes.push_back(std::move(change));
+  }
+  return changes;
 }
 
 std::optional<LocalMapper::GlobalBaChange> LocalMapper::TakeGlobalBundleAdjustment(bool wait) {

@@ -16,7 +16,8 @@
 //   4. SearchInNeighbors (fusion of duplicates);
 //   5. LocalBundleAdjustment (when the map has min_keyframes_for_local_ba);
 //   6. KeyFrameCulling;
-//   7. place recognition (loop_detection.h), when a vocabulary is given:
+//   7. place recognition (loop_detection.h), when a vocabulary is given
+//      (inline, or in its own thread: place_recognition_in_thread):
 //      the keyframe is indexed; a keyframe of the active map recognized in
 //      another map merges the active map into that one (merge_maps,
 //      map_merge.h: duplicates fused around the keyframe, then a local BA
@@ -81,6 +82,11 @@ struct LocalMapperOptions {
   // Loop detection after each keyframe; null vocabulary: none.
   std::shared_ptr<const Vocabulary> vocabulary;
   LoopDetectionOptions loop_detection;
+  // Where loop and merge detection run (place_recognition_worker.h). false
+  // (--sequential): inline, step 7 of each keyframe. true (threaded runs):
+  // in their own thread, on the snapshots published after the keyframe;
+  // TakePlaceRecognitions applies what they found (correction, merge).
+  bool place_recognition_in_thread = false;
   // A detected loop is corrected (loop_correction.h), then the keyframe's
   // duplicates are fused again with its new neighbours.
   bool correct_loops = true;
@@ -156,6 +162,22 @@ class LocalMapper {
     MapDelta delta;
   };
   std::optional<MergeChange> TakeMerge();
+
+  // options.place_recognition_in_thread: what the place recognition thread
+  // found since the last call (with `wait`: for every keyframe sent so far),
+  // in keyframe order, each applied to the live maps as Process() would
+  // have: a loop corrected (delta, with its global BA started as set), a
+  // merge made (merge). A recognition whose keyframes, maps or active map
+  // are gone since is dropped (applied false). report holds what a
+  // Process() report holds of place recognition. Same thread rules as
+  // TakeGlobalBundleAdjustment; the database applies delta, then merge.
+  struct PlaceChange {
+    bool applied = false;
+    LocalMappingReport report;
+    MapDelta delta;
+    std::optional<MergeChange> merge;
+  };
+  std::vector<PlaceChange> TakePlaceRecognitions(bool wait);
 
   // options.global_ba_in_thread: the global BA that has finished since the
   // last call (with `wait`: the running one, once it has), applied to its

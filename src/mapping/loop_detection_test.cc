@@ -3,6 +3,7 @@
 #include "mapping/loop_correction.h"
 #include "mapping/map_editor.h"
 #include "mapping/map_merge.h"
+#include "mapping/place_recognition_worker.h"
 
 #include <gtest/gtest.h>
 
@@ -318,6 +319,101 @@ TEST_F(LoopDetectionTest, NoMergeWhenTheOtherMapNeverSawThePlace) {
     EXPECT_FALSE(found.merge.has_value()) << id - 1;
     EXPECT_FALSE(found.loop.has_value()) << id - 1;
   }
+}
+
+// The worker in its own thread finds what it finds inline, on snapshots
+// taken while the test goes on changing the map, in keyframe order.
+TEST_F(LoopDetectionTest, TheWorkerThreadRecognizesAsInline) {
+  auto detector = [&] { return std::make_unique<LoopDetector>(LoopDetectionOptions(), Shipped(), context_); };
+  PlaceRecognitionWorker inline_worker(detector(), /*in_thread=*/false);
+  PlaceRecognitionWorker thread_worker(detector(), /*in_thread=*/true);
+  std::vector<Recognition> inline_results;
+  frame_t id = 0;
+  auto recognize = [&] {
+    const MapSnapshot snapshot = std::make_shared<const Map>(map_);
+    std::optional<Recognition> r = inline_worker.Recognize(snapshot, id, {});
+    ASSERT_TRUE(r.has_value());
+    inline_results.push_back(std::move(*r));
+    EXPECT_FALSE(thread_worker.Recognize(snapshot, id, {}).has_value());
+    ++id;
+  };
+  for (int k = 0; k < 5; ++k) {
+    AddKeyframe(id, 0, PoseAt(0.2 * k, 2.0 * k), 0);
+    recognize();
+  }
+  for (int k = 0; k < 12; ++k) {
+    AddKeyframe(id, 1, PoseAt(50 + 0.2 * k, -2.0 * k), 0);
+    recognize();
+  }
+  Sim3d drift;
+  drift.scale = 1.1;
+  drift.translation = Eigen::Vector3d(0.3, 0.0, -0.2);
+  for (int k = 0; k < 6; ++k) {
+    AddKeyframe(id, 0, PoseAt(0.1 + 0.2 * k, 1.0 + 2.0 * k), 100000, drift);
+    recognize();
+  }
+  const std::vector<Recognition> thread_results = thread_worker.Take(/*wait=*/true);
+  EXPECT_FALSE(thread_worker.Pending());
+  ASSERT_EQ(thread_results.size(), inline_results.size());
+  int loops = 0;
+  for (size_t k = 0; k < thread_results.size(); ++k) {
+    const Recognition& a = inline_results[k];
+    const Recognition& b = thread_results[k];
+    EXPECT_EQ(b.keyframe_id, static_cast<frame_t>(k));
+    EXPECT_EQ(b.map_id, 0);
+    EXPECT_EQ(a.stats.candidates, b.stats.candidates) << k;
+    ASSERT_EQ(a.found.loop.has_value(), b.found.loop.has_value()) << k;
+    EXPECT_FALSE(b.found.merge.has_value());
+    if (!a.found.loop) continue;
+    ++loops;
+    EXPECT_EQ(a.found.loop->loop_keyframe_id, b.found.loop->loop_keyframe_id);
+    EXPECT_EQ(a.found.loop->num_inliers, b.found.loop->num_inliers);
+    EXPECT_EQ(a.found.loop->point_matches, b.found.loop->point_matches);
+    EXPECT_EQ(a.found.loop->keyframe_from_loop_keyframe.scale,
+              b.found.loop->keyframe_from_loop_keyframe.scale);
+  }
+  EXPECT_GE(loops, 1);  // The premise: the revisit closes a loop.
+  EXPECT_TRUE(thread_worker.Take(/*wait=*/true).empty());  // Taken once.
+}
+
+// Erased keyframes are no candidates, in the order the commands were sent;
+// an error in the thread reaches Take and the next command.
+TEST_F(LoopDetectionTest, TheWorkerThreadKeepsTheCommandOrderAndReportsErrors) {
+  PlaceRecognitionWorker worker(
+      std::make_unique<LoopDetector>(LoopDetectionOptions(), Shipped(), context_),
+      /*in_thread=*/true);
+  // The premise: without the erasure the revisit is a loop.
+  PlaceRecognitionWorker unerased(
+      std::make_unique<LoopDetector>(LoopDetectionOptions(), Shipped(), context_),
+      /*in_thread=*/true);
+  frame_t id = 0;
+  std::vector<frame_t> first_place;
+  for (int k = 0; k < 5; ++k) {
+    AddKeyframe(id, 0, PoseAt(0.2 * k, 2.0 * k), 0);
+    first_place.push_back(id++);
+  }
+  for (int k = 0; k < 12; ++k) AddKeyframe(id++, 1, PoseAt(50 + 0.2 * k, -2.0 * k), 0);
+  std::vector<frame_t> all = first_place;
+  for (frame_t k = 5; k < id; ++k) all.push_back(k);
+  worker.Index(std::make_shared<const Map>(map_), all);
+  unerased.Index(std::make_shared<const Map>(map_), all);
+  // Every keyframe of place 0 is forgotten before the revisit comes.
+  worker.Erase(first_place);
+  for (int k = 0; k < 6; ++k) {
+    AddKeyframe(id, 0, PoseAt(0.1 + 0.2 * k, 1.0 + 2.0 * k), 100000);
+    worker.Recognize(std::make_shared<const Map>(map_), id, {});
+    unerased.Recognize(std::make_shared<const Map>(map_), id++, {});
+  }
+  for (const Recognition& r : worker.Take(/*wait=*/true)) {
+    EXPECT_FALSE(r.found.loop.has_value()) << r.keyframe_id;
+  }
+  int loops = 0;
+  for (const Recognition& r : unerased.Take(/*wait=*/true)) loops += r.found.loop.has_value();
+  EXPECT_GE(loops, 1);
+  // A keyframe the snapshot does not hold.
+  worker.Recognize(std::make_shared<const Map>(map_), 999, {});
+  EXPECT_THROW(worker.Take(/*wait=*/true), std::exception);
+  EXPECT_THROW(worker.Erase({0}), std::exception);
 }
 
 }  // namespace
