@@ -28,7 +28,7 @@ std::optional<double> SquaredReprojectionError(const Keyframe& kf,
 }  // namespace
 
 bool PointCreationOptions::Check() const {
-  return num_neighbors >= 1 && num_temporal_neighbors >= 0 &&
+  return num_neighbors >= 1 && num_temporal_neighbors >= 0 && temporal_min_keypoints >= 0 &&
          min_baseline_depth_ratio >= 0 &&
          min_depth_share >= 0 && min_depth_share < 1 &&
          max_parallax_cos > 0 && max_parallax_cos <= 1 &&
@@ -90,21 +90,28 @@ std::vector<frame_t> TriangulationNeighbors(const Map& map, frame_t keyframe_id,
                                             const PointCreationOptions& options) {
   std::vector<frame_t> neighbors =
       CovisibleKeyframes(map, keyframe_id, options.num_neighbors, context);
-  if (options.num_temporal_neighbors == 0) return neighbors;
+  const auto full = [&](frame_t id) {
+    return static_cast<int>(map.keyframe(id).keypoints().size()) >=
+           options.temporal_min_keypoints;
+  };
+  if (options.num_temporal_neighbors == 0 || !full(keyframe_id)) return neighbors;
   const std::set<frame_t> covisible(neighbors.begin(), neighbors.end());
   const std::vector<frame_t> ids = map.KeyframeIds();  // increasing
   // Walk outward from keyframe_id's place in the id order.
   auto after = std::upper_bound(ids.begin(), ids.end(), keyframe_id);
   auto before = std::lower_bound(ids.begin(), ids.end(), keyframe_id);
   int added = 0;
+  // As ORB-SLAM3 (inertial): only while the list is shorter than
+  // num_neighbors, so a keyframe with enough covisible ones pairs with those.
   while (added < options.num_temporal_neighbors &&
+         static_cast<int>(neighbors.size()) < options.num_neighbors &&
          (before != ids.begin() || after != ids.end())) {
     const bool take_before =
         before != ids.begin() &&
         (after == ids.end() ||
          keyframe_id - *std::prev(before) <= *after - keyframe_id);
     const frame_t id = take_before ? *--before : *after++;
-    if (covisible.count(id) > 0) continue;
+    if (covisible.count(id) > 0 || !full(id)) continue;
     neighbors.push_back(id);
     ++added;
   }

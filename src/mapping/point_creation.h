@@ -27,6 +27,13 @@ struct PointCreationOptions {
   // with the new one while the last few keyframes share the most (ORB-SLAM3
   // adds the previous keyframes in inertial mode only). 0: covisible only.
   int num_temporal_neighbors = 0;
+  // Keyframes with fewer keypoints than this (both the new one and the
+  // neighbour) get no temporal neighbours: a degraded view (occluded, dark)
+  // shares little with its covisible keyframes for a reason, and pairing two
+  // of them in a row triangulated the occluder's edges (vamr_desk,
+  // occlusion:294:60:0.8). 0: no such test; slamdb_run sets 0.9 x the
+  // extractor's budget (as tracking.keyframe_min_keypoint_share).
+  int temporal_min_keypoints = 0;
   // Pairs whose baseline / median scene depth of the neighbour is below this
   // are skipped (too little parallax to triangulate). ORB-SLAM's 0.01 gives
   // the median-depth point half the parallax gate below (0.57 degrees), so

@@ -1,5 +1,8 @@
 #include "mapping/point_creation.h"
 
+#include <algorithm>
+#include <climits>
+#include <cstdint>
 #include <set>
 
 #include <gtest/gtest.h>
@@ -141,6 +144,36 @@ TEST_F(PointCreationTest, TemporalNeighboursAreTheNearestInFrameId) {
   options.num_temporal_neighbors = 10;
   EXPECT_EQ(TriangulationNeighbors(map, 5, context_, options),
             std::vector<frame_t>({3, 8, 9, 20}));
+  // Degraded keyframes (fewer keypoints than temporal_min_keypoints) get
+  // and give none.
+  size_t fewest = SIZE_MAX;
+  for (const auto& [id, kf] : map.keyframes()) fewest = std::min(fewest, kf.keypoints().size());
+  const size_t at_5 = map.keyframe(5).keypoints().size();
+  options.temporal_min_keypoints = static_cast<int>(fewest);
+  EXPECT_EQ(TriangulationNeighbors(map, 5, context_, options).size(), 4u);
+  options.temporal_min_keypoints = static_cast<int>(at_5 + 1);
+  EXPECT_TRUE(TriangulationNeighbors(map, 5, context_, options).empty());
+}
+
+// Only while the covisible keyframes are fewer than num_neighbors (ORB-SLAM3).
+TEST_F(PointCreationTest, TemporalNeighboursOnlyFillUpTheCovisibleOnes) {
+  IdSource ids;
+  const std::vector<const test::SyntheticKeyframe*> kfs = {&kfs_[0], &kfs_[1], &kfs_[2]};
+  std::vector<int> planted = test::CommonLabels(kfs);
+  planted.resize(std::min<size_t>(planted.size(), 100));
+  Map map = test::MakeMapWithPoints(0, kfs, world_, planted, &ids);
+  const test::SyntheticKeyframe far = test::MakeKeyframe(world_, 30, test::PathPose(0));
+  map.AddKeyframe(far.keyframe);  // No points: covisible with none.
+  PointCreationOptions options;
+  options.num_temporal_neighbors = 3;
+  options.num_neighbors = 2;  // 12 has two covisible keyframes.
+  std::vector<frame_t> two = TriangulationNeighbors(map, 12, context_, options);
+  std::sort(two.begin(), two.end());
+  EXPECT_EQ(two, std::vector<frame_t>({10, 11}));
+  options.num_neighbors = 3;
+  const std::vector<frame_t> more = TriangulationNeighbors(map, 12, context_, options);
+  ASSERT_EQ(more.size(), 3u);
+  EXPECT_EQ(more.back(), 30);
 }
 
 TEST_F(PointCreationTest, TemporalNeighboursTriangulateWithoutCovisibility) {
