@@ -168,9 +168,12 @@ mapping:
   merge_maps: true
   # Merges with fewer Sim(3) inliers are not made.
   merge_min_inliers: 40
+  # After a merge's welding BA, the rest of the merged map follows the
+  # keyframes it moved, by a Sim(3) pose graph (ORB-SLAM3's MergeLocal).
+  merge_follow_welding_window: true
   # A bundle adjustment of the whole map after a corrected loop or a merge
-  # (10 iterations, in the mapping thread; the tracker stops it early when it
-  # needs a keyframe, as it does local BA).
+  # (10 iterations; threaded runs: in its own thread, which a later loop or
+  # merge restarts; --sequential: at once).
   global_ba: true
 
 recovery:

@@ -82,6 +82,8 @@ std::vector<Binding> Bindings(SlamdbConfig* c) {
       {"mapping", "loop_correction_min_inliers", &c->mapping.loop_correction.min_inliers},
       {"mapping", "merge_maps", &c->mapping.merge_maps},
       {"mapping", "merge_min_inliers", &c->mapping.map_merge.min_inliers},
+      {"mapping", "merge_follow_welding_window",
+       &c->mapping.map_merge.follow_welding_window},
       {"mapping", "global_ba", &c->mapping.global_ba},
       {"recovery", "min_inliers", &c->recovery.registration.min_inliers},
       {"recovery", "neighbor_radius_px",

@@ -1,6 +1,7 @@
 #include "app/slam_system.h"
 
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <optional>
@@ -72,16 +73,23 @@ std::string DescribeLoop(const DetectedLoop& loop, const LoopCorrectionReport& c
 // The detail of a merge event: the maps, the evidence, the scale between
 // them, and what moved.
 std::string DescribeMerge(const MapMergeRecord& m, const LocalMappingReport& r) {
-  char text[320];
-  std::snprintf(text, sizeof(text),
-                "map %lld merged into map %lld: keyframe %lld sees keyframe %lld, %d "
-                "Sim(3) inliers, scale %.3f; %d keyframes and %d points moved, %d "
-                "points made one",
-                static_cast<long long>(m.from_map_id), static_cast<long long>(m.into_map_id),
-                static_cast<long long>(m.frame_id),
-                static_cast<long long>(m.into_keyframe_id), m.num_inliers,
-                m.into_from_from.scale, r.map_merge.moved_keyframes,
-                r.map_merge.moved_points, r.map_merge.merged_points);
+  char text[400];
+  int n = std::snprintf(text, sizeof(text),
+                        "map %lld merged into map %lld: keyframe %lld sees keyframe %lld, %d "
+                        "Sim(3) inliers, scale %.3f; %d keyframes and %d points moved, %d "
+                        "points made one",
+                        static_cast<long long>(m.from_map_id),
+                        static_cast<long long>(m.into_map_id), static_cast<long long>(m.frame_id),
+                        static_cast<long long>(m.into_keyframe_id), m.num_inliers,
+                        m.into_from_from.scale, r.map_merge.moved_keyframes,
+                        r.map_merge.moved_points, r.map_merge.merged_points);
+  const LoopCorrectionReport& w = r.weld_pose_graph;
+  if (w.corrected && n > 0 && n < static_cast<int>(sizeof(text))) {
+    std::snprintf(text + n, sizeof(text) - n,
+                  "; %d keyframes outside the welding window followed it (pose graph of %d "
+                  "keyframes, %d edges)",
+                  w.moved_keyframes, w.keyframes, w.edges);
+  }
   return text;
 }
 
@@ -97,6 +105,8 @@ LocalMapperOptions MapperOptionsOf(const SlamdbConfig& config, bool sequential) 
   options.global_ba_in_thread = !sequential;
   // And loop and merge detection in theirs (ORB-SLAM's LoopClosing).
   options.place_recognition_in_thread = !sequential;
+  options.point_creation.temporal_min_keypoints = static_cast<int>(
+      std::ceil(config.tracking.keyframes.min_keypoint_share * config.features.num_features));
   return options;
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <unordered_map>
 #include <unordered_set>
 #include <utility>
 
@@ -77,6 +78,10 @@ struct LocalMapper::Impl {
   void AdjustWholeMap(const MapEntry& entry, MapEditor* editor);
   // Moves the active map into report.merge's map (see TakeMerge).
   void MergeActiveMap(map_t from_id, frame_t kf_id);
+  // After the welding BA: the merged keyframes it did not move follow those
+  // it did (`before`: their poses before it).
+  void FollowWeldingWindow(const std::unordered_map<frame_t, Rigid3d>& before,
+                           MapEditor* editor);
   // Copies the active map into a new snapshot.
   void Publish();
   // Brings the other maps' snapshots to the atlas: maps no longer there or
@@ -461,6 +466,28 @@ void MergeRecentPoints(MapEntry* from, MapEntry* into) {
 
 }  // namespace
 
+void LocalMapper::Impl::FollowWeldingWindow(
+    const std::unordered_map<frame_t, Rigid3d>& before, MapEditor* editor) {
+  // The merged map's keyframes the welding BA left where they were move.
+  std::vector<frame_t> free_ids;
+  bool welded = false;
+  for (const auto& [id, pose] : before) {
+    if (!editor->map().HasKeyframe(id)) continue;
+    const Rigid3d& now = editor->map().keyframe(id).cam_from_world;
+    const bool same = now.rotation.coeffs() == pose.rotation.coeffs() &&
+                      now.translation == pose.translation;
+    if (same) {
+      free_ids.push_back(id);
+    } else {
+      welded = true;
+    }
+  }
+  if (!welded) return;
+  std::sort(free_ids.begin(), free_ids.end());
+  report.weld_pose_graph =
+      slamdb::FollowWeldingWindow(before, free_ids, options.loop_correction, editor);
+}
+
 void LocalMapper::Impl::MergeActiveMap(map_t from_id, frame_t kf_id) {
   const DetectedMerge& merge = *report.merge;
   MapEntry& from = atlas.entry(from_id);
@@ -474,8 +501,13 @@ void LocalMapper::Impl::MergeActiveMap(map_t from_id, frame_t kf_id) {
     report.num_fusions += SearchInNeighbors(kf_id, context, options.fusion, &into.grids, &editor);
   }
   if (options.run_local_ba) {
+    std::unordered_map<frame_t, Rigid3d> before;
+    for (frame_t id : from.map.KeyframeIds()) {
+      if (into.map.HasKeyframe(id)) before[id] = into.map.keyframe(id).cam_from_world;
+    }
     LocalBundleAdjust(kf_id, into.first_keyframe, context, options.local_ba,
                       options.min_observations_after_erase, &editor);
+    if (options.map_merge.follow_welding_window) FollowWeldingWindow(before, &editor);
   }
   AdjustWholeMap(into, &editor);
   for (frame_t id : editor.erased_keyframes()) into.grids.Erase(id);

@@ -130,6 +130,7 @@ struct LocalMappingReport {
   // (then map_id is the map that survived).
   std::optional<DetectedMerge> merge;
   MapMergeReport map_merge;
+  LoopCorrectionReport weld_pose_graph;  // After the welding BA.
   map_t merged_map_id = kInvalidMapId;
   // After a loop or a merge, when run inline (else TakeGlobalBundleAdjustment).
   LocalBundleAdjustmentSummary global_ba;

@@ -46,6 +46,39 @@ void AddMapEdges(const Map& map, int min_weight, Graph* g) {
   }
 }
 
+// Writes the graph's poses (those of `moved` only, unless it is empty) and
+// moves each point whose first observing keyframe is written with it:
+// `consistent[k]` is the pose of keyframe k the point's position agrees with.
+// The viewing directions and distance ranges of the points a written
+// keyframe observes follow.
+void ApplyGraph(const Graph& g, const std::vector<Sim3d>& consistent,
+                const std::set<frame_t>& moved, MapEditor* editor) {
+  const Map& map = editor->map();
+  const auto writes = [&](frame_t id) { return moved.empty() || moved.count(id) > 0; };
+  std::vector<point3d_t> follow, touched;
+  for (const auto& [id, point] : map.points()) {
+    if (point.observations.empty()) continue;
+    if (writes(point.observations.begin()->first)) follow.push_back(id);
+    for (const auto& [kf, idx] : point.observations) {
+      if (writes(kf)) {
+        touched.push_back(id);
+        break;
+      }
+    }
+  }
+  std::sort(follow.begin(), follow.end());
+  std::sort(touched.begin(), touched.end());
+  for (point3d_t pid : follow) {
+    const MapPoint& point = map.point(pid);
+    const int ref = g.index.at(point.observations.begin()->first);
+    editor->SetPointPosition(pid, g.poses[ref].Inverse() * (consistent[ref] * point.position));
+  }
+  for (size_t k = 0; k < g.ids.size(); ++k) {
+    if (writes(g.ids[k])) editor->SetKeyframePose(g.ids[k], RigidOf(g.poses[k]));
+  }
+  for (point3d_t pid : touched) editor->UpdateNormalAndDepth(pid);
+}
+
 }  // namespace
 
 LoopCorrectionReport CorrectLoop(const DetectedLoop& loop, const LoopCorrectionOptions& options,
@@ -95,23 +128,43 @@ LoopCorrectionReport CorrectLoop(const DetectedLoop& loop, const LoopCorrectionO
     editor->MergePoints(from, into);
     ++report.merged_points;
   }
-  // Points follow their first observing keyframe.
-  std::vector<point3d_t> point_ids;
-  for (const auto& [id, point] : map.points()) point_ids.push_back(id);
-  std::sort(point_ids.begin(), point_ids.end());
-  for (point3d_t pid : point_ids) {
-    const MapPoint& point = map.point(pid);
-    if (point.observations.empty()) continue;
-    const int ref = g.index.at(point.observations.begin()->first);
-    editor->SetPointPosition(pid, g.poses[ref].Inverse() * (g.original[ref] * point.position));
-  }
+  ApplyGraph(g, g.original, /*moved=*/{}, editor);
+  report.corrected = true;
+  return report;
+}
+
+LoopCorrectionReport FollowWeldingWindow(const std::unordered_map<frame_t, Rigid3d>& before,
+                                         const std::vector<frame_t>& free_ids,
+                                         const LoopCorrectionOptions& options,
+                                         MapEditor* editor) {
+  THROW_CHECK(options.Check());
+  const Map& map = editor->map();
+  LoopCorrectionReport report;
+  if (free_ids.empty()) return report;
+  Graph g;
+  g.ids = map.KeyframeIds();
+  std::vector<Sim3d> current;
   for (size_t k = 0; k < g.ids.size(); ++k) {
-    editor->SetKeyframePose(g.ids[k], RigidOf(g.poses[k]));
+    g.index[g.ids[k]] = static_cast<int>(k);
+    const Rigid3d& now = map.keyframe(g.ids[k]).cam_from_world;
+    auto it = before.find(g.ids[k]);
+    g.original.push_back(Sim3d::FromRigid(it != before.end() ? it->second : now));
+    current.push_back(Sim3d::FromRigid(now));
   }
-  // Viewing directions and distance ranges follow the moved keyframes.
-  for (point3d_t pid : point_ids) {
-    if (!map.point(pid).observations.empty()) editor->UpdateNormalAndDepth(pid);
+  g.poses = current;
+  AddMapEdges(map, options.min_essential_weight, &g);
+  const std::set<frame_t> free(free_ids.begin(), free_ids.end());
+  std::vector<int> fixed;
+  for (size_t k = 0; k < g.ids.size(); ++k) {
+    if (free.count(g.ids[k]) == 0) fixed.push_back(static_cast<int>(k));
   }
+  THROW_CHECK_MSG(!fixed.empty(), "every keyframe is free");
+  report.keyframes = static_cast<int>(g.ids.size());
+  report.edges = static_cast<int>(g.edges.size());
+  report.moved_keyframes = static_cast<int>(free.size());
+  report.pose_graph = OptimizePoseGraph(g.edges, fixed, options.pose_graph, &g.poses);
+  if (!report.pose_graph.solved) return report;
+  ApplyGraph(g, current, free, editor);
   report.corrected = true;
   return report;
 }

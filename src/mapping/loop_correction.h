@@ -13,6 +13,9 @@
 // MapDelta. Deterministic.
 #pragma once
 
+#include <unordered_map>
+#include <vector>
+
 #include "estimators/pose_graph.h"
 #include "mapping/loop_detection.h"
 #include "mapping/map_editor.h"
@@ -46,5 +49,19 @@ struct LoopCorrectionReport {
 LoopCorrectionReport CorrectLoop(const DetectedLoop& loop,
                                  const LoopCorrectionOptions& options,
                                  MapEditor* editor);
+
+// After a merge's welding BA (ORB-SLAM3's MergeLocal, its essential graph
+// optimization): the welding BA moved the keyframes around the merge, and the
+// rest of the merged map should follow them. A Sim(3) pose graph over every
+// keyframe of the editor's map, with the edges CorrectLoop uses taken from
+// `before` (camera from world before the welding BA, for the keyframes it
+// lists; the others as they are); the keyframes of `free_ids` move, the
+// others stay; the points whose first observing keyframe moved follow it.
+// Returns the graph's figures (keyframes, edges, moved_keyframes = free ones);
+// `corrected` when it was solved and applied.
+LoopCorrectionReport FollowWeldingWindow(const std::unordered_map<frame_t, Rigid3d>& before,
+                                         const std::vector<frame_t>& free_ids,
+                                         const LoopCorrectionOptions& options,
+                                         MapEditor* editor);
 
 }  // namespace slamdb

@@ -9,6 +9,7 @@
 
 #include <random>
 #include <set>
+#include <unordered_map>
 
 #include "place/shipped_vocabulary.h"
 
@@ -319,6 +320,50 @@ TEST_F(LoopDetectionTest, NoMergeWhenTheOtherMapNeverSawThePlace) {
     EXPECT_FALSE(found.merge.has_value()) << id - 1;
     EXPECT_FALSE(found.loop.has_value()) << id - 1;
   }
+}
+
+// After a merge's welding BA moved the keyframes it adjusted, the merged
+// map's other keyframes follow them (and no fixed keyframe moves).
+TEST_F(LoopDetectionTest, TheKeyframesOutsideTheWeldingWindowFollowIt) {
+  for (int k = 0; k < 6; ++k) AddKeyframe(k, 0, PoseAt(0.2 * k, 2.0 * k), 0);
+  std::unordered_map<frame_t, Rigid3d> before;
+  for (frame_t id : map_.KeyframeIds()) before[id] = map_.keyframe(id).cam_from_world;
+  const std::unordered_map<point3d_t, MapPoint> points_before = map_.points();
+  // The "welding BA" moved keyframes 0 and 1: the world shifted by 5 cm in x
+  // under them.
+  const Rigid3d shift(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.05, 0, 0));
+  for (frame_t id : {0, 1}) {
+    map_.keyframe(id).cam_from_world = map_.keyframe(id).cam_from_world * shift.Inverse();
+  }
+  MapEditor editor(&map_, context_.scale_factors);
+  const LoopCorrectionReport report =
+      FollowWeldingWindow(before, {2, 3, 4, 5}, LoopCorrectionOptions(), &editor);
+  ASSERT_TRUE(report.corrected);
+  EXPECT_EQ(report.moved_keyframes, 4);
+  EXPECT_EQ(report.keyframes, 6);
+  for (frame_t id : {2, 3, 4, 5}) {
+    const Eigen::Vector3d expected = before.at(id).Inverse().translation + shift.translation;
+    EXPECT_LT((map_.keyframe(id).Center() - expected).norm(), 1e-3) << id;
+  }
+  for (frame_t id : {0, 1}) {
+    EXPECT_LT((map_.keyframe(id).Center() - (before.at(id).Inverse().translation +
+                                               shift.translation)).norm(), 1e-12);
+  }
+  // Points first seen by a keyframe that followed moved with it; the others
+  // stay.
+  int followed = 0;
+  for (const auto& [pid, point] : map_.points()) {
+    const MapPoint& old = points_before.at(pid);
+    if (old.observations.begin()->first >= 2) {
+      EXPECT_LT((point.position - (old.position + shift.translation)).norm(), 1e-3) << pid;
+      ++followed;
+    } else {
+      EXPECT_EQ(point.position, old.position) << pid;
+    }
+  }
+  EXPECT_GT(followed, 0);
+  const MapDelta delta = editor.Finish();
+  EXPECT_EQ(delta.keyframe_poses.size(), 4u);
 }
 
 // The worker in its own thread finds what it finds inline, on snapshots

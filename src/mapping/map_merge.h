@@ -27,6 +27,9 @@ struct MapMergeOptions {
   // Recognitions with fewer Sim(3) inliers are not merged (as loops are not
   // corrected: loop_correction.h).
   int min_inliers = 40;
+  // After the welding BA, the rest of the merged map follows the welding
+  // window by a pose graph (loop_correction.h, FollowWeldingWindow).
+  bool follow_welding_window = true;
 
   bool Check() const { return min_inliers >= 0; }
 };
