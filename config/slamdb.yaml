@@ -123,9 +123,12 @@ tracking:
 mapping:
   # Covisible keyframes each new keyframe is triangulated with (ORB-SLAM: 20).
   triangulation_neighbors: 20
-  # And this many more: the keyframes nearest in frame id that are not among
-  # those (the last few keyframes when tracking forward). 0: covisible only.
-  triangulation_temporal_neighbors: 0
+  # And up to this many more while there are fewer than that: the keyframes
+  # nearest in frame id that are not among them (the last few keyframes when
+  # tracking forward; ORB-SLAM3 does so with an IMU), not for keyframes with
+  # fewer keypoints than keyframe_min_keypoint_share of the budget. 0:
+  # covisible only. Keeps a drive past a moving object in one map.
+  triangulation_temporal_neighbors: 3
   # Keyframe pairs whose baseline is under this share of the median scene
   # depth are not triangulated (ORB-SLAM: 0.01, under its own parallax gate;
   # 0.02 = tan 1.15 degrees: with less a pair can only make points nearer
@@ -138,9 +141,8 @@ mapping:
   # Fewest fixed keyframes in local bundle adjustment (the map's first one
   # counts); with fewer, the oldest local ones are fixed too. One fixed
   # camera leaves the scale free, and it drifts: 2 holds vamr_desk's scale
-  # (frames 0-389 2.9 -> 1.9 mm) but loses kitti00_200's moving-object case
-  # for now (1: ORB-SLAM's window; docs/robustness.md).
-  local_ba_min_fixed_keyframes: 1
+  # (frames 0-389 3.8 -> 1.8 mm; 1: ORB-SLAM's window; docs/robustness.md).
+  local_ba_min_fixed_keyframes: 2
   # New points nearer to either keyframe than this share of its median
   # scene depth are dropped (0: none are; ORB-SLAM has no such test): moving
   # objects triangulate near the camera and shrink the map (0.3: vamr_desk's

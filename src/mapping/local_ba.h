@@ -45,10 +45,11 @@ struct LocalBundleAdjustmentOptions {
   // vamr_desk with an occluded stretch, where every keyframe is covisible
   // and only the first is fixed, eight local BAs shrank the whole map
   // 0.38x about the first camera. 1 is ORB-SLAM3's window (only the
-  // keyframes outside it are fixed) and still the default: 2 holds
-  // vamr_desk's scale (docs/robustness.md) but tips kitti00_200 with a
-  // moving object, tracked on 16-40 inliers for 10 frames, into a loss.
-  int min_fixed_keyframes = 1;
+  // keyframes outside it are fixed). 2 holds vamr_desk's scale (frames
+  // 0-389 3.8 -> 1.8 mm, docs/robustness.md); with it, kitti00_200 with a
+  // moving object (tracked on 16-40 inliers for 10 frames) needs the
+  // temporal triangulation neighbours (point_creation.h) not to be lost.
+  int min_fixed_keyframes = 2;
 
   bool Check() const;
 };

@@ -113,8 +113,10 @@ TEST_F(LocalBaTest, RecoversPerturbedPosesAndPointsWithTheGaugeFixed) {
   const Rigid3d first = map_->keyframe(0).cam_from_world;
   const auto [pose_before, point_before] = Errors(moved, points, true);
   MapEditor editor(map_.get(), world_.scale_factors);
-  const LocalBundleAdjustmentSummary s = LocalBundleAdjust(
-      5, /*gauge=*/0, context_, LocalBundleAdjustmentOptions(), 3, &editor);
+  LocalBundleAdjustmentOptions one;  // ORB-SLAM's window: only the gauge fixed.
+  one.min_fixed_keyframes = 1;
+  const LocalBundleAdjustmentSummary s =
+      LocalBundleAdjust(5, /*gauge=*/0, context_, one, 3, &editor);
   ASSERT_TRUE(s.ran) << s.skipped_reason;
   EXPECT_EQ(s.num_fixed_keyframes, 1);
   EXPECT_EQ(s.num_free_keyframes, 5);

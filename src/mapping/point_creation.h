@@ -26,7 +26,9 @@ struct PointCreationOptions {
   // drive past a moving object, the covisible keyframes share few keypoints
   // with the new one while the last few keyframes share the most (ORB-SLAM3
   // adds the previous keyframes in inertial mode only). 0: covisible only.
-  int num_temporal_neighbors = 0;
+  // 3: with the local BA's second fixed keyframe, kitti00_200 with
+  // object:110:30:0.35 stays in one map (docs/robustness.md).
+  int num_temporal_neighbors = 3;
   // Keyframes with fewer keypoints than this (both the new one and the
   // neighbour) get no temporal neighbours: a degraded view (occluded, dark)
   // shares little with its covisible keyframes for a reason, and pairing two

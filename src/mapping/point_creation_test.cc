@@ -133,6 +133,7 @@ TEST_F(PointCreationTest, TemporalNeighboursAreTheNearestInFrameId) {
   IdSource ids;
   const Map map = test::MakeMapWithPoints(0, ptrs, world_, {}, &ids);
   PointCreationOptions options;
+  options.num_temporal_neighbors = 0;
   EXPECT_TRUE(TriangulationNeighbors(map, 8, context_, options).empty());
   options.num_temporal_neighbors = 3;
   EXPECT_EQ(TriangulationNeighbors(map, 8, context_, options),
@@ -188,6 +189,7 @@ TEST_F(PointCreationTest, TemporalNeighboursTriangulateWithoutCovisibility) {
   map.AddKeyframe(kfs_[2].keyframe);
   MapEditor editor(&map, world_.scale_factors);
   PointCreationOptions options;
+  options.num_temporal_neighbors = 0;
   EXPECT_TRUE(CreateNewMapPoints(12, context_, options, &ids, &editor).empty());
   options.num_temporal_neighbors = 2;
   const std::vector<point3d_t> created =
