@@ -48,6 +48,8 @@ struct LocalMapper::Impl {
       LoopDetectionOptions detection = o.loop_detection;
       // A recognition too weak to merge does not stop the search.
       detection.min_merge_inliers = o.map_merge.min_inliers;
+      // Nor does a loop too weak to correct.
+      if (o.correct_loops) detection.min_loop_inliers = o.loop_correction.min_inliers;
       places = std::make_unique<PlaceRecognitionWorker>(
           std::make_unique<LoopDetector>(detection, o.vocabulary, context),
           o.place_recognition_in_thread);

@@ -40,7 +40,8 @@ bool LoopDetectionOptions::Check() const {
   return min_keyframes >= 0 && min_keyframes_since_loop >= 0 && consistency >= 0 &&
          candidates.Check() &&
          node_levels_up >= 0 && matching.Check() && min_matches >= 3 && sim3.Check() &&
-         min_keyframes_to_merge >= 1 && min_merge_inliers >= 0;
+         min_keyframes_to_merge >= 1 && min_merge_inliers >= 0 &&
+         min_loop_inliers >= 0;
 }
 
 LoopDetector::LoopDetector(const LoopDetectionOptions& options,
@@ -107,7 +108,8 @@ std::optional<DetectedLoop> LoopDetector::FindLoop(const Map& map, frame_t keyfr
     stats->consistent_candidates = static_cast<int>(consistent.size());
   }
   for (frame_t candidate : consistent) {
-    if (std::optional<DetectedLoop> loop = Verify(map, keyframe_id, bow, map, candidate)) {
+    std::optional<DetectedLoop> loop = Verify(map, keyframe_id, bow, map, candidate);
+    if (loop && loop->num_inliers >= options_.min_loop_inliers) {
       last_loop_[map.id()] = seen;
       groups_.clear();
       return loop;

@@ -57,6 +57,12 @@ struct LoopDetectionOptions {
   // A recognition in another map with fewer Sim(3) inliers is no merge, and
   // the next candidate is tried (LocalMapper sets it to MapMergeOptions').
   int min_merge_inliers = 40;
+  // Likewise for loops (0: every verified candidate is a loop): a weaker one
+  // is no loop, the next candidate is tried, and the search goes on with the
+  // next keyframe (as ORB-SLAM's ComputeSim3 rejects a loop under 40
+  // matches, without waiting min_keyframes_since_loop). LocalMapper sets it
+  // to LoopCorrectionOptions' when it corrects loops.
+  int min_loop_inliers = 0;
 
   bool Check() const;
 };

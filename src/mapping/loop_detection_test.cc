@@ -140,6 +140,44 @@ TEST_F(LoopDetectionTest, ARevisitWithDriftedPointsIsALoopWithThatDrift) {
 
 // The drifted revisit, detected, then corrected: the revisiting keyframes
 // go back to their true poses and their points onto the old ones.
+// A loop with fewer inliers than min_loop_inliers is none: the same revisit
+// gives no loop, and it does not stop the search (each keyframe back still
+// has consistent candidates, as it would not within min_keyframes_since_loop
+// after a loop).
+TEST_F(LoopDetectionTest, ALoopTooWeakToCorrectIsNoLoop) {
+  LoopDetectionOptions strict;
+  strict.min_loop_inliers = 100000;
+  LoopDetector detector(strict, Shipped(), context_);
+  LoopDetector plain(LoopDetectionOptions(), Shipped(), context_);
+  frame_t id = 0;
+  for (int k = 0; k < 5; ++k) {
+    AddKeyframe(id, 0, PoseAt(0.2 * k, 2.0 * k), 0);
+    detector.Process(map_, id);
+    plain.Process(map_, id++);
+  }
+  for (int k = 0; k < 12; ++k) {
+    AddKeyframe(id, 1, PoseAt(50 + 0.2 * k, -2.0 * k), 0);
+    detector.Process(map_, id);
+    plain.Process(map_, id++);
+  }
+  Sim3d drift;
+  drift.scale = 1.1;
+  int plain_loops = 0, later_candidates = 0;
+  for (int k = 0; k < 10; ++k) {
+    AddKeyframe(id, 0, PoseAt(0.1 + 0.1 * k, 1.0 + 1.0 * k), 100000, drift);
+    LoopDetectionStats stats;
+    EXPECT_FALSE(detector.Process(map_, id, &stats).has_value()) << id;
+    if (plain.Process(map_, id++).has_value()) {
+      ++plain_loops;
+    } else if (plain_loops > 0) {
+      EXPECT_EQ(stats.consistent_candidates > 0, true) << id;  // strict goes on
+    }
+    if (plain_loops > 0 && stats.consistent_candidates > 0) ++later_candidates;
+  }
+  EXPECT_EQ(plain_loops, 1);  // The premise: the revisit is a loop.
+  EXPECT_GE(later_candidates, 2);
+}
+
 TEST_F(LoopDetectionTest, CorrectionPutsTheDriftedSideBackAndMergesItsPoints) {
   LoopDetector detector(LoopDetectionOptions(), Shipped(), context_);
   frame_t id = 0;
