@@ -46,6 +46,22 @@ void AddMapEdges(const Map& map, int min_weight, Graph* g) {
   }
 }
 
+// Every keyframe of the map as a node: `original` its pose in `before` when
+// listed there, else as it is now; `poses` (the start) as it is now.
+Graph MapGraph(const Map& map,
+               const std::unordered_map<frame_t, Rigid3d>& before = {}) {
+  Graph g;
+  g.ids = map.KeyframeIds();
+  for (size_t k = 0; k < g.ids.size(); ++k) {
+    g.index[g.ids[k]] = static_cast<int>(k);
+    const Rigid3d& now = map.keyframe(g.ids[k]).cam_from_world;
+    auto it = before.find(g.ids[k]);
+    g.original.push_back(Sim3d::FromRigid(it != before.end() ? it->second : now));
+    g.poses.push_back(Sim3d::FromRigid(now));
+  }
+  return g;
+}
+
 // Writes the graph's poses (those of `moved` only, unless it is empty) and
 // moves each point whose first observing keyframe is written with it:
 // `consistent[k]` is the pose of keyframe k the point's position agrees with.
@@ -88,13 +104,7 @@ LoopCorrectionReport CorrectLoop(const DetectedLoop& loop, const LoopCorrectionO
   THROW_CHECK(map.HasKeyframe(loop.keyframe_id) && map.HasKeyframe(loop.loop_keyframe_id));
   LoopCorrectionReport report;
   if (loop.num_inliers < options.min_inliers) return report;
-  Graph g;
-  g.ids = map.KeyframeIds();
-  for (size_t k = 0; k < g.ids.size(); ++k) {
-    g.index[g.ids[k]] = static_cast<int>(k);
-    g.original.push_back(Sim3d::FromRigid(map.keyframe(g.ids[k]).cam_from_world));
-  }
-  g.poses = g.original;
+  Graph g = MapGraph(map);
   const int K = g.index.at(loop.keyframe_id), L = g.index.at(loop.loop_keyframe_id);
   const std::vector<frame_t> loop_side = CovisibilityGroup(map, loop.loop_keyframe_id);
   const std::vector<frame_t> keyframe_side = CovisibilityGroup(map, loop.keyframe_id);
@@ -141,17 +151,8 @@ LoopCorrectionReport FollowWeldingWindow(const std::unordered_map<frame_t, Rigid
   const Map& map = editor->map();
   LoopCorrectionReport report;
   if (free_ids.empty()) return report;
-  Graph g;
-  g.ids = map.KeyframeIds();
-  std::vector<Sim3d> current;
-  for (size_t k = 0; k < g.ids.size(); ++k) {
-    g.index[g.ids[k]] = static_cast<int>(k);
-    const Rigid3d& now = map.keyframe(g.ids[k]).cam_from_world;
-    auto it = before.find(g.ids[k]);
-    g.original.push_back(Sim3d::FromRigid(it != before.end() ? it->second : now));
-    current.push_back(Sim3d::FromRigid(now));
-  }
-  g.poses = current;
+  Graph g = MapGraph(map, before);
+  const std::vector<Sim3d> current = g.poses;
   AddMapEdges(map, options.min_essential_weight, &g);
   const std::set<frame_t> free(free_ids.begin(), free_ids.end());
   std::vector<int> fixed;

@@ -74,43 +74,29 @@ void PlaceRecognitionWorker::Loop() {
   }
 }
 
+std::optional<Recognition> PlaceRecognitionWorker::Submit(Command command) {
+  if (!in_thread_) return Run(std::move(command));
+  Send(std::move(command));
+  return std::nullopt;
+}
+
 void PlaceRecognitionWorker::Index(MapSnapshot map, std::vector<frame_t> keyframe_ids) {
   THROW_CHECK(map != nullptr);
-  IndexCommand c{std::move(map), std::move(keyframe_ids)};
-  if (in_thread_) {
-    Send(std::move(c));
-  } else {
-    Run(std::move(c));
-  }
+  Submit(IndexCommand{std::move(map), std::move(keyframe_ids)});
 }
 
 void PlaceRecognitionWorker::Erase(std::vector<frame_t> keyframe_ids) {
   if (keyframe_ids.empty()) return;
-  EraseCommand c{std::move(keyframe_ids)};
-  if (in_thread_) {
-    Send(std::move(c));
-  } else {
-    Run(std::move(c));
-  }
+  Submit(EraseCommand{std::move(keyframe_ids)});
 }
 
-void PlaceRecognitionWorker::MapMerged(map_t from, map_t into) {
-  MergedCommand c{from, into};
-  if (in_thread_) {
-    Send(c);
-  } else {
-    Run(c);
-  }
-}
+void PlaceRecognitionWorker::MapMerged(map_t from, map_t into) { Submit(MergedCommand{from, into}); }
 
 std::optional<Recognition> PlaceRecognitionWorker::Recognize(MapSnapshot map,
                                                              frame_t keyframe_id,
                                                              std::vector<MapSnapshot> others) {
   THROW_CHECK(map != nullptr);
-  RecognizeCommand c{std::move(map), keyframe_id, std::move(others)};
-  if (!in_thread_) return Run(std::move(c));
-  Send(std::move(c));
-  return std::nullopt;
+  return Submit(RecognizeCommand{std::move(map), keyframe_id, std::move(others)});
 }
 
 std::vector<Recognition> PlaceRecognitionWorker::Take(bool wait) {

@@ -85,6 +85,8 @@ class PlaceRecognitionWorker {
 
   // Runs one command on the detector; a RecognizeCommand's result.
   std::optional<Recognition> Run(Command command);
+  // Inline: Run; in a thread: queued (Send), nothing returned.
+  std::optional<Recognition> Submit(Command command);
   void Send(Command command) EXCLUDES(mutex_);
   void Loop() EXCLUDES(mutex_);
 
