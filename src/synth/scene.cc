@@ -35,6 +35,22 @@ float SampleBilinear(const cv::Mat& img, double x, double y) {
   return top + fy * (bottom - top);
 }
 
+// floor(log2(x) + 0.5) for x > 0, without log2 unless x is too near a
+// rounding boundary to tell (log2 was 10% of the rendering time): with x =
+// m 2^e, m in [0.5, 1), the result is e when m >= 2^-0.5 and e - 1 below.
+// Away from 2^-0.5 by more than 1e-12 (relative) log2's error (under an ulp,
+// 4e-15 at 2^30) cannot move log2(x) + 0.5 across an integer, so both give
+// the same level; nearer, the formula itself decides.
+int RoundedLog2(double x) {
+  constexpr double kSqrtHalf = 0.70710678118654752440;
+  int e = 0;
+  const double m = std::frexp(x, &e);
+  if (std::abs(m - kSqrtHalf) < 1e-12) {
+    return static_cast<int>(std::floor(std::log2(x) + 0.5));
+  }
+  return m >= kSqrtHalf ? e : e - 1;
+}
+
 }  // namespace
 
 Eigen::Vector3d SynthBox::ToLocal(const Eigen::Vector3d& world) const {
@@ -80,23 +96,43 @@ void SynthScene::AddBox(const SynthBox& box) {
   prepared_.push_back(std::move(p));
 }
 
+SynthScene::RayOrigin SynthScene::PrepareOrigin(const Eigen::Vector3d& origin) const {
+  RayOrigin o;
+  o.position = origin;
+  o.to_center.reserve(boxes_.size());
+  o.distance2.reserve(boxes_.size());
+  o.local.reserve(boxes_.size());
+  for (size_t b = 0; b < boxes_.size(); ++b) {
+    const Eigen::Vector3d to_center = boxes_[b].center - origin;
+    o.to_center.push_back(to_center);
+    o.distance2.push_back(to_center.squaredNorm());
+    o.local.push_back(-(prepared_[b].world_from_box.transpose() * to_center));
+  }
+  return o;
+}
+
 std::optional<RayHit> SynthScene::CastRay(const Eigen::Vector3d& origin,
+                                          const Eigen::Vector3d& dir) const {
+  return CastRay(PrepareOrigin(origin), dir);
+}
+
+std::optional<RayHit> SynthScene::CastRay(const RayOrigin& origin,
                                           const Eigen::Vector3d& dir) const {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   constexpr double kMinT = 1e-9;
+  THROW_CHECK_EQ(origin.local.size(), boxes_.size());
   RayHit best;
   best.t = kInf;
   Eigen::Vector3d best_local;
+  const double dir2 = dir.squaredNorm();
   for (size_t b = 0; b < boxes_.size(); ++b) {
     const SynthBox& box = boxes_[b];
-    const Eigen::Vector3d to_center = box.center - origin;
     if (!box.inside) {
       // Cheap rejection: the ray misses the bounding sphere, or the box is
       // behind the origin or farther than the best hit so far.
       const double r2 = prepared_[b].radius_squared;
-      const double along = to_center.dot(dir);
-      const double dir2 = dir.squaredNorm();
-      const double dist2 = to_center.squaredNorm();
+      const double along = origin.to_center[b].dot(dir);
+      const double dist2 = origin.distance2[b];
       if (dist2 - along * along / dir2 > r2) continue;
       if (along < 0 && dist2 > r2) continue;
       if (std::isfinite(best.t)) {
@@ -105,7 +141,7 @@ std::optional<RayHit> SynthScene::CastRay(const Eigen::Vector3d& origin,
       }
     }
     const Eigen::Matrix3d& r = prepared_[b].world_from_box;
-    const Eigen::Vector3d o = -(r.transpose() * to_center);
+    const Eigen::Vector3d& o = origin.local[b];
     const Eigen::Vector3d d = r.transpose() * dir;
     double t_enter = -kInf, t_exit = kInf;
     int enter_face = -1, exit_face = -1;
@@ -141,7 +177,7 @@ std::optional<RayHit> SynthScene::CastRay(const Eigen::Vector3d& origin,
   const SynthBox& box = boxes_[best.box];
   const int axis = best.face / 2;
   const int u_axis = (axis + 1) % 3, v_axis = (axis + 2) % 3;
-  best.point = origin + best.t * dir;
+  best.point = origin.position + best.t * dir;
   best.texel = {(best_local[u_axis] + box.half_size[u_axis]) / box.texel_size,
                 (best_local[v_axis] + box.half_size[v_axis]) / box.texel_size};
   return best;
@@ -157,7 +193,7 @@ int SynthScene::LevelFor(const RayHit& hit, const Eigen::Vector3d& dir,
   // Geometric mean of the two footprint axes (one stretched by the tilt).
   const double texels = footprint / std::sqrt(cos_incidence) / box.texel_size;
   if (texels <= 1.0) return 0;
-  const int level = static_cast<int>(std::floor(std::log2(texels) + 0.5));
+  const int level = RoundedLog2(texels);
   return std::min<int>(
       level,
       static_cast<int>(prepared_[hit.box].pyramids[hit.face].size()) - 1);
@@ -166,7 +202,15 @@ int SynthScene::LevelFor(const RayHit& hit, const Eigen::Vector3d& dir,
 float SynthScene::Shade(const RayHit& hit, int level) const {
   if (hit.box < 0) return 0;
   const cv::Mat& tex = prepared_[hit.box].pyramids[hit.face][level];
-  const double scale = std::ldexp(1.0, -level);
+  // 2^-level, exactly (std::ldexp's value; a table, as ldexp was 5% of
+  // the rendering time).
+  static const std::array<double, 32> kPowers = [] {
+    std::array<double, 32> p{};
+    for (int i = 0; i < 32; ++i) p[i] = std::ldexp(1.0, -i);
+    return p;
+  }();
+  THROW_CHECK(level >= 0 && level < 32);
+  const double scale = kPowers[level];
   return boxes_[hit.box].shade[hit.face] *
          SampleBilinear(tex, hit.texel.x() * scale, hit.texel.y() * scale);
 }
@@ -291,7 +335,7 @@ cv::Mat SceneRenderer::Render(const Rigid3d& world_from_cam) const {
   const int ss = options_.supersampling;
   const int w = camera_.width, h = camera_.height;
   const Eigen::Matrix3d r = world_from_cam.rotation.toRotationMatrix();
-  const Eigen::Vector3d origin = world_from_cam.translation;
+  const SynthScene::RayOrigin prepared = scene_->PrepareOrigin(world_from_cam.translation);
   cv::Mat image(h, w, CV_8UC1);
   const float inv_samples = 1.0f / (ss * ss);
   size_t k = 0;
@@ -303,7 +347,7 @@ cv::Mat SceneRenderer::Render(const Rigid3d& world_from_cam) const {
       for (int s = 0; s < ss * ss; ++s, ++k) {
         const Eigen::Vector3d dir =
             r * Eigen::Vector3d(rays_[k].x(), rays_[k].y(), 1.0);
-        const std::optional<RayHit> hit = scene_->CastRay(origin, dir);
+        const std::optional<RayHit> hit = scene_->CastRay(prepared, dir);
         if (!hit) continue;
         // A sample of normalized size f at ray parameter t spans t * f metres.
         const int level = scene_->LevelFor(*hit, dir, footprint * hit->t);

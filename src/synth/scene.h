@@ -53,8 +53,20 @@ class SynthScene {
   // builds its texture pyramids.
   void AddBox(const SynthBox& box);
 
+  // What CastRay computes from a ray's origin alone, once for all the rays
+  // of an image (SceneRenderer::Render): the same values, so the same hits.
+  struct RayOrigin {
+    Eigen::Vector3d position = Eigen::Vector3d::Zero();
+    std::vector<Eigen::Vector3d> to_center;  // Per box: its centre - position.
+    std::vector<double> distance2;           // |to_center|^2.
+    std::vector<Eigen::Vector3d> local;      // position in box coordinates.
+  };
+  RayOrigin PrepareOrigin(const Eigen::Vector3d& origin) const;
+
   // The nearest surface hit with t > 0, if any. `direction` need not be unit.
   std::optional<RayHit> CastRay(const Eigen::Vector3d& origin,
+                                const Eigen::Vector3d& direction) const;
+  std::optional<RayHit> CastRay(const RayOrigin& origin,
                                 const Eigen::Vector3d& direction) const;
 
   // Grey level (0..255) seen along a ray, using texture level `level` (0 =
