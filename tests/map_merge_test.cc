@@ -6,9 +6,12 @@
 // second map is recognized in it and merged. slamdb_run --sequential twice,
 // with and without merging: one map at the end, every frame in it, the
 // merge in the database, and the ATE under one Sim(3) over the whole run far
-// below the run whose maps stay apart.
+// below the run whose maps stay apart. Then a third run killed in the middle
+// of writing the merge, and resumed: the database as before that commit,
+// and the resumed run merges the two maps again.
 #include <gtest/gtest.h>
 
+#include <csignal>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
@@ -102,6 +105,63 @@ TEST_F(MapMergeTest, TheSecondMapIsMergedIntoTheFirstWhenTheCameraComesBack) {
   // The last count: no keypoint observes two points (the points made one by
   // the merge are culled in the database too).
   EXPECT_EQ(sql.output, "1\n1\n1\n0\n0\nok\n");
+
+  // Killed in the middle of writing the merge (SLAMDB_TEST_CRASH_AT: the
+  // frames moved, the points not yet, in the writer's transaction): the
+  // file holds the state before that commit, both maps whole, and no
+  // merge. Resumed, both maps are in the atlas again (the resumed run
+  // relocalizes in the second and merges it into the first once more).
+  const std::string seq = Path("jump");
+  const CommandResult killed = RunCommand(
+      "SLAMDB_TEST_CRASH_AT=merge " + std::string(SLAMDB_TOOLS_DIR) +
+      "/slamdb_run --dataset " + seq + " --db " + Path("killed.db") +
+      " --sequential 2>&1");
+  EXPECT_TRUE(killed.exit_code == 128 + SIGKILL || killed.exit_code == -1)
+      << killed.exit_code << killed.output;
+  {
+    const Database k(Path("killed.db"), Database::Mode::kReadOnly);
+    EXPECT_EQ(k.IntegrityCheck(), "ok");
+    EXPECT_TRUE(k.ReadRun()->finished_at.empty());
+    EXPECT_TRUE(k.ReadMapMerges().empty());
+    const std::vector<MapAtEnd> maps = k.ReadMapsAtEnd();
+    ASSERT_EQ(maps.size(), 2u);
+    EXPECT_GT(maps[1].keyframes, 0);
+    const CommandResult moved = RunCommand(
+        "sqlite3 " + Path("killed.db") +
+        " \"SELECT count(*) FROM frames WHERE map_id = 1 AND frame_id < 412;"
+        " SELECT count(*) FROM map_points WHERE map_id = 1\"");
+    // Nothing of map 1 half-moved: the recovered frames before its
+    // initialization at 412 are all in map 1 still, and so are its points.
+    EXPECT_NE(moved.output.substr(0, moved.output.find('\n')), "0") << moved.output;
+    EXPECT_NE(moved.output.substr(moved.output.find('\n') + 1), "0\n") << moved.output;
+  }
+  const CommandResult resumed = RunSlamdbTool(
+      "slamdb_run", "--resume " + Path("killed.db") + " --sequential --summary-json " +
+                        Path("resumed.json"));
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  std::cout << resumed.output;
+  const std::map<std::string, std::string> again = ReadSummaryJson(Path("resumed.json"));
+  EXPECT_EQ(again.at("merges"), "1");
+  EXPECT_EQ(again.at("maps_at_end"), "1");
+  const Database r(Path("killed.db"), Database::Mode::kReadOnly);
+  bool resumed_in_both = false;
+  for (const EventRecord& e : r.ReadEvents()) {
+    if (e.type == EventType::kResume) {
+      resumed_in_both = e.detail.find("in map 1 (and in map 0)") != std::string::npos;
+    }
+  }
+  EXPECT_TRUE(resumed_in_both);
+  EXPECT_EQ(r.IntegrityCheck(), "ok");
+  // The ATE under one Sim(3) (a resumed run takes no --gt): within the
+  // bound of the uninterrupted merged run (measured 2026-12-25: 0.016 m,
+  // merged at frame 495 on 80 inliers; uninterrupted 0.078 m, merged at 480
+  // on 42).
+  const CommandResult eval = RunSlamdbTool(
+      "slamdb_eval", "--db " + Path("killed.db") + " --gt " + seq + "/groundtruth.txt --json");
+  ASSERT_EQ(eval.exit_code, 0) << eval.output;
+  const double resumed_ate = JsonNumber(eval.output, "ate_global_rmse_m");
+  std::cout << "ATE resumed after a kill mid-merge: " << resumed_ate << " m\n";
+  EXPECT_LT(resumed_ate, 0.2 * apart_ate) << eval.output;
 }
 
 }  // namespace

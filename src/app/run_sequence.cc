@@ -1,6 +1,7 @@
 #include "app/run_sequence.h"
 
 #include <algorithm>
+#include <cstdlib>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -77,12 +78,23 @@ namespace {
 struct ResumePoint {
   size_t next_frame = 0;  // Dataset index.
   std::optional<Map> map;  // To relocalize in; none before a map.
+  // --resume: the run's other maps still in the atlas at the kill (not
+  // merged away, with keyframes), to relocalize and merge in too.
+  std::vector<Map> other_maps;
   point3d_t next_point_id = 0;
   map_t next_map_id = 0;
 };
 
 // The ids after every map and point in `db`, and map `map_id` rebuilt from
 // its rows (none for kInvalidMapId or a map without keyframes).
+std::vector<double> ScaleFactorsOf(const SlamdbConfig& config) {
+  std::vector<double> scale_factors(config.features.num_levels, 1.0);
+  for (size_t l = 1; l < scale_factors.size(); ++l) {
+    scale_factors[l] = scale_factors[l - 1] * config.features.scale_factor;
+  }
+  return scale_factors;
+}
+
 ResumePoint StartInMap(const Database& db, map_t map_id, const SlamdbConfig& config) {
   ResumePoint r;
   for (const MapRecord& m : db.ReadMaps()) {
@@ -92,14 +104,23 @@ ResumePoint StartInMap(const Database& db, map_t map_id, const SlamdbConfig& con
     r.next_point_id = std::max<point3d_t>(r.next_point_id, p.point_id + 1);
   }
   if (map_id != kInvalidMapId) {
-    std::vector<double> scale_factors(config.features.num_levels, 1.0);
-    for (size_t l = 1; l < scale_factors.size(); ++l) {
-      scale_factors[l] = scale_factors[l - 1] * config.features.scale_factor;
-    }
-    Map map = LoadMap(db, map_id, scale_factors);
+    Map map = LoadMap(db, map_id, ScaleFactorsOf(config));
     if (map.NumKeyframes() > 0) r.map = std::move(map);
   }
   return r;
+}
+
+// The maps of the run in `db` left at its end (maps_at_end: not merged
+// away) that have keyframes, but `active_map_id`, by id.
+std::vector<Map> LoadOtherMaps(const Database& db, map_t active_map_id,
+                               const SlamdbConfig& config) {
+  std::vector<Map> maps;
+  for (const MapAtEnd& m : db.ReadMapsAtEnd()) {
+    if (m.map_id == active_map_id || m.keyframes == 0) continue;
+    Map map = LoadMap(db, m.map_id, ScaleFactorsOf(config));
+    if (map.NumKeyframes() > 0) maps.push_back(std::move(map));
+  }
+  return maps;
 }
 
 // Where an unfinished run in `db` goes on: in the map of its last tracked
@@ -126,6 +147,7 @@ ResumePoint FindResumePoint(Database& db, const SlamdbConfig& config) {
     }
   }
   ResumePoint r = StartInMap(db, map_id, config);
+  if (r.map) r.other_maps = LoadOtherMaps(db, map_id, config);
   r.next_frame = rows.size();
   EventRecord e;
   e.type = EventType::kResume;
@@ -133,6 +155,11 @@ ResumePoint FindResumePoint(Database& db, const SlamdbConfig& config) {
   e.map_id = r.map ? map_id : kInvalidMapId;
   e.detail = "resumed after " + std::to_string(rows.size()) + " committed frames" +
              (r.map ? ", relocalizing in map " + std::to_string(map_id) : "");
+  if (!r.other_maps.empty()) {
+    e.detail += " (and in map";
+    for (const Map& m : r.other_maps) e.detail += " " + std::to_string(m.id());
+    e.detail += ")";
+  }
   db.WriteEvent(e);
   return r;
 }
@@ -265,9 +292,19 @@ StageTimes RunSequence(const Dataset& dataset, const Camera& camera,
   const bool base_map = !options.base_map.empty();
   THROW_CHECK(!(base_map && options.resume));
   if (base_map) CopyDatabase(options.base_map, db_path);
-  Database db(db_path, options.resume || base_map ? Database::Mode::kReadWrite
-                                                  : Database::Mode::kCreate);
   camera_t camera_id = 1;
+  if (!options.resume && !base_map) {
+    // The file appears with its runs and cameras rows (a run killed at its
+    // start leaves no database without them).
+    Database::CreateWith(db_path, [&](Database& d) {
+      d.WriteRun(run);
+      camera_id = d.WriteCamera(camera);
+    });
+  }
+  Database db(db_path, Database::Mode::kReadWrite);
+  if (const char* crash_at = std::getenv("SLAMDB_TEST_CRASH_AT")) {
+    db.SetCrashPointForTesting(crash_at);
+  }
   size_t first = 0;
   std::optional<ResumePoint> resume;
   if (options.resume) {
@@ -292,9 +329,6 @@ StageTimes RunSequence(const Dataset& dataset, const Camera& camera,
                " (" + std::to_string(resume->map->NumKeyframes()) + " keyframes, " +
                std::to_string(resume->map->NumPoints()) + " points)";
     db.WriteEvent(e);
-  } else {
-    db.WriteRun(run);
-    camera_id = db.WriteCamera(camera);
   }
   // Frame ids go on after an earlier run's (slamdb_run --map).
   const frame_t first_id = db.FirstFrameId();
@@ -304,8 +338,9 @@ StageTimes RunSequence(const Dataset& dataset, const Camera& camera,
     system.wait_for_mapping = !options.realtime;
     SlamSystem slam(config, camera, camera_id, system, &db);
     if (resume && resume->map) {
-      slam.Resume(std::move(*resume->map), first_id + static_cast<frame_t>(first) - 1,
-                  resume->next_point_id, resume->next_map_id);
+      slam.Resume(std::move(*resume->map), std::move(resume->other_maps),
+                  first_id + static_cast<frame_t>(first) - 1, resume->next_point_id,
+                  resume->next_map_id);
     }
     const size_t n = options.max_frames > 0
                          ? std::min(options.max_frames, dataset.frames.size())

@@ -509,15 +509,20 @@ struct SlamSystem::Impl {
     return pose_links.KeyframePose(id);
   }
 
-  void Resume(Map map, frame_t last_frame_id, point3d_t next_point_id,
-              map_t next_map_id) {
+  void Resume(Map map, std::vector<Map> other_maps, frame_t last_frame_id,
+              point3d_t next_point_id, map_t next_map_id) {
     ids.Reserve(next_point_id, next_map_id);
-    for (const auto& [id, kf] : map.keyframes()) {
-      pose_links.SetKeyframePose(id, map.id(), kf.cam_from_world);
+    // The other maps first: each map added to the atlas becomes the active
+    // one, and `map` must end so.
+    other_maps.push_back(std::move(map));
+    for (Map& m : other_maps) {
+      for (const auto& [id, kf] : m.keyframes()) {
+        pose_links.SetKeyframePose(id, m.id(), kf.cam_from_world);
+      }
+      // No proposal is queued yet, so the mapper thread is idle: the map
+      // owner is called from here. Its delta is dropped: the rows exist.
+      mapper.Process(InitialMapProposal{std::move(m), MapReason::kResume});
     }
-    // No proposal is queued yet, so the mapper thread is idle: the map owner
-    // is called from here once. Its delta is dropped: the rows exist.
-    mapper.Process(InitialMapProposal{std::move(map), MapReason::kResume});
     tracker.ResumeLost(mapper.Snapshot(), last_frame_id);
   }
 
@@ -735,9 +740,10 @@ void SlamSystem::ProcessFrame(frame_t frame_id, double timestamp,
   impl_->ProcessFrame(frame_id, timestamp, image_path, image_file, std::move(image));
 }
 
-void SlamSystem::Resume(Map map, frame_t last_frame_id, point3d_t next_point_id,
-                        map_t next_map_id) {
-  impl_->Resume(std::move(map), last_frame_id, next_point_id, next_map_id);
+void SlamSystem::Resume(Map map, std::vector<Map> other_maps, frame_t last_frame_id,
+                        point3d_t next_point_id, map_t next_map_id) {
+  impl_->Resume(std::move(map), std::move(other_maps), last_frame_id, next_point_id,
+                next_map_id);
 }
 
 void SlamSystem::Finish() { impl_->Finish(); }

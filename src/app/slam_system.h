@@ -133,10 +133,12 @@ class SlamSystem {
 
   // A resumed run, before the first frame: `map` (rebuilt from the
   // database) becomes the active map with the tracker lost in it, so the
-  // first frame relocalizes; ids continue from the database's. Nothing is
-  // written for it (the rows are there).
-  void Resume(Map map, frame_t last_frame_id, point3d_t next_point_id,
-              map_t next_map_id);
+  // first frame relocalizes; `other_maps` (the run's other maps left at the
+  // kill) join the atlas beside it, for relocalization and merges; ids
+  // continue from the database's. Nothing is written for them (the rows are
+  // there).
+  void Resume(Map map, std::vector<Map> other_maps, frame_t last_frame_id,
+              point3d_t next_point_id, map_t next_map_id);
 
   // Extracts features from `image` (decoded from `image_file`, whose name
   // the ledger keeps as `image_path`) and tracks the frame. An unreadable

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <ctime>
 #include <set>
@@ -445,15 +446,23 @@ std::vector<FrameRow> ReadFrameRows(Statement* s, const std::string& path) {
 
 }  // namespace
 
+namespace {
+
+void RefuseExisting(const std::string& path) {
+  if (PathExists(path)) {
+    throw InputError(path + ": already exists (slamdb creates a new database "
+                            "and never overwrites one)");
+  }
+}
+
+}  // namespace
+
 Database::Database(const std::string& path, Mode mode) : path_(path) {
   const bool in_memory = path == ":memory:";
   THROW_CHECK_MSG(!in_memory || mode == Mode::kCreate,
                   "\":memory:\" databases can only be created");
   if (mode == Mode::kCreate) {
-    if (!in_memory && PathExists(path)) {
-      throw InputError(path + ": already exists (slamdb creates a new database "
-                              "and never overwrites one)");
-    }
+    if (!in_memory) RefuseExisting(path);
   } else if (!PathExists(path)) {
     throw InputError(path + ": no such file");
   }
@@ -521,6 +530,28 @@ void Database::CreateSchemaFile(const std::string& path) {
     throw;
   }
   sqlite3_close(db);
+  std::error_code ec;
+  std::filesystem::rename(temp, path, ec);
+  if (ec) {
+    RemoveDatabaseFiles(temp);
+    throw InputError(path + ": cannot create the database: " + ec.message());
+  }
+}
+
+void Database::CreateWith(const std::string& path,
+                          const std::function<void(Database&)>& fill) {
+  RefuseExisting(path);
+  const std::string temp = path + ".filling-" + std::to_string(::getpid());
+  RemoveDatabaseFiles(temp);
+  try {
+    Database db(temp, Mode::kCreate);
+    fill(db);
+  } catch (...) {
+    RemoveDatabaseFiles(temp);
+    throw;
+  }
+  // Closed: the last connection checkpointed the WAL into the file and
+  // removed it.
   std::error_code ec;
   std::filesystem::rename(temp, path, ec);
   if (ec) {
@@ -952,6 +983,7 @@ void Database::WriteMapMerge(const MapMergeRecord& merge, int64_t run_id_arg) {
   Sim3d into_from_from = s;
   into_from_from.rotation.normalize();
   MoveFramesToMap(merge.from_map_id, merge.into_map_id, into_from_from);
+  if (crash_point_ == "merge") ::raise(SIGKILL);
   MovePointsToMap(merge.from_map_id, merge.into_map_id, into_from_from);
 }
 

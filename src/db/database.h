@@ -124,6 +124,14 @@ class Database {
   // (kCreate), not a slamdb database, other schema version, unwritable.
   // ":memory:" with kCreate gives an in-memory database (tests).
   Database(const std::string& path, Mode mode);
+
+  // Creates the database `path` (which must not exist) with what `fill`
+  // writes into it, at once: the file is made and filled under a temporary
+  // name and renamed into place, so a process killed meanwhile leaves no
+  // file at `path`, and a run's database is never seen without its runs
+  // row. Throws as the constructor (kCreate) and as `fill`.
+  static void CreateWith(const std::string& path,
+                         const std::function<void(Database&)>& fill);
   ~Database();
   Database(const Database&) = delete;
   Database& operator=(const Database&) = delete;
@@ -275,6 +283,12 @@ class Database {
   // The raw connection, for the db layer's own helpers only.
   sqlite3* handle() const { return db_; }
 
+  // Test hook (crash-safety tests): with "merge", WriteMapMerge kills the
+  // process with SIGKILL halfway, after moving the frames and before the
+  // points, inside the writer's transaction. "" (the default): none.
+  // slamdb_run sets it from the environment variable SLAMDB_TEST_CRASH_AT.
+  void SetCrashPointForTesting(std::string name) { crash_point_ = std::move(name); }
+
  private:
   // Refuses files that are not slamdb databases of kSchemaVersion.
   void CheckSchema();
@@ -292,6 +306,7 @@ class Database {
   struct Statements;
   std::unique_ptr<Statements> stmts_;  // Prepared statements, reused.
   std::function<void(int)> wal_commit_hook_;  // SetWalCommitHook.
+  std::string crash_point_;                   // SetCrashPointForTesting.
 };
 
 // The schema SQL compiled into the binary from schema/slamdb.sql.

@@ -437,6 +437,38 @@ TEST(Database, WritingConnectionsUseWalWithLessFrequentCheckpoints) {
   EXPECT_EQ(QueryText(db.handle(), "PRAGMA wal_autocheckpoint"), "10000");
 }
 
+// CreateWith: the file appears with what the filler wrote, or not at all.
+TEST(Database, CreateWithMakesTheFileOnlyOnceFilled) {
+  TempPath tmp("create_with");
+  const std::string temp = tmp.path() + ".filling-" + std::to_string(getpid());
+  Database::CreateWith(tmp.path(), [&](Database& db) {
+    EXPECT_FALSE(std::filesystem::exists(tmp.path()));  // Not before it is filled.
+    test::WriteSmallRunHeader(&db);
+  });
+  EXPECT_FALSE(std::filesystem::exists(temp));
+  EXPECT_FALSE(std::filesystem::exists(temp + "-wal"));
+  {
+    const Database db(tmp.path(), Database::Mode::kReadOnly);
+    ASSERT_TRUE(db.ReadRun().has_value());
+    EXPECT_EQ(db.ReadRun()->program_version, "test");
+    EXPECT_EQ(db.ReadCameras().size(), 1u);
+    EXPECT_EQ(db.IntegrityCheck(), "ok");
+  }
+  // An existing file is refused, and stays as it was.
+  EXPECT_THROW(Database::CreateWith(tmp.path(), [](Database&) {}), InputError);
+  EXPECT_TRUE(Database(tmp.path(), Database::Mode::kReadOnly).ReadRun().has_value());
+}
+
+TEST(Database, CreateWithLeavesNothingWhenTheFillerThrows) {
+  TempPath tmp("create_with_throw");
+  EXPECT_THROW(Database::CreateWith(tmp.path(),
+                                    [](Database&) { throw std::runtime_error("no"); }),
+               std::runtime_error);
+  EXPECT_FALSE(std::filesystem::exists(tmp.path()));
+  EXPECT_FALSE(
+      std::filesystem::exists(tmp.path() + ".filling-" + std::to_string(getpid())));
+}
+
 TEST(Database, StatementProfilesCountWhatTheWritesDid) {
   Database db(":memory:", Database::Mode::kCreate);
   WriteParents(&db);
