@@ -167,21 +167,10 @@ ResumePoint FindResumePoint(Database& db, const SlamdbConfig& config) {
 // Copies the database at `from` to `to` under a temporary name renamed into
 // place, so `to` never holds half a copy.
 void CopyDatabase(const std::string& from, const std::string& to) {
-  const std::string temp = to + ".copying-" + std::to_string(::getpid());
-  RemoveDatabaseFiles(temp);
-  try {
+  MakeDatabaseFileAtomically(to, "copying", [&](const std::string& temp) {
     const Database source(from, Database::Mode::kReadOnly);
     source.CopyTo(temp);
-  } catch (...) {
-    RemoveDatabaseFiles(temp);
-    throw;
-  }
-  std::error_code ec;
-  std::filesystem::rename(temp, to, ec);
-  if (ec) {
-    RemoveDatabaseFiles(temp);
-    throw InputError(to + ": cannot create the database: " + ec.message());
-  }
+  });
 }
 
 bool SameCamera(const Camera& a, const Camera& b) {

@@ -516,48 +516,30 @@ void Database::SetWritePragmas() {
 }
 
 void Database::CreateSchemaFile(const std::string& path) {
-  const std::string temp = path + ".creating-" + std::to_string(::getpid());
-  RemoveDatabaseFiles(temp);
-  sqlite3* db = db_internal::OpenDatabase(temp, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
-  try {
-    // The default rollback journal: the schema is in the main file at COMMIT.
-    ExecuteSql(db, temp, "BEGIN");
-    ExecuteSql(db, temp, SchemaSql());
-    ExecuteSql(db, temp, "COMMIT");
-  } catch (...) {
+  MakeDatabaseFileAtomically(path, "creating", [](const std::string& temp) {
+    sqlite3* db = db_internal::OpenDatabase(temp, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
+    try {
+      // The default rollback journal: the schema is in the main file at COMMIT.
+      ExecuteSql(db, temp, "BEGIN");
+      ExecuteSql(db, temp, SchemaSql());
+      ExecuteSql(db, temp, "COMMIT");
+    } catch (...) {
+      sqlite3_close(db);
+      throw;
+    }
     sqlite3_close(db);
-    RemoveDatabaseFiles(temp);
-    throw;
-  }
-  sqlite3_close(db);
-  std::error_code ec;
-  std::filesystem::rename(temp, path, ec);
-  if (ec) {
-    RemoveDatabaseFiles(temp);
-    throw InputError(path + ": cannot create the database: " + ec.message());
-  }
+  });
 }
 
 void Database::CreateWith(const std::string& path,
                           const std::function<void(Database&)>& fill) {
   RefuseExisting(path);
-  const std::string temp = path + ".filling-" + std::to_string(::getpid());
-  RemoveDatabaseFiles(temp);
-  try {
+  MakeDatabaseFileAtomically(path, "filling", [&](const std::string& temp) {
     Database db(temp, Mode::kCreate);
     fill(db);
-  } catch (...) {
-    RemoveDatabaseFiles(temp);
-    throw;
-  }
-  // Closed: the last connection checkpointed the WAL into the file and
-  // removed it.
-  std::error_code ec;
-  std::filesystem::rename(temp, path, ec);
-  if (ec) {
-    RemoveDatabaseFiles(temp);
-    throw InputError(path + ": cannot create the database: " + ec.message());
-  }
+    // Closed here: the last connection checkpoints the WAL into the file
+    // and removes it.
+  });
 }
 
 Database::~Database() {

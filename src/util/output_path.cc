@@ -21,6 +21,24 @@ void RemoveDatabaseFiles(const std::string& path) {
   }
 }
 
+void MakeDatabaseFileAtomically(const std::string& path, const std::string& what,
+                                const std::function<void(const std::string& temp)>& make) {
+  const std::string temp = path + "." + what + "-" + std::to_string(::getpid());
+  RemoveDatabaseFiles(temp);
+  try {
+    make(temp);
+  } catch (...) {
+    RemoveDatabaseFiles(temp);
+    throw;
+  }
+  std::error_code ec;
+  fs::rename(temp, path, ec);
+  if (ec) {
+    RemoveDatabaseFiles(temp);
+    throw InputError(path + ": cannot create the database: " + ec.message());
+  }
+}
+
 std::optional<int64_t> DatabaseFileBytes(const std::string& path) {
   std::error_code ec;
   const uintmax_t main_bytes = fs::file_size(path, ec);

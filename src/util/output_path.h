@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -46,6 +47,12 @@ class ScopedOutput {
 // Deletes an SQLite database file and its side files (-wal, -shm,
 // -journal); missing ones are no error.
 void RemoveDatabaseFiles(const std::string& path);
+// Makes the SQLite database file `path` by make(temp) under a temporary
+// sibling name (path + "." + what + "-PID"), renamed into place once made,
+// so `path` never holds half a database. The temporary files are removed
+// when make throws (rethrown) or the rename fails (InputError naming path).
+void MakeDatabaseFileAtomically(const std::string& path, const std::string& what,
+                                const std::function<void(const std::string& temp)>& make);
 // Bytes of an SQLite database on disk: the file plus its -wal when there is
 // one (the -shm index is not data); nullopt when the file is missing.
 std::optional<int64_t> DatabaseFileBytes(const std::string& path);
