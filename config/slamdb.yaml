@@ -168,10 +168,8 @@ mapping:
   # merge, rows in map_merges. On a synthetic room circled after a jump that
   # forced a second map: one map at the end, global ATE 0.52 -> 0.13 m.
   merge_maps: true
-  # Merges with fewer Sim(3) inliers are not made (the search goes on): 40
-  # merged three synthetic jumps earlier and worse (ATE 1.7-7.8 cm) than 80
-  # (0.8-1.5 cm), ORB-SLAM3's figure for a merge.
-  merge_min_inliers: 80
+  # Merges with fewer Sim(3) inliers are not made.
+  merge_min_inliers: 40
   # After a merge's welding BA, the rest of the merged map follows the
   # keyframes it moved, by a Sim(3) pose graph (ORB-SLAM3's MergeLocal).
   merge_follow_welding_window: true

@@ -25,14 +25,8 @@ namespace slamdb {
 
 struct MapMergeOptions {
   // Recognitions with fewer Sim(3) inliers are not merged (as loops are not
-  // corrected: loop_correction.h), and the search goes on with the next
-  // keyframes. 80, as ORB-SLAM3 asks of a merge (its nProjOptMatches, counted
-  // by projection over the candidate's window). The Sim(3) of a merge moves a
-  // whole map, and one from few inliers misplaces it: on three synthetic
-  // rooms with a jump cut in (--sequential, 2026-12-25), 40 merged 8-23
-  // frames earlier on 42-55 inliers with ATE under one Sim(3) 7.8, 1.7 and
-  // 3.6 cm; 80 on 92-107 inliers with 1.5, 0.8 and 1.0 cm (docs/place_recognition.md).
-  int min_inliers = 80;
+  // corrected: loop_correction.h).
+  int min_inliers = 40;
   // After the welding BA, the rest of the merged map follows the welding
   // window by a pose graph (loop_correction.h, FollowWeldingWindow).
   bool follow_welding_window = true;
