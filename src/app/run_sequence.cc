@@ -1,10 +1,10 @@
 #include "app/run_sequence.h"
 
 #include <algorithm>
-#include <cstdlib>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <sstream>
@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "app/map_loader.h"
+#include "features/orb_extractor.h"
 #include "io/image_prefetch.h"
 #include "io/video.h"
 #include "util/output_path.h"
@@ -87,14 +88,6 @@ struct ResumePoint {
 
 // The ids after every map and point in `db`, and map `map_id` rebuilt from
 // its rows (none for kInvalidMapId or a map without keyframes).
-std::vector<double> ScaleFactorsOf(const SlamdbConfig& config) {
-  std::vector<double> scale_factors(config.features.num_levels, 1.0);
-  for (size_t l = 1; l < scale_factors.size(); ++l) {
-    scale_factors[l] = scale_factors[l - 1] * config.features.scale_factor;
-  }
-  return scale_factors;
-}
-
 ResumePoint StartInMap(const Database& db, map_t map_id, const SlamdbConfig& config) {
   ResumePoint r;
   for (const MapRecord& m : db.ReadMaps()) {
@@ -104,7 +97,9 @@ ResumePoint StartInMap(const Database& db, map_t map_id, const SlamdbConfig& con
     r.next_point_id = std::max<point3d_t>(r.next_point_id, p.point_id + 1);
   }
   if (map_id != kInvalidMapId) {
-    Map map = LoadMap(db, map_id, ScaleFactorsOf(config));
+    Map map = LoadMap(db, map_id,
+                      PyramidScaleFactors(config.features.num_levels,
+                                          config.features.scale_factor));
     if (map.NumKeyframes() > 0) r.map = std::move(map);
   }
   return r;
@@ -114,10 +109,12 @@ ResumePoint StartInMap(const Database& db, map_t map_id, const SlamdbConfig& con
 // away) that have keyframes, but `active_map_id`, by id.
 std::vector<Map> LoadOtherMaps(const Database& db, map_t active_map_id,
                                const SlamdbConfig& config) {
+  const std::vector<double> scale_factors =
+      PyramidScaleFactors(config.features.num_levels, config.features.scale_factor);
   std::vector<Map> maps;
   for (const MapAtEnd& m : db.ReadMapsAtEnd()) {
     if (m.map_id == active_map_id || m.keyframes == 0) continue;
-    Map map = LoadMap(db, m.map_id, ScaleFactorsOf(config));
+    Map map = LoadMap(db, m.map_id, scale_factors);
     if (map.NumKeyframes() > 0) maps.push_back(std::move(map));
   }
   return maps;
