@@ -170,6 +170,18 @@ mapping:
   merge_maps: true
   # Merges with fewer Sim(3) inliers are not made.
   merge_min_inliers: 40
+  # Check and refine a merge's Sim(3) by projecting the recognized keyframe's
+  # covisible window into the recognizing keyframe and its neighbours
+  # (ORB-SLAM3's DetectCommonRegionsFromBoW): at least merge_check_min_matches
+  # matches in the keyframe, and 30 in each of merge_check_confirming_neighbors
+  # of its neighbours, whose baselines fix the scale. The refinement runs
+  # merge_check_rounds times (the first on matches at 8 px, the others at 5).
+  merge_check: true
+  merge_check_min_matches: 80
+  merge_check_confirming_neighbors: 3
+  merge_check_rounds: 1
+  # The same check and refinement for loops, before they are corrected.
+  loop_check: false
   # After a merge's welding BA, the rest of the merged map follows the
   # keyframes it moved, by a Sim(3) pose graph (ORB-SLAM3's MergeLocal).
   merge_follow_welding_window: true

@@ -153,9 +153,9 @@ TEST_F(MapMergeTest, TheSecondMapIsMergedIntoTheFirstWhenTheCameraComesBack) {
   EXPECT_TRUE(resumed_in_both);
   EXPECT_EQ(r.IntegrityCheck(), "ok");
   // The ATE under one Sim(3) (a resumed run takes no --gt): within the
-  // bound of the uninterrupted merged run (measured 2026-12-25: 0.016 m,
-  // merged at frame 495 on 80 inliers; uninterrupted 0.078 m, merged at 480
-  // on 42).
+  // bound of the uninterrupted merged run (measured 2026-12-25 with the
+  // merge's Sim(3) refined by projection: 0.022 m, merged at frame 495 on 80
+  // inliers; uninterrupted 0.052 m, merged at 480 on 42).
   const CommandResult eval = RunSlamdbTool(
       "slamdb_eval", "--db " + Path("killed.db") + " --gt " + seq + "/groundtruth.txt --json");
   ASSERT_EQ(eval.exit_code, 0) << eval.output;

@@ -73,15 +73,16 @@ std::string DescribeLoop(const DetectedLoop& loop, const LoopCorrectionReport& c
 // The detail of a merge event: the maps, the evidence, the scale between
 // them, and what moved.
 std::string DescribeMerge(const MapMergeRecord& m, const LocalMappingReport& r) {
-  char text[400];
+  char text[512];
   int n = std::snprintf(text, sizeof(text),
                         "map %lld merged into map %lld: keyframe %lld sees keyframe %lld, %d "
-                        "Sim(3) inliers, scale %.3f; %d keyframes and %d points moved, %d "
-                        "points made one",
+                        "Sim(3) inliers, scale %.3f, %d matches by projection, confirmed by "
+                        "%d keyframes; %d keyframes and %d points moved, %d points made one",
                         static_cast<long long>(m.from_map_id),
                         static_cast<long long>(m.into_map_id), static_cast<long long>(m.frame_id),
                         static_cast<long long>(m.into_keyframe_id), m.num_inliers,
-                        m.into_from_from.scale, r.map_merge.moved_keyframes,
+                        m.into_from_from.scale, r.map_merge.projection_matches,
+                        r.map_merge.confirming_neighbors, r.map_merge.moved_keyframes,
                         r.map_merge.moved_points, r.map_merge.merged_points);
   const LoopCorrectionReport& w = r.weld_pose_graph;
   if (w.corrected && n > 0 && n < static_cast<int>(sizeof(text))) {
@@ -394,7 +395,8 @@ struct SlamSystem::Impl {
                std::to_string(l.candidates) + " loop candidates (" +
                std::to_string(l.consistent_candidates) + " consistent), " +
                std::to_string(l.merge_candidates) + " merge candidates (" +
-               std::to_string(l.consistent_merge_candidates) + " consistent)");
+               std::to_string(l.consistent_merge_candidates) + " consistent, " +
+               std::to_string(l.merge_checks_failed) + " failed the check by projection)");
     }
     if (r.loop) {
       ++times.loops_detected;

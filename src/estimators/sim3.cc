@@ -117,7 +117,77 @@ Sim3d RefineByReprojection(const std::vector<Sim3Correspondence>& data,
   return refined;
 }
 
+// Reprojection of a fixed world point through S and a fixed rigid view
+// transform, divided by the pixel sigma. Parameters as Sim3ReprojectionCost.
+struct Sim3ViewCost {
+  Sim3ViewCost(const Sim3ViewObservation& o, const Rigid3d& view_from_view0,
+               const Eigen::Matrix3d& K)
+      : o(o), view(view_from_view0), fx(K(0, 0)), fy(K(1, 1)), cx(K(0, 2)), cy(K(1, 2)) {}
+
+  template <typename T>
+  bool operator()(const T* p, T* residual) const {
+    const Eigen::Quaternion<T> q(p[0], p[1], p[2], p[3]);
+    const Eigen::Matrix<T, 3, 1> t(p[4], p[5], p[6]);
+    const T s = ceres::exp(p[7]);
+    const Eigen::Matrix<T, 3, 1> x0 = s * (q * o.point.cast<T>()) + t;
+    const Eigen::Matrix<T, 3, 1> x =
+        view.rotation.cast<T>() * x0 + view.translation.cast<T>();
+    const T w = T(1 / std::sqrt(o.sigma2));
+    residual[0] = w * (T(fx) * x.x() / x.z() + T(cx) - T(o.pixel.x()));
+    residual[1] = w * (T(fy) * x.y() / x.z() + T(cy) - T(o.pixel.y()));
+    return true;
+  }
+
+  Sim3ViewObservation o;
+  Rigid3d view;
+  double fx, fy, cx, cy;
+};
+
 }  // namespace
+
+Sim3d RefineSim3InViews(const std::vector<Sim3ViewObservation>& observations,
+                        const std::vector<Rigid3d>& view_from_view0, const Eigen::Matrix3d& K,
+                        double huber_chi2, int iterations, const Sim3d& initial) {
+  if (observations.empty() || iterations <= 0) return initial;
+  double p[8] = {initial.rotation.w(),    initial.rotation.x(),    initial.rotation.y(),
+                 initial.rotation.z(),    initial.translation.x(), initial.translation.y(),
+                 initial.translation.z(), std::log(initial.scale)};
+  ceres::Problem::Options problem_options;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  ceres::HuberLoss huber(std::sqrt(huber_chi2));
+  bool other_views = false;
+  for (const Sim3ViewObservation& o : observations) {
+    THROW_CHECK(o.view >= 0 && o.view < static_cast<int>(view_from_view0.size()));
+    other_views |= o.view != 0;
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<Sim3ViewCost, 2, 8>(
+                                 new Sim3ViewCost(o, view_from_view0[o.view], K)),
+                             &huber, p);
+  }
+  ceres::ProductManifold<ceres::QuaternionManifold, ceres::EuclideanManifold<4>> free{
+      ceres::QuaternionManifold(), ceres::EuclideanManifold<4>()};
+  ceres::ProductManifold<ceres::QuaternionManifold, ceres::SubsetManifold> fixed_scale{
+      ceres::QuaternionManifold(), ceres::SubsetManifold(4, {3})};
+  if (other_views) {
+    problem.SetManifold(p, &free);
+  } else {
+    problem.SetManifold(p, &fixed_scale);
+  }
+  ceres::Solver::Options options;
+  options.max_num_iterations = iterations;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.num_threads = 1;
+  options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  if (!summary.IsSolutionUsable()) return initial;
+  Sim3d refined;
+  refined.rotation = Eigen::Quaterniond(p[0], p[1], p[2], p[3]).normalized();
+  refined.translation = Eigen::Vector3d(p[4], p[5], p[6]);
+  refined.scale = std::exp(p[7]);
+  return refined;
+}
 
 bool Sim3Options::Check() const {
   return inlier_chi2 > 0 && min_inliers >= 3 && max_iterations >= 1 &&

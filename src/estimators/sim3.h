@@ -51,6 +51,26 @@ struct Sim3Result {
   std::vector<char> inlier_mask;
 };
 
+// One pixel of a world point in one of several views (RefineSim3InViews).
+struct Sim3ViewObservation {
+  Eigen::Vector3d point;  // In the world the Sim(3) maps from.
+  int view = 0;           // Index into view_from_view0.
+  Eigen::Vector2d pixel;  // Observed (undistorted).
+  double sigma2 = 1;      // Variance of the pixel (scale_factor^(2 octave)).
+};
+
+// Refines S (x_view0 = S * x_world) on the reprojection of fixed world points
+// into views rigidly tied to view 0 (x_view = view_from_view0[v] * x_view0,
+// view_from_view0[0] the identity): the matches of a candidate map's points
+// in a keyframe and its neighbours (map merging). One view leaves the scale
+// unobservable (scaling S about the camera projects the same), so with
+// observations in view 0 only the scale stays fixed. Huber loss at
+// sqrt(huber_chi2) in sigma units. Returns `initial` when Ceres fails.
+// Precondition: K has positive focal lengths; every view index is valid.
+Sim3d RefineSim3InViews(const std::vector<Sim3ViewObservation>& observations,
+                        const std::vector<Rigid3d>& view_from_view0, const Eigen::Matrix3d& K,
+                        double huber_chi2, int iterations, const Sim3d& initial);
+
 // Precondition: K has positive focal lengths.
 Sim3Result EstimateSim3(const std::vector<Sim3Correspondence>& correspondences,
                         const Eigen::Matrix3d& K, const Sim3Options& options);

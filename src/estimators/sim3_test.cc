@@ -109,3 +109,62 @@ TEST(Sim3Test, ReprojectionRefinementRecoversTheScaleFromNoisyDepths) {
 
 }  // namespace
 }  // namespace slamdb
+
+namespace slamdb {
+namespace {
+
+// World points seen from view 0 (x_0 = TrueSim3() * x_world) and from two
+// views beside it, 0.7 px of noise, `outliers` pixels moved far.
+std::vector<Sim3ViewObservation> MakeViewData(const std::vector<Rigid3d>& views, int outliers,
+                                              uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> ux(-4, 4), uz(8, 20), far(-80, 80);
+  std::normal_distribution<double> noise(0, 0.7);
+  const Sim3d s = TrueSim3();
+  std::vector<Sim3ViewObservation> data;
+  for (int i = 0; i < 300; ++i) {
+    const Eigen::Vector3d world(ux(rng), ux(rng) * 0.7, uz(rng));
+    for (size_t v = 0; v < views.size(); ++v) {
+      const Eigen::Vector3d x = views[v] * (s * world);
+      if (x.z() <= 0.5) continue;
+      data.push_back({world, static_cast<int>(v), Project(x) + Eigen::Vector2d(noise(rng), noise(rng)), 1.0});
+    }
+  }
+  for (int i = 0; i < outliers; ++i) data[3 * i].pixel += Eigen::Vector2d(far(rng), far(rng));
+  return data;
+}
+
+std::vector<Rigid3d> ThreeViews() {
+  return {Rigid3d(), Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-0.3, 0, 0)),
+          Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitY())),
+                  Eigen::Vector3d(0.25, 0.05, -0.1))};
+}
+
+TEST(Sim3InViewsTest, TheViewsBaselinesGiveTheScaleDespiteOutliers) {
+  const std::vector<Rigid3d> views = ThreeViews();
+  Sim3d off;
+  off.scale = 1.3;
+  off.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(0.01, Eigen::Vector3d::UnitX()));
+  off.translation = Eigen::Vector3d(0.05, 0.02, -0.1);
+  const Sim3d refined = RefineSim3InViews(MakeViewData(views, 40, 3), views, TestK(), 5.991, 20,
+                                          off * TrueSim3());
+  EXPECT_NEAR(refined.scale / TrueSim3().scale, 1.0, 0.01);
+  EXPECT_LT(RotationAngleDeg(refined.rotation, TrueSim3().rotation), 0.05);
+  EXPECT_LT((refined.translation - TrueSim3().translation).norm(), 0.01);
+}
+
+TEST(Sim3InViewsTest, OneViewKeepsTheScale) {
+  // Scaling x_0 projects the same in view 0: only the pose can be refined.
+  const std::vector<Rigid3d> one{Rigid3d()};
+  Sim3d about_camera;
+  about_camera.scale = 1.3;
+  const Sim3d initial = about_camera * TrueSim3();
+  const Sim3d refined =
+      RefineSim3InViews(MakeViewData(one, 0, 4), one, TestK(), 5.991, 20, initial);
+  EXPECT_DOUBLE_EQ(refined.scale, initial.scale);
+  EXPECT_LT(RotationAngleDeg(refined.rotation, initial.rotation), 0.05);
+  EXPECT_LT((refined.translation - initial.translation).norm(), 0.02);
+}
+
+}  // namespace
+}  // namespace slamdb

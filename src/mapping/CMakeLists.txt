@@ -14,6 +14,7 @@ add_library(slamdb_mapping
   mapping_context.cc
   place_recognition_worker.cc
   point_creation.cc
+  sim3_check.cc
   triangulation_search.cc
 )
 target_include_directories(slamdb_mapping PUBLIC ${PROJECT_SOURCE_DIR}/src)

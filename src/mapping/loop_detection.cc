@@ -41,7 +41,7 @@ bool LoopDetectionOptions::Check() const {
          candidates.Check() &&
          node_levels_up >= 0 && matching.Check() && min_matches >= 3 && sim3.Check() &&
          min_keyframes_to_merge >= 1 && min_merge_inliers >= 0 &&
-         min_loop_inliers >= 0;
+         min_loop_inliers >= 0 && merge_check.Check();
 }
 
 LoopDetector::LoopDetector(const LoopDetectionOptions& options,
@@ -109,6 +109,13 @@ std::optional<DetectedLoop> LoopDetector::FindLoop(const Map& map, frame_t keyfr
   }
   for (frame_t candidate : consistent) {
     std::optional<DetectedLoop> loop = Verify(map, keyframe_id, bow, map, candidate);
+    if (loop && loop->num_inliers >= options_.min_loop_inliers && options_.check_loops) {
+      if (!CheckAndRefine(map, keyframe_id, map, candidate, &*loop).passed) continue;
+      // The drift of the refined Sim(3).
+      const Sim3d in_map = Sim3d::FromRigid(map.keyframe(keyframe_id).cam_from_world *
+                                            map.keyframe(candidate).cam_from_world.Inverse());
+      loop->drift = loop->keyframe_from_loop_keyframe * in_map.Inverse();
+    }
     if (loop && loop->num_inliers >= options_.min_loop_inliers) {
       last_loop_[map.id()] = seen;
       groups_.clear();
@@ -144,6 +151,13 @@ std::optional<DetectedMerge> LoopDetector::FindMerge(const Map& map, frame_t key
     std::optional<DetectedLoop> match = Verify(map, keyframe_id, bow, other, candidate);
     if (!match || match->num_inliers < options_.min_merge_inliers) continue;
     DetectedMerge merge;
+    if (options_.check_merges) {
+      merge.check = CheckAndRefine(map, keyframe_id, other, candidate, &*match);
+      if (!merge.check.passed) {
+        if (stats != nullptr) ++stats->merge_checks_failed;
+        continue;
+      }
+    }
     merge.into_map_id = other.id();
     // x_into = T_b^-1 S^-1 T_a x: through both keyframes' cameras.
     merge.into_from_from =
@@ -156,6 +170,22 @@ std::optional<DetectedMerge> LoopDetector::FindMerge(const Map& map, frame_t key
     return merge;
   }
   return std::nullopt;
+}
+
+Sim3CheckResult LoopDetector::CheckAndRefine(const Map& map, frame_t keyframe_id,
+                                             const Map& candidate_map, frame_t candidate_id,
+                                             DetectedLoop* match) const {
+  const Rigid3d& candidate_from_world = candidate_map.keyframe(candidate_id).cam_from_world;
+  const Sim3CheckResult check = CheckSim3ByProjection(
+      map, keyframe_id, candidate_map, candidate_id,
+      match->keyframe_from_loop_keyframe * Sim3d::FromRigid(candidate_from_world), context_,
+      options_.merge_check);
+  if (check.passed) {
+    // x_keyframe = S_cw T_candidate^-1 x_candidate.
+    match->keyframe_from_loop_keyframe =
+        check.cam_from_candidate_world * Sim3d::FromRigid(candidate_from_world.Inverse());
+  }
+  return check;
 }
 
 std::optional<double> LoopDetector::MinScore(const Map& map, frame_t keyframe_id,

@@ -16,8 +16,10 @@
 // keyframe's camera coordinates to the new keyframe's (the drift to undo).
 //
 // Merge detection (ORB-SLAM3's DetectCommonRegions, merge first): the same
-// three steps against the keyframes of the other maps of the atlas. A merge
-// names the other map and the Sim(3) from the keyframe's map to it.
+// three steps against the keyframes of the other maps of the atlas, then the
+// Sim(3) checked and refined by projecting the candidate's window into the
+// keyframe and its neighbours (sim3_check.h). A merge names the other map
+// and the Sim(3) from the keyframe's map to it.
 //
 // Thread safety: none (one owner, the map owner's thread). Deterministic.
 #pragma once
@@ -29,6 +31,7 @@
 
 #include "estimators/sim3.h"
 #include "mapping/mapping_context.h"
+#include "mapping/sim3_check.h"
 #include "place/candidate_groups.h"
 #include "place/keyframe_database.h"
 #include "place/node_matching.h"
@@ -57,6 +60,12 @@ struct LoopDetectionOptions {
   // A recognition in another map with fewer Sim(3) inliers is no merge, and
   // the next candidate is tried (LocalMapper sets it to MapMergeOptions').
   int min_merge_inliers = 40;
+  // And its Sim(3) must pass the check by projection (sim3_check.h) unless
+  // check_merges is false.
+  bool check_merges = true;
+  Sim3CheckOptions merge_check;
+  // The same check (merge_check's options) for loops.
+  bool check_loops = false;
   // Likewise for loops (0: every verified candidate is a loop): a weaker one
   // is no loop, the next candidate is tried, and the search goes on with the
   // next keyframe (as ORB-SLAM's ComputeSim3 rejects a loop under 40
@@ -95,6 +104,9 @@ struct DetectedMerge {
   DetectedLoop match;
   // x_into_world = S * x_world of the keyframe's map.
   Sim3d into_from_from;
+  // The check by projection (zeros when LoopDetectionOptions::check_merges
+  // is false).
+  Sim3CheckResult check;
 };
 
 // What place recognition found for a keyframe: at most one of the two.
@@ -108,6 +120,9 @@ struct LoopDetectionStats {
   int consistent_candidates = 0;  // After the consistency check.
   int merge_candidates = 0;       // In other maps, after the filters.
   int consistent_merge_candidates = 0;
+  // Merge candidates with enough Sim(3) inliers that failed the check by
+  // projection.
+  int merge_checks_failed = 0;
 };
 
 class LoopDetector {
@@ -164,6 +179,11 @@ class LoopDetector {
   std::optional<DetectedLoop> Verify(const Map& map, frame_t keyframe_id,
                                      const BowVector& bow, const Map& candidate_map,
                                      frame_t candidate_id) const;
+
+  // The merge check of `match` (sim3_check.h); when it passes, the match's
+  // Sim(3) becomes the refined one.
+  Sim3CheckResult CheckAndRefine(const Map& map, frame_t keyframe_id, const Map& candidate_map,
+                                 frame_t candidate_id, DetectedLoop* match) const;
 
   LoopDetectionOptions options_;
   std::shared_ptr<const Vocabulary> vocabulary_;

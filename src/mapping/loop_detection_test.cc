@@ -3,6 +3,7 @@
 #include "mapping/loop_correction.h"
 #include "mapping/map_editor.h"
 #include "mapping/map_merge.h"
+#include "mapping/sim3_check.h"
 #include "mapping/place_recognition_worker.h"
 
 #include <gtest/gtest.h>
@@ -81,6 +82,11 @@ class LoopDetectionTest : public ::testing::Test {
         point.id = pid;
         point.position = drift * points_[i];
         point.descriptor = descriptors_[i];
+        // Seen at octave 0 from here (ORB-SLAM's distance range and normal).
+        const Eigen::Vector3d ray = point.position - kf.Center();
+        point.normal = ray.normalized();
+        point.max_distance = ray.norm();
+        point.min_distance = point.max_distance / context_.scale_factors.back();
         map.AddPoint(point);
       }
       kf.point_ids.push_back(pid);
@@ -358,6 +364,96 @@ TEST_F(LoopDetectionTest, NoMergeWhenTheOtherMapNeverSawThePlace) {
     EXPECT_FALSE(found.merge.has_value()) << id - 1;
     EXPECT_FALSE(found.loop.has_value()) << id - 1;
   }
+}
+
+// The check by projection of a merge's Sim(3) (sim3_check.h): map_ sees
+// place 0 in the true world, `second` sees it in frame_of_second.
+class Sim3CheckTest : public LoopDetectionTest {
+ protected:
+  Sim3CheckTest() : second_(1) {
+    frame_of_second_.scale = 0.4;
+    frame_of_second_.rotation =
+        Eigen::Quaterniond(Eigen::AngleAxisd(0.6, Eigen::Vector3d::UnitY()));
+    frame_of_second_.translation = Eigen::Vector3d(2.0, 0.5, -1.0);
+    for (int k = 0; k < 5; ++k) AddKeyframe(k, 0, PoseAt(0.2 * k, 2.0 * k), 0);
+    for (int k = 0; k < 6; ++k) {
+      AddKeyframe(10 + k, 0, PoseAt(0.1 + 0.25 * k, 1.0 + 2.0 * k), 100000, frame_of_second_,
+                  &second_);
+    }
+  }
+
+  // x_camera of the second map's keyframe `id` = S * x_true_world.
+  Sim3d TrueCamFromWorld(frame_t id) const {
+    return Sim3d::FromRigid(second_.keyframe(id).cam_from_world) * frame_of_second_;
+  }
+
+  Sim3CheckResult Check(frame_t id, const Sim3d& cam_from_world,
+                        const Sim3CheckOptions& options = Sim3CheckOptions()) const {
+    return CheckSim3ByProjection(second_, id, map_, 2, cam_from_world, context_, options);
+  }
+
+  Sim3d frame_of_second_;
+  Map second_;
+};
+
+TEST_F(Sim3CheckTest, TheTrueSim3PassesInTheKeyframeAndItsNeighbours) {
+  const Sim3CheckResult r = Check(13, TrueCamFromWorld(13));
+  EXPECT_TRUE(r.passed);
+  EXPECT_GE(r.window_points, 1000);
+  EXPECT_GE(r.matches, 300);
+  EXPECT_EQ(r.confirming_neighbors, 3);
+  EXPECT_EQ(r.neighbors_tried, 3);
+  EXPECT_NEAR(r.cam_from_candidate_world.scale, TrueCamFromWorld(13).scale, 1e-3);
+}
+
+TEST_F(Sim3CheckTest, AWrongScaleThatProjectsRightInTheKeyframeFailsInItsNeighbours) {
+  // Scaling the camera's coordinates moves no projection in the keyframe,
+  // only in the others, by the baseline between them.
+  Sim3d about_camera;
+  about_camera.scale = 1.6;
+  const Sim3d wrong = about_camera * TrueCamFromWorld(13);
+  Sim3CheckOptions unrefined;
+  unrefined.refine_iterations = 0;
+  const Sim3CheckResult r = Check(13, wrong, unrefined);
+  EXPECT_GE(r.coarse_matches, 300);
+  EXPECT_GE(r.matches, 300);
+  EXPECT_FALSE(r.passed);
+  EXPECT_EQ(r.confirming_neighbors, 0);
+  // Without the neighbours' check the same Sim(3) would pass.
+  unrefined.confirming_neighbors = 0;
+  EXPECT_TRUE(Check(13, wrong, unrefined).passed);
+  // The refinement on the coarse matches in the neighbours finds the scale.
+  const Sim3CheckResult refined = Check(13, wrong);
+  EXPECT_TRUE(refined.passed);
+  EXPECT_NEAR(refined.cam_from_candidate_world.scale / TrueCamFromWorld(13).scale, 1.0, 0.005);
+}
+
+TEST_F(Sim3CheckTest, TheRefinementTakesASlightlyWrongSim3ToTheTrueOne) {
+  Sim3d off;
+  off.scale = 1.04;
+  off.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(0.004, Eigen::Vector3d::UnitX()));
+  off.translation = Eigen::Vector3d(0.01, -0.01, 0.02);
+  const Sim3d truth = TrueCamFromWorld(13);
+  const Sim3d initial = off * truth;
+  const Sim3CheckResult r = Check(13, initial);
+  ASSERT_TRUE(r.passed);
+  const Sim3d& refined = r.cam_from_candidate_world;
+  EXPECT_NEAR(refined.scale / truth.scale, 1.0, 0.005);
+  EXPECT_LT(RotationAngleDeg(refined.rotation, truth.rotation), 0.05);
+  // The keyframe's centre in the true world.
+  const Eigen::Vector3d true_center = truth.Inverse() * Eigen::Vector3d::Zero();
+  EXPECT_LT((refined.Inverse() * Eigen::Vector3d::Zero() - true_center).norm(),
+            0.2 * (initial.Inverse() * Eigen::Vector3d::Zero() - true_center).norm());
+}
+
+TEST_F(Sim3CheckTest, ASim3ThatPutsTheWindowElsewhereFindsNoMatches) {
+  // Turned by 10 degrees about the camera: the window's points land in the
+  // image, away from their keypoints.
+  Sim3d turn;
+  turn.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(10 * M_PI / 180, Eigen::Vector3d::UnitY()));
+  const Sim3CheckResult r = Check(13, turn * TrueCamFromWorld(13));
+  EXPECT_LT(r.coarse_matches, 20);
+  EXPECT_FALSE(r.passed);
 }
 
 // After a merge's welding BA moved the keyframes it adjusted, the merged

@@ -49,6 +49,8 @@ MapMergeReport MergeMaps(const DetectedMerge& merge, const Map& from,
     into->MergePoints(moved, kept);
     ++report.merged_points;
   }
+  report.projection_matches = merge.check.matches;
+  report.confirming_neighbors = merge.check.confirming_neighbors;
   report.merged = true;
   return report;
 }

@@ -39,6 +39,9 @@ struct MapMergeReport {
   int moved_keyframes = 0;
   int moved_points = 0;
   int merged_points = 0;  // Sim(3) matches made one point.
+  // The Sim(3)'s check by projection (DetectedMerge::check).
+  int projection_matches = 0;
+  int confirming_neighbors = 0;
 };
 
 // Moves `from` (the keyframe's map of `merge`, not the editor's) into the
