@@ -81,40 +81,74 @@ struct Sim3ReprojectionCost {
   double fx, fy, cx, cy;
 };
 
+// A least-squares problem over one Sim(3), parameterized as qw qx qy qz, t,
+// log s (a quaternion manifold, the rest Euclidean), with a Huber loss at
+// sqrt(huber_chi2) on every residual block; solved by dense QR.
+class Sim3Problem {
+ public:
+  Sim3Problem(const Sim3d& initial, double huber_chi2)
+      : initial_(initial),
+        p_{initial.rotation.w(),    initial.rotation.x(),    initial.rotation.y(),
+           initial.rotation.z(),    initial.translation.x(), initial.translation.y(),
+           initial.translation.z(), std::log(initial.scale)},
+        problem_(ProblemOptions()),
+        huber_(std::sqrt(huber_chi2)) {}
+
+  template <typename Cost, int kResiduals>
+  void Add(Cost* cost) {
+    problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<Cost, kResiduals, 8>(cost), &huber_,
+                              p_);
+  }
+
+  // The solution, or the initial Sim(3) when Ceres gives none usable.
+  Sim3d Solve(int iterations, bool fix_scale) {
+    ceres::ProductManifold<ceres::QuaternionManifold, ceres::EuclideanManifold<4>> free{
+        ceres::QuaternionManifold(), ceres::EuclideanManifold<4>()};
+    ceres::ProductManifold<ceres::QuaternionManifold, ceres::SubsetManifold> fixed_scale{
+        ceres::QuaternionManifold(), ceres::SubsetManifold(4, {3})};
+    if (fix_scale) {
+      problem_.SetManifold(p_, &fixed_scale);
+    } else {
+      problem_.SetManifold(p_, &free);
+    }
+    ceres::Solver::Options options;
+    options.max_num_iterations = iterations;
+    options.linear_solver_type = ceres::DENSE_QR;
+    options.num_threads = 1;
+    options.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    ceres::Solve(options, &problem_, &summary);
+    if (!summary.IsSolutionUsable()) return initial_;
+    Sim3d refined;
+    refined.rotation = Eigen::Quaterniond(p_[0], p_[1], p_[2], p_[3]).normalized();
+    refined.translation = Eigen::Vector3d(p_[4], p_[5], p_[6]);
+    refined.scale = std::exp(p_[7]);
+    return refined;
+  }
+
+ private:
+  static ceres::Problem::Options ProblemOptions() {
+    ceres::Problem::Options o;
+    o.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    return o;
+  }
+
+  const Sim3d initial_;
+  double p_[8];
+  ceres::Problem problem_;
+  ceres::HuberLoss huber_;
+};
+
 // Refines `s` on the correspondences flagged in `mask`.
 Sim3d RefineByReprojection(const std::vector<Sim3Correspondence>& data,
                            const std::vector<char>& mask, const Eigen::Matrix3d& K,
                            double inlier_chi2, int iterations, const Sim3d& s) {
-  double p[8] = {s.rotation.w(), s.rotation.x(), s.rotation.y(), s.rotation.z(),
-                 s.translation.x(), s.translation.y(), s.translation.z(), std::log(s.scale)};
-  ceres::Problem::Options problem_options;
-  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(problem_options);
-  ceres::HuberLoss huber(std::sqrt(inlier_chi2));
+  Sim3Problem problem(s, inlier_chi2);
   for (size_t i = 0; i < data.size(); ++i) {
-    if (!mask[i]) continue;
-    problem.AddResidualBlock(
-        new ceres::AutoDiffCostFunction<Sim3ReprojectionCost, 4, 8>(
-            new Sim3ReprojectionCost(data[i], K)),
-        &huber, p);
+    if (mask[i]) problem.Add<Sim3ReprojectionCost, 4>(new Sim3ReprojectionCost(data[i], K));
   }
-  ceres::ProductManifold<ceres::QuaternionManifold, ceres::EuclideanManifold<4>> manifold{
-      ceres::QuaternionManifold(), ceres::EuclideanManifold<4>()};
-  problem.SetManifold(p, &manifold);
-  ceres::Solver::Options options;
-  options.max_num_iterations = iterations;
-  options.linear_solver_type = ceres::DENSE_QR;
-  options.num_threads = 1;
-  options.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(options, &problem, &summary);
-  if (!summary.IsSolutionUsable()) return s;
-  Sim3d refined;
-  refined.rotation = Eigen::Quaterniond(p[0], p[1], p[2], p[3]).normalized();
-  refined.translation = Eigen::Vector3d(p[4], p[5], p[6]);
-  refined.scale = std::exp(p[7]);
-  return refined;
+  return problem.Solve(iterations, /*fix_scale=*/false);
 }
 
 // Reprojection of a fixed world point through S and a fixed rigid view
@@ -149,44 +183,14 @@ Sim3d RefineSim3InViews(const std::vector<Sim3ViewObservation>& observations,
                         const std::vector<Rigid3d>& view_from_view0, const Eigen::Matrix3d& K,
                         double huber_chi2, int iterations, const Sim3d& initial) {
   if (observations.empty() || iterations <= 0) return initial;
-  double p[8] = {initial.rotation.w(),    initial.rotation.x(),    initial.rotation.y(),
-                 initial.rotation.z(),    initial.translation.x(), initial.translation.y(),
-                 initial.translation.z(), std::log(initial.scale)};
-  ceres::Problem::Options problem_options;
-  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(problem_options);
-  ceres::HuberLoss huber(std::sqrt(huber_chi2));
+  Sim3Problem problem(initial, huber_chi2);
   bool other_views = false;
   for (const Sim3ViewObservation& o : observations) {
     THROW_CHECK(o.view >= 0 && o.view < static_cast<int>(view_from_view0.size()));
     other_views |= o.view != 0;
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<Sim3ViewCost, 2, 8>(
-                                 new Sim3ViewCost(o, view_from_view0[o.view], K)),
-                             &huber, p);
+    problem.Add<Sim3ViewCost, 2>(new Sim3ViewCost(o, view_from_view0[o.view], K));
   }
-  ceres::ProductManifold<ceres::QuaternionManifold, ceres::EuclideanManifold<4>> free{
-      ceres::QuaternionManifold(), ceres::EuclideanManifold<4>()};
-  ceres::ProductManifold<ceres::QuaternionManifold, ceres::SubsetManifold> fixed_scale{
-      ceres::QuaternionManifold(), ceres::SubsetManifold(4, {3})};
-  if (other_views) {
-    problem.SetManifold(p, &free);
-  } else {
-    problem.SetManifold(p, &fixed_scale);
-  }
-  ceres::Solver::Options options;
-  options.max_num_iterations = iterations;
-  options.linear_solver_type = ceres::DENSE_QR;
-  options.num_threads = 1;
-  options.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(options, &problem, &summary);
-  if (!summary.IsSolutionUsable()) return initial;
-  Sim3d refined;
-  refined.rotation = Eigen::Quaterniond(p[0], p[1], p[2], p[3]).normalized();
-  refined.translation = Eigen::Vector3d(p[4], p[5], p[6]);
-  refined.scale = std::exp(p[7]);
-  return refined;
+  return problem.Solve(iterations, /*fix_scale=*/!other_views);
 }
 
 bool Sim3Options::Check() const {
