@@ -110,6 +110,11 @@ tracking:
   # ORB-SLAM; tracking/keyframe_decision.h has the measurements).
   keyframe_min_keypoint_share: 0.9
   keyframe_degraded_max_inliers: 90
+  # A frame tracking fewer inliers than this is a keyframe even while local
+  # mapping is busy (0: only when it is idle, as ORB-SLAM's monocular
+  # tracker). Threaded runs only: with 50 a moving object on kitti00_200
+  # fed as fast as possible took the tracker down in 1-3 of 10 runs, not 4-5.
+  keyframe_critical_inliers: 50
   # Final poses of tracked non-keyframes follow their reference keyframe,
   # and culled keyframes the nearest surviving one, through every later
   # bundle adjustment (ORB-SLAM3's trajectory). Off: tracking-time poses

@@ -66,6 +66,7 @@ std::vector<Binding> Bindings(SlamdbConfig* c) {
       {"tracking", "keyframe_min_keypoint_share", &c->tracking.keyframes.min_keypoint_share},
       {"tracking", "keyframe_degraded_max_inliers",
        &c->tracking.keyframes.degraded_max_inliers},
+      {"tracking", "keyframe_critical_inliers", &c->tracking.keyframes.critical_inliers},
       {"mapping", "triangulation_neighbors",
        &c->mapping.point_creation.num_neighbors},
       {"mapping", "triangulation_temporal_neighbors",

@@ -10,7 +10,7 @@ bool KeyframeDecisionOptions::Check() const {
   return max_frames >= 0 && min_frames >= 0 && ref_ratio > 0 &&
          min_inliers >= 0 && min_observations >= 1 && min_baseline_depth_ratio >= 0 &&
          weak_ratio >= 0 && weak_ratio <= 1 && min_keypoint_share >= 0 &&
-         min_keypoint_share <= 1 && degraded_max_inliers >= 0;
+         min_keypoint_share <= 1 && degraded_max_inliers >= 0 && critical_inliers >= 0;
 }
 
 bool NeedNewKeyframe(const KeyframeDecisionInput& input,
@@ -23,7 +23,8 @@ bool NeedNewKeyframe(const KeyframeDecisionInput& input,
   }
   const frame_t since_last = input.frame_id - input.last_keyframe_id;
   const bool due = since_last >= options.max_frames;
-  const bool idle_due = input.mapping_idle && since_last >= options.min_frames;
+  const bool idle_due = (input.mapping_idle || input.num_inliers < options.critical_inliers) &&
+                        since_last >= options.min_frames;
   const bool weak = (input.weak_tracking ||
                      input.num_inliers <
                          options.ref_ratio * input.reference_tracked_points) &&

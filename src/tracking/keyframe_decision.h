@@ -55,6 +55,16 @@ struct KeyframeDecisionOptions {
   // first blurred frame, 33 five frames later) was lost without keyframes.
   double min_keypoint_share = 0.9;
   int degraded_max_inliers = 90;
+  // Not in ORB-SLAM (monocular): a frame tracking fewer than
+  // critical_inliers inliers is a keyframe even while local mapping is busy
+  // (it queues behind the running step); 0: no such rule. Only threaded runs
+  // change: in --sequential mapping is always idle. Threaded kitti00_200
+  // fed as fast as possible makes a keyframe of about one frame in three
+  // (local mapping 32 ms a keyframe, the tracker 8 ms a frame), and a
+  // textured object crossing a third of the view took the tracker down in
+  // 4-5 of 10 runs; with 50, 1-3 of 10 (docs/robustness.md). Plain runs
+  // have at most a few frames under 50.
+  int critical_inliers = 50;
 
   bool Check() const;
 };

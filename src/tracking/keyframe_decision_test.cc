@@ -22,7 +22,12 @@ KeyframeDecisionInput Input() {
 }
 
 TEST(KeyframeDecisionTest, MonocularRules) {
-  const KeyframeDecisionOptions options;
+  // ORB-SLAM's: a frame close to lost waits for an idle mapper too.
+  const KeyframeDecisionOptions options = [] {
+    KeyframeDecisionOptions o;
+    o.critical_inliers = 0;
+    return o;
+  }();
   EXPECT_TRUE(NeedNewKeyframe(Input(), options));
   // Tracking as well as the reference: no keyframe.
   KeyframeDecisionInput in = Input();
@@ -61,6 +66,26 @@ TEST(KeyframeDecisionTest, MonocularRules) {
   EXPECT_FALSE(NeedNewKeyframe(in, options));
   in.num_inliers = 20;
   in.mapping_idle = false;
+  EXPECT_FALSE(NeedNewKeyframe(in, options));
+}
+
+TEST(KeyframeDecisionTest, ACriticalFrameIsAKeyframeWhileMappingIsBusy) {
+  KeyframeDecisionOptions options;
+  EXPECT_EQ(options.critical_inliers, 50);
+  KeyframeDecisionInput in = Input();  // 80 of the reference's 100 points.
+  in.mapping_idle = false;
+  EXPECT_FALSE(NeedNewKeyframe(in, options));
+  in.num_inliers = 49;
+  EXPECT_TRUE(NeedNewKeyframe(in, options));
+  // Not below the minimum of inliers, and not without the rule.
+  in.num_inliers = 15;
+  EXPECT_FALSE(NeedNewKeyframe(in, options));
+  in.num_inliers = 49;
+  options.critical_inliers = 0;
+  EXPECT_FALSE(NeedNewKeyframe(in, options));
+  // min_frames still holds.
+  options.critical_inliers = 50;
+  options.min_frames = 10;
   EXPECT_FALSE(NeedNewKeyframe(in, options));
 }
 
