@@ -22,30 +22,18 @@ std::vector<point3d_t> PointsOf(const Keyframe& kf,
 int FindFusionKeypoint(const MapPoint& point, const Keyframe& kf,
                        const KeypointGrid& grid, const MappingContext& context,
                        const FusionOptions& options) {
-  const Eigen::Vector3d xc = kf.cam_from_world * point.position;
-  if (!(xc.z() > 0)) return -1;
-  const Eigen::Matrix3d& K = context.K;
-  const double u = K(0, 0) * xc.x() / xc.z() + K(0, 2);
-  const double v = K(1, 1) * xc.y() / xc.z() + K(1, 2);
-  if (!context.InImage(u, v)) return -1;
-
-  const Eigen::Vector3d ray = point.position - kf.Center();
-  const double dist = ray.norm();
-  if (dist < options.min_distance_slack * point.min_distance ||
-      dist > options.max_distance_slack * point.max_distance) {
-    return -1;
-  }
-  if (ray.dot(point.normal) < options.min_view_cos * dist) return -1;
-
-  const int level = context.PredictOctave(point, dist);
-  const double radius = options.radius * context.ScaleOf(level);
-  const std::vector<int> candidates =
-      grid.FeaturesInArea(u, v, radius, level - 1, level);
+  const std::optional<SearchWindow> w =
+      SearchWindowOf(point, kf.cam_from_world * point.position, kf.Center(), context,
+                     options.min_distance_slack, options.max_distance_slack,
+                     options.min_view_cos);
+  if (!w) return -1;
+  const std::vector<int> candidates = grid.FeaturesInArea(
+      w->u, w->v, options.radius * context.ScaleOf(w->level), w->level - 1, w->level);
   int best_dist = std::numeric_limits<int>::max();
   int best = -1;
   for (int idx : candidates) {
     const Keypoint& kp = kf.keypoints()[idx];
-    const double du = u - kp.u, dv = v - kp.v;
+    const double du = w->u - kp.u, dv = w->v - kp.v;
     if ((du * du + dv * dv) / context.Sigma2Of(kp.octave) >
         options.reprojection_chi2) {
       continue;

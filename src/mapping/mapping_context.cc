@@ -74,6 +74,27 @@ int MappingContext::PredictOctave(const MapPoint& point,
   return static_cast<int>(level);
 }
 
+std::optional<SearchWindow> SearchWindowOf(const MapPoint& point, const Eigen::Vector3d& xc,
+                                           const Eigen::Vector3d& center,
+                                           const MappingContext& context,
+                                           double min_distance_slack, double max_distance_slack,
+                                           double min_view_cos) {
+  if (!(xc.z() > 0)) return std::nullopt;
+  SearchWindow w;
+  w.u = context.K(0, 0) * xc.x() / xc.z() + context.K(0, 2);
+  w.v = context.K(1, 1) * xc.y() / xc.z() + context.K(1, 2);
+  if (!context.InImage(w.u, w.v)) return std::nullopt;
+  const Eigen::Vector3d ray = point.position - center;
+  const double dist = ray.norm();
+  if (dist < min_distance_slack * point.min_distance ||
+      dist > max_distance_slack * point.max_distance) {
+    return std::nullopt;
+  }
+  if (ray.dot(point.normal) < min_view_cos * dist) return std::nullopt;
+  w.level = context.PredictOctave(point, dist);
+  return w;
+}
+
 std::vector<frame_t> CovisibleKeyframes(const Map& map, frame_t frame_id,
                                         int max_count,
                                         const MappingContext& context) {

@@ -53,6 +53,24 @@ struct MappingContext {
   int PredictOctave(const MapPoint& point, double distance) const;
 };
 
+// Where a keyframe searches for a map point by projection (ORB-SLAM's
+// checks in ORBmatcher::Fuse and SearchByProjection with a Sim(3)): the
+// undistorted pixel and the predicted pyramid level of `point`, given `xc`,
+// the point in the keyframe's camera frame, and `center`, the camera's
+// centre in the point's world. nullopt when the point is behind the camera,
+// outside the image, at a distance out of [min_distance_slack *
+// min_distance, max_distance_slack * max_distance], or seen more than
+// acos(min_view_cos) off its mean viewing direction.
+struct SearchWindow {
+  double u = 0, v = 0;
+  int level = 0;
+};
+std::optional<SearchWindow> SearchWindowOf(const MapPoint& point, const Eigen::Vector3d& xc,
+                                           const Eigen::Vector3d& center,
+                                           const MappingContext& context,
+                                           double min_distance_slack, double max_distance_slack,
+                                           double min_view_cos);
+
 // ORB-SLAM's GetBestCovisibilityKeyFrames: the keyframes sharing at least
 // context.min_covisibility_weight points with `frame_id`, most shared first
 // (ties by id), at most `max_count` (<= 0: all). When none reaches the

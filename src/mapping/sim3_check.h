@@ -97,11 +97,11 @@ struct ProjectionMatch {
 
 // The `points` (positions in the world S maps from) that project into `kf`
 // under `cam_from_world` and match a keypoint there, each keypoint at most
-// once.
+// once. `grid` is built over kf's keypoints.
 std::vector<ProjectionMatch> MatchByProjection(const std::vector<const MapPoint*>& points,
-                                               const Keyframe& kf, const Sim3d& cam_from_world,
-                                               double radius, int max_distance,
-                                               const MappingContext& context,
+                                               const Keyframe& kf, const KeypointGrid& grid,
+                                               const Sim3d& cam_from_world, double radius,
+                                               int max_distance, const MappingContext& context,
                                                const Sim3CheckOptions& options);
 
 }  // namespace slamdb
