@@ -444,10 +444,6 @@ std::vector<FrameRow> ReadFrameRows(Statement* s, const std::string& path) {
   return rows;
 }
 
-}  // namespace
-
-namespace {
-
 void RefuseExisting(const std::string& path) {
   if (PathExists(path)) {
     throw InputError(path + ": already exists (slamdb creates a new database "

@@ -22,6 +22,12 @@ bool Intersect(const std::vector<frame_t>& a, const std::vector<frame_t>& b) {
   return false;
 }
 
+// The recognized Sim(3) (x_a = S x_b, camera coordinates) against what the
+// map says about the same relative pose: the correction a loop asks for.
+Sim3d DriftOf(const Keyframe& a, const Keyframe& b, const Sim3d& a_from_b) {
+  return a_from_b * Sim3d::FromRigid(a.cam_from_world * b.cam_from_world.Inverse()).Inverse();
+}
+
 int NumWordsOf(const std::shared_ptr<const Vocabulary>& vocabulary) {
   THROW_CHECK(vocabulary != nullptr && !vocabulary->empty());
   return vocabulary->NumWords();
@@ -109,18 +115,15 @@ std::optional<DetectedLoop> LoopDetector::FindLoop(const Map& map, frame_t keyfr
   }
   for (frame_t candidate : consistent) {
     std::optional<DetectedLoop> loop = Verify(map, keyframe_id, bow, map, candidate);
-    if (loop && loop->num_inliers >= options_.min_loop_inliers && options_.check_loops) {
+    if (!loop || loop->num_inliers < options_.min_loop_inliers) continue;
+    if (options_.check_loops) {
       if (!CheckAndRefine(map, keyframe_id, map, candidate, &*loop).passed) continue;
-      // The drift of the refined Sim(3).
-      const Sim3d in_map = Sim3d::FromRigid(map.keyframe(keyframe_id).cam_from_world *
-                                            map.keyframe(candidate).cam_from_world.Inverse());
-      loop->drift = loop->keyframe_from_loop_keyframe * in_map.Inverse();
+      loop->drift = DriftOf(map.keyframe(keyframe_id), map.keyframe(candidate),
+                            loop->keyframe_from_loop_keyframe);
     }
-    if (loop && loop->num_inliers >= options_.min_loop_inliers) {
-      last_loop_[map.id()] = seen;
-      groups_.clear();
-      return loop;
-    }
+    last_loop_[map.id()] = seen;
+    groups_.clear();
+    return loop;
   }
   return std::nullopt;
 }
@@ -304,9 +307,7 @@ std::optional<DetectedLoop> LoopDetector::Verify(const Map& map, frame_t keyfram
   loop.keyframe_id = keyframe_id;
   loop.loop_keyframe_id = candidate_id;
   loop.keyframe_from_loop_keyframe = sim3.cam1_from_cam2;
-  // What the map says about the same relative pose, and the difference.
-  const Sim3d in_map = Sim3d::FromRigid(a.cam_from_world * b.cam_from_world.Inverse());
-  loop.drift = sim3.cam1_from_cam2 * in_map.Inverse();
+  loop.drift = DriftOf(a, b, sim3.cam1_from_cam2);
   loop.num_matches = static_cast<int>(matches.size());
   loop.num_inliers = sim3.num_inliers;
   for (size_t k = 0; k < matches.size(); ++k) {
